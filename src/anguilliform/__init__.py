@@ -1,0 +1,28 @@
+"""anguilliform: the neuromechanical swimmer of McMillen, Williams & Holmes (2008).
+
+Public API (everything else is private)::
+
+    from anguilliform import load_config, simulate, open_result
+"""
+
+from ._version import __version__
+from .config import Config, ConfigError, list_presets, load_config
+from .model import Swimmer, state_labels
+from .muscle import MuscleParameters, muscle_parameters
+from .simulate import Result, SimulationError, open_result, simulate
+
+__all__ = [
+    "Config",
+    "ConfigError",
+    "MuscleParameters",
+    "Result",
+    "SimulationError",
+    "Swimmer",
+    "__version__",
+    "list_presets",
+    "load_config",
+    "muscle_parameters",
+    "open_result",
+    "simulate",
+    "state_labels",
+]

@@ -1,0 +1,228 @@
+"""Compiled right-hand side of the swimmer (spec §3, §4, §5, §8, §8b).
+
+State layout (length 2N + 4 + 6 n_act), see :func:`anguilliform.simulate.state_labels`::
+
+    y = [x1, y1, phi_1..phi_N, vx1, vy1, omega_1..omega_N,
+         Ca (2, n_act), Caf (2, n_act), P (2, n_act)]   # muscle blocks row 0 = left, row 1 = right
+
+Reduced coordinates q = (x1, y1, phi) (spec §3 "Resolved (method)"): midpoints follow from (S 9) by
+x_{i+1} = x_i + (h/2)(cos phi_i + cos phi_{i+1}), so inextensibility holds to rounding. The equations
+of motion are the Lagrange form of (S 10–14): M(q) q'' = Q(q, q'), with M = [[m_tot I, B], [B^T,
+G∘cos(phi_k − phi_l) + diag J]], G = D^T diag(m) D constant. x1 and y1 are eliminated by the two
+momentum rows (f_N = g_N = 0), leaving an N×N SPD system solved by Cholesky.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .muscle import _muscle_point
+
+DRIVE_NONE, DRIVE_PRESCRIBED, DRIVE_MUSCLE = 0, 1, 2
+
+
+@njit(cache=True)
+def chain_positions(x1, y1, phi, h):
+    """Link midpoints from (S 9). phi (N,) -> x, y (N,) in m."""
+    n = phi.shape[0]
+    x = np.empty(n)
+    y = np.empty(n)
+    x[0] = x1
+    y[0] = y1
+    for i in range(n - 1):
+        x[i + 1] = x[i] + 0.5 * h * (np.cos(phi[i]) + np.cos(phi[i + 1]))
+        y[i + 1] = y[i] + 0.5 * h * (np.sin(phi[i]) + np.sin(phi[i + 1]))
+    return x, y
+
+
+@njit(cache=True)
+def _d_apply(z, h, out):
+    """out = D z, with D the (N, N) midpoint matrix of (S 9): (Dz)_1 = 0, (Dz)_{i+1} = (Dz)_i + h(z_i + z_{i+1})/2."""
+    out[0] = 0.0
+    for i in range(z.shape[0] - 1):
+        out[i + 1] = out[i] + 0.5 * h * (z[i] + z[i + 1])
+
+
+@njit(cache=True)
+def _dt_apply(g, h, out):
+    """out = D^T g: (D^T g)_k = (h/2)(R_{k+1} + [k >= 2] R_k), R_k = sum_{i >= k} g_i."""
+    n = g.shape[0]
+    r_next = 0.0  # R_{k+1}
+    for k in range(n - 1, -1, -1):
+        r_k = r_next + g[k]
+        out[k] = 0.5 * h * (r_next + (r_k if k >= 1 else 0.0))
+        r_next = r_k
+
+
+@njit(cache=True)
+def taylor_forces(vx, vy, phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy):
+    """Force on each link, h W (N), from Taylor's law (spec §8b, (S 6–8)); written into fx, fy."""
+    sq8 = np.sqrt(8.0 * rho_f * a * mu)
+    sq2 = ct * np.sqrt(2.0 * rho_f * a * mu)
+    for i in range(phi.shape[0]):
+        c = np.cos(phi[i])
+        s = np.sin(phi[i])
+        vn = -s * vx[i] + c * vy[i]  # v . n, n = (-sin, cos)
+        vt = c * vx[i] + s * vy[i]  # v . t
+        avn = abs(vn)
+        fn = rho_f * a * cn * avn * vn + sq8 * np.sqrt(avn) * vn
+        if tlaw == 0:
+            ft = sq2 * np.sqrt(avn) * vt
+        else:
+            ft = sq2 * np.sqrt(abs(vt)) * vt
+        # W = -F_N n - F_T t, force on link = h W
+        fx[i] = -h * (fn * (-s) + ft * c)
+        fy[i] = -h * (fn * c + ft * s)
+
+
+@njit(cache=True)
+def muscle_lengths(psi, dpsi, h, w, L0, scale, L_out, V_out):  # noqa: N803
+    """(S 36) mapped onto the preparation (spec §5): lengths (m) and lengthening rates (m/s).
+
+    psi, dpsi, w have shape (n_act,); L_out, V_out have shape (2, n_act), row 0 left, row 1 right.
+    """
+    for k in range(psi.shape[0]):
+        ch = np.cos(0.5 * psi[k])
+        sh = np.sin(0.5 * psi[k])
+        lr = h * ch - 2.0 * w[k] * sh
+        ll = h * ch + 2.0 * w[k] * sh
+        vr = (-0.5 * h * sh - w[k] * ch) * dpsi[k]
+        vl = (-0.5 * h * sh + w[k] * ch) * dpsi[k]
+        L_out[0, k] = L0 + scale * L0 * (ll / h - 1.0)
+        L_out[1, k] = L0 + scale * L0 * (lr / h - 1.0)
+        V_out[0, k] = scale * L0 * vl / h
+        V_out[1, k] = scale * L0 * vr / h
+
+
+@njit(cache=True)
+def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):  # noqa: N803
+    """Preferred curvature of spec §8 at joints (1/m): offset + r(t) K sin(k s − ω t)."""
+    r = 1.0
+    if ramp > 0.0 and t < ramp:
+        r = 0.5 * (1.0 - np.cos(np.pi * t / ramp))
+    out = np.empty(s_joint.shape[0])
+    for j in range(s_joint.shape[0]):
+        out[j] = offset + r * K * np.sin(kwave * s_joint[j] - omega * t)
+    return out
+
+
+@njit(cache=True)
+def rhs_kernel(
+    t, y, n, h, m, J, H, u, mtot, EI, delta, damp_abs, delta_link,  # noqa: N803
+    fluid_on, rho_f, a, cn, ct, mu, tlaw,
+    drive, K, kwave, omega, ramp, offset, s_joint,  # noqa: N803
+    act, stim, mpar, gain, w, L0, scale,  # noqa: N803
+):  # fmt: skip
+    """dy/dt for the whole swimmer (spec §3–§8b); see the module docstring for the layout."""
+    dy = np.empty_like(y)
+    phi = y[2 : 2 + n]
+    vx1 = y[n + 2]
+    vy1 = y[n + 3]
+    om = y[n + 4 : 2 * n + 4]
+    s = np.sin(phi)
+    c = np.cos(phi)
+
+    # midpoint velocities and velocity-squared accelerations from (S 9)
+    tmp = np.empty(n)
+    vx = np.empty(n)
+    vy = np.empty(n)
+    _d_apply(s * om, h, tmp)
+    vx[:] = vx1 - tmp
+    _d_apply(c * om, h, tmp)
+    vy[:] = vy1 + tmp
+    axv = np.empty(n)
+    ayv = np.empty(n)
+    _d_apply(c * om * om, h, axv)
+    axv[:] = -axv
+    _d_apply(s * om * om, h, ayv)
+    ayv[:] = -ayv
+
+    fx = np.zeros(n)
+    fy = np.zeros(n)
+    if fluid_on:
+        taylor_forces(vx, vy, phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy)
+
+    # joint strain, preferred curvature (spec §4, §8, (S 37)) and muscles (spec §5)
+    nj = n - 1
+    psi = phi[1:] - phi[:-1]
+    dpsi = om[1:] - om[:-1]
+    kappa = np.zeros(nj)
+    nact = act.shape[0]
+    base = 2 * n + 4
+    if drive == DRIVE_PRESCRIBED:
+        kappa = prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint)
+    elif drive == DRIVE_MUSCLE and nact > 0:
+        Lm = np.empty((2, nact))  # noqa: N806
+        Vm = np.empty((2, nact))  # noqa: N806
+        psa = np.empty(nact)
+        dpsa = np.empty(nact)
+        for k in range(nact):
+            psa[k] = psi[act[k]]
+            dpsa[k] = dpsi[act[k]]
+        muscle_lengths(psa, dpsa, h, w, L0, scale, Lm, Vm)
+        nm = 2 * nact
+        for side in range(2):
+            for k in range(nact):
+                i = side * nact + k
+                ca = y[base + i]
+                caf = y[base + nm + i]
+                p = y[base + 2 * nm + i]
+                d0, d1, d2 = _muscle_point(ca, caf, p, Lm[side, k], Vm[side, k], stim[i], mpar)
+                dy[base + i] = d0
+                dy[base + nm + i] = d1
+                dy[base + 2 * nm + i] = d2
+        for k in range(nact):
+            # (S 37), spec §7: kappa = gain_R P_R - gain_L P_L
+            kappa[act[k]] = gain[1, k] * y[base + 2 * nm + nact + k] - gain[0, k] * y[base + 2 * nm + k]
+
+    # generalised force on each link angle: tau_k = M_k - M_{k-1} (S 12), M_0 = M_N = 0 (S 14)
+    tau = np.zeros(n)
+    for j in range(nj):
+        mom = EI[j] * (psi[j] / h - kappa[j])
+        if not damp_abs:
+            mom += delta[j] * dpsi[j] / h  # (S 13), (S 21)
+        tau[j] += mom
+        tau[j + 1] -= mom
+    if damp_abs:
+        for i in range(n):
+            tau[i] -= delta_link[i] * om[i] / h
+
+    gx = fx - m * axv
+    gy = fy - m * ayv
+    qx = np.sum(gx)
+    qy = np.sum(gy)
+    dtx = np.empty(n)
+    dty = np.empty(n)
+    _dt_apply(gx, h, dtx)
+    _dt_apply(gy, h, dty)
+    su = s * u
+    cu = c * u
+    rhs = tau - s * dtx + c * dty + su * (qx / mtot) - cu * (qy / mtot)
+    A = np.empty((n, n))  # noqa: N806
+    for k in range(n):
+        for l in range(n):
+            A[k, l] = H[k, l] * (c[k] * c[l] + s[k] * s[l])
+        A[k, k] += J[k]
+    L = np.linalg.cholesky(A)  # noqa: N806
+    # forward and back substitution
+    z = np.empty(n)
+    for k in range(n):
+        acc = rhs[k]
+        for l in range(k):
+            acc -= L[k, l] * z[l]
+        z[k] = acc / L[k, k]
+    acc_phi = np.empty(n)
+    for k in range(n - 1, -1, -1):
+        acc = z[k]
+        for l in range(k + 1, n):
+            acc -= L[l, k] * acc_phi[l]
+        acc_phi[k] = acc / L[k, k]
+
+    dy[0] = vx1
+    dy[1] = vy1
+    dy[2 : n + 2] = om
+    dy[n + 2] = (qx + np.sum(su * acc_phi)) / mtot
+    dy[n + 3] = (qy - np.sum(cu * acc_phi)) / mtot
+    dy[n + 4 : 2 * n + 4] = acc_phi
+    return dy

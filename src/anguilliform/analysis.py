@@ -1,0 +1,246 @@
+"""Derived quantities of a run (spec §9): swimming, amplitudes, waves, phase lags, muscle work.
+
+Every function reads only the saved dataset (and its configuration), so metrics recomputed from a
+result file equal those of the run. Lengths are reported in body lengths (BL), speeds in BL/s,
+work in J per cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .activation import Activation
+from .config import Config
+
+__all__ = ["compute_metrics", "extremum_times", "wave_analysis", "wave_speed"]
+
+
+def last_cycle(ds: xr.Dataset, config: Config) -> tuple[float, float]:
+    """(t_start, t_end) of the last full cycle recorded (s)."""
+    period = 1.0 / config.frequency
+    t = ds["time"].values
+    t1 = float(t[-1])
+    t0 = t1 - period
+    if t0 < float(t[0]) - 1e-9:
+        raise ValueError(
+            f"the run covers {t1 - t[0]:.4g} s, less than one cycle ({period:.4g} s): no cycle metrics"
+        )
+    return max(t0, float(t[0])), t1
+
+
+def _window(t: np.ndarray, t0: float, t1: float) -> np.ndarray:
+    return (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+
+
+def _end_points(ds: xr.Dataset, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Head and tail end points (n_t, 2) in m: r_1 − (h/2) t_1 and r_N + (h/2) t_N."""
+    phi = ds["phi"].values
+    x, y = ds["x"].values, ds["y"].values
+    head = np.stack([x[:, 0] - 0.5 * h * np.cos(phi[:, 0]), y[:, 0] - 0.5 * h * np.sin(phi[:, 0])], -1)
+    tail = np.stack([x[:, -1] + 0.5 * h * np.cos(phi[:, -1]), y[:, -1] + 0.5 * h * np.sin(phi[:, -1])], -1)
+    return head, tail
+
+
+def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
+    """Speed, amplitudes and heading of the last full cycle (spec §9)."""
+    length = config.body.length
+    period = 1.0 / config.frequency
+    t = ds["time"].values
+    t0, t1 = last_cycle(ds, config)
+    com = np.stack([ds["com_x"].values, ds["com_y"].values], -1)
+    c0 = np.array([np.interp(t0, t, com[:, 0]), np.interp(t0, t, com[:, 1])])
+    disp = com[-1] - c0
+    dist = float(np.hypot(*disp))
+    e = disp / dist if dist > 0 else np.array([-1.0, 0.0])
+    normal = np.array([-e[1], e[0]])
+    w = _window(t, t0, t1)
+    h = length / config.simulation.n_links
+    head, tail = _end_points(ds, h)
+    amp = [float(np.ptp((p[w] - c0) @ normal)) / 2 / length for p in (head, tail)]
+    drift = None
+    if t0 - period >= t[0] - 1e-9:
+        cm1 = np.array([np.interp(t0 - period, t, com[:, k]) for k in range(2)])
+        d_prev = c0 - cm1
+        drift = float(math.atan2(d_prev[0] * disp[1] - d_prev[1] * disp[0], d_prev @ disp))
+    return {
+        "swim_speed": dist / period / length,
+        "head_amplitude": amp[0],
+        "tail_amplitude": amp[1],
+        "heading_drift": drift,
+        "heading": float(math.atan2(e[1], e[0])),
+        "cycle_start_s": t0,
+        "cycle_end_s": t1,
+    }
+
+
+def extremum_times(t: np.ndarray, f: np.ndarray, t0: float, t1: float, *, maximum: bool) -> np.ndarray:
+    """Time of the maximum (or minimum) of each column of f (n_t, n) within [t0, t1) (s).
+
+    The sample extremum is refined by a parabola through it and its two neighbours.
+    """
+    sign = 1.0 if maximum else -1.0
+    idx = np.flatnonzero((t >= t0 - 1e-9) & (t < t1 - 1e-9))
+    out = np.empty(f.shape[1])
+    for j in range(f.shape[1]):
+        i = idx[int(np.argmax(sign * f[idx, j]))]
+        ti = t[i]
+        if 0 < i < len(t) - 1:
+            fm, f0, fp = sign * f[i - 1, j], sign * f[i, j], sign * f[i + 1, j]
+            den = fm - 2 * f0 + fp
+            dt = 0.5 * (t[i + 1] - t[i - 1])
+            if den < 0:
+                ti = ti + 0.5 * dt * (fm - fp) / den
+        out[j] = ti
+    return out
+
+
+def unwrap_times(times: np.ndarray, period: float) -> np.ndarray:
+    """Shift times by whole periods so that successive differences lie in (−T/2, T/2]."""
+    out = times.astype(float).copy()
+    for j in range(1, len(out)):
+        d = out[j] - out[j - 1]
+        out[j] -= period * np.round(d / period)
+    return out
+
+
+def wave_speed(s: np.ndarray, times: np.ndarray, period: float) -> float:
+    """Speed (m/s) of a wave whose passage times at positions s are ``times``: slope of s vs t."""
+    tt = unwrap_times(times, period)
+    return float(np.polyfit(tt, s, 1)[0])
+
+
+def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
+    """Curvature and activation waves of the last cycle (spec §9).
+
+    Returns the concave (minimum κ) and convex (maximum κ) passage times per joint of the region,
+    their speeds, the activation onsets and speed, and the phase lag (activation onset → maximal
+    convex curvature, fraction of the cycle) per joint of the region.
+    """
+    length = config.body.length
+    period = 1.0 / config.frequency
+    t = ds["time"].values
+    t0, t1 = last_cycle(ds, config)
+    s_joint = ds["s_joint"].values
+    region = np.flatnonzero(s_joint >= config.activation.head_fraction * length * (1 - 1e-12))
+    kappa = ds["curvature"].values[:, region]
+    s = s_joint[region]
+    convex = extremum_times(t, kappa, t0, t1, maximum=True)
+    concave = extremum_times(t, kappa, t0, t1, maximum=False)
+    c_convex = wave_speed(s, convex, period)
+    c_concave = wave_speed(s, concave, period)
+    out: dict[str, Any] = {
+        "region": region,
+        "s": s,
+        "t_convex": convex,
+        "t_concave": concave,
+        "curvature_wave_speed_convex": c_convex / length,
+        "curvature_wave_speed_concave": c_concave / length,
+        "curvature_wave_speed": 0.5 * (c_convex + c_concave) / length,
+    }
+    if config.drive.kind == "muscle" and "activation" in ds:
+        act = ds["activation"].values[:, 0, region]  # left side
+        onsets = _measured_onsets(t, act, t0, t1)
+        c_act = wave_speed(s, onsets, period)
+        nominal = Activation.from_config(config, s_joint).onset_times(t0)
+        # wrapped to [-1/2, 1/2): negative when the curvature peak precedes the onset
+        lag = (np.mod(convex - nominal + 0.5 * period, period) - 0.5 * period) / period
+        out.update(
+            t_onset=onsets,
+            activation_wave_speed=c_act / length,
+            phase_lag=lag,
+        )
+    else:
+        d = config.drive
+        out["activation_wave_speed"] = d.frequency * d.wavelength  # the prescribed wave's speed
+    out["wave_speed_ratio"] = out["curvature_wave_speed"] / out["activation_wave_speed"]
+    return out
+
+
+def _measured_onsets(t: np.ndarray, act: np.ndarray, t0: float, t1: float) -> np.ndarray:
+    """Onset times (s) of each column of the sampled stimulus in [t0, t1): midpoint of the 0 → 1 step."""
+    out = np.empty(act.shape[1])
+    for j in range(act.shape[1]):
+        rises = np.flatnonzero((act[1:, j] > 0.5) & (act[:-1, j] < 0.5)) + 1
+        rises = rises[(t[rises] >= t0 - 1e-9) & (t[rises] < t1 + 1e-9)]
+        if rises.size == 0:
+            raise ValueError(f"joint {j}: no activation onset in the last cycle [{t0:.4g}, {t1:.4g}] s")
+        i = rises[0]
+        out[j] = 0.5 * (t[i - 1] + t[i])
+    return out
+
+
+def muscle_work(ds: xr.Dataset, config: Config) -> dict[str, np.ndarray]:
+    """Work (J) of each muscle over the last cycle: −∫ f_X V_X dt (spec §9), shape (2, N−1).
+
+    V_X is the lengthening rate of (S 36) at body scale (m/s), f_X the force of ``muscle_force``.
+    Returns net, positive and negative parts (the latter ≤ 0).
+    """
+    t = ds["time"].values
+    t0, t1 = last_cycle(ds, config)
+    w = _window(t, t0, t1)
+    h = config.body.length / config.simulation.n_links
+    psi = ds["joint_angle"].values[w]
+    dpsi = np.diff(ds["omega"].values[w], axis=1)
+    body = config.body
+    s_joint = ds["s_joint"].values
+    bj = body.head_half_width * (1 - body.taper * s_joint / body.length)
+    arm = bj / 2 if config.muscle.arm == "half_width" else bj
+    ch, sh = np.cos(psi / 2), np.sin(psi / 2)
+    v_right = (-0.5 * h * sh - arm * ch) * dpsi
+    v_left = (-0.5 * h * sh + arm * ch) * dpsi
+    vel = np.stack([v_left, v_right], 1)  # (n_t, 2, N-1)
+    power = -ds["muscle_force"].values[w] * vel
+    tw = t[w]
+    net = np.trapezoid(power, tw, axis=0)
+    pos = np.trapezoid(np.clip(power, 0, None), tw, axis=0)
+    neg = np.trapezoid(np.clip(power, None, 0), tw, axis=0)
+    return {"net": net, "positive": pos, "negative": neg}
+
+
+def compute_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
+    """All scalar metrics of a run; keys documented in docs/metrics (README)."""
+    m: dict[str, Any] = {}
+    m.update(swimming_metrics(ds, config))
+    waves = wave_analysis(ds, config)
+    m["curvature_wave_speed"] = waves["curvature_wave_speed"]
+    m["curvature_wave_speed_convex"] = waves["curvature_wave_speed_convex"]
+    m["curvature_wave_speed_concave"] = waves["curvature_wave_speed_concave"]
+    m["activation_wave_speed"] = waves["activation_wave_speed"]
+    m["wave_speed_ratio"] = waves["wave_speed_ratio"]
+    m["slip"] = m["swim_speed"] / waves["curvature_wave_speed"]
+    if "phase_lag" in waves:
+        s_rel = waves["s"] / config.body.length
+        for frac in (0.24, 0.76):
+            m[f"phase_lag_{round(frac * 100)}"] = float(np.interp(frac, s_rel, waves["phase_lag"]))
+    if config.drive.kind == "muscle" and "muscle_force" in ds:
+        work = muscle_work(ds, config)
+        m["work_net"] = float(work["net"].sum())
+        m["work_positive"] = float(work["positive"].sum())
+        m["work_negative"] = float(work["negative"].sum())
+    m["simulated_time_s"] = float(ds["time"].values[-1])
+    m["wall_time_s"] = float(ds.attrs.get("wall_time_s", float("nan")))
+    m["n_links"] = int(ds.sizes["link"])
+    m["steady_reached"] = bool(ds.attrs.get("steady_reached", 0))
+    return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in m.items()}
+
+
+def per_joint_arrays(ds: xr.Dataset, config: Config) -> xr.Dataset:
+    """The dataset with the per-joint analysis added: ``phase_lag`` (joint), ``work_per_joint`` etc."""
+    out = ds.copy()
+    if config.drive.kind != "muscle" or "muscle_force" not in ds:
+        return out
+    waves = wave_analysis(ds, config)
+    nj = ds.sizes["joint"]
+    lag = np.full(nj, np.nan)
+    lag[waves["region"]] = waves["phase_lag"]
+    out["phase_lag"] = ("joint", lag, {"units": "cycle", "long_name": "onset -> max convex curvature",
+                                       "note": "NaN at joints without muscles"})  # fmt: skip
+    work = muscle_work(ds, config)
+    for k, name in (("net", "work_per_joint"), ("positive", "work_positive_per_joint"),
+                    ("negative", "work_negative_per_joint")):  # fmt: skip
+        out[name] = (("side", "joint"), work[k], {"units": "J per cycle"})
+    return out

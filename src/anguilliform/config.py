@@ -1,0 +1,315 @@
+"""Validated, immutable configuration (spec: model.md; keys: issues 2 and 4).
+
+A configuration is a TOML document with the sections ``simulation``, ``body``, ``fluid``, ``drive``,
+``activation`` and ``muscle``. Named presets ship in ``anguilliform/presets``; a preset may say
+``extends = "<other preset>"`` and override keys. Every field is in SI units (the comment beside it
+gives the unit); the paper's mm, mN/mm² and cm are converted in :mod:`anguilliform.units` only.
+
+Invalid input raises :class:`ConfigError`, whose message names the key, the value and the allowed range.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import tomli_w
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+__all__ = [
+    "ActivationConfig",
+    "BodyConfig",
+    "Config",
+    "ConfigError",
+    "DriveConfig",
+    "FluidConfig",
+    "MuscleConfig",
+    "SimulationConfig",
+    "list_presets",
+    "load_config",
+]
+
+METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+
+
+class ConfigError(ValueError):
+    """A configuration key has a value outside its allowed range (message names key, value, range)."""
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=False, validate_default=True)
+
+
+class SimulationConfig(_Section):
+    """Integration settings."""
+
+    n_links: int = Field(21, ge=2, le=2000, description="number of rigid links N")
+    t_end: float = Field(10.0, gt=0, le=1e5, description="end time (s); the maximum time when stop='steady'")
+    method: Literal["RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"] = Field(
+        "LSODA", description="scipy.integrate.solve_ivp method"
+    )
+    rtol: float = Field(1e-6, gt=0, lt=1, description="relative tolerance")
+    atol: float = Field(1e-9, gt=0, lt=1, description="absolute tolerance (m, rad, m/s; stress scaled by P0)")
+    output_interval: float = Field(0.01, gt=0, description="spacing of output samples (s)")
+    max_step: float = Field(float("inf"), gt=0, description="largest solver step (s)")
+    stop: Literal["t_end", "steady"] = Field(
+        "t_end", description="'t_end': run to t_end; 'steady': stop when the cycle speed settles"
+    )
+    steady_tolerance: float = Field(
+        0.01, gt=0, lt=1, description="relative change of cycle-mean swim speed that counts as steady"
+    )
+
+
+class BodyConfig(_Section):
+    """Tapered elliptical body (spec §2, §4). Defaults: the control body of experiments.md."""
+
+    length: float = Field(0.21, gt=0, le=100, description="body length l (m)")
+    semi_height: float = Field(0.01, gt=0, description="constant semi-axis a (m)")
+    head_half_width: float = Field(0.01, gt=0, description="half-width at the head b0 (m)")
+    taper: float = Field(0.8, ge=0, lt=1, description="b(s) = b0 (1 - taper s/l) (dimensionless)")
+    density: float = Field(1000.0, gt=0, description="body density rho (kg/m^3)")
+    young_modulus: float = Field(1000.0, ge=0, description="Young's modulus E (Pa)")
+    damping: float = Field(50.0, ge=0, description="viscous coefficient gamma-bar (N s/m^2)")
+    stiffness_scaling: Literal["auto", "ab2", "ab3"] = Field(
+        "auto", description="EI ~ a b0 b^2 ('ab2') or a b^3 ('ab3'); 'auto': ab2 muscle, ab3 prescribed"
+    )
+    damping_scaling: Literal["ab3", "ab2"] = Field("ab3", description="delta = a b^3 g/2 or a b0 b^2 g/2")
+    link_inertia: Literal["rigid_link", "printed"] = Field(
+        "rigid_link", description="J = rho h (I + A h^2/12) or rho h (I + a b h^2/12) (spec §2, §10)"
+    )
+    damping_target: Literal["joint", "absolute"] = Field(
+        "joint", description="damping on the joint strain rate (S 13) or on each link's phi-dot (§10)"
+    )
+
+
+class FluidConfig(_Section):
+    """Taylor's resistive forces (spec §8b)."""
+
+    enabled: bool = Field(True, description="hydrodynamic forces on (False: W = 0)")
+    density: float = Field(1000.0, ge=0, description="fluid density rho_f (kg/m^3)")
+    viscosity: float = Field(1e-3, ge=0, description="dynamic viscosity mu (Pa s)")
+    normal_coefficient: float = Field(1.0, ge=0, description="C_N (dimensionless)")
+    tangential_coefficient: float = Field(1.35, ge=0, description="c_T (dimensionless; 2.7 as printed)")
+    tangential_law: Literal["normal_velocity", "tangential_velocity"] = Field(
+        "normal_velocity", description="F_T ~ |v_perp|^1/2 v_par (Taylor) or |v_par|^1/2 v_par"
+    )
+
+
+class DriveConfig(_Section):
+    """What bends the body: a prescribed curvature wave (spec §8) or the muscles (§4-§6)."""
+
+    kind: Literal["prescribed", "muscle"] = Field("muscle", description="'prescribed' or 'muscle'")
+    amplitude: float = Field(16.0, description="prescribed curvature amplitude K (1/m)")
+    wavelength: float = Field(1.0, gt=0, description="prescribed wavelength (body lengths)")
+    frequency: float = Field(1.0, gt=0, le=1e3, description="prescribed frequency (Hz)")
+    ramp_time: float = Field(0.0, ge=0, description="smooth start: amplitude ramps up over this time (s)")
+    offset: float = Field(0.0, description="constant preferred curvature added to the wave (1/m)")
+
+
+class ActivationConfig(_Section):
+    """Travelling square wave of muscle stimulus (spec §6)."""
+
+    frequency: float = Field(1.0, gt=0, le=1e3, description="activation frequency f (Hz)")
+    duty: float = Field(0.36, gt=0, lt=1, description="fraction of the cycle a side is on")
+    wavelength: float = Field(1.0, gt=0, description="activation wavelength (body lengths)")
+    head_fraction: float = Field(0.1, ge=0, lt=1, description="joints with s < head_fraction l carry no muscle")
+
+
+class MuscleConfig(_Section):
+    """Muscles of the swimmer (spec §5, §7, §10)."""
+
+    parameter_set: Literal["sine", "isometric"] = Field("sine", description="Table M1 column")
+    force_density: float = Field(0.05, ge=0, description="zeta of (S 37) (dimensionless, spec §7)")
+    curvature_gain: float = Field(1.0, ge=0, description="c_zeta, the one calibration (dimensionless)")
+    length_dependence: bool = Field(True, description="lambda(l_c) on; off: lambda = constant_lambda")
+    velocity_dependence: bool = Field(True, description="alpha(v_c) on; off: alpha = constant_alpha")
+    constant_lambda: float = Field(0.86, ge=0, le=1, description="lambda when length dependence is off")
+    constant_alpha: float = Field(1.0, ge=0, description="alpha when velocity dependence is off")
+    left_force_factor: float = Field(1.0, ge=0, description="scales the left muscles' force density")
+    right_force_factor: float = Field(1.0, ge=0, description="scales the right muscles' force density")
+    alpha_labels: Literal["S30", "S35"] = Field(
+        "S30", description="alpha slopes as (S 30) or with the (S 35) labels as printed (§10)"
+    )
+    strain_scale: float = Field(1.0, gt=0, le=100, description="body strain -> preparation strain (§10)")
+    arm: Literal["half_width", "full_width"] = Field("half_width", description="muscle arm w = b/2 or b")
+    stress_scaling: Literal["uniform", "area"] = Field(
+        "uniform", description="same P0 everywhere, or P0 scaled with a b relative to the head (§10)"
+    )
+
+
+class Config(BaseModel):
+    """A complete, validated, immutable configuration."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    name: str = Field("custom", description="preset name or file stem")
+    description: str = Field("", description="one line shown by `anguilliform presets`")
+    simulation: SimulationConfig = SimulationConfig()
+    body: BodyConfig = BodyConfig()
+    fluid: FluidConfig = FluidConfig()
+    drive: DriveConfig = DriveConfig()
+    activation: ActivationConfig = ActivationConfig()
+    muscle: MuscleConfig = MuscleConfig()
+
+    @model_validator(mode="after")
+    def _cross_checks(self) -> Config:
+        period = 1.0 / self.frequency
+        if self.simulation.t_end < period - 1e-12:
+            raise ValueError(
+                f"simulation.t_end = {self.simulation.t_end}: must be at least one cycle "
+                f"(>= {period:g} s) so that cycle metrics exist"
+            )
+        if self.simulation.output_interval > period / 8:
+            raise ValueError(
+                f"simulation.output_interval = {self.simulation.output_interval}: must be <= "
+                f"{period / 8:g} s (an eighth of a cycle) to resolve the waves"
+            )
+        return self
+
+    @property
+    def frequency(self) -> float:
+        """Frequency of the drive (Hz): the prescribed wave's or the activation's."""
+        return self.drive.frequency if self.drive.kind == "prescribed" else self.activation.frequency
+
+    @property
+    def stiffness_scaling(self) -> str:
+        """The stiffness scaling in force ('auto' resolved by the drive, spec §4)."""
+        if self.body.stiffness_scaling != "auto":
+            return self.body.stiffness_scaling
+        return "ab3" if self.drive.kind == "prescribed" else "ab2"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested dict (TOML-serialisable)."""
+        return self.model_dump()
+
+    def to_toml(self) -> str:
+        """The full configuration as TOML text (stored in every result file)."""
+        return tomli_w.dumps(self.to_dict())
+
+    def replace(self, overrides: Mapping[str, Any]) -> Config:
+        """A new configuration with dotted-key overrides applied (validated)."""
+        return _build(_apply_overrides(self.to_dict(), overrides), source=self.name)
+
+
+def _preset_dir() -> Any:
+    return resources.files("anguilliform") / "presets"
+
+
+def list_presets() -> dict[str, str]:
+    """Names of the shipped presets and their one-line descriptions."""
+    out = {}
+    for entry in sorted(_preset_dir().iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".toml"):
+            data = tomllib.loads(entry.read_text())
+            out[entry.name[:-5]] = str(data.get("description", ""))
+    return out
+
+
+def _read_toml(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
+    path = Path(name_or_path)
+    if path.suffix == ".toml" and path.exists():
+        return tomllib.loads(path.read_text()), path.stem
+    entry = _preset_dir() / f"{name_or_path}.toml"
+    if not entry.is_file():
+        names = ", ".join(list_presets())
+        raise ConfigError(f"no preset or TOML file named {str(name_or_path)!r} (presets: {names})")
+    return tomllib.loads(entry.read_text()), str(name_or_path)
+
+
+def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
+            out[k] = _merge(dict(out[k]), v)
+        else:
+            out[k] = v
+    return out
+
+
+def _resolve(name_or_path: str | Path, seen: tuple[str, ...] = ()) -> tuple[dict[str, Any], str]:
+    data, name = _read_toml(name_or_path)
+    if name in seen:
+        raise ConfigError(f"extends: cycle through presets {' -> '.join((*seen, name))}")
+    parent = data.pop("extends", None)
+    if parent is not None:
+        if not isinstance(parent, str):
+            raise ConfigError(f"extends = {parent!r}: must be the name of a preset (a string)")
+        base, _ = _resolve(parent, (*seen, name))
+        base.pop("description", None)
+        data = _merge(base, data)
+    return data, name
+
+
+def parse_value(text: str) -> Any:
+    """Parse a command-line value as a TOML value, falling back to a bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | None) -> dict[str, Any]:
+    data = _merge(data, {})
+    for key, value in (overrides or {}).items():
+        parts = key.split(".")
+        if len(parts) != 2 or not all(parts):
+            raise ConfigError(f"override key {key!r}: must be 'section.key' (e.g. body.taper)")
+        section, field = parts
+        if section not in Config.model_fields or section in ("name", "description"):
+            allowed = ", ".join(k for k in Config.model_fields if k not in ("name", "description"))
+            raise ConfigError(f"{key} = {value!r}: unknown section {section!r} (allowed: {allowed})")
+        data[section] = {**data.get(section, {}), field: value}
+    return data
+
+
+def _build(data: dict[str, Any], source: str) -> Config:
+    data = {k: v for k, v in data.items() if k != "extends"}
+    data.setdefault("name", source)
+    try:
+        return Config.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(_format_errors(exc, data)) from None
+
+
+def _format_errors(exc: ValidationError, data: Mapping[str, Any]) -> str:
+    lines = []
+    for err in exc.errors():
+        key = ".".join(str(p) for p in err["loc"])
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            section = str(err["loc"][0]) if len(err["loc"]) > 1 else None
+            model = Config.model_fields[section].annotation if section else Config
+            allowed = ", ".join(getattr(model, "model_fields", {}))
+            lines.append(f"{key} = {err['input']!r}: unknown key (allowed: {allowed})")
+            continue
+        if err["type"] == "value_error":
+            lines.append(msg.removeprefix("Value error, "))
+            continue
+        if key:
+            lines.append(f"{key} = {err.get('input')!r}: {msg.lower()}")
+        else:
+            lines.append(msg)
+    return "invalid configuration:\n  " + "\n  ".join(lines)
+
+
+def load_config(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None) -> Config:
+    """Load a preset by name (or a TOML file by path) and apply dotted-key overrides.
+
+    Parameters
+    ----------
+    name_or_path
+        A preset name (see :func:`list_presets`) or the path of a ``.toml`` file.
+    overrides
+        ``{"section.key": value}``; string values from the command line are parsed as TOML values.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown preset, key or section, or a value outside its allowed range.
+    """
+    data, name = _resolve(name_or_path)
+    ov = {k: parse_value(v) if isinstance(v, str) else v for k, v in (overrides or {}).items()}
+    return _build(_apply_overrides(data, ov), source=name)

@@ -1,0 +1,243 @@
+"""The discretised swimmer assembled from a configuration (spec §1–§8b).
+
+:class:`Swimmer` holds the geometry and the packed parameters, and exposes ``rhs(t, y)`` with the
+``solve_ivp`` contract. Shapes: per link ``(N,)``, per joint ``(N-1,)``, per side and active joint
+``(2, n_act)`` (row 0 left, row 1 right).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from . import _kernels as K
+from .activation import Activation
+from .config import Config
+from .muscle import MuscleParameters, muscle_parameters
+from .units import CM, STRESS_UNIT
+
+__all__ = ["Swimmer", "state_labels"]
+
+
+@dataclass(frozen=True, eq=False)
+class Swimmer:
+    """The swimmer of a configuration; build with ``Swimmer.from_config(config)``."""
+
+    config: Config
+    n: int  # number of links N
+    h: float  # link length (m)
+    s_link: np.ndarray  # (N,) arc length of link midpoints (m)
+    s_joint: np.ndarray  # (N-1,) arc length of joints (m)
+    b_link: np.ndarray  # (N,) half-width at link midpoints (m)
+    b_joint: np.ndarray  # (N-1,) half-width at joints (m)
+    mass: np.ndarray  # (N,) link masses (kg)
+    inertia: np.ndarray  # (N,) link moments of inertia about their midpoints (kg m^2)
+    EI: np.ndarray  # (N-1,) bending stiffness at joints (N m^2)
+    delta: np.ndarray  # (N-1,) damping coefficient at joints (N m^2 s)
+    delta_link: np.ndarray  # (N,) damping coefficients per link, for damping_target="absolute"
+    active: np.ndarray  # (n_act,) int indices of joints that carry muscles
+    gain: np.ndarray  # (2, n_act) (S 37) gain kappa/P (1/(m Pa)), rows left, right
+    arm: np.ndarray  # (n_act,) muscle arm w (m)
+    muscle: MuscleParameters
+    activation: Activation
+    _H: np.ndarray = field(repr=False)  # (N, N) reduced mass kernel G - u u^T / m_tot
+    _u: np.ndarray = field(repr=False)  # (N,) D^T m
+
+    @classmethod
+    def from_config(cls, config: Config) -> Swimmer:
+        b, sim, mc = config.body, config.simulation, config.muscle
+        n = sim.n_links
+        h = b.length / n
+        s_link = (np.arange(n) + 0.5) * h
+        s_joint = np.arange(1, n) * h
+        b0 = b.head_half_width
+        b_link = b0 * (1.0 - b.taper * s_link / b.length)
+        b_joint = b0 * (1.0 - b.taper * s_joint / b.length)
+        a = b.semi_height
+        area = np.pi * a * b_link  # (S 2-4)
+        second = np.pi * a * b_link**3 / 4.0
+        mass = b.density * area * h
+        if b.link_inertia == "rigid_link":
+            inertia = b.density * h * (second + area * h**2 / 12.0)  # spec §2
+        else:
+            inertia = b.density * h * (second + a * b_link * h**2 / 12.0)  # as printed (§10)
+        if config.stiffness_scaling == "ab3":
+            EI = b.young_modulus * np.pi * a * b_joint**3 / 4.0  # noqa: N806  spec §4
+        else:
+            EI = b.young_modulus * np.pi * a * b0 * b_joint**2 / 4.0  # noqa: N806
+        if b.damping_scaling == "ab3":
+            delta = 0.5 * a * b_joint**3 * b.damping  # (S 21)
+            delta_link = 0.5 * a * b_link**3 * b.damping
+        else:
+            delta = 0.5 * a * b0 * b_joint**2 * b.damping
+            delta_link = 0.5 * a * b0 * b_link**2 * b.damping
+        # D (N, N): x_i = x_1 + sum_k D_ik cos(phi_k), (S 9)
+        D = np.zeros((n, n))  # noqa: N806
+        for i in range(1, n):
+            D[i, :] = D[i - 1, :]
+            D[i, i - 1] += 0.5 * h
+            D[i, i] += 0.5 * h
+        u = D.T @ mass
+        G = D.T @ (mass[:, None] * D)  # noqa: N806
+        H = G - np.outer(u, u) / mass.sum()  # noqa: N806
+
+        act = Activation.from_config(config, s_joint)
+        active = act.joints
+        bj = b_joint[active]
+        arm = bj / 2.0 if mc.arm == "half_width" else bj.copy()
+        area_factor = bj / b0 if mc.stress_scaling == "area" else np.ones_like(bj)
+        base_gain = mc.curvature_gain * mc.force_density * (bj / CM) ** 2 * area_factor / STRESS_UNIT
+        gain = np.vstack([mc.left_force_factor * base_gain, mc.right_force_factor * base_gain])
+        mpar = muscle_parameters(
+            mc.parameter_set,
+            length_dependence=mc.length_dependence,
+            constant_lambda=mc.constant_lambda,
+            velocity_dependence=mc.velocity_dependence,
+            constant_alpha=mc.constant_alpha,
+            alpha_labels=mc.alpha_labels,
+        )
+        return cls(
+            config=config, n=n, h=h, s_link=s_link, s_joint=s_joint, b_link=b_link,
+            b_joint=b_joint, mass=mass, inertia=inertia, EI=EI, delta=delta,
+            delta_link=delta_link, active=active, gain=gain, arm=arm, muscle=mpar,
+            activation=act, _H=H, _u=u,
+        )  # fmt: skip
+
+    # ---- state layout -------------------------------------------------------------------------
+    @property
+    def muscle_driven(self) -> bool:
+        return self.config.drive.kind == "muscle"
+
+    @property
+    def n_act(self) -> int:
+        return int(self.active.shape[0]) if self.muscle_driven else 0
+
+    @property
+    def n_state(self) -> int:
+        return 2 * self.n + 4 + 6 * self.n_act
+
+    def initial_state(self) -> np.ndarray:
+        """Straight, at rest, head at the origin, tail along +x, muscles at rest (spec §5)."""
+        y = np.zeros(self.n_state)
+        y[0] = self.s_link[0]
+        return y
+
+    def atol_vector(self) -> np.ndarray:
+        """Absolute tolerances: ``simulation.atol`` for mechanics and calcium, scaled by P0 for stress."""
+        atol = np.full(self.n_state, self.config.simulation.atol)
+        if self.n_act:
+            atol[2 * self.n + 4 + 4 * self.n_act :] *= self.muscle.P0
+        return atol
+
+    # ---- right-hand side ----------------------------------------------------------------------
+    @cached_property
+    def _args(self) -> tuple:
+        c = self.config
+        f, d = c.fluid, c.drive
+        drive = K.DRIVE_NONE
+        if d.kind == "prescribed":
+            drive = K.DRIVE_PRESCRIBED
+        elif self.n_act:
+            drive = K.DRIVE_MUSCLE
+        fluid = (
+            bool(f.enabled), f.density, c.body.semi_height, f.normal_coefficient,
+            f.tangential_coefficient, f.viscosity, 0 if f.tangential_law == "normal_velocity" else 1,
+        )  # fmt: skip
+        pres = (
+            d.amplitude, 2 * np.pi / (d.wavelength * c.body.length), 2 * np.pi * d.frequency,
+            d.ramp_time, d.offset, self.s_joint,
+        )  # fmt: skip
+        head = (self.n, self.h, self.mass, self.inertia, self._H, self._u, float(self.mass.sum()))
+        body = (self.EI, self.delta, c.body.damping_target == "absolute", self.delta_link)
+        mus = (self.muscle.as_array(), self.gain, self.arm, self.muscle.L0, c.muscle.strain_scale)
+        return head + body + fluid + (drive, *pres), mus
+
+    def rhs_segment(self, stim: np.ndarray):
+        """``fun(t, y)`` with the muscle stimulus fixed to ``stim`` (2 n_act,), for one segment."""
+        pre, (mpar, gain, arm, L0, scale) = self._args  # noqa: N806
+        act = self.active.astype(np.int64) if self.n_act else np.zeros(0, np.int64)
+        stim = np.ascontiguousarray(stim, dtype=float)
+        kern = K.rhs_kernel
+
+        def fun(t: float, y: np.ndarray) -> np.ndarray:
+            return kern(t, y, *pre, act, stim, mpar, gain, arm, L0, scale)
+
+        return fun
+
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        """dy/dt (the ``solve_ivp`` contract); the stimulus is evaluated at ``t`` (spec §6)."""
+        stim = self.activation.stimulus(t).ravel() if self.n_act else np.zeros(0)
+        return self.rhs_segment(stim)(t, y)
+
+    # ---- derived quantities of a state --------------------------------------------------------
+    def unpack(self, y: np.ndarray) -> dict[str, np.ndarray]:
+        """Named views of a state (or of states stacked along the last axis)."""
+        n, m = self.n, self.n_act
+        out = {
+            "x1": y[0], "y1": y[1], "phi": y[2 : n + 2], "vx1": y[n + 2], "vy1": y[n + 3],
+            "omega": y[n + 4 : 2 * n + 4],
+        }  # fmt: skip
+        base = 2 * n + 4
+        shape = (2, m) + y.shape[1:]
+        out["calcium_free"] = y[base : base + 2 * m].reshape(shape)
+        out["calcium_bound"] = y[base + 2 * m : base + 4 * m].reshape(shape)
+        out["stress"] = y[base + 4 * m : base + 6 * m].reshape(shape)
+        return out
+
+    def kinematics(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Midpoint positions and velocities of one state: x, y, vx, vy, each (N,)."""
+        st = self.unpack(y)
+        phi, om = st["phi"], st["omega"]
+        x, yy = K.chain_positions(float(st["x1"]), float(st["y1"]), np.ascontiguousarray(phi), self.h)
+        tmp = np.empty(self.n)
+        K._d_apply(np.sin(phi) * om, self.h, tmp)
+        vx = st["vx1"] - tmp
+        K._d_apply(np.cos(phi) * om, self.h, tmp)
+        vy = st["vy1"] + tmp
+        return x, yy, vx, vy
+
+    def preferred_curvature(self, t: float, y: np.ndarray) -> np.ndarray:
+        """kappa_j (1/m) at every joint, (N-1,), for state y at time t."""
+        d = self.config.drive
+        if d.kind == "prescribed":
+            pres = self._args[0][-6:]  # K, k, omega, ramp, offset, s_joint
+            return K.prescribed_curvature(t, *pres)
+        kappa = np.zeros(self.n - 1)
+        if self.n_act:
+            p = self.unpack(y)["stress"]
+            kappa[self.active] = self.gain[1] * p[1] - self.gain[0] * p[0]
+        return kappa
+
+    def energy(self, t: float, y: np.ndarray) -> dict[str, float]:
+        """Kinetic and elastic energy (J) of a state; elastic = sum EI/(2h) (psi - h kappa)^2."""
+        x, yy, vx, vy = self.kinematics(y)
+        om = self.unpack(y)["omega"]
+        kinetic = 0.5 * float(np.sum(self.mass * (vx**2 + vy**2)) + np.sum(self.inertia * om**2))
+        phi = self.unpack(y)["phi"]
+        psi = np.diff(phi)
+        kappa = self.preferred_curvature(t, y)
+        elastic = float(np.sum(self.EI / (2 * self.h) * (psi - self.h * kappa) ** 2))
+        return {"kinetic": kinetic, "elastic": elastic, "total": kinetic + elastic}
+
+    def momentum(self, y: np.ndarray) -> dict[str, float]:
+        """Linear momentum (kg m/s) and angular momentum about the origin (kg m^2/s) of a state."""
+        x, yy, vx, vy = self.kinematics(y)
+        om = self.unpack(y)["omega"]
+        px = float(np.sum(self.mass * vx))
+        py = float(np.sum(self.mass * vy))
+        lz = float(np.sum(self.mass * (x * vy - yy * vx)) + np.sum(self.inertia * om))
+        return {"px": px, "py": py, "lz": lz}
+
+
+def state_labels(swimmer: Swimmer) -> list[str]:
+    """A name for every entry of the state vector (used in error messages)."""
+    n, m = swimmer.n, swimmer.n_act
+    labels = ["x1", "y1"] + [f"phi[link {i + 1}]" for i in range(n)]
+    labels += ["vx1", "vy1"] + [f"omega[link {i + 1}]" for i in range(n)]
+    joints = swimmer.active[:m] + 1 if m else []
+    for name in ("calcium_free", "calcium_bound", "stress"):
+        for side in ("left", "right"):
+            labels += [f"{name}[{side}, joint {j}]" for j in joints]
+    return labels

@@ -1,0 +1,394 @@
+"""Integration of the swimmer with ``scipy.integrate.solve_ivp``, and the result object.
+
+The run is cut into segments at every cycle boundary and, for the muscle drive, at every activation
+switching time (spec §6), so no integrator steps across a discontinuity of the stimulus.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time as _time
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from scipy.integrate import solve_ivp
+from scipy.interpolate import CubicSpline
+
+from ._version import __version__
+from .config import Config, _build
+from .model import Swimmer, state_labels
+
+__all__ = ["Result", "SimulationError", "open_result", "simulate"]
+
+
+class SimulationError(RuntimeError):
+    """The integration failed or a quantity became non-finite.
+
+    Attributes
+    ----------
+    time : float
+        Simulated time (s) at which the failure was detected.
+    quantity : str
+        The state entry (or its derivative) that went non-finite, or the solver's message.
+    partial : Result | None
+        The result up to the last good output sample.
+    """
+
+    def __init__(self, message: str, time: float, quantity: str, partial: Result | None):
+        super().__init__(message)
+        self.time = time
+        self.quantity = quantity
+        self.partial = partial
+
+
+@dataclass
+class Result:
+    """The outcome of :func:`simulate`: an xarray Dataset plus solver statistics.
+
+    ``dataset`` has dims ``time``, ``link``, ``joint`` (and ``side`` for muscles); its attributes hold
+    the configuration as TOML (``config``), the package version and the solver statistics.
+    """
+
+    dataset: xr.Dataset
+    config: Config
+
+    @property
+    def status(self) -> int:
+        return int(self.dataset.attrs["status"])
+
+    @property
+    def message(self) -> str:
+        return str(self.dataset.attrs["message"])
+
+    @property
+    def nfev(self) -> int:
+        return int(self.dataset.attrs["nfev"])
+
+    @property
+    def wall_time(self) -> float:
+        return float(self.dataset.attrs["wall_time_s"])
+
+    def metrics(self) -> dict[str, Any]:
+        """Scalar metrics of the run (see :func:`anguilliform.analysis.compute_metrics`)."""
+        from .analysis import compute_metrics
+
+        return compute_metrics(self.dataset, self.config)
+
+    def to_netcdf(self, path: str | Path) -> Path:
+        """Write the dataset to NetCDF (h5netcdf), atomically: a crash leaves no half file."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        self.dataset.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, path)
+        return path
+
+
+def open_result(path: str | Path) -> Result:
+    """Read a result file written by :meth:`Result.to_netcdf`."""
+    ds = xr.load_dataset(path, engine="h5netcdf")
+    if "config" not in ds.attrs:
+        raise ValueError(f"{path}: not an anguilliform result (no 'config' attribute)")
+    cfg = _build(tomllib.loads(ds.attrs["config"]), source=str(ds.attrs.get("name", "custom")))
+    return Result(ds, cfg)
+
+
+def _segment_breaks(sw: Swimmer, t_end: float) -> np.ndarray:
+    period = 1.0 / sw.config.frequency
+    cycles = period * np.arange(1, int(math.floor(t_end / period + 1e-9)) + 1)
+    pts = [cycles]
+    if sw.n_act:
+        pts.append(sw.activation.switch_times(t_end))
+    t = np.unique(np.concatenate([*pts, [t_end]]))
+    t = t[(t > 1e-12) & (t <= t_end)]
+    keep = np.concatenate([np.diff(t) > 1e-9, [True]])  # drop near-duplicates, keep t_end
+    return t[keep]
+
+
+def simulate(
+    config: Config,
+    *,
+    progress: bool = False,
+    output: str | Path | None = None,
+    initial_state: np.ndarray | None = None,
+) -> Result:
+    """Integrate the swimmer of ``config`` from rest (or from ``initial_state``).
+
+    Parameters
+    ----------
+    config
+        A validated :class:`~anguilliform.config.Config`.
+    progress
+        Show a rich progress bar over simulated time.
+    output
+        If given, the result is written there (NetCDF); on failure the partial result is written.
+    initial_state
+        State vector, layout of :mod:`anguilliform._kernels` (default: straight, at rest).
+
+    Raises
+    ------
+    SimulationError
+        When the solver fails or the state becomes non-finite; names the time and the quantity.
+    """
+    sw = Swimmer.from_config(config)
+    sim = config.simulation
+    t_end = sim.t_end
+    y = sw.initial_state() if initial_state is None else np.array(initial_state, dtype=float)
+    if y.shape != (sw.n_state,):
+        raise ValueError(f"initial_state has shape {y.shape}: expected ({sw.n_state},)")
+    n_out = int(math.floor(t_end / sim.output_interval + 1e-9))
+    t_out = sim.output_interval * np.arange(n_out + 1)
+    if t_end - t_out[-1] > 1e-9:
+        t_out = np.append(t_out, t_end)
+    breaks = _segment_breaks(sw, t_end)
+    period = 1.0 / config.frequency
+    atol = sw.atol_vector()
+    zero_stim = np.zeros(2 * sw.n_act)
+
+    ts: list[np.ndarray] = [np.array([0.0])]
+    ys: list[np.ndarray] = [y[:, None]]
+    stats = {"nfev": 0, "njev": 0, "nlu": 0, "segments": 0}
+    com_cycles = [_com(sw, y)]
+    speeds: list[float] = []
+    steady = False
+    t0 = 0.0
+    wall0 = _time.perf_counter()
+    bar = _Progress(t_end) if progress else None
+    error: SimulationError | None = None
+    try:
+        for t1 in breaks:
+            stim = sw.activation.stimulus(0.5 * (t0 + t1)).ravel() if sw.n_act else zero_stim
+            fun = sw.rhs_segment(stim)
+            inside = t_out[(t_out > t0 + 1e-12) & (t_out < t1 - 1e-12)]
+            t_eval = np.concatenate([inside, [t1]])
+            sol = solve_ivp(
+                fun, (t0, t1), y, method=sim.method, t_eval=t_eval, rtol=sim.rtol, atol=atol,
+                max_step=sim.max_step,
+            )  # fmt: skip
+            for k in ("nfev", "njev", "nlu"):
+                stats[k] += int(getattr(sol, k))
+            stats["segments"] += 1
+            good = np.isfinite(sol.y).all(axis=0)
+            if sol.status < 0 or not good.all() or sol.t.size != t_eval.size:
+                error = _diagnose(sw, fun, sim.method, t0, t1, y, sol, good)
+                n_ok = int(np.argmin(good)) if not good.all() else sol.t.size
+                ok_t = sol.t[:n_ok]
+                keep = np.isin(ok_t, t_out)
+                ts.append(ok_t[keep])
+                ys.append(sol.y[:, :n_ok][:, keep])
+                break
+            y = sol.y[:, -1].copy()
+            on_grid = np.isin(sol.t, t_out)
+            ts.append(sol.t[on_grid])
+            ys.append(sol.y[:, on_grid])
+            if bar:
+                bar.update(t1)
+            t0 = float(t1)
+            if abs(t1 / period - round(t1 / period)) < 1e-9:  # a cycle boundary
+                com_cycles.append(_com(sw, y))
+                speeds.append(float(np.hypot(*(com_cycles[-1] - com_cycles[-2]))) / period)
+                if sim.stop == "steady" and len(speeds) >= 3:
+                    v1, v2 = speeds[-2], speeds[-1]
+                    if abs(v2 - v1) <= sim.steady_tolerance * abs(v2):
+                        steady = True
+                        break
+    finally:
+        if bar:
+            bar.close()
+    wall = _time.perf_counter() - wall0
+    T = np.concatenate(ts)  # noqa: N806
+    Y = np.concatenate(ys, axis=1)  # noqa: N806
+    attrs = {
+        "status": -1 if error else 0,
+        "message": str(error) if error else "simulation finished",
+        "method": sim.method,
+        "nfev": stats["nfev"],
+        "njev": stats["njev"],
+        "nlu": stats["nlu"],
+        "n_segments": stats["segments"],
+        "wall_time_s": wall,
+        "steady_reached": int(steady),
+        "cycle_speeds_m_per_s": np.asarray(speeds, dtype=float),
+    }
+    result = Result(build_dataset(sw, T, Y, attrs), config)
+    if output is not None:
+        result.to_netcdf(output)
+    if error is not None:
+        error.partial = result
+        raise error
+    return result
+
+
+def _com(sw: Swimmer, y: np.ndarray) -> np.ndarray:
+    x, yy, _, _ = sw.kinematics(y)
+    m = sw.mass
+    return np.array([np.sum(m * x), np.sum(m * yy)]) / m.sum()
+
+
+def _diagnose(
+    sw: Swimmer, fun: Callable, method: str, t0: float, t1: float, y0: np.ndarray, sol: Any,
+    good: np.ndarray,
+) -> SimulationError:  # fmt: skip
+    """Rerun the failed segment recording the first non-finite state or derivative."""
+    labels = state_labels(sw)
+    found: dict[str, Any] = {}
+
+    def watch(t: float, y: np.ndarray) -> np.ndarray:
+        dy = fun(t, y)
+        if not found:
+            for name, arr in (("state", y), ("rate of change of", dy)):
+                bad = ~np.isfinite(arr)
+                if bad.any():
+                    found.update(t=t, what=f"{name} {labels[int(np.argmax(bad))]}")
+                    break
+        return dy
+
+    sim = sw.config.simulation
+    solve_ivp(watch, (t0, t1), y0, method=method, rtol=sim.rtol, atol=sw.atol_vector(),
+              max_step=sim.max_step)  # fmt: skip
+    if found:
+        t, what = found["t"], found["what"]
+        msg = f"non-finite value at t = {t:.6g} s: {what} (integrating {t0:.6g} s -> {t1:.6g} s)"
+    else:
+        bad_t = sol.t[int(np.argmin(good))] if not good.all() else (sol.t[-1] if sol.t.size else t0)
+        t, what = float(bad_t), "solver"
+        msg = f"solver failed at t ~ {t:.6g} s ({sol.message}); no non-finite value was seen"
+    return SimulationError(msg, float(t), what, None)
+
+
+class _Progress:
+    """A rich progress bar over simulated time; appears only for runs longer than ~2 s of wall time."""
+
+    def __init__(self, t_end: float):
+        from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+        self._p = Progress(
+            TextColumn("simulating"), BarColumn(), TextColumn("{task.completed:.2f}/{task.total:.2f} s"),
+            TimeRemainingColumn(), transient=True,
+        )  # fmt: skip
+        self._task = self._p.add_task("sim", total=t_end)
+        self._start = _time.perf_counter()
+        self._started = False
+
+    def update(self, t: float) -> None:
+        if not self._started and _time.perf_counter() - self._start > 1.0:
+            self._p.start()
+            self._started = True
+        self._p.update(self._task, completed=t)
+
+    def close(self) -> None:
+        if self._started:
+            self._p.stop()
+
+
+def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, Any]) -> xr.Dataset:  # noqa: N803
+    """Labelled arrays of a run: T (n_t,) output times, Y (n_state, n_t) states."""
+    n, h = sw.n, sw.h
+    st = sw.unpack(Y)
+    phi = st["phi"].T  # (n_t, N)
+    om = st["omega"].T
+    c, s = np.cos(phi), np.sin(phi)
+    step_x = 0.5 * h * (c[:, :-1] + c[:, 1:])
+    step_y = 0.5 * h * (s[:, :-1] + s[:, 1:])
+    zeros = np.zeros((phi.shape[0], 1))
+    x = st["x1"][:, None] + np.concatenate([zeros, np.cumsum(step_x, axis=1)], axis=1)
+    y = st["y1"][:, None] + np.concatenate([zeros, np.cumsum(step_y, axis=1)], axis=1)
+    vstep_x = -0.5 * h * (s[:, :-1] * om[:, :-1] + s[:, 1:] * om[:, 1:])
+    vstep_y = 0.5 * h * (c[:, :-1] * om[:, :-1] + c[:, 1:] * om[:, 1:])
+    vx = st["vx1"][:, None] + np.concatenate([zeros, np.cumsum(vstep_x, axis=1)], axis=1)
+    vy = st["vy1"][:, None] + np.concatenate([zeros, np.cumsum(vstep_y, axis=1)], axis=1)
+    m = sw.mass
+    psi = np.diff(phi, axis=1)
+    dpsi = np.diff(om, axis=1)
+    # curvature by cubic spline of the link angles (spec §9)
+    curv = CubicSpline(sw.s_link, phi, axis=1)(sw.s_joint, 1) if n >= 4 else psi / h
+    kappa_pref = np.stack([sw.preferred_curvature(t, Y[:, i]) for i, t in enumerate(T)])
+    kinetic = 0.5 * ((m * (vx**2 + vy**2)).sum(1) + (sw.inertia * om**2).sum(1))
+    elastic = (sw.EI / (2 * h) * (psi - h * kappa_pref) ** 2).sum(1)
+    data: dict[str, Any] = {
+        "x": (("time", "link"), x, {"units": "m", "long_name": "link midpoint x"}),
+        "y": (("time", "link"), y, {"units": "m", "long_name": "link midpoint y"}),
+        "phi": (("time", "link"), phi, {"units": "rad", "long_name": "link angle"}),
+        "vx": (("time", "link"), vx, {"units": "m/s"}),
+        "vy": (("time", "link"), vy, {"units": "m/s"}),
+        "omega": (("time", "link"), om, {"units": "rad/s", "long_name": "link angular velocity"}),
+        "joint_angle": (("time", "joint"), psi, {"units": "rad"}),
+        "curvature": (("time", "joint"), curv, {"units": "1/m", "long_name": "spline dphi/ds"}),
+        "preferred_curvature": (("time", "joint"), kappa_pref, {"units": "1/m"}),
+        "com_x": (("time",), (m * x).sum(1) / m.sum(), {"units": "m"}),
+        "com_y": (("time",), (m * y).sum(1) / m.sum(), {"units": "m"}),
+        "kinetic_energy": (("time",), kinetic, {"units": "J"}),
+        "elastic_energy": (("time",), elastic, {"units": "J"}),
+        "momentum_x": (("time",), (m * vx).sum(1), {"units": "kg m/s"}),
+        "momentum_y": (("time",), (m * vy).sum(1), {"units": "kg m/s"}),
+        "angular_momentum": (
+            ("time",),
+            (m * (x * vy - y * vx)).sum(1) + (sw.inertia * om).sum(1),
+            {"units": "kg m^2/s", "long_name": "angular momentum about the origin"},
+        ),
+        "half_width": (("link",), sw.b_link, {"units": "m"}),
+        "bending_stiffness": (("joint",), sw.EI, {"units": "N m^2"}),
+    }
+    if sw.muscle_driven:
+        data.update(_muscle_variables(sw, T, Y, psi, dpsi))
+    coords = {
+        "time": ("time", T, {"units": "s"}),
+        "link": ("link", np.arange(1, n + 1)),
+        "joint": ("joint", np.arange(1, n)),
+        "s_link": ("link", sw.s_link, {"units": "m", "long_name": "arc length of link midpoint"}),
+        "s_joint": ("joint", sw.s_joint, {"units": "m", "long_name": "arc length of joint"}),
+    }
+    if sw.muscle_driven:
+        coords["side"] = ("side", ["left", "right"])
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update(
+        {
+            "config": sw.config.to_toml(),
+            "name": sw.config.name,
+            "anguilliform_version": __version__,
+            "spec": "McMillen, Williams & Holmes (2008), PLoS Comput Biol 4(8): e1000157",
+            **attrs,
+        }
+    )
+    return ds
+
+
+def _muscle_variables(
+    sw: Swimmer, T: np.ndarray, Y: np.ndarray, psi: np.ndarray, dpsi: np.ndarray,  # noqa: N803
+) -> dict[str, Any]:  # fmt: skip
+    from ._kernels import muscle_lengths
+
+    nt, nj = psi.shape
+    st = sw.unpack(Y)
+    act = sw.active
+    full = lambda: np.zeros((nt, 2, nj))  # noqa: E731
+    ca, caf, p, stim, lm, vm, force = (full() for _ in range(7))
+    if sw.n_act:
+        ca[:, :, act] = np.moveaxis(st["calcium_free"], -1, 0)
+        caf[:, :, act] = np.moveaxis(st["calcium_bound"], -1, 0)
+        p[:, :, act] = np.moveaxis(st["stress"], -1, 0)
+        stim[:, :, act] = sw.activation.stimulus(T)
+        # force that produces each side's share of the preferred curvature (spec §9)
+        force[:, :, act] = (sw.EI[act] / sw.arm) * sw.gain * p[:, :, act]
+    w_all = sw.b_joint / 2.0 if sw.config.muscle.arm == "half_width" else sw.b_joint.copy()
+    L_, V_ = np.empty((2, nj)), np.empty((2, nj))  # noqa: N806
+    for i in range(nt):
+        muscle_lengths(psi[i], dpsi[i], sw.h, w_all, sw.muscle.L0, sw.config.muscle.strain_scale, L_, V_)
+        lm[i], vm[i] = L_, V_
+    dims = ("time", "side", "joint")
+    return {
+        "activation": (dims, stim, {"long_name": "stimulus on (1) / off (0)"}),
+        "calcium_free": (dims, ca, {"units": "1", "long_name": "free calcium Ca"}),
+        "calcium_bound": (dims, caf, {"units": "1", "long_name": "filament-bound calcium Caf"}),
+        "stress": (dims, p, {"units": "Pa", "long_name": "muscle stress P"}),
+        "muscle_length": (dims, lm, {"units": "m", "long_name": "length mapped onto the preparation"}),
+        "muscle_velocity": (dims, vm, {"units": "m/s", "long_name": "lengthening rate (preparation)"}),
+        "muscle_force": (dims, force, {"units": "N", "long_name": "muscle force f_X of spec §9"}),
+        "has_muscle": (("joint",), np.isin(np.arange(nj), act).astype(np.int8)),
+    }
