@@ -77,7 +77,7 @@ def taylor_forces(vx, vy, phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy):
 
 
 @njit(cache=True)
-def muscle_lengths(psi, dpsi, h, w, L0, scale, L_out, V_out):  # noqa: N803
+def muscle_lengths(psi, dpsi, h, w, L0, scale, L_out, V_out):
     """(S 36) mapped onto the preparation (spec §5): lengths (m) and lengthening rates (m/s).
 
     psi, dpsi, w have shape (n_act,); L_out, V_out have shape (2, n_act), row 0 left, row 1 right.
@@ -96,7 +96,7 @@ def muscle_lengths(psi, dpsi, h, w, L0, scale, L_out, V_out):  # noqa: N803
 
 
 @njit(cache=True)
-def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):  # noqa: N803
+def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):
     """Preferred curvature of spec §8 at joints (1/m): offset + r(t) K sin(k s − ω t)."""
     r = 1.0
     if ramp > 0.0 and t < ramp:
@@ -109,10 +109,10 @@ def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):  # noqa: N8
 
 @njit(cache=True)
 def rhs_kernel(
-    t, y, n, h, m, J, H, u, mtot, EI, delta, damp_abs, delta_link,  # noqa: N803
+    t, y, n, h, m, J, H, u, mtot, EI, delta, damp_abs, delta_link,
     fluid_on, rho_f, a, cn, ct, mu, tlaw,
-    drive, K, kwave, omega, ramp, offset, s_joint,  # noqa: N803
-    act, stim, mpar, gain, w, L0, scale,  # noqa: N803
+    drive, K, kwave, omega, ramp, offset, s_joint,
+    act, stim, mpar, gain, w, L0, scale,
 ):  # fmt: skip
     """dy/dt for the whole swimmer (spec §3–§8b); see the module docstring for the layout."""
     dy = np.empty_like(y)
@@ -153,8 +153,8 @@ def rhs_kernel(
     if drive == DRIVE_PRESCRIBED:
         kappa = prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint)
     elif drive == DRIVE_MUSCLE and nact > 0:
-        Lm = np.empty((2, nact))  # noqa: N806
-        Vm = np.empty((2, nact))  # noqa: N806
+        Lm = np.empty((2, nact))
+        Vm = np.empty((2, nact))
         psa = np.empty(nact)
         dpsa = np.empty(nact)
         for k in range(nact):
@@ -174,7 +174,9 @@ def rhs_kernel(
                 dy[base + 2 * nm + i] = d2
         for k in range(nact):
             # (S 37), spec §7: kappa = gain_R P_R - gain_L P_L
-            kappa[act[k]] = gain[1, k] * y[base + 2 * nm + nact + k] - gain[0, k] * y[base + 2 * nm + k]
+            kappa[act[k]] = (
+                gain[1, k] * y[base + 2 * nm + nact + k] - gain[0, k] * y[base + 2 * nm + k]
+            )
 
     # generalised force on each link angle: tau_k = M_k - M_{k-1} (S 12), M_0 = M_N = 0 (S 14)
     tau = np.zeros(n)
@@ -199,12 +201,12 @@ def rhs_kernel(
     su = s * u
     cu = c * u
     rhs = tau - s * dtx + c * dty + su * (qx / mtot) - cu * (qy / mtot)
-    A = np.empty((n, n))  # noqa: N806
+    A = np.empty((n, n))
     for k in range(n):
         for l in range(n):
             A[k, l] = H[k, l] * (c[k] * c[l] + s[k] * s[l])
         A[k, k] += J[k]
-    L = np.linalg.cholesky(A)  # noqa: N806
+    L = np.linalg.cholesky(A)
     # forward and back substitution
     z = np.empty(n)
     for k in range(n):

@@ -40,8 +40,12 @@ def _end_points(ds: xr.Dataset, h: float) -> tuple[np.ndarray, np.ndarray]:
     """Head and tail end points (n_t, 2) in m: r_1 − (h/2) t_1 and r_N + (h/2) t_N."""
     phi = ds["phi"].values
     x, y = ds["x"].values, ds["y"].values
-    head = np.stack([x[:, 0] - 0.5 * h * np.cos(phi[:, 0]), y[:, 0] - 0.5 * h * np.sin(phi[:, 0])], -1)
-    tail = np.stack([x[:, -1] + 0.5 * h * np.cos(phi[:, -1]), y[:, -1] + 0.5 * h * np.sin(phi[:, -1])], -1)
+    head = np.stack(
+        [x[:, 0] - 0.5 * h * np.cos(phi[:, 0]), y[:, 0] - 0.5 * h * np.sin(phi[:, 0])], -1
+    )
+    tail = np.stack(
+        [x[:, -1] + 0.5 * h * np.cos(phi[:, -1]), y[:, -1] + 0.5 * h * np.sin(phi[:, -1])], -1
+    )
     return head, tail
 
 
@@ -77,7 +81,9 @@ def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     }
 
 
-def extremum_times(t: np.ndarray, f: np.ndarray, t0: float, t1: float, *, maximum: bool) -> np.ndarray:
+def extremum_times(
+    t: np.ndarray, f: np.ndarray, t0: float, t1: float, *, maximum: bool
+) -> np.ndarray:
     """Time of the maximum (or minimum) of each column of f (n_t, n) within [t0, t1) (s).
 
     The sample extremum is refined by a parabola through it and its two neighbours.
@@ -167,7 +173,9 @@ def _measured_onsets(t: np.ndarray, act: np.ndarray, t0: float, t1: float) -> np
         rises = np.flatnonzero((act[1:, j] > 0.5) & (act[:-1, j] < 0.5)) + 1
         rises = rises[(t[rises] >= t0 - 1e-9) & (t[rises] < t1 + 1e-9)]
         if rises.size == 0:
-            raise ValueError(f"joint {j}: no activation onset in the last cycle [{t0:.4g}, {t1:.4g}] s")
+            raise ValueError(
+                f"joint {j}: no activation onset in the last cycle [{t0:.4g}, {t1:.4g}] s"
+            )
         i = rises[0]
         out[j] = 0.5 * (t[i - 1] + t[i])
     return out

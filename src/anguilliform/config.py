@@ -32,7 +32,7 @@ __all__ = [
     "load_config",
 ]
 
-METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+METHODS = ("auto", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
 class ConfigError(ValueError):
@@ -47,19 +47,27 @@ class SimulationConfig(_Section):
     """Integration settings."""
 
     n_links: int = Field(21, ge=2, le=2000, description="number of rigid links N")
-    t_end: float = Field(10.0, gt=0, le=1e5, description="end time (s); the maximum time when stop='steady'")
-    method: Literal["RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"] = Field(
-        "LSODA", description="scipy.integrate.solve_ivp method"
+    t_end: float = Field(
+        10.0, gt=0, le=1e5, description="end time (s); the maximum time when stop='steady'"
+    )
+    method: Literal["auto", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"] = Field(
+        "auto",
+        description="solve_ivp method; 'auto' chooses by the stiffness estimate (docs/solvers.md)",
     )
     rtol: float = Field(1e-6, gt=0, lt=1, description="relative tolerance")
-    atol: float = Field(1e-9, gt=0, lt=1, description="absolute tolerance (m, rad, m/s; stress scaled by P0)")
+    atol: float = Field(
+        1e-9, gt=0, lt=1, description="absolute tolerance (m, rad, m/s; stress scaled by P0)"
+    )
     output_interval: float = Field(0.01, gt=0, description="spacing of output samples (s)")
     max_step: float = Field(float("inf"), gt=0, description="largest solver step (s)")
     stop: Literal["t_end", "steady"] = Field(
         "t_end", description="'t_end': run to t_end; 'steady': stop when the cycle speed settles"
     )
     steady_tolerance: float = Field(
-        0.01, gt=0, lt=1, description="relative change of cycle-mean swim speed that counts as steady"
+        0.01,
+        gt=0,
+        lt=1,
+        description="relative change of cycle-mean swim speed that counts as steady",
     )
 
 
@@ -74,14 +82,19 @@ class BodyConfig(_Section):
     young_modulus: float = Field(1000.0, ge=0, description="Young's modulus E (Pa)")
     damping: float = Field(50.0, ge=0, description="viscous coefficient gamma-bar (N s/m^2)")
     stiffness_scaling: Literal["auto", "ab2", "ab3"] = Field(
-        "auto", description="EI ~ a b0 b^2 ('ab2') or a b^3 ('ab3'); 'auto': ab2 muscle, ab3 prescribed"
+        "auto",
+        description="EI ~ a b0 b^2 ('ab2') or a b^3 ('ab3'); 'auto': ab2 muscle, ab3 prescribed",
     )
-    damping_scaling: Literal["ab3", "ab2"] = Field("ab3", description="delta = a b^3 g/2 or a b0 b^2 g/2")
+    damping_scaling: Literal["ab3", "ab2"] = Field(
+        "ab3", description="delta = a b^3 g/2 or a b0 b^2 g/2"
+    )
     link_inertia: Literal["rigid_link", "printed"] = Field(
-        "rigid_link", description="J = rho h (I + A h^2/12) or rho h (I + a b h^2/12) (spec §2, §10)"
+        "rigid_link",
+        description="J = rho h (I + A h^2/12) or rho h (I + a b h^2/12) (spec §2, §10)",
     )
     damping_target: Literal["joint", "absolute"] = Field(
-        "joint", description="damping on the joint strain rate (S 13) or on each link's phi-dot (§10)"
+        "joint",
+        description="damping on the joint strain rate (S 13) or on each link's phi-dot (§10)",
     )
 
 
@@ -92,7 +105,9 @@ class FluidConfig(_Section):
     density: float = Field(1000.0, ge=0, description="fluid density rho_f (kg/m^3)")
     viscosity: float = Field(1e-3, ge=0, description="dynamic viscosity mu (Pa s)")
     normal_coefficient: float = Field(1.0, ge=0, description="C_N (dimensionless)")
-    tangential_coefficient: float = Field(1.35, ge=0, description="c_T (dimensionless; 2.7 as printed)")
+    tangential_coefficient: float = Field(
+        1.35, ge=0, description="c_T (dimensionless; 2.7 as printed)"
+    )
     tangential_law: Literal["normal_velocity", "tangential_velocity"] = Field(
         "normal_velocity", description="F_T ~ |v_perp|^1/2 v_par (Taylor) or |v_par|^1/2 v_par"
     )
@@ -105,7 +120,9 @@ class DriveConfig(_Section):
     amplitude: float = Field(16.0, description="prescribed curvature amplitude K (1/m)")
     wavelength: float = Field(1.0, gt=0, description="prescribed wavelength (body lengths)")
     frequency: float = Field(1.0, gt=0, le=1e3, description="prescribed frequency (Hz)")
-    ramp_time: float = Field(0.0, ge=0, description="smooth start: amplitude ramps up over this time (s)")
+    ramp_time: float = Field(
+        0.0, ge=0, description="smooth start: amplitude ramps up over this time (s)"
+    )
     offset: float = Field(0.0, description="constant preferred curvature added to the wave (1/m)")
 
 
@@ -115,7 +132,9 @@ class ActivationConfig(_Section):
     frequency: float = Field(1.0, gt=0, le=1e3, description="activation frequency f (Hz)")
     duty: float = Field(0.36, gt=0, lt=1, description="fraction of the cycle a side is on")
     wavelength: float = Field(1.0, gt=0, description="activation wavelength (body lengths)")
-    head_fraction: float = Field(0.1, ge=0, lt=1, description="joints with s < head_fraction l carry no muscle")
+    head_fraction: float = Field(
+        0.1, ge=0, lt=1, description="joints with s < head_fraction l carry no muscle"
+    )
 
 
 class MuscleConfig(_Section):
@@ -123,20 +142,37 @@ class MuscleConfig(_Section):
 
     parameter_set: Literal["sine", "isometric"] = Field("sine", description="Table M1 column")
     force_density: float = Field(0.05, ge=0, description="zeta of (S 37) (dimensionless, spec §7)")
-    curvature_gain: float = Field(1.0, ge=0, description="c_zeta, the one calibration (dimensionless)")
-    length_dependence: bool = Field(True, description="lambda(l_c) on; off: lambda = constant_lambda")
-    velocity_dependence: bool = Field(True, description="alpha(v_c) on; off: alpha = constant_alpha")
-    constant_lambda: float = Field(0.86, ge=0, le=1, description="lambda when length dependence is off")
+    curvature_gain: float = Field(
+        1.0, ge=0, description="c_zeta, the one calibration (dimensionless)"
+    )
+    length_dependence: bool = Field(
+        True, description="lambda(l_c) on; off: lambda = constant_lambda"
+    )
+    velocity_dependence: bool = Field(
+        True, description="alpha(v_c) on; off: alpha = constant_alpha"
+    )
+    constant_lambda: float = Field(
+        0.86, ge=0, le=1, description="lambda when length dependence is off"
+    )
     constant_alpha: float = Field(1.0, ge=0, description="alpha when velocity dependence is off")
-    left_force_factor: float = Field(1.0, ge=0, description="scales the left muscles' force density")
-    right_force_factor: float = Field(1.0, ge=0, description="scales the right muscles' force density")
+    left_force_factor: float = Field(
+        1.0, ge=0, description="scales the left muscles' force density"
+    )
+    right_force_factor: float = Field(
+        1.0, ge=0, description="scales the right muscles' force density"
+    )
     alpha_labels: Literal["S30", "S35"] = Field(
         "S30", description="alpha slopes as (S 30) or with the (S 35) labels as printed (§10)"
     )
-    strain_scale: float = Field(1.0, gt=0, le=100, description="body strain -> preparation strain (§10)")
-    arm: Literal["half_width", "full_width"] = Field("half_width", description="muscle arm w = b/2 or b")
+    strain_scale: float = Field(
+        1.0, gt=0, le=100, description="body strain -> preparation strain (§10)"
+    )
+    arm: Literal["half_width", "full_width"] = Field(
+        "half_width", description="muscle arm w = b/2 or b"
+    )
     stress_scaling: Literal["uniform", "area"] = Field(
-        "uniform", description="same P0 everywhere, or P0 scaled with a b relative to the head (§10)"
+        "uniform",
+        description="same P0 everywhere, or P0 scaled with a b relative to the head (§10)",
     )
 
 
@@ -172,7 +208,9 @@ class Config(BaseModel):
     @property
     def frequency(self) -> float:
         """Frequency of the drive (Hz): the prescribed wave's or the activation's."""
-        return self.drive.frequency if self.drive.kind == "prescribed" else self.activation.frequency
+        return (
+            self.drive.frequency if self.drive.kind == "prescribed" else self.activation.frequency
+        )
 
     @property
     def stiffness_scaling(self) -> str:
@@ -260,7 +298,9 @@ def _apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | None) 
         section, field = parts
         if section not in Config.model_fields or section in ("name", "description"):
             allowed = ", ".join(k for k in Config.model_fields if k not in ("name", "description"))
-            raise ConfigError(f"{key} = {value!r}: unknown section {section!r} (allowed: {allowed})")
+            raise ConfigError(
+                f"{key} = {value!r}: unknown section {section!r} (allowed: {allowed})"
+            )
         data[section] = {**data.get(section, {}), field: value}
     return data
 

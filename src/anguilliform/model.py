@@ -64,9 +64,9 @@ class Swimmer:
         else:
             inertia = b.density * h * (second + a * b_link * h**2 / 12.0)  # as printed (§10)
         if config.stiffness_scaling == "ab3":
-            EI = b.young_modulus * np.pi * a * b_joint**3 / 4.0  # noqa: N806  spec §4
+            EI = b.young_modulus * np.pi * a * b_joint**3 / 4.0
         else:
-            EI = b.young_modulus * np.pi * a * b0 * b_joint**2 / 4.0  # noqa: N806
+            EI = b.young_modulus * np.pi * a * b0 * b_joint**2 / 4.0
         if b.damping_scaling == "ab3":
             delta = 0.5 * a * b_joint**3 * b.damping  # (S 21)
             delta_link = 0.5 * a * b_link**3 * b.damping
@@ -74,21 +74,23 @@ class Swimmer:
             delta = 0.5 * a * b0 * b_joint**2 * b.damping
             delta_link = 0.5 * a * b0 * b_link**2 * b.damping
         # D (N, N): x_i = x_1 + sum_k D_ik cos(phi_k), (S 9)
-        D = np.zeros((n, n))  # noqa: N806
+        D = np.zeros((n, n))
         for i in range(1, n):
             D[i, :] = D[i - 1, :]
             D[i, i - 1] += 0.5 * h
             D[i, i] += 0.5 * h
         u = D.T @ mass
-        G = D.T @ (mass[:, None] * D)  # noqa: N806
-        H = G - np.outer(u, u) / mass.sum()  # noqa: N806
+        G = D.T @ (mass[:, None] * D)
+        H = G - np.outer(u, u) / mass.sum()
 
         act = Activation.from_config(config, s_joint)
         active = act.joints
         bj = b_joint[active]
         arm = bj / 2.0 if mc.arm == "half_width" else bj.copy()
         area_factor = bj / b0 if mc.stress_scaling == "area" else np.ones_like(bj)
-        base_gain = mc.curvature_gain * mc.force_density * (bj / CM) ** 2 * area_factor / STRESS_UNIT
+        base_gain = (
+            mc.curvature_gain * mc.force_density * (bj / CM) ** 2 * area_factor / STRESS_UNIT
+        )
         gain = np.vstack([mc.left_force_factor * base_gain, mc.right_force_factor * base_gain])
         mpar = muscle_parameters(
             mc.parameter_set,
@@ -156,7 +158,7 @@ class Swimmer:
 
     def rhs_segment(self, stim: np.ndarray):
         """``fun(t, y)`` with the muscle stimulus fixed to ``stim`` (2 n_act,), for one segment."""
-        pre, (mpar, gain, arm, L0, scale) = self._args  # noqa: N806
+        pre, (mpar, gain, arm, L0, scale) = self._args
         act = self.active.astype(np.int64) if self.n_act else np.zeros(0, np.int64)
         stim = np.ascontiguousarray(stim, dtype=float)
         kern = K.rhs_kernel
@@ -171,6 +173,39 @@ class Swimmer:
         stim = self.activation.stimulus(t).ravel() if self.n_act else np.zeros(0)
         return self.rhs_segment(stim)(t, y)
 
+    def stiffness_estimate(self) -> float:
+        """Spectral radius (1/s) of the mechanical Jacobian at the straight rest state, fluid off.
+
+        Bending modes give |lambda| ~ omega_max (undamped) or omega_max^2 delta/EI (Kelvin-Voigt
+        damping); the explicit step is bounded by ~3/|lambda|.
+        """
+        y = self.initial_state()
+        f = self.rhs_segment(np.zeros(2 * self.n_act))
+        n = 2 * self.n + 4
+        f0 = f(0.0, y)[:n]
+        jac = np.empty((n, n))
+        eps = 1e-7
+        for k in range(n):
+            e = y.copy()
+            e[k] += eps
+            jac[:, k] = (f(0.0, e)[:n] - f0) / eps
+        return float(np.abs(np.linalg.eigvals(jac)).max())
+
+    def solver_method(self) -> str:
+        """The integrator to use: ``simulation.method``, with 'auto' resolved.
+
+        'auto' (by measurement, docs/solvers.md): explicit RK45 unless the prescribed drive (one
+        long segment) is stiff, |lambda| > 3000/s, where Radau is several times cheaper. The
+        muscle drive restarts at every switch, and each implicit restart rebuilds a Jacobian, so it
+        stays explicit.
+        """
+        method = self.config.simulation.method
+        if method != "auto":
+            return method
+        if self.config.drive.kind == "prescribed" and self.stiffness_estimate() > 3000.0:
+            return "Radau"
+        return "RK45"
+
     # ---- derived quantities of a state --------------------------------------------------------
     def unpack(self, y: np.ndarray) -> dict[str, np.ndarray]:
         """Named views of a state (or of states stacked along the last axis)."""
@@ -180,7 +215,7 @@ class Swimmer:
             "omega": y[n + 4 : 2 * n + 4],
         }  # fmt: skip
         base = 2 * n + 4
-        shape = (2, m) + y.shape[1:]
+        shape = (2, m, *y.shape[1:])
         out["calcium_free"] = y[base : base + 2 * m].reshape(shape)
         out["calcium_bound"] = y[base + 2 * m : base + 4 * m].reshape(shape)
         out["stress"] = y[base + 4 * m : base + 6 * m].reshape(shape)
@@ -190,7 +225,9 @@ class Swimmer:
         """Midpoint positions and velocities of one state: x, y, vx, vy, each (N,)."""
         st = self.unpack(y)
         phi, om = st["phi"], st["omega"]
-        x, yy = K.chain_positions(float(st["x1"]), float(st["y1"]), np.ascontiguousarray(phi), self.h)
+        x, yy = K.chain_positions(
+            float(st["x1"]), float(st["y1"]), np.ascontiguousarray(phi), self.h
+        )
         tmp = np.empty(self.n)
         K._d_apply(np.sin(phi) * om, self.h, tmp)
         vx = st["vx1"] - tmp
@@ -212,7 +249,7 @@ class Swimmer:
 
     def energy(self, t: float, y: np.ndarray) -> dict[str, float]:
         """Kinetic and elastic energy (J) of a state; elastic = sum EI/(2h) (psi - h kappa)^2."""
-        x, yy, vx, vy = self.kinematics(y)
+        _x, _yy, vx, vy = self.kinematics(y)
         om = self.unpack(y)["omega"]
         kinetic = 0.5 * float(np.sum(self.mass * (vx**2 + vy**2)) + np.sum(self.inertia * om**2))
         phi = self.unpack(y)["phi"]

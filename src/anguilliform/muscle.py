@@ -98,7 +98,10 @@ class MuscleParameters:
             "C": (self.C > 0, "must be > 0"),
             "S": (self.S >= self.C, f"must be >= C = {self.C}"),
             "constant_lambda": (0 <= self.constant_lambda <= 1, "must be in [0, 1]"),
-            "constant_alpha": (0 <= self.constant_alpha <= self.alpha_max, "must be in [0, alpha_max]"),
+            "constant_alpha": (
+                0 <= self.constant_alpha <= self.alpha_max,
+                "must be in [0, alpha_max]",
+            ),
             "alpha_labels": (self.alpha_labels in ("S30", "S35"), "must be 'S30' or 'S35'"),
         }
         for name, (ok, rule) in checks.items():
@@ -157,7 +160,7 @@ _I_K1, _I_K2, _I_K3, _I_K4, _I_K5, _I_P0, _I_C, _I_S, _I_LAMC, _I_ALPC = range(7
 
 
 @njit(cache=True)
-def solve_pdot(A, kP, V, mu, a_short, a_long, a_max):  # noqa: N803
+def solve_pdot(A, kP, V, mu, a_short, a_long, a_max):
     """Exact solution x = Ṗ of x = A α(V − x/μ) − kP (spec §5 "Resolved (S 35)").
 
     ``A = k5 P0 λ Caf`` (Pa/s), ``kP = k5 P`` (Pa/s), ``V`` lengthening velocity (m/s), ``mu`` = μ_s
@@ -181,7 +184,7 @@ def solve_pdot(A, kP, V, mu, a_short, a_long, a_max):  # noqa: N803
 
 
 @njit(cache=True)
-def _muscle_point(ca, caf, p, L, V, stim, par):  # noqa: N803
+def _muscle_point(ca, caf, p, L, V, stim, par):
     """(dCa, dCaf, dP) for one muscle; (S 27–35). ``stim`` is 1.0 (on) or 0.0 (off)."""
     mu = par[_I_MU]
     flux = (par[_I_K4] * caf - par[_I_K3] * ca) * (1.0 - caf)  # (S 33-34)
@@ -197,8 +200,8 @@ def _muscle_point(ca, caf, p, L, V, stim, par):  # noqa: N803
         lam = min(max(lam, 0.0), 1.0)
     else:
         lam = par[_I_LAMC]
-    A = par[_I_K5] * par[_I_P0] * lam * caf  # noqa: N806
-    kP = par[_I_K5] * p  # noqa: N806
+    A = par[_I_K5] * par[_I_P0] * lam * caf
+    kP = par[_I_K5] * p
     if par[_I_ALPC] < 0.0:
         dp, _ = solve_pdot(A, kP, V, mu, par[_I_ASH], par[_I_ALN], par[_I_AMAX])
     else:
@@ -207,7 +210,7 @@ def _muscle_point(ca, caf, p, L, V, stim, par):  # noqa: N803
 
 
 @njit(cache=True)
-def muscle_derivatives(ca, caf, p, L, V, stim, par, dca, dcaf, dp):  # noqa: N803
+def muscle_derivatives(ca, caf, p, L, V, stim, par, dca, dcaf, dp):
     """Vectorised (S 27–35) over flat arrays of muscles; results written into dca, dcaf, dp.
 
     All arrays have shape ``(n,)``: ``ca``, ``caf`` (dimensionless), ``p`` (Pa), ``L`` (m),
@@ -218,7 +221,7 @@ def muscle_derivatives(ca, caf, p, L, V, stim, par, dca, dcaf, dp):  # noqa: N80
 
 
 @njit(cache=True)
-def force_length_factor(L, p, par):  # noqa: N803
+def force_length_factor(L, p, par):
     """λ(l_c) of (S 29) for flat arrays (the constant when length dependence is off)."""
     out = np.empty(L.shape[0])
     for i in range(L.shape[0]):

@@ -149,6 +149,7 @@ def simulate(
     breaks = _segment_breaks(sw, t_end)
     period = 1.0 / config.frequency
     atol = sw.atol_vector()
+    method = sw.solver_method()
     zero_stim = np.zeros(2 * sw.n_act)
 
     ts: list[np.ndarray] = [np.array([0.0])]
@@ -168,7 +169,7 @@ def simulate(
             inside = t_out[(t_out > t0 + 1e-12) & (t_out < t1 - 1e-12)]
             t_eval = np.concatenate([inside, [t1]])
             sol = solve_ivp(
-                fun, (t0, t1), y, method=sim.method, t_eval=t_eval, rtol=sim.rtol, atol=atol,
+                fun, (t0, t1), y, method=method, t_eval=t_eval, rtol=sim.rtol, atol=atol,
                 max_step=sim.max_step,
             )  # fmt: skip
             for k in ("nfev", "njev", "nlu"):
@@ -176,7 +177,7 @@ def simulate(
             stats["segments"] += 1
             good = np.isfinite(sol.y).all(axis=0)
             if sol.status < 0 or not good.all() or sol.t.size != t_eval.size:
-                error = _diagnose(sw, fun, sim.method, t0, t1, y, sol, good)
+                error = _diagnose(sw, fun, method, t0, t1, y, sol, good)
                 n_ok = int(np.argmin(good)) if not good.all() else sol.t.size
                 ok_t = sol.t[:n_ok]
                 keep = np.isin(ok_t, t_out)
@@ -202,12 +203,12 @@ def simulate(
         if bar:
             bar.close()
     wall = _time.perf_counter() - wall0
-    T = np.concatenate(ts)  # noqa: N806
-    Y = np.concatenate(ys, axis=1)  # noqa: N806
+    T = np.concatenate(ts)
+    Y = np.concatenate(ys, axis=1)
     attrs = {
         "status": -1 if error else 0,
         "message": str(error) if error else "simulation finished",
-        "method": sim.method,
+        "method": method,
         "nfev": stats["nfev"],
         "njev": stats["njev"],
         "nlu": stats["nlu"],
@@ -287,7 +288,7 @@ class _Progress:
             self._p.stop()
 
 
-def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, Any]) -> xr.Dataset:  # noqa: N803
+def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, Any]) -> xr.Dataset:
     """Labelled arrays of a run: T (n_t,) output times, Y (n_state, n_t) states."""
     n, h = sw.n, sw.h
     st = sw.unpack(Y)
@@ -360,14 +361,14 @@ def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, An
 
 
 def _muscle_variables(
-    sw: Swimmer, T: np.ndarray, Y: np.ndarray, psi: np.ndarray, dpsi: np.ndarray,  # noqa: N803
+    sw: Swimmer, T: np.ndarray, Y: np.ndarray, psi: np.ndarray, dpsi: np.ndarray,
 ) -> dict[str, Any]:  # fmt: skip
     from ._kernels import muscle_lengths
 
     nt, nj = psi.shape
     st = sw.unpack(Y)
     act = sw.active
-    full = lambda: np.zeros((nt, 2, nj))  # noqa: E731
+    full = lambda: np.zeros((nt, 2, nj))
     ca, caf, p, stim, lm, vm, force = (full() for _ in range(7))
     if sw.n_act:
         ca[:, :, act] = np.moveaxis(st["calcium_free"], -1, 0)
@@ -377,9 +378,11 @@ def _muscle_variables(
         # force that produces each side's share of the preferred curvature (spec §9)
         force[:, :, act] = (sw.EI[act] / sw.arm) * sw.gain * p[:, :, act]
     w_all = sw.b_joint / 2.0 if sw.config.muscle.arm == "half_width" else sw.b_joint.copy()
-    L_, V_ = np.empty((2, nj)), np.empty((2, nj))  # noqa: N806
+    L_, V_ = np.empty((2, nj)), np.empty((2, nj))
     for i in range(nt):
-        muscle_lengths(psi[i], dpsi[i], sw.h, w_all, sw.muscle.L0, sw.config.muscle.strain_scale, L_, V_)
+        muscle_lengths(
+            psi[i], dpsi[i], sw.h, w_all, sw.muscle.L0, sw.config.muscle.strain_scale, L_, V_
+        )
         lm[i], vm[i] = L_, V_
     dims = ("time", "side", "joint")
     return {
@@ -387,8 +390,16 @@ def _muscle_variables(
         "calcium_free": (dims, ca, {"units": "1", "long_name": "free calcium Ca"}),
         "calcium_bound": (dims, caf, {"units": "1", "long_name": "filament-bound calcium Caf"}),
         "stress": (dims, p, {"units": "Pa", "long_name": "muscle stress P"}),
-        "muscle_length": (dims, lm, {"units": "m", "long_name": "length mapped onto the preparation"}),
-        "muscle_velocity": (dims, vm, {"units": "m/s", "long_name": "lengthening rate (preparation)"}),
+        "muscle_length": (
+            dims,
+            lm,
+            {"units": "m", "long_name": "length mapped onto the preparation"},
+        ),
+        "muscle_velocity": (
+            dims,
+            vm,
+            {"units": "m/s", "long_name": "lengthening rate (preparation)"},
+        ),
         "muscle_force": (dims, force, {"units": "N", "long_name": "muscle force f_X of spec §9"}),
         "has_muscle": (("joint",), np.isin(np.arange(nj), act).astype(np.int8)),
     }

@@ -1,0 +1,190 @@
+"""Figures drawn from result files (the same code serves ``anguilliform plot`` and the report)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+
+from .analysis import last_cycle, unwrap_times, wave_analysis
+from .simulate import Result
+
+__all__ = [
+    "LAMPREY_PHASE_LAG",
+    "plot_muscles",
+    "plot_path",
+    "plot_phase",
+    "plot_snapshots",
+    "plot_waves",
+]
+
+#: Lamprey phase lags (fraction of cycle) at 24 % and 76 % of body length (experiments.md).
+LAMPREY_PHASE_LAG = ((0.24, 0.10), (0.76, 0.23))
+
+
+def centreline(ds: Any, i: int, h: float) -> np.ndarray:
+    """Points of the centreline at sample i: head end, joints, tail end; shape (N+1, 2) (m)."""
+    x, y, phi = ds["x"].values[i], ds["y"].values[i], ds["phi"].values[i]
+    ends = np.stack([x - 0.5 * h * np.cos(phi), y - 0.5 * h * np.sin(phi)], -1)
+    tail = np.array([[x[-1] + 0.5 * h * np.cos(phi[-1]), y[-1] + 0.5 * h * np.sin(phi[-1])]])
+    return np.concatenate([ends, tail])
+
+
+def _swim_frame(res: Result) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
+    ds, cfg = res.dataset, res.config
+    t = ds["time"].values
+    t0, t1 = last_cycle(ds, cfg)
+    com = np.stack([ds["com_x"].values, ds["com_y"].values], -1)
+    c0 = np.array([np.interp(t0, t, com[:, k]) for k in range(2)])
+    d = com[-1] - c0
+    e = d / np.hypot(*d) if np.hypot(*d) > 0 else np.array([-1.0, 0.0])
+    return c0, e, np.array([-e[1], e[0]]), t0, t1
+
+
+def plot_snapshots(res: Result, n_frames: int = 10) -> Figure:
+    """Centreline over the last cycle in the swimming frame, head marked; for muscle runs the
+    stimulated segments are drawn thick (left red, right blue) and the unactuated head shaded [Fig. 9]."""
+    ds, cfg = res.dataset, res.config
+    length = cfg.body.length
+    h = length / cfg.simulation.n_links
+    c0, e, nrm, t0, t1 = _swim_frame(res)
+    t = ds["time"].values
+    period = t1 - t0
+    speed = np.hypot(*(np.array([ds["com_x"].values[-1], ds["com_y"].values[-1]]) - c0)) / period
+    idx = [int(np.argmin(abs(t - tk))) for tk in np.linspace(t0, t1, n_frames, endpoint=False)]
+    fig, ax = plt.subplots(figsize=(7, 7))
+    offset = 0.12 * length
+    head_frac = cfg.activation.head_fraction if cfg.drive.kind == "muscle" else 0.0
+    for k, i in enumerate(idx):
+        pts = centreline(ds, i, h) - c0 - speed * e * (t[i] - t0)
+        X = -(pts @ e) / length
+        Y = (pts @ nrm) / length - k * offset / length
+        ax.plot(X, Y, color="0.3", lw=1.2)
+        ax.plot(X[0], Y[0], "o", color="k", ms=4)
+        if head_frac > 0:
+            nh = int(round(head_frac * cfg.simulation.n_links))
+            ax.plot(X[: nh + 1], Y[: nh + 1], color="0.75", lw=5, solid_capstyle="round", zorder=0)
+        if "activation" in ds:
+            act = ds["activation"].values[i]  # (2, N-1)
+            for side, col in ((0, "tab:red"), (1, "tab:blue")):
+                for j in np.flatnonzero(act[side] > 0.5):
+                    ax.plot(X[j : j + 3], Y[j : j + 3], color=col, lw=3, alpha=0.7)
+        ax.text(X.max() + 0.03, Y[-1], f"t = {t[i]:.2f} s", fontsize=7, va="center")
+    ax.set_aspect("equal")
+    ax.set_xlabel("swimming direction ← (body lengths, frame moving with the mean velocity)")
+    ax.set_ylabel("lateral (body lengths; snapshots offset)")
+    title = f"{cfg.name}: last cycle, {res.metrics()['swim_speed']:.3f} BL/s"
+    if "activation" in ds:
+        title += "  (red: left on, blue: right on, grey: no muscle)"
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def plot_waves(res: Result, ax: Any = None) -> Figure:
+    """Activation bars per segment and loci of maximal concave/convex curvature with the fitted
+    wave speeds, over the last cycle [Fig. 11 right]."""
+    ds, cfg = res.dataset, res.config
+    w = wave_analysis(ds, cfg)
+    length = cfg.body.length
+    t0, t1 = last_cycle(ds, cfg)
+    period = t1 - t0
+    fig = ax.figure if ax is not None else plt.figure(figsize=(6, 5))
+    ax = ax if ax is not None else fig.add_subplot()
+    s = w["s"] / length
+    if "activation" in ds:
+        t = ds["time"].values
+        sel = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+        for side, col, dy in ((0, "tab:red", -0.008), (1, "tab:blue", 0.008)):
+            act = ds["activation"].values[sel][:, side, w["region"]]
+            for k, _j in enumerate(w["region"]):
+                on = act[:, k] > 0.5
+                ax.fill_between(t[sel] - t0, s[k] + dy - 0.006, s[k] + dy + 0.006, where=on, color=col,
+                                alpha=0.35, lw=0, step="mid")  # fmt: skip
+    for key, mk, lab in (("t_convex", "^", "max convex"), ("t_concave", "v", "max concave")):
+        tt = unwrap_times(w[key], period)
+        tt -= period * np.floor((tt.min() - t0) / period)
+        ax.plot(tt - t0, s, mk, ms=4, label=lab)
+        fit = np.polyfit(tt, s, 1)
+        speed = w[f"curvature_wave_speed_{key[2:]}"]
+        ax.plot(tt - t0, np.polyval(fit, tt), "-", lw=1, label=f"{lab}: {speed:.3f} BL/s")
+    ax.set_xlabel("time in the last cycle (s)")
+    ax.set_ylabel("position s/l")
+    ax.set_title(
+        f"{cfg.name}: ratio {w['wave_speed_ratio']:.3f} "
+        f"(curvature {w['curvature_wave_speed']:.3f} / drive {w['activation_wave_speed']:.3f} BL/s)",
+        fontsize=9,
+    )
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
+def plot_muscles(res: Result, positions: tuple[float, ...] = (0.5, 0.9)) -> Figure:
+    """Muscle force and length over time at a mid-body and a tail joint, with activation bars
+    [Fig. 11 left]."""
+    ds, cfg = res.dataset, res.config
+    if "stress" not in ds:
+        raise ValueError("this run has no muscles (drive.kind is not 'muscle')")
+    t = ds["time"].values
+    s = ds["s_joint"].values / cfg.body.length
+    fig, axes = plt.subplots(len(positions), 1, figsize=(7, 2.6 * len(positions)), sharex=True)
+    for ax, pos in zip(np.atleast_1d(axes), positions, strict=True):
+        j = int(np.argmin(abs(s - pos)))
+        ax2 = ax.twinx()
+        for side, col in ((0, "tab:red"), (1, "tab:blue")):
+            f = ds["muscle_force"].values[:, side, j] * 1e3
+            ax.plot(t, f, color=col, label=f"{('left', 'right')[side]} force")
+            ax2.plot(t, ds["muscle_length"].values[:, side, j] * 1e3, color=col, ls="--", lw=0.8)
+            on = ds["activation"].values[:, side, j] > 0.5
+            ax.fill_between(t, 0, -0.05 * max(1e-12, np.nanmax(f)) * (1 + side), where=on, color=col,
+                            alpha=0.5, step="mid", lw=0)  # fmt: skip
+        ax.set_ylabel("force (mN)")
+        ax2.set_ylabel("length (mm, dashed)")
+        ax.set_title(f"joint {j + 1} (s/l = {s[j]:.2f})", fontsize=9)
+        ax.legend(fontsize=7, loc="upper left")
+    np.atleast_1d(axes)[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    return fig
+
+
+def plot_phase(results: list[Result] | Result, ax: Any = None) -> Figure:
+    """Phase lag (activation onset → maximal convex curvature) against position, with the lamprey
+    data [Fig. 15]."""
+    results = [results] if isinstance(results, Result) else results
+    fig = ax.figure if ax is not None else plt.figure(figsize=(6, 4.5))
+    ax = ax if ax is not None else fig.add_subplot()
+    for res in results:
+        w = wave_analysis(res.dataset, res.config)
+        if "phase_lag" not in w:
+            raise ValueError(f"{res.config.name}: phase lag needs the muscle drive")
+        ax.plot(w["s"] / res.config.body.length, w["phase_lag"], "-o", ms=3, label=res.config.name)
+    lx, ly = zip(*LAMPREY_PHASE_LAG, strict=True)
+    ax.plot(lx, ly, "ks", ms=8, label="lamprey")
+    ax.set_xlabel("position s/l")
+    ax.set_ylabel("phase lag (fraction of cycle)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_path(res: Result) -> Figure:
+    """Path of the centre of mass in the lab frame [Fig. 10]."""
+    ds, cfg = res.dataset, res.config
+    length = cfg.body.length
+    fig, ax = plt.subplots(figsize=(6, 5))
+    ax.plot(ds["com_x"].values / length, ds["com_y"].values / length, lw=1)
+    ax.plot(ds["com_x"].values[0] / length, ds["com_y"].values[0] / length, "go", label="start")
+    ax.plot(ds["com_x"].values[-1] / length, ds["com_y"].values[-1] / length, "ro", label="end")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (body lengths)")
+    ax.set_ylabel("y (body lengths)")
+    ax.set_title(f"{cfg.name}: centre-of-mass path", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig

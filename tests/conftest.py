@@ -1,0 +1,22 @@
+import pytest
+
+from anguilliform import load_config
+
+
+@pytest.fixture
+def free_chain():
+    """Config factory: no fluid, no damping, no drive (pure chain mechanics)."""
+
+    def make(**over):
+        base = {
+            "fluid.enabled": False,
+            "body.damping": 0.0,
+            "drive.amplitude": 0.0,
+            "simulation.method": "DOP853",
+            "simulation.rtol": 1e-12,
+            "simulation.atol": 1e-14,
+        }
+        base.update(over)
+        return load_config("prescribed", base)
+
+    return make

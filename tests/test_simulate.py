@@ -1,0 +1,89 @@
+"""Simulation plumbing: errors, partial results, outputs, CLI (issue 2)."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+from typer.testing import CliRunner
+
+from anguilliform import SimulationError, _kernels, load_config, open_result, simulate
+from anguilliform.cli import app
+
+
+def test_non_finite_state_stops_with_time_and_quantity(tmp_path, monkeypatch):
+    orig = _kernels.rhs_kernel
+
+    def poisoned(t, y, *args):
+        dy = orig(t, y, *args)
+        if t > 0.55:
+            dy[5] = np.nan  # d(phi_4)/dt
+        return dy
+
+    monkeypatch.setattr(_kernels, "rhs_kernel", poisoned)
+    cfg = load_config("prescribed", {"simulation.t_end": 1.0, "simulation.method": "RK45"})
+    out = tmp_path / "run.nc"
+    with pytest.raises(SimulationError) as info:
+        simulate(cfg, output=out)
+    err = info.value
+    assert err.time == pytest.approx(0.55, abs=0.02)
+    assert "phi[link 4]" in err.quantity
+    assert "t = 0.55" in str(err)
+    ds = xr.open_dataset(out, engine="h5netcdf")
+    assert ds.attrs["status"] == -1
+    assert 0.4 < float(ds.time[-1]) <= 0.55
+    assert np.isfinite(ds.phi.values).all()
+    ds.close()
+
+
+def test_result_file_roundtrip_and_attrs(tmp_path):
+    cfg = load_config("prescribed", {"simulation.t_end": 1.0})
+    res = simulate(cfg)
+    path = res.to_netcdf(tmp_path / "p.nc")
+    again = open_result(path)
+    assert again.config == cfg
+    m1, m2 = res.metrics(), again.metrics()
+    for k, v in m1.items():
+        if isinstance(v, float):
+            assert m2[k] == pytest.approx(v, rel=1e-12)
+    ds = xr.open_dataset(path, engine="h5netcdf")
+    for var in ("x", "y", "phi", "curvature", "com_x", "com_y"):
+        assert var in ds
+    assert set(ds.dims) >= {"time", "link", "joint"}
+    assert ds.attrs["anguilliform_version"]
+    assert "[body]" in ds.attrs["config"]
+    assert ds.attrs["nfev"] > 0
+    ds.close()
+
+
+def test_cli_run_json_and_plot(tmp_path):
+    runner = CliRunner()
+    out = tmp_path / "p.nc"
+    r = runner.invoke(app, ["run", "prescribed", "--t-end", "1", "-o", str(out), "--json"])
+    assert r.exit_code == 0, r.output
+    metrics = json.loads(r.stdout.strip().splitlines()[-1])
+    assert metrics["n_links"] == 21 and metrics["simulated_time_s"] == 1.0
+    assert out.exists() and out.with_suffix(".png").exists()
+    png = tmp_path / "snap.png"
+    r = runner.invoke(app, ["plot", str(out), "--snapshots", "-o", str(png)])
+    assert r.exit_code == 0, r.output
+    assert png.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--set", "body.taper=1.5"], ["body.taper", "1.5", "less than 1"]),
+        (["--set", "fluid.viscosity=-1"], ["fluid.viscosity", "-1", "greater than or equal to 0"]),
+        (["--n-links", "1"], ["simulation.n_links", "1", "greater than or equal to 2"]),
+        (["--set", "body.colour=3"], ["body.colour", "unknown key"]),
+    ],
+)
+def test_cli_rejects_bad_input_with_status_2(tmp_path, args, words):
+    runner = CliRunner()
+    r = runner.invoke(app, ["run", "prescribed", "-o", str(tmp_path / "x.nc"), *args])
+    assert r.exit_code == 2
+    for w in words:
+        assert w in r.stderr
+    assert "Traceback" not in r.stderr
+    assert not (tmp_path / "x.nc").exists()
