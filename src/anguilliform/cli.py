@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 from typing import Annotated, Any
 
+import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -166,3 +167,181 @@ def plot_cmd(
 
 def main() -> None:  # pragma: no cover
     app()
+
+
+# ---- muscle-only protocols ------------------------------------------------------------------
+
+muscle_app = typer.Typer(
+    no_args_is_help=True, help="Muscle-only protocols, work loops and fitting."
+)
+app.add_typer(muscle_app, name="muscle")
+
+ParamSet = Annotated[str, typer.Option("--parameter-set", help="Table M1 column: sine | isometric")]
+OutOpt = Annotated[
+    Path | None, typer.Option("-o", "--output", help="output file (.nc, or stem for --csv)")
+]
+CsvOpt = Annotated[bool, typer.Option("--csv", help="write CSV traces instead of NetCDF")]
+
+
+def _muscle_params(name: str):
+    from .muscle import muscle_parameters
+
+    try:
+        return muscle_parameters(name)
+    except ValueError as exc:
+        fail(str(exc))
+
+
+def _save_protocol(ds, output: Path, csv: bool, fig) -> None:
+    from .protocols import dataset_traces, write_traces
+
+    output.parent.mkdir(parents=True, exist_ok=True)
+    if csv:
+        paths = write_traces(dataset_traces(ds), output.with_suffix(""))
+        out.print("wrote " + ", ".join(map(str, paths)))
+    else:
+        ds.to_netcdf(output.with_suffix(".nc"), engine="h5netcdf")
+        out.print(f"wrote {output.with_suffix('.nc')}")
+    fig.savefig(output.with_suffix(".png"), dpi=120)
+    out.print(f"wrote {output.with_suffix('.png')}")
+
+
+def _check_range(name: str, value: float, lo: float, hi: float) -> None:
+    if not (lo <= value <= hi):
+        fail(f"{name} = {value}: must be in [{lo}, {hi}]")
+
+
+@muscle_app.command("isometric")
+def muscle_isometric(
+    lengths: Annotated[str, typer.Option(help="comma-separated lengths (mm)")] = "2.575,2.7,2.825",
+    tetanus: Annotated[float, typer.Option(help="stimulus duration (s)")] = 0.36,
+    duration: Annotated[float, typer.Option(help="protocol duration (s)")] = 1.0,
+    parameter_set: ParamSet = "sine",
+    output: OutOpt = None,
+    csv: CsvOpt = False,
+) -> None:
+    """Isometric tetanus at several lengths (the source's Figure 5 left)."""
+    from .plotting import plot_isometric
+    from .protocols import isometric
+
+    try:
+        ls = [float(x) for x in lengths.split(",")]
+    except ValueError:
+        fail(f"--lengths {lengths!r}: expected comma-separated numbers (mm)")
+    for v in ls:
+        _check_range("--lengths", v, 0.5, 10.0)
+    _check_range("--tetanus", tetanus, 1e-3, 100.0)
+    _check_range("--duration", duration, tetanus, 1000.0)
+    ds = isometric(_muscle_params(parameter_set), ls, tetanus=tetanus, duration=duration)
+    for i, L in enumerate(ls):
+        s = ds.stress.isel(length=i).values
+        k = int(np.argmax(s))
+        lam = float(ds.force_length_factor.isel(length=i).values[k])
+        out.print(
+            f"L = {L:.3f} mm: peak P = {s[k] / 1e3:.2f} mN/mm² at t = {float(ds.time[k]):.3f} s, λ = {lam:.3f}"
+        )
+    _save_protocol(ds, output or Path("isometric.nc"), csv, plot_isometric(ds))
+
+
+@muscle_app.command("sine")
+def muscle_sine(
+    phase: Annotated[list[float] | None, typer.Option(help="stimulus phase(s), repeatable")] = None,
+    amplitude: Annotated[float, typer.Option(help="length amplitude (mm)")] = 0.125,
+    frequency: Annotated[float, typer.Option(help="frequency (Hz)")] = 1.0,
+    duty: Annotated[float, typer.Option(help="stimulus fraction of the cycle")] = 0.36,
+    parameter_set: ParamSet = "sine",
+    output: OutOpt = None,
+    csv: CsvOpt = False,
+) -> None:
+    """Sinusoidal length change with a phased stimulus (Figure 5 right / Figure 7)."""
+    from .plotting import plot_sine
+    from .protocols import sine
+
+    phases = phase or [0.1]
+    for p in phases:
+        _check_range("--phase", p, 0.0, 1.0)
+    _check_range("--amplitude", amplitude, 0.0, 1.0)
+    _check_range("--frequency", frequency, 1e-3, 100.0)
+    _check_range("--duty", duty, 1e-3, 0.999)
+    ds = sine(
+        _muscle_params(parameter_set),
+        phases,
+        amplitude_mm=amplitude,
+        frequency=frequency,
+        duty=duty,
+    )
+    for i, p in enumerate(phases):
+        out.print(f"phase {p:.3f}: net work per cycle {float(ds.work[i]):.3f} J/m²")
+    _save_protocol(ds, output or Path("sine.nc"), csv, plot_sine(ds))
+
+
+@muscle_app.command("workloop")
+def muscle_workloop(
+    n_phases: Annotated[int, typer.Option(help="number of stimulus phases in [0, 1)")] = 20,
+    loops: Annotated[
+        str, typer.Option(help="phases whose force-length loops are drawn")
+    ] = "0.2,0.7",
+    amplitude: Annotated[float, typer.Option(help="length amplitude (mm)")] = 0.125,
+    parameter_set: ParamSet = "sine",
+    output: OutOpt = None,
+) -> None:
+    """Net work per cycle against stimulus phase, and force-length loops."""
+    from .plotting import plot_workloop
+    from .protocols import work_loop
+
+    _check_range("--n-phases", n_phases, 2, 1000)
+    _check_range("--amplitude", amplitude, 0.0, 1.0)
+    ds = work_loop(_muscle_params(parameter_set), n_phases, amplitude_mm=amplitude)
+    best = int(np.argmax(ds.work.values))
+    out.print(
+        f"maximum net work {float(ds.work[best]):.3f} J/m² at phase {float(ds.phase[best]):.3f}"
+    )
+    fig = plot_workloop(ds, tuple(float(x) for x in loops.split(",")))
+    _save_protocol(ds, output or Path("workloop.nc"), False, fig)
+
+
+@muscle_app.command("fit")
+def muscle_fit(
+    traces: Annotated[
+        list[Path], typer.Argument(help="CSV traces: time s, length mm, stimulus, force mN/mm²")
+    ],
+    params: Annotated[str, typer.Option(help="comma-separated parameters to fit")] = "k1,k2,k3,k4",
+    start: Annotated[
+        list[str] | None, typer.Option(help="start value name=value (SI), repeatable")
+    ] = None,
+    parameter_set: ParamSet = "sine",
+    output: Annotated[Path, typer.Option("-o", "--output", help="PNG of data vs fit")] = Path(
+        "fit.png"
+    ),
+) -> None:
+    """Fit muscle parameters to recorded force traces (scipy least_squares)."""
+    from .plotting import plot_fit
+    from .protocols import fit_muscle, read_traces, simulate_trace
+
+    for p in traces:
+        if not p.exists():
+            fail(f"trace file {str(p)!r} does not exist")
+    try:
+        data = read_traces(traces)
+    except ValueError as exc:
+        fail(str(exc))
+    st: dict[str, float] = {}
+    for item in start or []:
+        k, _, v = item.partition("=")
+        try:
+            st[k] = float(v)
+        except ValueError:
+            fail(f"--start {item!r}: expected name=value")
+    try:
+        res = fit_muscle(data, params.split(","), base=_muscle_params(parameter_set), start=st)
+    except ValueError as exc:
+        fail(str(exc))
+    table = Table(title=f"fit ({res.message})")
+    for col in ("parameter", "value (SI)", "std. error"):
+        table.add_column(col)
+    for n, v, e in zip(res.names, res.values, res.stderr, strict=True):
+        table.add_row(n, f"{v:.6g}", f"{e:.3g}")
+    out.print(table)
+    out.print(f"residual norm {res.residual_norm / 1e3:.4g} mN/mm², {res.nfev} evaluations")
+    plot_fit(data, [simulate_trace(res.params, tr) for tr in data]).savefig(output, dpi=120)
+    out.print(f"wrote {output}")

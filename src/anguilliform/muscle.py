@@ -134,8 +134,8 @@ class MuscleParameters:
             d[k] = d[k] / MM
         d["mu_s"] = self.mu_s * MM / MN_PER_MM2
         d["lambda2"] = self.lambda2 * MM**2
-        d["alpha_m"] = self.alpha_m / MM
-        d["alpha_p"] = self.alpha_p / MM
+        d["alpha_m"] = self.alpha_m * MM
+        d["alpha_p"] = self.alpha_p * MM
         d["P0"] = self.P0 / MN_PER_MM2
         return d
 
@@ -147,7 +147,7 @@ def muscle_parameters(name: str = "sine", **overrides: float | bool | str) -> Mu
     t = {**_TABLE_M1_COMMON, **PARAMETER_SETS[name]}
     p = MuscleParameters(
         mu_s=t["mu_s"] * MN_PER_MM2 / MM, L0=t["L0"] * MM, ls0=t["ls0"] * MM, lc0=t["lc0"] * MM,
-        lambda2=t["lambda2"] / MM**2, alpha_m=t["alpha_m"] * MM, alpha_p=t["alpha_p"] * MM,
+        lambda2=t["lambda2"] / MM**2, alpha_m=t["alpha_m"] / MM, alpha_p=t["alpha_p"] / MM,
         alpha_max=t["alpha_max"], k1=t["k1"], k2=t["k2"], k3=t["k3"], k4=t["k4"], k5=t["k5"],
         P0=t["P0"] * MN_PER_MM2,
     )  # fmt: skip

@@ -188,3 +188,85 @@ def plot_path(res: Result) -> Figure:
     ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+# ---- muscle-only protocols ------------------------------------------------------------------
+
+
+def plot_isometric(ds: Any) -> Figure:
+    """Stress against time for each isometric length, stimulus bar below [Fig. 5 left]."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    t = ds.time.values
+    for i in range(ds.sizes["length"]):
+        d = ds.isel(length=i)
+        ax.plot(t, d.stress.values / 1e3, label=f"L = {float(d.length) * 1e3:.3f} mm")
+    on = ds.stimulus.isel(length=0).values > 0.5
+    ax.fill_between(t, -3, -1, where=on, color="k", step="mid", lw=0, label="stimulus")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("stress P (mN/mm²)")
+    ax.set_title("isometric tetanus", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_sine(ds: Any) -> Figure:
+    """Stress and length against time in the last cycle for each stimulus phase [Fig. 5 right / 7]."""
+    freq = float(ds.attrs["frequency_hz"])
+    t = ds.time.values
+    last = t >= t[-1] - 1.0 / freq - 1e-9
+    fig, (ax, axl) = plt.subplots(2, 1, figsize=(6, 5), sharex=True, height_ratios=[3, 1])
+    tt = (t[last] - t[last][0]) * freq
+    for i in range(ds.sizes["phase"]):
+        d = ds.isel(phase=i)
+        (line,) = ax.plot(tt, d.stress.values[last] / 1e3,
+                          label=f"phase {float(d.phase):.2f}: W = {float(d.work):.2f} J/m²")  # fmt: skip
+        on = d.stimulus.values[last] > 0.5
+        ax.fill_between(
+            tt, -2 - 2 * i, -1 - 2 * i, where=on, color=line.get_color(), step="mid", lw=0
+        )
+    axl.plot(tt, ds.length.isel(phase=0).values[last] * 1e3, "k")
+    ax.set_ylabel("stress P (mN/mm²)")
+    axl.set_ylabel("L (mm)")
+    axl.set_xlabel("time in the last cycle (cycles)")
+    ax.set_title("sinusoidal length change with phased stimulus", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_workloop(ds: Any, loop_phases: tuple[float, ...] = (0.2, 0.7)) -> Figure:
+    """Net work per cycle against stimulus phase, and stress-length loops for chosen phases."""
+    freq = float(ds.attrs["frequency_hz"])
+    t = ds.time.values
+    last = t >= t[-1] - 1.0 / freq - 1e-9
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    a1.plot(ds.phase.values, ds.work.values, "-o", ms=3)
+    a1.axhline(0, color="0.5", lw=0.8)
+    a1.set_xlabel("stimulus onset phase (cycles after mid-length, lengthening)")
+    a1.set_ylabel("net work per cycle (J/m²)")
+    for ph in loop_phases:
+        i = int(np.argmin(abs(ds.phase.values - ph)))
+        d = ds.isel(phase=i)
+        a2.plot(d.length.values[last] * 1e3, d.stress.values[last] / 1e3,
+                label=f"phase {float(d.phase):.2f} (W = {float(d.work):.2f})")  # fmt: skip
+    a2.set_xlabel("length (mm)")
+    a2.set_ylabel("stress (mN/mm²)")
+    a2.set_title("work loops (counter-clockwise = net positive work)", fontsize=9)
+    a2.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_fit(traces: Any, fitted: list[np.ndarray]) -> Figure:
+    """Recorded force traces and the fitted model."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for i, (tr, f) in enumerate(zip(traces, fitted, strict=True)):
+        (line,) = ax.plot(tr.time, tr.stress / 1e3, ".", ms=2, label=f"trace {i}")
+        ax.plot(tr.time, f / 1e3, "-", color=line.get_color(), lw=1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("stress (mN/mm²)")
+    ax.set_title("data (dots) and fit (lines)", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
