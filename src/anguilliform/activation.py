@@ -44,7 +44,9 @@ class Activation:
         joints = np.flatnonzero(s_joint >= a.head_fraction * length * (1 - 1e-12))
         lam = a.wavelength * length
         ph = s_joint[joints] / lam
-        return cls(joints, np.vstack([ph, ph + 0.5]), a.frequency, a.duty)
+        lead, follow = ph, ph + 0.5
+        rows = [lead, follow] if a.leading_side == "left" else [follow, lead]
+        return cls(joints, np.vstack(rows), a.frequency, a.duty)
 
     def stimulus(self, t: float | np.ndarray) -> np.ndarray:
         """1.0 where a muscle is stimulated at time(s) t: shape (2, n_act) or (n_t, 2, n_act)."""

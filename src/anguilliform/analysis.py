@@ -70,8 +70,12 @@ def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         cm1 = np.array([np.interp(t0 - period, t, com[:, k]) for k in range(2)])
         d_prev = c0 - cm1
         drift = float(math.atan2(d_prev[0] * disp[1] - d_prev[1] * disp[0], d_prev @ disp))
+    radius = None
+    if drift is not None and abs(drift) > 1e-12:
+        radius = dist / abs(drift) / length  # arc per cycle / angle per cycle
     return {
         "swim_speed": dist / period / length,
+        "turning_radius": radius,
         "head_amplitude": amp[0],
         "tail_amplitude": amp[1],
         "heading_drift": drift,
@@ -132,6 +136,10 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     t0, t1 = last_cycle(ds, config)
     s_joint = ds["s_joint"].values
     region = np.flatnonzero(s_joint >= config.activation.head_fraction * length * (1 - 1e-12))
+    if region.size < 3:
+        raise ValueError(
+            f"only {region.size} joints in the analysis region s >= head_fraction l: no waves"
+        )
     kappa = ds["curvature"].values[:, region]
     s = s_joint[region]
     convex = extremum_times(t, kappa, t0, t1, maximum=True)
@@ -148,17 +156,13 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         "curvature_wave_speed": 0.5 * (c_convex + c_concave) / length,
     }
     if config.drive.kind == "muscle" and "activation" in ds:
-        act = ds["activation"].values[:, 0, region]  # left side
-        onsets = _measured_onsets(t, act, t0, t1)
+        # onsets of the left muscles from the activation model itself (exact switching times; the
+        # sampled field knows them only to one output interval, see measured_onsets)
+        onsets = Activation.from_config(config, s_joint).onset_times(t0)
         c_act = wave_speed(s, onsets, period)
-        nominal = Activation.from_config(config, s_joint).onset_times(t0)
         # wrapped to [-1/2, 1/2): negative when the curvature peak precedes the onset
-        lag = (np.mod(convex - nominal + 0.5 * period, period) - 0.5 * period) / period
-        out.update(
-            t_onset=onsets,
-            activation_wave_speed=c_act / length,
-            phase_lag=lag,
-        )
+        lag = (np.mod(convex - onsets + 0.5 * period, period) - 0.5 * period) / period
+        out.update(t_onset=onsets, activation_wave_speed=c_act / length, phase_lag=lag)
     else:
         d = config.drive
         out["activation_wave_speed"] = d.frequency * d.wavelength  # the prescribed wave's speed
@@ -166,7 +170,7 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     return out
 
 
-def _measured_onsets(t: np.ndarray, act: np.ndarray, t0: float, t1: float) -> np.ndarray:
+def measured_onsets(t: np.ndarray, act: np.ndarray, t0: float, t1: float) -> np.ndarray:
     """Onset times (s) of each column of the sampled stimulus in [t0, t1): midpoint of the 0 → 1 step."""
     out = np.empty(act.shape[1])
     for j in range(act.shape[1]):
@@ -213,17 +217,15 @@ def compute_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     """All scalar metrics of a run; keys documented in docs/metrics (README)."""
     m: dict[str, Any] = {}
     m.update(swimming_metrics(ds, config))
-    waves = wave_analysis(ds, config)
-    m["curvature_wave_speed"] = waves["curvature_wave_speed"]
-    m["curvature_wave_speed_convex"] = waves["curvature_wave_speed_convex"]
-    m["curvature_wave_speed_concave"] = waves["curvature_wave_speed_concave"]
-    m["activation_wave_speed"] = waves["activation_wave_speed"]
-    m["wave_speed_ratio"] = waves["wave_speed_ratio"]
-    m["slip"] = m["swim_speed"] / waves["curvature_wave_speed"]
-    if "phase_lag" in waves:
-        s_rel = waves["s"] / config.body.length
-        for frac in (0.24, 0.76):
-            m[f"phase_lag_{round(frac * 100)}"] = float(np.interp(frac, s_rel, waves["phase_lag"]))
+    try:
+        waves = wave_analysis(ds, config)
+    except ValueError:  # too few joints in the region: wave metrics undefined (None)
+        keys = ("curvature_wave_speed", "curvature_wave_speed_convex", "curvature_wave_speed_concave",
+                "activation_wave_speed", "wave_speed_ratio", "slip")  # fmt: skip
+        m.update(dict.fromkeys(keys))
+        waves = None
+    if waves is not None:
+        _wave_metrics(m, waves, config)
     if config.drive.kind == "muscle" and "muscle_force" in ds:
         work = muscle_work(ds, config)
         m["work_net"] = float(work["net"].sum())
@@ -236,15 +238,31 @@ def compute_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in m.items()}
 
 
+def _wave_metrics(m: dict[str, Any], waves: dict[str, Any], config: Config) -> None:
+    m["curvature_wave_speed"] = waves["curvature_wave_speed"]
+    m["curvature_wave_speed_convex"] = waves["curvature_wave_speed_convex"]
+    m["curvature_wave_speed_concave"] = waves["curvature_wave_speed_concave"]
+    m["activation_wave_speed"] = waves["activation_wave_speed"]
+    m["wave_speed_ratio"] = waves["wave_speed_ratio"]
+    m["slip"] = m["swim_speed"] / waves["curvature_wave_speed"]
+    if "phase_lag" in waves:
+        s_rel = waves["s"] / config.body.length
+        for frac in (0.24, 0.76):
+            m[f"phase_lag_{round(frac * 100)}"] = float(np.interp(frac, s_rel, waves["phase_lag"]))
+
+
 def per_joint_arrays(ds: xr.Dataset, config: Config) -> xr.Dataset:
     """The dataset with the per-joint analysis added: ``phase_lag`` (joint), ``work_per_joint`` etc."""
     out = ds.copy()
     if config.drive.kind != "muscle" or "muscle_force" not in ds:
         return out
-    waves = wave_analysis(ds, config)
     nj = ds.sizes["joint"]
     lag = np.full(nj, np.nan)
-    lag[waves["region"]] = waves["phase_lag"]
+    try:
+        waves = wave_analysis(ds, config)
+        lag[waves["region"]] = waves["phase_lag"]
+    except ValueError:  # no waves to analyse (fewer than 3 active joints)
+        pass
     out["phase_lag"] = ("joint", lag, {"units": "cycle", "long_name": "onset -> max convex curvature",
                                        "note": "NaN at joints without muscles"})  # fmt: skip
     work = muscle_work(ds, config)

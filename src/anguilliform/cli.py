@@ -345,3 +345,33 @@ def muscle_fit(
     out.print(f"residual norm {res.residual_norm / 1e3:.4g} mN/mm², {res.nfev} evaluations")
     plot_fit(data, [simulate_trace(res.params, tr) for tr in data]).savefig(output, dpi=120)
     out.print(f"wrote {output}")
+
+
+@app.command("calibrate")
+def calibrate_cmd(
+    target: Annotated[float, typer.Option(help="control wave-speed ratio to reach")] = 0.78,
+    lo: Annotated[float, typer.Option(help="lower end of the c_zeta bracket")] = 5.0,
+    hi: Annotated[float, typer.Option(help="upper end of the c_zeta bracket")] = 60.0,
+) -> None:
+    """Find the curvature gain c_zeta that gives the control ratio (spec §7), by root finding."""
+    from .calibrate import calibrate
+    from .config import load_config
+
+    _check_range("--target", target, 0.01, 10.0)
+    if not 0 < lo < hi:
+        fail(f"--lo = {lo}, --hi = {hi}: need 0 < lo < hi")
+    try:
+        res = calibrate(target=target, bracket=(lo, hi))
+    except ValueError as exc:
+        fail(str(exc))
+    m = res.metrics
+    shipped = load_config("control").muscle.curvature_gain
+    out.print(f"c_zeta = {res.curvature_gain:.6g}  (shipped default: {shipped:.6g})")
+    out.print(
+        f"control: ratio {m['wave_speed_ratio']:.4f}, swim speed {m['swim_speed']:.4f} BL/s "
+        f"(published 0.40), slip {m['slip']:.4f} (published 0.51), {len(res.evaluations)} runs"
+    )
+    out.print(
+        "To ship it, set `curvature_gain = <value>` in the [muscle] section of "
+        "src/anguilliform/presets/control.toml (every experiment preset extends control)."
+    )

@@ -135,6 +135,10 @@ class ActivationConfig(_Section):
     head_fraction: float = Field(
         0.1, ge=0, lt=1, description="joints with s < head_fraction l carry no muscle"
     )
+    leading_side: Literal["left", "right"] = Field(
+        "left",
+        description="side whose first onset is at s/lambda_a (the other follows half a cycle later)",
+    )
 
 
 class MuscleConfig(_Section):

@@ -131,6 +131,9 @@ def plot_muscles(res: Result, positions: tuple[float, ...] = (0.5, 0.9)) -> Figu
     ds, cfg = res.dataset, res.config
     if "stress" not in ds:
         raise ValueError("this run has no muscles (drive.kind is not 'muscle')")
+    t_all = ds["time"].values
+    keep = t_all >= t_all[-1] - 2.0 / cfg.frequency - 1e-9  # the last two cycles
+    ds = ds.isel(time=np.flatnonzero(keep))
     t = ds["time"].values
     s = ds["s_joint"].values / cfg.body.length
     fig, axes = plt.subplots(len(positions), 1, figsize=(7, 2.6 * len(positions)), sharex=True)

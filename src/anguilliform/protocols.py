@@ -9,6 +9,7 @@ stimulus (0/1), force (mN/mm², i.e. the stress P).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -79,7 +80,7 @@ def run_muscle(
     y = np.zeros(3)
     out = np.empty((3, t.size))
     out[:, 0] = y
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
+    for a, b in itertools.pairwise(edges):
         stim = _stim_at(0.5 * (a + b), windows)
 
         def fun(tt: float, yy: np.ndarray, stim: float = stim) -> np.ndarray:

@@ -217,7 +217,12 @@ def simulate(
         "steady_reached": int(steady),
         "cycle_speeds_m_per_s": np.asarray(speeds, dtype=float),
     }
-    result = Result(build_dataset(sw, T, Y, attrs), config)
+    ds = build_dataset(sw, T, Y, attrs)
+    if error is None and sw.muscle_driven:
+        from .analysis import per_joint_arrays
+
+        ds = per_joint_arrays(ds, config)
+    result = Result(ds, config)
     if output is not None:
         result.to_netcdf(output)
     if error is not None:
