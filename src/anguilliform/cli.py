@@ -375,3 +375,56 @@ def calibrate_cmd(
         "To ship it, set `curvature_gain = <value>` in the [muscle] section of "
         "src/anguilliform/presets/control.toml (every experiment preset extends control)."
     )
+
+
+@app.command("reproduce")
+def reproduce_cmd(
+    output: Annotated[Path, typer.Option("-o", "--output", help="output directory")] = Path(
+        "reproduction"
+    ),
+    jobs: Annotated[
+        int | None, typer.Option("--jobs", "-j", help="parallel processes (default: cores)")
+    ] = None,
+    quick: Annotated[bool, typer.Option("--quick", help="smoke mode: short runs, N = 21")] = False,
+    only: Annotated[str | None, typer.Option("--only", help="comma-separated run names")] = None,
+) -> None:
+    """Rerun every experiment of the source and write report.md, report.html, metrics.json."""
+    from .reproduce import reproduce
+
+    if jobs is not None and not 1 <= jobs <= 1024:
+        fail(f"--jobs = {jobs}: must be in [1, 1024]")
+    try:
+        res = reproduce(output, jobs=jobs, quick=quick, only=only.split(",") if only else None,
+                        progress=sys.stderr.isatty())  # fmt: skip
+    except ValueError as exc:
+        fail(str(exc))
+    st = res["status"]
+    failed = [k for k, v in st.items() if v.startswith("failed")]
+    out.print(f"{len(st)} runs: {sum(v == 'computed' for v in st.values())} computed, "
+              f"{sum(v == 'reused' for v in st.values())} reused, {len(failed)} failed")  # fmt: skip
+    out.print(f"wrote {output / 'report.md'}, {output / 'report.html'}, {output / 'metrics.json'}")
+    if failed:
+        raise typer.Exit(1)
+
+
+@app.command("animate")
+def animate_cmd(
+    path: Annotated[Path, typer.Argument(help="result file (.nc)")],
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help=".gif (or .mp4 with an ffmpeg writer)")
+    ] = Path("swim.gif"),
+    fps: Annotated[int, typer.Option(help="frames per second")] = 20,
+    every: Annotated[int, typer.Option(help="use every k-th output sample")] = 5,
+) -> None:
+    """Animate a run: the body in the lab frame, muscles coloured, centre-of-mass trail."""
+    from .plotting import animate
+    from .simulate import open_result
+
+    if not path.exists():
+        fail(f"result file {str(path)!r} does not exist")
+    _check_range("--fps", fps, 1, 120)
+    _check_range("--every", every, 1, 10_000)
+    if output.suffix not in (".gif", ".mp4"):
+        fail(f"--output {str(output)!r}: must end in .gif or .mp4")
+    n = animate(open_result(path), output, fps=fps, every=every)
+    out.print(f"wrote {output} ({n} frames)")

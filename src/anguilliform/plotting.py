@@ -273,3 +273,94 @@ def plot_fit(traces: Any, fitted: list[np.ndarray]) -> Figure:
     ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+def plot_work(results: list[Result], joints: tuple[int, int] = (3, 18)) -> Figure:
+    """Net muscle work per joint over the last cycle for several runs, and the cumulative work of
+    both sides at a head and a tail joint over that cycle (first run) [Fig. 17]."""
+    from .analysis import muscle_work
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    for res in results:
+        w = muscle_work(res.dataset, res.config)
+        s = res.dataset["s_joint"].values / res.config.body.length
+        has = res.dataset["has_muscle"].values > 0
+        a1.plot(s[has], 1e3 * w["net"].sum(0)[has], "-o", ms=3, label=res.config.name)
+    a1.axhline(0, color="0.5", lw=0.8)
+    a1.set_xlabel("position s/l")
+    a1.set_ylabel("net work per cycle, both sides (mJ)")
+    a1.legend(fontsize=7)
+    res = results[0]
+    ds, cfg = res.dataset, res.config
+    t0, t1 = last_cycle(ds, cfg)
+    t = ds["time"].values
+    sel = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+    h = cfg.body.length / cfg.simulation.n_links
+    psi = ds["joint_angle"].values[sel]
+    dpsi = np.diff(ds["omega"].values[sel], axis=1)
+    bj = cfg.body.head_half_width * (1 - cfg.body.taper * ds["s_joint"].values / cfg.body.length)
+    arm = bj / 2 if cfg.muscle.arm == "half_width" else bj
+    ch, sh = np.cos(psi / 2), np.sin(psi / 2)
+    vel = np.stack([(-0.5 * h * sh + arm * ch) * dpsi, (-0.5 * h * sh - arm * ch) * dpsi], 1)
+    power = -ds["muscle_force"].values[sel] * vel
+    from scipy.integrate import cumulative_trapezoid
+
+    for j in joints:
+        for side, ls in ((0, "-"), (1, "--")):
+            cum = cumulative_trapezoid(power[:, side, j - 1], t[sel], initial=0.0)
+            a2.plot(t[sel] - t0, 1e3 * cum, ls, label=f"joint {j} {('left', 'right')[side]}")
+    a2.set_xlabel("time in the last cycle (s)")
+    a2.set_ylabel("cumulative work (mJ)")
+    a2.set_title(f"{cfg.name}: work time course", fontsize=9)
+    a2.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def animate(res: Result, path: Any, *, fps: int = 20, every: int = 1, trail: float = 3.0) -> int:
+    """Write an animation (GIF, or MP4 when an ffmpeg writer is installed) of the body in the lab
+    frame with the stimulated muscles coloured on each side, the centre-of-mass path trailing
+    ``trail`` seconds, and a time stamp. Returns the number of frames."""
+    import imageio.v3 as iio
+
+    ds, cfg = res.dataset, res.config
+    length = cfg.body.length
+    h = length / cfg.simulation.n_links
+    t = ds["time"].values
+    idx = np.arange(0, t.size, max(1, every))
+    xs, ys = ds["x"].values, ds["y"].values
+    pad = 0.3 * length
+    xlim = (xs.min() - pad, xs.max() + pad)
+    ylim = (ys.min() - pad, ys.max() + pad)
+    frames = []
+    fig, ax = plt.subplots(figsize=(6, 6 * (ylim[1] - ylim[0]) / (xlim[1] - xlim[0]) + 0.5), dpi=80)
+    for i in idx:
+        ax.clear()
+        pts = centreline(ds, i, h)
+        ax.plot(pts[:, 0], pts[:, 1], color="0.2", lw=2)
+        ax.plot(pts[0, 0], pts[0, 1], "ko", ms=4)
+        if "activation" in ds:
+            act = ds["activation"].values[i]
+            phi = ds["phi"].values[i]
+            for side, col, sgn in ((0, "tab:red", -1.0), (1, "tab:blue", 1.0)):
+                for j in np.flatnonzero(act[side] > 0.5):
+                    seg = pts[j : j + 3]
+                    nrm = np.stack([-np.sin(phi[j : j + 2]), np.cos(phi[j : j + 2])], -1).mean(0)
+                    off = sgn * 0.02 * length * nrm
+                    ax.plot(seg[:, 0] + off[0], seg[:, 1] + off[1], color=col, lw=3)
+        sel = (t >= t[i] - trail) & (t <= t[i])
+        ax.plot(ds["com_x"].values[sel], ds["com_y"].values[sel], color="tab:green", lw=1)
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
+        ax.set_aspect("equal")
+        ax.set_title(f"{cfg.name}   t = {t[i]:6.2f} s", fontsize=9)
+        ax.set_xlabel("x (m)")
+        fig.canvas.draw()
+        frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+    plt.close(fig)
+    path = str(path)
+    if path.endswith(".mp4"):
+        iio.imwrite(path, np.stack(frames), fps=fps, codec="libx264")
+    else:
+        iio.imwrite(path, np.stack(frames), duration=1000 / fps, loop=0)
+    return len(frames)

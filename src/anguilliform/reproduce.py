@@ -1,0 +1,473 @@
+"""`anguilliform reproduce`: every experiment of the source, its figures and an honest report.
+
+Runs are planned as (name, preset, overrides), executed in parallel over local processes, and written
+to ``DIR/runs/NAME.nc``. A run file made by the same configuration and package version is reused, so
+an interrupted reproduce resumes. Metrics are always recomputed from the run files.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import html
+import json
+import os
+import platform
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._version import __version__
+from .config import Config, list_presets, load_config
+
+__all__ = ["INTERPRETATIONS", "PUBLISHED", "RunSpec", "plan", "reproduce"]
+
+#: Published control values (experiments.md).
+PUBLISHED = {
+    "wave_speed_ratio": 0.78,
+    "curvature_wave_speed": 0.78,
+    "swim_speed": 0.40,
+    "slip": 0.51,
+}
+LAMPREY = {"phase_lag_24": 0.10, "phase_lag_76": 0.23}
+
+#: Named alternatives of spec §10, one at a time (label, overrides).
+INTERPRETATIONS: list[tuple[str, dict[str, Any]]] = [
+    ("c_T = 2.7 (as printed)", {"fluid.tangential_coefficient": 2.7}),
+    ("tangential law |v_par|^1/2 v_par", {"fluid.tangential_law": "tangential_velocity"}),
+    ("stiffness a b^3", {"body.stiffness_scaling": "ab3"}),
+    ("damping a b0 b^2", {"body.damping_scaling": "ab2"}),
+    ("link inertia as printed", {"body.link_inertia": "printed"}),
+    ("alpha labels of (S 35)", {"muscle.alpha_labels": "S35"}),
+    ("strain scale 0.6", {"muscle.strain_scale": 0.6}),
+    ("muscle arm w = b", {"muscle.arm": "full_width"}),
+    ("P0 scaled with a b", {"muscle.stress_scaling": "area"}),
+    ("damping on phi-dot", {"body.damping_target": "absolute"}),
+    (
+        "(S 35) labels + strain scale 0.6",
+        {"muscle.alpha_labels": "S35", "muscle.strain_scale": 0.6},
+    ),
+]
+INTERPRETATION_BASES = ("control", "no_damping", "no_velocity")
+TABLE_KEYS = [
+    ("wave_speed_ratio", "ratio", "{:.3f}"),
+    ("curvature_wave_speed", "c_κ (BL/s)", "{:.3f}"),
+    ("swim_speed", "U (BL/s)", "{:.3f}"),
+    ("slip", "slip", "{:.3f}"),
+    ("head_amplitude", "head amp (BL)", "{:.3f}"),
+    ("tail_amplitude", "tail amp (BL)", "{:.3f}"),
+    ("work_net", "W net (mJ)", "{:.4f}"),
+    ("work_positive", "W+ (mJ)", "{:.4f}"),
+    ("work_negative", "W− (mJ)", "{:.4f}"),
+    ("phase_lag_24", "lag 24 %", "{:.3f}"),
+    ("phase_lag_76", "lag 76 %", "{:.3f}"),
+]
+QUICK = {"simulation.t_end": 3.0, "simulation.stop": "t_end", "simulation.n_links": 21}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    name: str  # file stem in DIR/runs
+    preset: str
+    overrides: dict[str, Any] = field(default_factory=dict)
+    group: str = "experiment"  # experiment | convergence | interpretation
+    label: str = ""
+
+    def config(self) -> Config:
+        return load_config(self.preset, self.overrides)
+
+
+def experiment_names() -> list[str]:
+    """The control case and every experiment preset (those that extend control)."""
+    names = [n for n in list_presets() if n not in ("prescribed",)]
+    return [
+        "control",
+        *sorted(n for n in names if n != "control" and load_config(n).drive.kind == "muscle"),
+    ]
+
+
+def plan(quick: bool = False, only: Sequence[str] | None = None) -> list[RunSpec]:
+    """All runs of a reproduction: experiments, convergence study, interpretations."""
+    base = dict(QUICK) if quick else {}
+    runs = [RunSpec(n, n, dict(base), "experiment", n) for n in experiment_names()]
+    control = load_config("control", base)
+    ns = (21, 42) if quick else (21, 42, 84)
+    for n in ns[1:]:
+        runs.append(
+            RunSpec(
+                f"convergence_N{n}",
+                "control",
+                {**base, "simulation.n_links": n},
+                "convergence",
+                f"N = {n}",
+            )
+        )
+    runs.append(RunSpec("convergence_rtol_half", "control",
+                        {**base, "simulation.rtol": control.simulation.rtol / 2,
+                         "simulation.atol": control.simulation.atol / 2}, "convergence", "rtol / 2"))  # fmt: skip
+    for b in INTERPRETATION_BASES:
+        for i, (label, over) in enumerate(INTERPRETATIONS):
+            runs.append(
+                RunSpec(
+                    f"interp_{b}_{i:02d}", b, {**base, **over}, "interpretation", f"{b}: {label}"
+                )
+            )
+    if only:
+        unknown = set(only) - {r.name for r in runs}
+        if unknown:
+            raise ValueError(
+                f"--only {','.join(sorted(unknown))}: unknown run(s); experiments are {', '.join(experiment_names())}"
+            )
+        runs = [r for r in runs if r.name in set(only)]
+    return runs
+
+
+def _is_current(path: Path, cfg: Config) -> bool:
+    import xarray as xr
+
+    if not path.exists():
+        return False
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            a = ds.attrs
+            return (
+                a.get("config") == cfg.to_toml()
+                and a.get("anguilliform_version") == __version__
+                and int(a.get("status", -1)) == 0
+            )
+    except (OSError, ValueError):
+        return False
+
+
+def _execute(spec: RunSpec, path: str) -> tuple[str, str]:
+    from .simulate import SimulationError, simulate
+
+    try:
+        simulate(spec.config(), output=path)
+    except SimulationError as exc:
+        return spec.name, f"failed: {exc}"
+    return spec.name, "computed"
+
+
+def run_all(
+    specs: Sequence[RunSpec], out: Path, jobs: int | None = None, progress: bool = True
+) -> dict[str, str]:
+    """Run (or reuse) every spec; returns {name: "computed" | "reused" | "failed: ..."}."""
+    runs_dir = out / "runs"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    status: dict[str, str] = {}
+    todo = []
+    for s in specs:
+        p = runs_dir / f"{s.name}.nc"
+        if _is_current(p, s.config()):
+            status[s.name] = "reused"
+        else:
+            todo.append((s, str(p)))
+    jobs = max(1, jobs or os.cpu_count() or 1)
+    bar = None
+    if progress and todo:
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeRemainingColumn,
+        )
+
+        bar = Progress(
+            TextColumn("reproduce"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn()
+        )
+        task = bar.add_task("runs", total=len(todo))
+        bar.start()
+    try:
+        if jobs == 1 or len(todo) <= 1:
+            for s, p in todo:
+                name, st = _execute(s, p)
+                status[name] = st
+                if bar:
+                    bar.advance(task)
+        elif todo:
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+                futs = [pool.submit(_execute, s, p) for s, p in todo]
+                for f in as_completed(futs):
+                    name, st = f.result()
+                    status[name] = st
+                    if bar:
+                        bar.advance(task)
+    finally:
+        if bar:
+            bar.stop()
+    return status
+
+
+# ---- report -----------------------------------------------------------------------------------
+
+
+class _Doc:
+    """Builds the same report as markdown and as HTML."""
+
+    def __init__(self) -> None:
+        self.md: list[str] = []
+        self.html: list[str] = []
+
+    def h(self, level: int, text: str) -> None:
+        self.md.append(f"{'#' * level} {text}\n")
+        self.html.append(f"<h{level}>{html.escape(text)}</h{level}>")
+
+    def p(self, text: str) -> None:
+        self.md.append(text + "\n")
+        self.html.append(f"<p>{html.escape(text)}</p>")
+
+    def table(self, header: list[str], rows: list[list[str]]) -> None:
+        self.md.append("| " + " | ".join(header) + " |")
+        self.md.append("|" + "---|" * len(header))
+        self.md.extend("| " + " | ".join(r) + " |" for r in rows)
+        self.md.append("")
+        th = "".join(f"<th>{html.escape(x)}</th>" for x in header)
+        trs = "".join(
+            "<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in r) + "</tr>" for r in rows
+        )
+        self.html.append(f"<table><tr>{th}</tr>{trs}</table>")
+
+    def img(self, rel: str, caption: str) -> None:
+        self.md.append(f"![{caption}]({rel})\n\n*{caption}*\n")
+        self.html.append(
+            f'<figure><img src="{rel}" style="max-width:900px"><figcaption>{html.escape(caption)}</figcaption></figure>'
+        )
+
+    def write(self, out: Path, title: str) -> None:
+        (out / "report.md").write_text("\n".join(self.md))
+        style = "body{font-family:sans-serif;max-width:1000px;margin:auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px;font-size:12px}"
+        (out / "report.html").write_text(
+            f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title><style>{style}</style></head><body>"
+            + "\n".join(self.html)
+            + "</body></html>"
+        )
+
+
+def _fmt(m: dict[str, Any], key: str, fmt: str) -> str:
+    v = m.get(key)
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "–"
+    if key.startswith("work"):
+        v = v * 1e3
+    return fmt.format(v)
+
+
+def _metric_rows(
+    names: list[str], metrics: dict[str, dict[str, Any]], labels: dict[str, str]
+) -> list[list[str]]:
+    return [
+        [labels.get(n, n)] + [_fmt(metrics[n], k, f) for k, _, f in TABLE_KEYS]
+        for n in names
+        if n in metrics
+    ]
+
+
+def write_report(
+    specs: Sequence[RunSpec], out: Path, status: dict[str, str], quick: bool, wall: float
+) -> dict[str, Any]:
+    """Metrics from the run files, figures, report.md / report.html / metrics.json."""
+    import matplotlib.pyplot as plt
+
+    from . import plotting
+    from .simulate import open_result
+
+    figs = out / "figures"
+    figs.mkdir(exist_ok=True)
+    results = {}
+    metrics: dict[str, dict[str, Any]] = {}
+    for s in specs:
+        p = out / "runs" / f"{s.name}.nc"
+        if p.exists() and status.get(s.name, "").split(":")[0] in ("computed", "reused"):
+            results[s.name] = open_result(p)
+            metrics[s.name] = results[s.name].metrics()
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=1, default=float))
+    labels = {s.name: s.label for s in specs}
+    doc = _Doc()
+    doc.h(1, "anguilliform reproduction report" + (" — QUICK SMOKE MODE" if quick else ""))
+    if quick:
+        doc.p(
+            "QUICK MODE: short runs (3 s, N = 21, no steady-state criterion). These numbers are a smoke test of the pipeline, not results; run `anguilliform reproduce` without --quick for the reproduction."
+        )
+    doc.p(
+        f"anguilliform {__version__}; {_dt.datetime.now().isoformat(timespec='seconds')}; {platform.node()} ({platform.platform()}, {os.cpu_count()} cores, Python {platform.python_version()}); {len(specs)} runs, {sum(v == 'computed' for v in status.values())} computed, {sum(v == 'reused' for v in status.values())} reused, wall time {wall:.0f} s."
+    )
+    failed = {k: v for k, v in status.items() if v.startswith("failed")}
+    if failed:
+        doc.h(2, "Failed runs")
+        doc.table(["run", "error"], [[k, v] for k, v in failed.items()])
+
+    exp = [s.name for s in specs if s.group == "experiment"]
+    header = ["experiment"] + [h for _, h, _ in TABLE_KEYS]
+    doc.h(2, "Experiments")
+    rows = _metric_rows(exp, metrics, labels)
+    if "control" in metrics:
+        c = metrics["control"]
+        pub = ["published control"] + [
+            (
+                f"{PUBLISHED[k]:.2f}"
+                if k in PUBLISHED
+                else f"{LAMPREY[k]:.2f} (lamprey)"
+                if k in LAMPREY
+                else "–"
+            )
+            for k, _, _ in TABLE_KEYS
+        ]
+        diff = ["control − published"] + [
+            (f"{c[k] - PUBLISHED[k]:+.3f}" if k in PUBLISHED and c.get(k) is not None else "–")
+            for k, _, _ in TABLE_KEYS
+        ]
+        rows = [*rows[:1], pub, diff, *rows[1:]]
+    doc.table(header, rows)
+    doc.p(
+        "c_ζ is calibrated once so that the control ratio is 0.78 (`anguilliform calibrate`); every other number is a prediction. Work is the sum over all muscles over the last full cycle; lags are fractions of a cycle from activation onset to maximal convex curvature."
+    )
+    if "turn" in metrics and metrics["turn"].get("turning_radius"):
+        doc.p(
+            f"turn: turning radius {metrics['turn']['turning_radius']:.2f} BL, heading change {np.degrees(metrics['turn']['heading_drift']):.1f}° per cycle (towards the stronger, left side)."
+        )
+
+    conv = ["control"] + [s.name for s in specs if s.group == "convergence"]
+    if len(conv) > 1 and "control" in metrics:
+        doc.h(2, "Convergence (control)")
+        labels2 = {
+            **labels,
+            "control": f"N = {results['control'].config.simulation.n_links}, rtol {results['control'].config.simulation.rtol:g}",
+        }
+        doc.table(["run"] + [h for _, h, _ in TABLE_KEYS], _metric_rows(conv, metrics, labels2))
+        ref = metrics["control"]
+        rel = []
+        for n in conv[1:]:
+            if n in metrics:
+                rel.append(
+                    [labels[n]]
+                    + [
+                        (
+                            f"{(metrics[n][k] - ref[k]) / abs(ref[k]):+.1e}"
+                            if metrics[n].get(k) and ref.get(k)
+                            else "–"
+                        )
+                        for k, _, _ in TABLE_KEYS
+                    ]
+                )
+        doc.p("Relative change against the N = 21 control:")
+        doc.table(["run"] + [h for _, h, _ in TABLE_KEYS], rel)
+
+    interp = [s.name for s in specs if s.group == "interpretation"]
+    if interp:
+        doc.h(2, "Interpretations (spec §10), one at a time")
+        for b in INTERPRETATION_BASES:
+            names = [b] + [n for n in interp if n.startswith(f"interp_{b}_")]
+            labels3 = {**labels, b: f"{b}: defaults"}
+            doc.h(3, b)
+            doc.table(
+                ["reading"] + [h for _, h, _ in TABLE_KEYS], _metric_rows(names, metrics, labels3)
+            )
+
+    doc.h(2, "Figures")
+
+    def save(fig: Any, name: str, caption: str) -> None:
+        fig.savefig(figs / f"{name}.png", dpi=110)
+        plt.close(fig)
+        doc.img(f"figures/{name}.png", caption)
+
+    if "control" in results:
+        r = results["control"]
+        save(
+            plotting.plot_snapshots(r),
+            "control_snapshots",
+            "[Fig. 9] control: centreline over the last cycle, active segments marked, head shaded",
+        )
+        save(
+            plotting.plot_waves(r),
+            "control_waves",
+            "[Fig. 11 right] control: activation and curvature waves",
+        )
+        save(
+            plotting.plot_muscles(r),
+            "control_muscles",
+            "[Fig. 11 left] control: muscle force and length, mid-body and tail",
+        )
+    for n, fig_no in (
+        ("no_fluid", 12),
+        ("no_taper", 12),
+        ("no_damping", 12),
+        ("no_lv", 13),
+        ("no_lv_half", 13),
+        ("no_length", 14),
+        ("no_velocity", 14),
+        ("freq_2hz", 16),
+    ):
+        if n in results:
+            save(
+                plotting.plot_waves(results[n]),
+                f"{n}_waves",
+                f"[Fig. {fig_no}] {n}: activation and curvature waves",
+            )
+            if fig_no in (13, 16):
+                save(
+                    plotting.plot_snapshots(results[n]),
+                    f"{n}_snapshots",
+                    f"[Fig. {fig_no}] {n}: body shapes",
+                )
+    lag_runs = [results[n] for n in exp if n in results and n != "no_fluid"]
+    if lag_runs:
+        save(
+            plotting.plot_phase(lag_runs),
+            "phase_lags",
+            "[Fig. 15] phase lag against position, all experiments (no_fluid omitted: it does not swim), with lamprey data",
+        )
+    work_runs = [results[n] for n in ("control", "no_lv", "no_lv_half") if n in results]
+    if work_runs:
+        save(
+            plotting.plot_work(work_runs),
+            "work",
+            "[Fig. 17] work per joint over a cycle with and without length/velocity dependence; work time course at joints 3 and 18",
+        )
+    if "turn" in results:
+        save(
+            plotting.plot_path(results["turn"]),
+            "turn_path",
+            "[Fig. 10] turn: path of the centre of mass",
+        )
+    from .protocols import isometric, sine
+
+    save(
+        plotting.plot_isometric(isometric()),
+        "muscle_isometric",
+        "[Fig. 5 left] muscle alone: isometric tetanus at three lengths",
+    )
+    save(
+        plotting.plot_sine(sine(phases=(0.0, 0.1, 0.3, 0.5))),
+        "muscle_sine",
+        "[Fig. 5 right, 7] muscle alone: sinusoidal length change",
+    )
+    doc.h(2, "Configuration of the control run")
+    if "control" in results:
+        doc.md.append("```toml\n" + results["control"].config.to_toml() + "```\n")
+        doc.html.append("<pre>" + html.escape(results["control"].config.to_toml()) + "</pre>")
+    doc.write(out, "anguilliform reproduction report")
+    return metrics
+
+
+def reproduce(
+    out: Path,
+    *,
+    jobs: int | None = None,
+    quick: bool = False,
+    only: Sequence[str] | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Plan, run (or reuse) and report. Returns {"status": ..., "metrics": ...}."""
+    import time
+
+    specs = plan(quick, only)
+    t0 = time.perf_counter()
+    status = run_all(specs, out, jobs, progress)
+    metrics = write_report(specs, out, status, quick, time.perf_counter() - t0)
+    return {"status": status, "metrics": metrics}
