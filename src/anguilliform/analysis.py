@@ -160,8 +160,10 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         # sampled field knows them only to one output interval, see measured_onsets)
         onsets = Activation.from_config(config, s_joint).onset_times(t0)
         c_act = wave_speed(s, onsets, period)
-        # wrapped to [-1/2, 1/2): negative when the curvature peak precedes the onset
-        lag = (np.mod(convex - onsets + 0.5 * period, period) - 0.5 * period) / period
+        # continuous along the body (successive joints differ by less than half a cycle), with
+        # the head-most joint in [-1/2, 1/2): negative when the curvature peak precedes the onset
+        lag = unwrap_times(convex - onsets, period) / period
+        lag -= np.floor(lag[0] + 0.5)
         out.update(t_onset=onsets, activation_wave_speed=c_act / length, phase_lag=lag)
     else:
         d = config.drive
