@@ -108,8 +108,104 @@ def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):
 
 
 @njit(cache=True)
+def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):  # noqa: N803
+    """Accelerations of the chain from applied link forces (fx, fy) and torques tau, in O(N).
+
+    Link i: u_i = (h/2)(-sin, cos) (torque arm of a force at its tail joint), r_i = (h/2)(cos, sin)
+    (midpoint -> tail joint), P_i = u_i u_i^T / J_i. Joint k joins links k and k+1. With
+    b_i^± = F_i/m_i ± u_i tau_i/J_i ∓ omega_i^2 r_i, the constraint rows are
+    (P_k - I/m_k) lam_{k-1} + (I/m_k + I/m_{k+1} + P_k + P_{k+1}) lam_k + (P_{k+1} - I/m_{k+1}) lam_{k+1}
+    = b_{k+1}^- - b_k^+, solved by block (2x2) forward elimination and back substitution.
+    Writes a_1 into dy[n+2], dy[n+3] and the angular accelerations into dy[n+4 : 2n+4].
+    """
+    nj = n - 1
+    ux = -0.5 * h * s
+    uy = 0.5 * h * c
+    rx = 0.5 * h * c
+    ry = 0.5 * h * s
+    # modified diagonal blocks (symmetric: d11, d12, d22) and right-hand sides
+    d11 = np.empty(nj)
+    d12 = np.empty(nj)
+    d22 = np.empty(nj)
+    r1 = np.empty(nj)
+    r2 = np.empty(nj)
+    for k in range(nj):
+        a, b = k, k + 1
+        pa11 = ux[a] * ux[a] / J[a]
+        pa12 = ux[a] * uy[a] / J[a]
+        pa22 = uy[a] * uy[a] / J[a]
+        pb11 = ux[b] * ux[b] / J[b]
+        pb12 = ux[b] * uy[b] / J[b]
+        pb22 = uy[b] * uy[b] / J[b]
+        im = 1.0 / m[a] + 1.0 / m[b]
+        d11[k] = im + pa11 + pb11
+        d12[k] = pa12 + pb12
+        d22[k] = im + pa22 + pb22
+        # b_a^+ and b_b^-
+        bpx = fx[a] / m[a] + ux[a] * tau[a] / J[a] - om[a] * om[a] * rx[a]
+        bpy = fy[a] / m[a] + uy[a] * tau[a] / J[a] - om[a] * om[a] * ry[a]
+        bmx = fx[b] / m[b] - ux[b] * tau[b] / J[b] + om[b] * om[b] * rx[b]
+        bmy = fy[b] / m[b] - uy[b] * tau[b] / J[b] + om[b] * om[b] * ry[b]
+        r1[k] = bmx - bpx
+        r2[k] = bmy - bpy
+    # off-diagonal block between joints k and k+1 (through link k+1): E = P_{k+1} - I/m_{k+1}
+    e11 = np.empty(nj)
+    e12 = np.empty(nj)
+    e22 = np.empty(nj)
+    for k in range(nj - 1):
+        b = k + 1
+        e11[k] = ux[b] * ux[b] / J[b] - 1.0 / m[b]
+        e12[k] = ux[b] * uy[b] / J[b]
+        e22[k] = uy[b] * uy[b] / J[b] - 1.0 / m[b]
+    # forward elimination: D'_k = D_k - E D'^-1 E, r'_k = r_k - E D'^-1 r'_{k-1}
+    i11 = np.empty(nj)
+    i12 = np.empty(nj)
+    i22 = np.empty(nj)
+    for k in range(nj):
+        if k > 0:
+            q11, q12, q22 = i11[k - 1], i12[k - 1], i22[k - 1]
+            a11, a12, a22 = e11[k - 1], e12[k - 1], e22[k - 1]
+            # W = E D'^-1 (E, D'^-1 symmetric)
+            w11 = a11 * q11 + a12 * q12
+            w12 = a11 * q12 + a12 * q22
+            w21 = a12 * q11 + a22 * q12
+            w22 = a12 * q12 + a22 * q22
+            d11[k] -= w11 * a11 + w12 * a12
+            d12[k] -= w11 * a12 + w12 * a22
+            d22[k] -= w21 * a12 + w22 * a22
+            r1[k] -= w11 * r1[k - 1] + w12 * r2[k - 1]
+            r2[k] -= w21 * r1[k - 1] + w22 * r2[k - 1]
+        det = d11[k] * d22[k] - d12[k] * d12[k]
+        i11[k] = d22[k] / det
+        i12[k] = -d12[k] / det
+        i22[k] = d11[k] / det
+    lx = np.empty(nj)
+    ly = np.empty(nj)
+    for k in range(nj - 1, -1, -1):
+        v1, v2 = r1[k], r2[k]
+        if k < nj - 1:
+            v1 -= e11[k] * lx[k + 1] + e12[k] * ly[k + 1]
+            v2 -= e12[k] * lx[k + 1] + e22[k] * ly[k + 1]
+        lx[k] = i11[k] * v1 + i12[k] * v2
+        ly[k] = i12[k] * v1 + i22[k] * v2
+    # link 1 (head): only its tail joint
+    dy[n + 2] = (fx[0] + lx[0]) / m[0]
+    dy[n + 3] = (fy[0] + ly[0]) / m[0]
+    for i in range(n):
+        tx = 0.0
+        ty = 0.0
+        if i < nj:
+            tx += lx[i]
+            ty += ly[i]
+        if i > 0:
+            tx += lx[i - 1]
+            ty += ly[i - 1]
+        dy[n + 4 + i] = (tau[i] + ux[i] * tx + uy[i] * ty) / J[i]
+
+
+@njit(cache=True)
 def rhs_kernel(
-    t, y, n, h, m, J, H, u, mtot, EI, delta, damp_abs, delta_link,
+    t, y, n, h, m, J, EI, delta, damp_abs, delta_link,  # noqa: N803
     fluid_on, rho_f, a, cn, ct, mu, tlaw,
     drive, K, kwave, omega, ramp, offset, s_joint,
     act, stim, mpar, gain, w, L0, scale,
@@ -131,12 +227,6 @@ def rhs_kernel(
     vx[:] = vx1 - tmp
     _d_apply(c * om, h, tmp)
     vy[:] = vy1 + tmp
-    axv = np.empty(n)
-    ayv = np.empty(n)
-    _d_apply(c * om * om, h, axv)
-    axv[:] = -axv
-    _d_apply(s * om * om, h, ayv)
-    ayv[:] = -ayv
 
     fx = np.zeros(n)
     fy = np.zeros(n)
@@ -190,41 +280,10 @@ def rhs_kernel(
         for i in range(n):
             tau[i] -= delta_link[i] * om[i] / h
 
-    gx = fx - m * axv
-    gy = fy - m * ayv
-    qx = np.sum(gx)
-    qy = np.sum(gy)
-    dtx = np.empty(n)
-    dty = np.empty(n)
-    _dt_apply(gx, h, dtx)
-    _dt_apply(gy, h, dty)
-    su = s * u
-    cu = c * u
-    rhs = tau - s * dtx + c * dty + su * (qx / mtot) - cu * (qy / mtot)
-    A = np.empty((n, n))
-    for k in range(n):
-        for l in range(n):
-            A[k, l] = H[k, l] * (c[k] * c[l] + s[k] * s[l])
-        A[k, k] += J[k]
-    L = np.linalg.cholesky(A)
-    # forward and back substitution
-    z = np.empty(n)
-    for k in range(n):
-        acc = rhs[k]
-        for l in range(k):
-            acc -= L[k, l] * z[l]
-        z[k] = acc / L[k, k]
-    acc_phi = np.empty(n)
-    for k in range(n - 1, -1, -1):
-        acc = z[k]
-        for l in range(k + 1, n):
-            acc -= L[l, k] * acc_phi[l]
-        acc_phi[k] = acc / L[k, k]
-
+    # O(N) Newton-Euler solve (S 10-14): joint forces lam_k = (f_k, g_k), k = 0..N-2, from the
+    # block-tridiagonal SPD system a_k^+ = a_{k+1}^- (the two links' accelerations at joint k)
+    _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy)
     dy[0] = vx1
     dy[1] = vy1
     dy[2 : n + 2] = om
-    dy[n + 2] = (qx + np.sum(su * acc_phi)) / mtot
-    dy[n + 3] = (qy - np.sum(cu * acc_phi)) / mtot
-    dy[n + 4 : 2 * n + 4] = acc_phi
     return dy

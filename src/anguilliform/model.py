@@ -151,7 +151,7 @@ class Swimmer:
             d.amplitude, 2 * np.pi / (d.wavelength * c.body.length), 2 * np.pi * d.frequency,
             d.ramp_time, d.offset, self.s_joint,
         )  # fmt: skip
-        head = (self.n, self.h, self.mass, self.inertia, self._H, self._u, float(self.mass.sum()))
+        head = (self.n, self.h, self.mass, self.inertia)
         body = (self.EI, self.delta, c.body.damping_target == "absolute", self.delta_link)
         mus = (self.muscle.as_array(), self.gain, self.arm, self.muscle.L0, c.muscle.strain_scale)
         return head + body + fluid + (drive, *pres), mus
