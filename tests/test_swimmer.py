@@ -73,10 +73,13 @@ def test_straight_mean_path_and_left_right_mirror():
     base = {**SHORT, "simulation.t_end": 6.0}
     a = simulate(load_config("control", base))
     assert abs(np.degrees(a.metrics()["heading_drift"])) < 0.5
-    # the mirror image: the right side leads and the force factors are swapped -> y -> -y
-    over = {**base, "muscle.right_force_factor": 0.7}
+    # the mirror image: the right side leads and the force factors are swapped -> y -> -y.
+    # Exact in the equations; numerically the two runs' step sequences differ at round-off (the
+    # states are stored in another order), so they agree to the integration tolerance: run tight.
+    tight = {"simulation.rtol": 1e-10, "simulation.atol": 1e-13}
+    over = {**base, **tight, "muscle.right_force_factor": 0.7}
     r = simulate(load_config("control", over)).dataset
-    m = simulate(load_config("control", {**base, "muscle.left_force_factor": 0.7,
+    m = simulate(load_config("control", {**base, **tight, "muscle.left_force_factor": 0.7,
                                          "activation.leading_side": "right"})).dataset  # fmt: skip
     assert np.max(abs(r.com_y.values)) > 1e-3
     np.testing.assert_allclose(m.com_x.values, r.com_x.values, atol=1e-9)
@@ -145,3 +148,18 @@ def test_per_joint_arrays_roundtrip(tmp_path, control_short):
     total = float(ds.work_per_joint.sum())
     assert total == pytest.approx(control_short.metrics()["work_net"], rel=1e-12)
     ds.close()
+
+
+@pytest.mark.parametrize("preset", ["control", "prescribed"])
+def test_fast_path_agrees_with_numpy_reference(preset):
+    """Compiled O(N) kernel + compiled DOPRI5 vs plain numpy dense-Lagrange rhs with DOP853."""
+    over = {"simulation.t_end": 2.0, "simulation.stop": "t_end", "simulation.rtol": 1e-11,
+            "simulation.atol": 1e-14}  # fmt: skip
+    # at rtol 1e-9 the heading drift of the two paths still differs by 1e-6 relative (solver
+    # error, not model error: both move together as rtol shrinks), hence 1e-11
+    cfg = load_config(preset, over)
+    fast = simulate(cfg).metrics()
+    ref = simulate(cfg, reference=True).metrics()
+    for k, v in ref.items():
+        if isinstance(v, float) and k not in ("wall_time_s",) and abs(v) > 1e-12:
+            assert fast[k] == pytest.approx(v, rel=1e-6), k

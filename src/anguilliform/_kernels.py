@@ -107,8 +107,8 @@ def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):
     return out
 
 
-@njit(cache=True)
-def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):  # noqa: N803
+@njit(cache=True, error_model="numpy")
+def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):
     """Accelerations of the chain from applied link forces (fx, fy) and torques tau, in O(N).
 
     Link i: u_i = (h/2)(-sin, cos) (torque arm of a force at its tail joint), r_i = (h/2)(cos, sin)
@@ -119,16 +119,15 @@ def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):  # noqa: N803
     Writes a_1 into dy[n+2], dy[n+3] and the angular accelerations into dy[n+4 : 2n+4].
     """
     nj = n - 1
-    ux = -0.5 * h * s
-    uy = 0.5 * h * c
-    rx = 0.5 * h * c
-    ry = 0.5 * h * s
+    ws = np.empty((17, n))  # one workspace for the recursion
+    ux, uy, rx, ry = ws[0], ws[1], ws[2], ws[3]
+    for i in range(n):
+        ux[i] = -0.5 * h * s[i]
+        uy[i] = 0.5 * h * c[i]
+        rx[i] = 0.5 * h * c[i]
+        ry[i] = 0.5 * h * s[i]
     # modified diagonal blocks (symmetric: d11, d12, d22) and right-hand sides
-    d11 = np.empty(nj)
-    d12 = np.empty(nj)
-    d22 = np.empty(nj)
-    r1 = np.empty(nj)
-    r2 = np.empty(nj)
+    d11, d12, d22, r1, r2 = ws[4], ws[5], ws[6], ws[7], ws[8]
     for k in range(nj):
         a, b = k, k + 1
         pa11 = ux[a] * ux[a] / J[a]
@@ -149,18 +148,14 @@ def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):  # noqa: N803
         r1[k] = bmx - bpx
         r2[k] = bmy - bpy
     # off-diagonal block between joints k and k+1 (through link k+1): E = P_{k+1} - I/m_{k+1}
-    e11 = np.empty(nj)
-    e12 = np.empty(nj)
-    e22 = np.empty(nj)
+    e11, e12, e22 = ws[9], ws[10], ws[11]
     for k in range(nj - 1):
         b = k + 1
         e11[k] = ux[b] * ux[b] / J[b] - 1.0 / m[b]
         e12[k] = ux[b] * uy[b] / J[b]
         e22[k] = uy[b] * uy[b] / J[b] - 1.0 / m[b]
     # forward elimination: D'_k = D_k - E D'^-1 E, r'_k = r_k - E D'^-1 r'_{k-1}
-    i11 = np.empty(nj)
-    i12 = np.empty(nj)
-    i22 = np.empty(nj)
+    i11, i12, i22 = ws[12], ws[13], ws[14]
     for k in range(nj):
         if k > 0:
             q11, q12, q22 = i11[k - 1], i12[k - 1], i22[k - 1]
@@ -179,8 +174,7 @@ def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):  # noqa: N803
         i11[k] = d22[k] / det
         i12[k] = -d12[k] / det
         i22[k] = d11[k] / det
-    lx = np.empty(nj)
-    ly = np.empty(nj)
+    lx, ly = ws[15], ws[16]
     for k in range(nj - 1, -1, -1):
         v1, v2 = r1[k], r2[k]
         if k < nj - 1:
@@ -203,9 +197,9 @@ def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):  # noqa: N803
         dy[n + 4 + i] = (tau[i] + ux[i] * tx + uy[i] * ty) / J[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rhs_kernel(
-    t, y, n, h, m, J, EI, delta, damp_abs, delta_link,  # noqa: N803
+    t, y, n, h, m, J, EI, delta, damp_abs, delta_link,
     fluid_on, rho_f, a, cn, ct, mu, tlaw,
     drive, K, kwave, omega, ramp, offset, s_joint,
     act, stim, mpar, gain, w, L0, scale,
@@ -220,13 +214,13 @@ def rhs_kernel(
     c = np.cos(phi)
 
     # midpoint velocities and velocity-squared accelerations from (S 9)
-    tmp = np.empty(n)
     vx = np.empty(n)
     vy = np.empty(n)
-    _d_apply(s * om, h, tmp)
-    vx[:] = vx1 - tmp
-    _d_apply(c * om, h, tmp)
-    vy[:] = vy1 + tmp
+    vx[0] = vx1
+    vy[0] = vy1
+    for i in range(n - 1):  # (S 9) differentiated once
+        vx[i + 1] = vx[i] - 0.5 * h * (s[i] * om[i] + s[i + 1] * om[i + 1])
+        vy[i + 1] = vy[i] + 0.5 * h * (c[i] * om[i] + c[i + 1] * om[i + 1])
 
     fx = np.zeros(n)
     fy = np.zeros(n)
@@ -243,22 +237,27 @@ def rhs_kernel(
     if drive == DRIVE_PRESCRIBED:
         kappa = prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint)
     elif drive == DRIVE_MUSCLE and nact > 0:
-        Lm = np.empty((2, nact))
-        Vm = np.empty((2, nact))
-        psa = np.empty(nact)
-        dpsa = np.empty(nact)
-        for k in range(nact):
-            psa[k] = psi[act[k]]
-            dpsa[k] = dpsi[act[k]]
-        muscle_lengths(psa, dpsa, h, w, L0, scale, Lm, Vm)
         nm = 2 * nact
-        for side in range(2):
-            for k in range(nact):
+        for k in range(nact):
+            j = act[k]
+            # (S 36) mapped onto the preparation (spec §5)
+            ch = np.cos(0.5 * psi[j])
+            sh = np.sin(0.5 * psi[j])
+            lr = h * ch - 2.0 * w[k] * sh
+            ll = h * ch + 2.0 * w[k] * sh
+            vr = (-0.5 * h * sh - w[k] * ch) * dpsi[j]
+            vl = (-0.5 * h * sh + w[k] * ch) * dpsi[j]
+            for side in range(2):
+                if side == 0:
+                    Lx = L0 + scale * L0 * (ll / h - 1.0)
+                    Vx = scale * L0 * vl / h
+                else:
+                    Lx = L0 + scale * L0 * (lr / h - 1.0)
+                    Vx = scale * L0 * vr / h
                 i = side * nact + k
-                ca = y[base + i]
-                caf = y[base + nm + i]
-                p = y[base + 2 * nm + i]
-                d0, d1, d2 = _muscle_point(ca, caf, p, Lm[side, k], Vm[side, k], stim[i], mpar)
+                d0, d1, d2 = _muscle_point(
+                    y[base + i], y[base + nm + i], y[base + 2 * nm + i], Lx, Vx, stim[i], mpar
+                )
                 dy[base + i] = d0
                 dy[base + nm + i] = d1
                 dy[base + 2 * nm + i] = d2

@@ -11,13 +11,30 @@ from __future__ import annotations
 import numpy as np
 
 from .model import Swimmer
-from .muscle import _I_ALN, _I_ALPC, _I_AMAX, _I_ASH, _I_K1, _I_K2, _I_K3, _I_K4, _I_K5
-from .muscle import _I_C, _I_LAM2, _I_LAMC, _I_LC0, _I_LS0, _I_MU, _I_P0, _I_S
+from .muscle import (
+    _I_ALN,
+    _I_ALPC,
+    _I_AMAX,
+    _I_ASH,
+    _I_C,
+    _I_K1,
+    _I_K2,
+    _I_K3,
+    _I_K4,
+    _I_K5,
+    _I_LAM2,
+    _I_LAMC,
+    _I_LC0,
+    _I_LS0,
+    _I_MU,
+    _I_P0,
+    _I_S,
+)
 
 __all__ = ["reference_rhs"]
 
 
-def _pdot(A, kP, V, mu, a_sh, a_ln, a_max):  # noqa: N803
+def _pdot(A, kP, V, mu, a_sh, a_ln, a_max):
     """Vectorised exact solution of (S 35) (same branches as muscle.solve_pdot)."""
     x0 = mu * V
     length = x0 - A + kP >= 0
@@ -37,12 +54,12 @@ def reference_rhs(sw: Swimmer, stim: np.ndarray):
     c = sw.config
     n, h = sw.n, sw.h
     m, J = sw.mass, sw.inertia
-    D = np.zeros((n, n))  # noqa: N806  x_i = x_1 + sum_k D_ik cos(phi_k)
+    D = np.zeros((n, n))
     for i in range(1, n):
         D[i] = D[i - 1]
         D[i, i - 1] += h / 2
         D[i, i] += h / 2
-    G = D.T @ (m[:, None] * D)  # noqa: N806
+    G = D.T @ (m[:, None] * D)
     u = D.T @ m
     mtot = m.sum()
     f = c.fluid
@@ -68,9 +85,17 @@ def reference_rhs(sw: Swimmer, stim: np.ndarray):
         if f.enabled:
             vn = -s * vx + co * vy
             vt = co * vx + s * vy
-            fn = f.density * a * f.normal_coefficient * abs(vn) * vn + np.sqrt(8 * f.density * a * f.viscosity) * np.sqrt(abs(vn)) * vn
+            fn = (
+                f.density * a * f.normal_coefficient * abs(vn) * vn
+                + np.sqrt(8 * f.density * a * f.viscosity) * np.sqrt(abs(vn)) * vn
+            )
             speed = abs(vn) if f.tangential_law == "normal_velocity" else abs(vt)
-            ft = f.tangential_coefficient * np.sqrt(2 * f.density * a * f.viscosity) * np.sqrt(speed) * vt
+            ft = (
+                f.tangential_coefficient
+                * np.sqrt(2 * f.density * a * f.viscosity)
+                * np.sqrt(speed)
+                * vt
+            )
             fx = -h * (-fn * s + ft * co)
             fy = -h * (fn * co + ft * s)
         psi = np.diff(phi)
@@ -78,8 +103,14 @@ def reference_rhs(sw: Swimmer, stim: np.ndarray):
         kappa = np.zeros(n - 1)
         dy = np.empty_like(y)
         if d.kind == "prescribed":
-            r = 1.0 if d.ramp_time <= 0 or t >= d.ramp_time else 0.5 * (1 - np.cos(np.pi * t / d.ramp_time))
-            kappa = d.offset + r * d.amplitude * np.sin(kw * sw.s_joint - 2 * np.pi * d.frequency * t)
+            r = (
+                1.0
+                if d.ramp_time <= 0 or t >= d.ramp_time
+                else 0.5 * (1 - np.cos(np.pi * t / d.ramp_time))
+            )
+            kappa = d.offset + r * d.amplitude * np.sin(
+                kw * sw.s_joint - 2 * np.pi * d.frequency * t
+            )
         elif nact:
             base = 2 * n + 4
             ca = y[base : base + 2 * nact].reshape(2, nact)
@@ -90,18 +121,22 @@ def reference_rhs(sw: Swimmer, stim: np.ndarray):
             ch, sh = np.cos(ps / 2), np.sin(ps / 2)
             lr, ll = h * ch - 2 * w * sh, h * ch + 2 * w * sh
             vr, vl = (-h / 2 * sh - w * ch) * dps, (-h / 2 * sh + w * ch) * dps
-            L0, sc = sw.muscle.L0, c.muscle.strain_scale  # noqa: N806
-            L = np.vstack([L0 + sc * L0 * (ll / h - 1), L0 + sc * L0 * (lr / h - 1)])  # noqa: N806
-            V = np.vstack([sc * L0 * vl / h, sc * L0 * vr / h])  # noqa: N806
+            L0, sc = sw.muscle.L0, c.muscle.strain_scale
+            L = np.vstack([L0 + sc * L0 * (ll / h - 1), L0 + sc * L0 * (lr / h - 1)])
+            V = np.vstack([sc * L0 * vl / h, sc * L0 * vr / h])
             flux = (par[_I_K4] * caf - par[_I_K3] * ca) * (1 - caf)
             on = stim > 0.5
-            dca = flux + np.where(on, par[_I_K1] * (par[_I_C] - ca - caf), par[_I_K2] * ca * (par[_I_C] - par[_I_S] - ca - caf))
+            dca = flux + np.where(
+                on,
+                par[_I_K1] * (par[_I_C] - ca - caf),
+                par[_I_K2] * ca * (par[_I_C] - par[_I_S] - ca - caf),
+            )
             if par[_I_LAMC] < 0:
                 lc = L - par[_I_LS0] - p / par[_I_MU]
                 lam = np.clip(1 + par[_I_LAM2] * (lc - par[_I_LC0]) ** 2, 0, 1)
             else:
                 lam = par[_I_LAMC]
-            A = par[_I_K5] * par[_I_P0] * lam * caf  # noqa: N806
+            A = par[_I_K5] * par[_I_P0] * lam * caf
             if par[_I_ALPC] < 0:
                 dp = _pdot(A, par[_I_K5] * p, V, par[_I_MU], par[_I_ASH], par[_I_ALN], par[_I_AMAX])
             else:
@@ -113,14 +148,16 @@ def reference_rhs(sw: Swimmer, stim: np.ndarray):
             tau = np.concatenate([mom, [0.0]]) - np.concatenate([[0.0], mom])
         else:
             mom = sw.EI * (psi / h - kappa)
-            tau = np.concatenate([mom, [0.0]]) - np.concatenate([[0.0], mom]) - sw.delta_link * om / h
+            tau = (
+                np.concatenate([mom, [0.0]]) - np.concatenate([[0.0], mom]) - sw.delta_link * om / h
+            )
         gx, gy = fx - m * axv, fy - m * ayv
-        M = np.zeros((n + 2, n + 2))  # noqa: N806
+        M = np.zeros((n + 2, n + 2))
         M[0, 0] = M[1, 1] = mtot
         M[0, 2:] = M[2:, 0] = -s * u
         M[1, 2:] = M[2:, 1] = co * u
         M[2:, 2:] = G * np.cos(phi[:, None] - phi[None, :]) + np.diag(J)
-        Q = np.concatenate([[gx.sum(), gy.sum()], tau - s * (D.T @ gx) + co * (D.T @ gy)])  # noqa: N806
+        Q = np.concatenate([[gx.sum(), gy.sum()], tau - s * (D.T @ gx) + co * (D.T @ gy)])
         acc = np.linalg.solve(M, Q)
         dy[0], dy[1] = vx1, vy1
         dy[2 : n + 2] = om

@@ -156,15 +156,20 @@ class Swimmer:
         mus = (self.muscle.as_array(), self.gain, self.arm, self.muscle.L0, c.muscle.strain_scale)
         return head + body + fluid + (drive, *pres), mus
 
-    def rhs_segment(self, stim: np.ndarray):
-        """``fun(t, y)`` with the muscle stimulus fixed to ``stim`` (2 n_act,), for one segment."""
+    def kernel_args(self, stim: np.ndarray) -> tuple:
+        """Arguments of ``_kernels.rhs_kernel(t, y, *args)`` with the stimulus fixed to ``stim``."""
         pre, (mpar, gain, arm, L0, scale) = self._args
         act = self.active.astype(np.int64) if self.n_act else np.zeros(0, np.int64)
         stim = np.ascontiguousarray(stim, dtype=float)
+        return (*pre, act, stim, mpar, gain, arm, L0, scale)
+
+    def rhs_segment(self, stim: np.ndarray):
+        """``fun(t, y)`` with the muscle stimulus fixed to ``stim`` (2 n_act,), for one segment."""
+        args = self.kernel_args(stim)
         kern = K.rhs_kernel
 
         def fun(t: float, y: np.ndarray) -> np.ndarray:
-            return kern(t, y, *pre, act, stim, mpar, gain, arm, L0, scale)
+            return kern(t, y, *args)
 
         return fun
 
@@ -194,17 +199,17 @@ class Swimmer:
     def solver_method(self) -> str:
         """The integrator to use: ``simulation.method``, with 'auto' resolved.
 
-        'auto' (by measurement, docs/solvers.md): explicit RK45 unless the prescribed drive (one
-        long segment) is stiff, |lambda| > 3000/s, where Radau is several times cheaper. The
-        muscle drive restarts at every switch, and each implicit restart rebuilds a Jacobian, so it
-        stays explicit.
+        'auto' (by measurement, docs/solvers.md and docs/performance.md): the compiled explicit
+        'dopri5' unless the prescribed drive (one long segment per cycle) is stiff,
+        |lambda| > 3000/s, where Radau (with the compiled Jacobian) is cheaper. The muscle drive
+        restarts at every switch, and each implicit restart rebuilds a Jacobian, so it stays explicit.
         """
         method = self.config.simulation.method
         if method != "auto":
             return method
         if self.config.drive.kind == "prescribed" and self.stiffness_estimate() > 3000.0:
             return "Radau"
-        return "RK45"
+        return "dopri5"
 
     # ---- derived quantities of a state --------------------------------------------------------
     def unpack(self, y: np.ndarray) -> dict[str, np.ndarray]:
@@ -245,6 +250,23 @@ class Swimmer:
         if self.n_act:
             p = self.unpack(y)["stress"]
             kappa[self.active] = self.gain[1] * p[1] - self.gain[0] * p[0]
+        return kappa
+
+    def preferred_curvature_series(self, T: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        """kappa (n_t, N-1) in 1/m for states Y (n_state, n_t) at times T (n_t,)."""
+        d = self.config.drive
+        if d.kind == "prescribed":
+            k, om = 2 * np.pi / (d.wavelength * self.config.body.length), 2 * np.pi * d.frequency
+            r = np.ones_like(T)
+            if d.ramp_time > 0:
+                r = np.where(T < d.ramp_time, 0.5 * (1 - np.cos(np.pi * T / d.ramp_time)), 1.0)
+            return d.offset + r[:, None] * d.amplitude * np.sin(
+                k * self.s_joint[None, :] - om * T[:, None]
+            )
+        kappa = np.zeros((T.size, self.n - 1))
+        if self.n_act:
+            p = self.unpack(Y)["stress"]  # (2, n_act, n_t)
+            kappa[:, self.active] = (self.gain[1][:, None] * p[1] - self.gain[0][:, None] * p[0]).T
         return kappa
 
     def energy(self, t: float, y: np.ndarray) -> dict[str, float]:

@@ -20,6 +20,7 @@ import xarray as xr
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
+from ._reference import reference_rhs
 from ._version import __version__
 from .config import Config, _build
 from .model import Swimmer, state_labels
@@ -117,6 +118,7 @@ def simulate(
     progress: bool = False,
     output: str | Path | None = None,
     initial_state: np.ndarray | None = None,
+    reference: bool = False,
 ) -> Result:
     """Integrate the swimmer of ``config`` from rest (or from ``initial_state``).
 
@@ -130,6 +132,9 @@ def simulate(
         If given, the result is written there (NetCDF); on failure the partial result is written.
     initial_state
         State vector, layout of :mod:`anguilliform._kernels` (default: straight, at rest).
+    reference
+        Use the plain numpy right-hand side of :mod:`anguilliform._reference` (dense Lagrange
+        solve) with a solve_ivp method ('dopri5'/'auto' become DOP853): slow, for verification.
 
     Raises
     ------
@@ -150,7 +155,11 @@ def simulate(
     period = 1.0 / config.frequency
     atol = sw.atol_vector()
     method = sw.solver_method()
+    if reference and method == "dopri5":
+        method = "DOP853"
+    diag_method = "RK45" if method == "dopri5" else method
     zero_stim = np.zeros(2 * sw.n_act)
+    h_prev = 0.0
 
     ts: list[np.ndarray] = [np.array([0.0])]
     ys: list[np.ndarray] = [y[:, None]]
@@ -165,29 +174,27 @@ def simulate(
     try:
         for t1 in breaks:
             stim = sw.activation.stimulus(0.5 * (t0 + t1)).ravel() if sw.n_act else zero_stim
-            fun = sw.rhs_segment(stim)
+            fun = reference_rhs(sw, stim) if reference else sw.rhs_segment(stim)
             inside = t_out[(t_out > t0 + 1e-12) & (t_out < t1 - 1e-12)]
             t_eval = np.concatenate([inside, [t1]])
-            sol = solve_ivp(
-                fun, (t0, t1), y, method=method, t_eval=t_eval, rtol=sim.rtol, atol=atol,
-                max_step=sim.max_step,
-            )  # fmt: skip
+            sol = _segment(sw, method, fun, stim, t0, t1, y, t_eval, atol, h_prev)
+            h_prev = sol.h_last
             for k in ("nfev", "njev", "nlu"):
                 stats[k] += int(getattr(sol, k))
             stats["segments"] += 1
             good = np.isfinite(sol.y).all(axis=0)
             if sol.status < 0 or not good.all() or sol.t.size != t_eval.size:
-                error = _diagnose(sw, fun, method, t0, t1, y, sol, good)
+                error = _diagnose(sw, fun, diag_method, t0, t1, y, sol, good)
                 n_ok = int(np.argmin(good)) if not good.all() else sol.t.size
-                ok_t = sol.t[:n_ok]
-                keep = np.isin(ok_t, t_out)
-                ts.append(ok_t[keep])
-                ys.append(sol.y[:, :n_ok][:, keep])
+                n_ok = min(n_ok, inside.size)  # the segment end t1 is stored only if on the grid
+                ts.append(sol.t[:n_ok])
+                ys.append(sol.y[:, :n_ok])
                 break
             y = sol.y[:, -1].copy()
-            on_grid = np.isin(sol.t, t_out)
-            ts.append(sol.t[on_grid])
-            ys.append(sol.y[:, on_grid])
+            k = np.searchsorted(t_out, t1)
+            n_keep = inside.size + int(k < t_out.size and abs(t_out[k] - t1) < 1e-9)
+            ts.append(sol.t[:n_keep])
+            ys.append(sol.y[:, :n_keep])
             if bar:
                 bar.update(t1)
             t0 = float(t1)
@@ -229,6 +236,45 @@ def simulate(
         error.partial = result
         raise error
     return result
+
+
+@dataclass
+class _Segment:
+    t: np.ndarray
+    y: np.ndarray
+    status: int
+    message: str
+    nfev: int
+    njev: int = 0
+    nlu: int = 0
+    h_last: float = 0.0
+
+
+def _segment(
+    sw: Swimmer, method: str, fun: Callable, stim: np.ndarray, t0: float, t1: float, y0: np.ndarray,
+    t_eval: np.ndarray, atol: np.ndarray, h_prev: float,
+) -> _Segment:  # fmt: skip
+    """Integrate one segment with the compiled DOPRI5 or a solve_ivp method."""
+    from ._integrate import dopri5, fd_jacobian
+
+    sim = sw.config.simulation
+    args = sw.kernel_args(stim)
+    if method == "dopri5":
+        Y, _, h_last, nfev, status, t_fail = dopri5(
+            t0, t1, y0, t_eval, sim.rtol, atol, h_prev, sim.max_step, args
+        )
+        if status != 0:
+            n_ok = int(np.searchsorted(t_eval, t_fail, side="right"))
+            return _Segment(
+                t_eval[:n_ok], Y[:, :n_ok], -1, f"step size underflow at t = {t_fail:.6g} s", nfev
+            )
+        return _Segment(t_eval, Y, 0, "ok", nfev, h_last=h_last)
+    kw: dict[str, Any] = {}
+    if method in ("Radau", "BDF", "LSODA") and fun.__module__ != "anguilliform._reference":
+        kw["jac"] = lambda t, y: fd_jacobian(t, y, fun(t, y), args)
+    sol = solve_ivp(fun, (t0, t1), y0, method=method, t_eval=t_eval, rtol=sim.rtol, atol=atol,
+                    max_step=sim.max_step, **kw)  # fmt: skip
+    return _Segment(sol.t, sol.y, sol.status, sol.message, sol.nfev, sol.njev, sol.nlu)
 
 
 def _com(sw: Swimmer, y: np.ndarray) -> np.ndarray:
@@ -314,7 +360,7 @@ def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, An
     dpsi = np.diff(om, axis=1)
     # curvature by cubic spline of the link angles (spec §9)
     curv = CubicSpline(sw.s_link, phi, axis=1)(sw.s_joint, 1) if n >= 4 else psi / h
-    kappa_pref = np.stack([sw.preferred_curvature(t, Y[:, i]) for i, t in enumerate(T)])
+    kappa_pref = sw.preferred_curvature_series(T, Y)
     kinetic = 0.5 * ((m * (vx**2 + vy**2)).sum(1) + (sw.inertia * om**2).sum(1))
     elastic = (sw.EI / (2 * h) * (psi - h * kappa_pref) ** 2).sum(1)
     data: dict[str, Any] = {
