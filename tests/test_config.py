@@ -28,7 +28,10 @@ INVALID = st.one_of(
     st.tuples(
         st.just("simulation.method"),
         st.text(min_size=1, max_size=8).filter(
-            lambda s: s not in ("auto", "dopri5", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+            lambda s: (
+                s
+                not in ("auto", "dopri5", "rkc", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+            )
         ),
     ),
     st.tuples(st.just("body.stiffness_scaling"), st.sampled_from(["ab1", "AB2", "b3", ""])),

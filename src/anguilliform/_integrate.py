@@ -177,3 +177,163 @@ def fd_jacobian(t, y, f0, args):
             jac[i, k] = (fk[i] - f0[i]) / step
         yy[k] = y[k]
     return jac
+
+
+@njit(cache=True, error_model="numpy")
+def spectral_radius(t, y, f0, args, v0, iters):
+    """Nonlinear power iteration for the spectral radius of the Jacobian at (t, y) (1/s).
+
+    As in Sommeijer, Shampine & Verwer's RKC: iterate v <- (F(y + d v) - F(y)) / d on a small
+    perturbation; returns the estimate and the final direction (reused at the next call).
+    """
+    n = y.shape[0]
+    ynrm = np.sqrt(np.sum(y * y))
+    v = v0.copy()
+    vnrm = np.sqrt(np.sum(v * v))
+    dynrm = (ynrm + 1.0) * np.sqrt(np.finfo(np.float64).eps)
+    sigma = 0.0
+    for _ in range(iters):
+        v *= dynrm / vnrm
+        fv = rhs_kernel(t, y + v, *args)
+        dfnrm = 0.0
+        for i in range(n):
+            v[i] = fv[i] - f0[i]
+            dfnrm += v[i] * v[i]
+        dfnrm = np.sqrt(dfnrm)
+        sigma_new = dfnrm / dynrm
+        vnrm = dfnrm
+        if vnrm == 0.0:
+            break
+        if abs(sigma_new - sigma) <= 0.01 * max(sigma, sigma_new):
+            sigma = sigma_new
+            break
+        sigma = sigma_new
+    return 1.2 * sigma, v
+
+
+@njit(cache=True, error_model="numpy")
+def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
+    """Second-order Runge–Kutta–Chebyshev method (Sommeijer, Shampine & Verwer 1997, J Comput
+    Appl Math 88:315) for problems whose stiff eigenvalues lie near the negative real axis, such
+    as the Kelvin–Voigt damping of the bending modes (overdamped above ω = 2 EI/δ).
+
+    Stages s = 1 + sqrt(1 + 1.54 h ρ) with ρ from :func:`spectral_radius` (every 25 steps);
+    damping ε = 2/13; local error estimate 0.8 (y_n − y_{n+1}) + 0.4 h (F_n + F_{n+1}).
+    Output at t_eval by cubic Hermite interpolation. Same returns as :func:`dopri5`.
+    """
+    n = y0.shape[0]
+    Y = np.empty((n, t_eval.shape[0]))
+    y = y0.copy()
+    t = t0
+    f = rhs_kernel(t, y, *args)
+    nfev = 1
+    v = f.copy() + 1e-3
+    rho, v = spectral_radius(t, y, f, args, v, 20)
+    nfev += 20
+    h = h0
+    if h <= 0.0:
+        h = min(max_step, 0.1 / max(rho, 1.0) * 10.0, 1e-3)
+    i_eval = 0
+    steps_since_rho = 0
+    yjm1 = np.empty(n)
+    yjm2 = np.empty(n)
+    yj = np.empty(n)
+    h_last = h
+    while t < t1:
+        if steps_since_rho >= 25:
+            rho, v = spectral_radius(t, y, f, args, v, 10)
+            nfev += 10
+            steps_since_rho = 0
+        h = min(h, max_step)
+        if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
+            h = t1 - t
+        while True:
+            s = 1 + int(np.sqrt(1.0 + 1.54 * h * rho))
+            s = max(s, 2)
+            # Chebyshev coefficients (RKC, eps = 2/13)
+            w0 = 1.0 + 2.0 / (13.0 * s * s)
+            temp1 = w0 * w0 - 1.0
+            temp2 = np.sqrt(temp1)
+            arg = s * np.log(w0 + temp2)
+            w1 = np.sinh(arg) * temp1 / (np.cosh(arg) * s * temp2 - w0 * np.sinh(arg))
+            bjm1 = 1.0 / (2.0 * w0) ** 2
+            bjm2 = bjm1
+            # stage 1
+            mus = w1 * bjm1
+            for i in range(n):
+                yjm2[i] = y[i]
+                yjm1[i] = y[i] + h * mus * f[i]
+            thjm2 = 0.0
+            thjm1 = mus
+            zjm1 = w0
+            zjm2 = 1.0
+            dzjm1 = 1.0
+            dzjm2 = 0.0
+            d2zjm1 = 0.0
+            d2zjm2 = 0.0
+            for _j in range(2, s + 1):
+                zj = 2.0 * w0 * zjm1 - zjm2
+                dzj = 2.0 * w0 * dzjm1 - dzjm2 + 2.0 * zjm1
+                d2zj = 2.0 * w0 * d2zjm1 - d2zjm2 + 4.0 * dzjm1
+                bj = d2zj / (dzj * dzj)
+                ajm1 = 1.0 - zjm1 * bjm1
+                mu = 2.0 * w0 * bj / bjm1
+                nu = -bj / bjm2
+                mus = mu * w1 / w0
+                fj = rhs_kernel(t + h * thjm1, yjm1, *args)
+                for i in range(n):
+                    yj[i] = (
+                        (1.0 - mu - nu) * y[i]
+                        + mus * h * (fj[i] - ajm1 * f[i])
+                        + mu * yjm1[i]
+                        + nu * yjm2[i]
+                    )
+                thj = mu * thjm1 + nu * thjm2 + mus * (1.0 - ajm1)
+                # shift
+                for i in range(n):
+                    yjm2[i] = yjm1[i]
+                    yjm1[i] = yj[i]
+                thjm2, thjm1 = thjm1, thj
+                bjm2, bjm1 = bjm1, bj
+                zjm2, zjm1 = zjm1, zj
+                dzjm2, dzjm1 = dzjm1, dzj
+                d2zjm2, d2zjm1 = d2zjm1, d2zj
+            nfev += s - 1
+            y_new = yjm1.copy()
+            f_new = rhs_kernel(t + h, y_new, *args)
+            nfev += 1
+            acc = 0.0
+            for i in range(n):
+                e = 0.8 * (y[i] - y_new[i]) + 0.4 * h * (f[i] + f_new[i])
+                sc = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
+                acc += (e / sc) ** 2
+            err = np.sqrt(acc / n)
+            if not np.isfinite(err):
+                if h < 1e-12 * max(1.0, abs(t)):
+                    return Y, y, h_last, nfev, NON_FINITE, t
+                h *= 0.1
+                continue
+            if err <= 1.0:
+                break
+            h *= max(0.1, 0.8 / err ** (1.0 / 3.0))
+            if h < 1e-14 * max(1.0, abs(t)):
+                return Y, y, h_last, nfev, STEP_TOO_SMALL, t
+        t_new = t + h if t + h < t1 else t1
+        while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
+            th = (t_eval[i_eval] - t) / h
+            h00 = (1 + 2 * th) * (1 - th) ** 2
+            h10 = th * (1 - th) ** 2
+            h01 = th * th * (3 - 2 * th)
+            h11 = th * th * (th - 1)
+            for i in range(n):
+                Y[i, i_eval] = h00 * y[i] + h10 * h * f[i] + h01 * y_new[i] + h11 * h * f_new[i]
+            i_eval += 1
+        h_last = h
+        t = t_new
+        y[:] = y_new
+        f = f_new
+        steps_since_rho += 1
+        # step-size proposal of RKC (with the previous error)
+        fac = 0.8 * (1.0 / max(err, 1e-10)) ** (1.0 / 3.0)
+        h *= min(10.0, max(0.1, fac))
+    return Y, y, h_last, nfev, OK, t

@@ -178,37 +178,42 @@ class Swimmer:
         stim = self.activation.stimulus(t).ravel() if self.n_act else np.zeros(0)
         return self.rhs_segment(stim)(t, y)
 
-    def stiffness_estimate(self) -> float:
-        """Spectral radius (1/s) of the mechanical Jacobian at the straight rest state, fluid off.
+    def spectrum(self) -> np.ndarray:
+        """Eigenvalues (1/s) of the mechanical Jacobian at the straight rest state, fluid off.
 
         Bending modes give |lambda| ~ omega_max (undamped) or omega_max^2 delta/EI (Kelvin-Voigt
-        damping); the explicit step is bounded by ~3/|lambda|.
+        damping, overdamped above omega = 2 EI/delta, i.e. on the negative real axis).
         """
+        from ._integrate import fd_jacobian
+
+        args = self.kernel_args(np.zeros(2 * self.n_act))
         y = self.initial_state()
-        f = self.rhs_segment(np.zeros(2 * self.n_act))
         n = 2 * self.n + 4
-        f0 = f(0.0, y)[:n]
-        jac = np.empty((n, n))
-        eps = 1e-7
-        for k in range(n):
-            e = y.copy()
-            e[k] += eps
-            jac[:, k] = (f(0.0, e)[:n] - f0) / eps
-        return float(np.abs(np.linalg.eigvals(jac)).max())
+        jac = fd_jacobian(0.0, y, K.rhs_kernel(0.0, y, *args), args)[:n, :n]
+        return np.linalg.eigvals(jac)
+
+    def stiffness_estimate(self) -> float:
+        """Spectral radius (1/s) of :meth:`spectrum`."""
+        return float(np.abs(self.spectrum()).max())
 
     def solver_method(self) -> str:
         """The integrator to use: ``simulation.method``, with 'auto' resolved.
 
         'auto' (by measurement, docs/solvers.md and docs/performance.md): the compiled explicit
-        'dopri5' unless the prescribed drive (one long segment per cycle) is stiff,
-        |lambda| > 3000/s, where Radau (with the compiled Jacobian) is cheaper. The muscle drive
-        restarts at every switch, and each implicit restart rebuilds a Jacobian, so it stays explicit.
+        'dopri5', unless the problem is stiff (spectral radius above 3000/s for the prescribed
+        drive, 10000/s for the muscle drive, whose extra non-stiff dynamics and restarts favour
+        dopri5 longer) with its stiff eigenvalues on the negative real axis (largest imaginary part
+        below 5 % of the radius: damped bending modes), where the compiled Runge-Kutta-Chebyshev
+        method 'rkc' is used. Undamped bodies (imaginary stiff eigenvalues) stay with dopri5.
         """
         method = self.config.simulation.method
         if method != "auto":
             return method
-        if self.config.drive.kind == "prescribed" and self.stiffness_estimate() > 3000.0:
-            return "Radau"
+        ev = self.spectrum()
+        rho = float(np.abs(ev).max())
+        limit = 3000.0 if self.config.drive.kind == "prescribed" else 10000.0
+        if rho > limit and float(np.abs(ev.imag).max()) < 0.05 * rho:
+            return "rkc"
         return "dopri5"
 
     # ---- derived quantities of a state --------------------------------------------------------

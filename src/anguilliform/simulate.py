@@ -155,9 +155,9 @@ def simulate(
     period = 1.0 / config.frequency
     atol = sw.atol_vector()
     method = sw.solver_method()
-    if reference and method == "dopri5":
+    if reference and method in ("dopri5", "rkc"):
         method = "DOP853"
-    diag_method = "RK45" if method == "dopri5" else method
+    diag_method = "RK45" if method in ("dopri5", "rkc") else method
     zero_stim = np.zeros(2 * sw.n_act)
     h_prev = 0.0
 
@@ -255,12 +255,13 @@ def _segment(
     t_eval: np.ndarray, atol: np.ndarray, h_prev: float,
 ) -> _Segment:  # fmt: skip
     """Integrate one segment with the compiled DOPRI5 or a solve_ivp method."""
-    from ._integrate import dopri5, fd_jacobian
+    from ._integrate import dopri5, fd_jacobian, rkc
 
     sim = sw.config.simulation
     args = sw.kernel_args(stim)
-    if method == "dopri5":
-        Y, _, h_last, nfev, status, t_fail = dopri5(
+    if method in ("dopri5", "rkc"):
+        stepper = dopri5 if method == "dopri5" else rkc
+        Y, _, h_last, nfev, status, t_fail = stepper(
             t0, t1, y0, t_eval, sim.rtol, atol, h_prev, sim.max_step, args
         )
         if status != 0:
