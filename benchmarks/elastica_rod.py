@@ -43,7 +43,7 @@ class PrescribedCurvature(ea.NoForces):
         self.dt = dt
         self.prev = None
 
-    def apply_torques(self, system, time: np.float64 = np.float64(0.0)):
+    def apply_torques(self, system, time: float = 0.0):
         kappa = system.kappa[0].copy()
         rate = np.zeros_like(kappa) if self.prev is None else (kappa - self.prev) / self.dt
         self.prev = kappa
@@ -59,7 +59,7 @@ class TaylorForces(ea.NoForces):
         super().__init__()
         self.a, self.rho, self.mu, self.cn, self.ct, self.dl = a, rho_f, mu, cn, ct, node_len
 
-    def apply_forces(self, system, time: np.float64 = np.float64(0.0)):
+    def apply_forces(self, system, time: float = 0.0):
         t = system.tangents  # (3, n_elem)
         tn = np.empty_like(system.velocity_collection)
         tn[:, 1:-1] = 0.5 * (t[:, 1:] + t[:, :-1])
@@ -149,12 +149,21 @@ def run(n_elem: int, t_end: float, dt: float) -> dict:
     }
 
 
-def stable_dt(n_elem: int, start: float = 1e-4, probe: float = 0.2) -> float:
-    """Largest dt = start / 2^k for which a `probe`-second run stays finite and bounded."""
-    dt = start
-    for _ in range(12):
-        r = run(n_elem, probe, dt)
-        if r["stable"]:
-            return dt
-        dt /= 2
-    raise RuntimeError("no stable time step found")
+def converged_dt(
+    n_elem: int, start: float = 1e-4, t_end: float = 2.0, tol: float = 0.01
+) -> tuple[float, list]:
+    """Largest dt = start / 2^k whose swim speed is within ``tol`` of the run at dt/2.
+
+    Stability alone is not enough: at dt = 1e-4 and 5e-5 the run is stable but the lagged
+    Kelvin-Voigt damping makes the swim speed wrong (measured: 0.013 and 0.068 BL/s against 0.0939).
+    """
+    dt, tried = start, []
+    prev = run(n_elem, t_end, dt)
+    tried.append(prev)
+    for _ in range(6):
+        nxt = run(n_elem, t_end, dt / 2)
+        tried.append(nxt)
+        if prev["stable"] and abs(prev["swim_speed"] / nxt["swim_speed"] - 1) < tol:
+            return dt, tried
+        dt, prev = dt / 2, nxt
+    raise RuntimeError("no converged time step found")

@@ -95,11 +95,11 @@ def main() -> None:
             import elastica_rod
 
             elastica_rod.run(100, 0.01, 1e-4)  # JIT warm-up
-            dt = elastica_rod.stable_dt(100)
+            dt, tried = elastica_rod.converged_dt(100)
             runs = [elastica_rod.run(100, 2.0, dt) for _ in range(1 if args.quick else 3)]
             results["pyelastica_N100"] = {
                 "dt": dt, "wall_per_sim_s": statistics.median(r["wall_per_sim_s"] for r in runs),
-                "swim_speed": runs[-1]["swim_speed"],
+                "swim_speed": runs[-1]["swim_speed"], "dt_search": tried,
             }  # fmt: skip
             results["speedup_vs_pyelastica"] = (
                 results["pyelastica_N100"]["wall_per_sim_s"]
