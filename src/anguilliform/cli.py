@@ -428,3 +428,55 @@ def animate_cmd(
         fail(f"--output {str(output)!r}: must end in .gif or .mp4")
     n = animate(open_result(path), output, fps=fps, every=every)
     out.print(f"wrote {output} ({n} frames)")
+
+
+@app.command("sweep")
+def sweep_cmd(
+    spec: Annotated[str, typer.Argument(help="sweep TOML file, or a shipped sweep name")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="output directory")] = Path(
+        "sweep"
+    ),
+    jobs: Annotated[
+        int | None, typer.Option("--jobs", "-j", help="local processes (default: cores)")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="Dask scheduler, tcp://host:port")
+    ] = None,
+    keep_runs: Annotated[
+        bool, typer.Option("--keep-runs", help="keep every run's NetCDF file")
+    ] = False,
+) -> None:
+    """Run a parameter sweep; resumes where a previous run of the same command stopped."""
+    from .sweep import load_sweep, run_sweep
+
+    if jobs is not None and not 1 <= jobs <= 1024:
+        fail(f"--jobs = {jobs}: must be in [1, 1024]")
+    try:
+        sp = load_sweep(spec)
+    except ConfigError as exc:
+        fail(str(exc))
+    c = run_sweep(
+        sp,
+        output,
+        jobs=jobs,
+        scheduler=scheduler,
+        keep_runs=keep_runs,
+        progress=sys.stderr.isatty(),
+    )
+    out.print(f"{c['total']} points: {c['computed']} computed now, {c['ok']} ok, {c['failed']} failed "
+              f"-> {output / 'results.nc'}")  # fmt: skip
+
+
+@app.command("sweep-report")
+def sweep_report_cmd(
+    directory: Annotated[Path, typer.Argument(help="sweep output directory")],
+    metrics: Annotated[
+        str, typer.Option(help="comma-separated metric names")
+    ] = "wave_speed_ratio,swim_speed,slip,work_net",
+) -> None:
+    """Response plots, heat maps and Sobol' indices of a finished sweep."""
+    from .sweep import sweep_report
+
+    if not (directory / "results.nc").exists():
+        fail(f"{directory}: no results.nc (run `anguilliform sweep` first)")
+    out.print(f"wrote {sweep_report(directory, metrics.split(','))}")
