@@ -65,7 +65,7 @@ def test_designs_are_deterministic_and_in_range(tmp_path):
 
 
 def test_invalid_sweep_rejected_before_work(tmp_path):
-    with pytest.raises(ConfigError, match="body.dampng"):
+    with pytest.raises(ConfigError, match=r"body\.dampng"):
         _spec(tmp_path, GRID.replace('"body.damping"', '"body.dampng"'))
     with pytest.raises(ConfigError, match="design = 'cube'"):
         _spec(tmp_path, GRID.replace('design = "grid"', 'design = "cube"'))
