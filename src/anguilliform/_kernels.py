@@ -19,7 +19,21 @@ from numba import njit
 
 from .muscle import _muscle_point
 
-DRIVE_NONE, DRIVE_PRESCRIBED, DRIVE_MUSCLE = 0, 1, 2
+DRIVE_NONE, DRIVE_PRESCRIBED, DRIVE_MUSCLE, DRIVE_CPG = 0, 1, 2, 3
+# layout of the CPG parameter array (docs/cpg.md)
+(
+    _C_OMEGA,
+    _C_ADESC,
+    _C_AASC,
+    _C_BIAS,
+    _C_GAIN,
+    _C_TAU,
+    _C_DUTY,
+    _C_FAMP,
+    _C_FOMEGA,
+    _C_FREG,
+    _C_FK,
+) = range(11)
 
 
 @njit(cache=True)
@@ -198,11 +212,46 @@ def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):
 
 
 @njit(cache=True, error_model="numpy")
+def _cpg(t, y, dy, off, nact, act, psi, h, w, cpar):
+    """Phase-oscillator chain (docs/cpg.md); writes d(theta)/dt and d(sigma)/dt, returns the stimulus.
+
+    theta_k' = 2 pi f + a_d sin(theta_{k-1} - theta_k - phi) + a_a sin(theta_{k+1} - theta_k + phi)
+               - g sigma_k sin(theta_k),
+    with sigma_k the left-side strain (S 36) at joint k, low-pass filtered with time constant tau
+    (the sensory delay; tau = 0: instantaneous). Left on while theta_k >= 0 and
+    frac(theta_k / 2 pi) < duty; right half a cycle later (spec §6 with theta for 2 pi (f t - s/lambda)).
+    """
+    stim = np.empty(2 * nact)
+    for k in range(nact):
+        th = y[off + k]
+        sig = y[off + nact + k]
+        j = act[k]
+        strain = (h * np.cos(0.5 * psi[j]) + 2.0 * w[k] * np.sin(0.5 * psi[j])) / h - 1.0
+        if cpar[_C_TAU] > 0.0:
+            dy[off + nact + k] = (strain - sig) / cpar[_C_TAU]
+        else:
+            dy[off + nact + k] = 0.0
+            sig = strain
+        rate = cpar[_C_OMEGA] - cpar[_C_GAIN] * sig * np.sin(th)
+        if k > 0:
+            rate += cpar[_C_ADESC] * np.sin(y[off + k - 1] - th - cpar[_C_BIAS])
+        if k < nact - 1:
+            rate += cpar[_C_AASC] * np.sin(y[off + k + 1] - th + cpar[_C_BIAS])
+        dy[off + k] = rate
+        cyc = th / (2.0 * np.pi)
+        d = cpar[_C_DUTY]
+        stim[k] = 1.0 if (cyc >= 0.0 and cyc - np.floor(cyc) < d) else 0.0
+        cr = cyc - 0.5
+        stim[nact + k] = 1.0 if (cr >= 0.0 and cr - np.floor(cr) < d) else 0.0
+    return stim
+
+
+@njit(cache=True, error_model="numpy")
 def rhs_kernel(
     t, y, n, h, m, J, EI, delta, damp_abs, delta_link,
     fluid_on, rho_f, a, cn, ct, mu, tlaw,
     drive, K, kwave, omega, ramp, offset, s_joint,
-    act, stim, mpar, gain, w, L0, scale,
+    act, stim, mpar, gain, w, L0, scale, cpar,
 ):  # fmt: skip
     """dy/dt for the whole swimmer (spec §3–§8b); see the module docstring for the layout."""
     dy = np.empty_like(y)
@@ -236,8 +285,16 @@ def rhs_kernel(
     base = 2 * n + 4
     if drive == DRIVE_PRESCRIBED:
         kappa = prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint)
-    elif drive == DRIVE_MUSCLE and nact > 0:
+    elif (drive == DRIVE_MUSCLE or drive == DRIVE_CPG) and nact > 0:
         nm = 2 * nact
+        if drive == DRIVE_CPG:
+            stim = _cpg(t, y, dy, base + 3 * nm, nact, act, psi, h, w, cpar)
+            if cpar[_C_FAMP] != 0.0:  # tail bent sinusoidally (entrainment experiment)
+                for j in range(nj):
+                    if s_joint[j] >= cpar[_C_FREG]:
+                        kappa[j] += cpar[_C_FAMP] * np.sin(
+                            cpar[_C_FOMEGA] * t - cpar[_C_FK] * s_joint[j]
+                        )
         for k in range(nact):
             j = act[k]
             # (S 36) mapped onto the preparation (spec §5)
@@ -263,7 +320,7 @@ def rhs_kernel(
                 dy[base + 2 * nm + i] = d2
         for k in range(nact):
             # (S 37), spec §7: kappa = gain_R P_R - gain_L P_L
-            kappa[act[k]] = (
+            kappa[act[k]] += (
                 gain[1, k] * y[base + 2 * nm + nact + k] - gain[0, k] * y[base + 2 * nm + k]
             )
 

@@ -155,10 +155,13 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         "curvature_wave_speed_concave": c_concave / length,
         "curvature_wave_speed": 0.5 * (c_convex + c_concave) / length,
     }
-    if config.drive.kind == "muscle" and "activation" in ds:
+    if config.muscle_driven and "activation" in ds:
         # onsets of the left muscles from the activation model itself (exact switching times; the
         # sampled field knows them only to one output interval, see measured_onsets)
-        onsets = Activation.from_config(config, s_joint).onset_times(t0)
+        if "cpg_phase" in ds:  # onsets where the oscillator phase crosses a multiple of 2 pi
+            onsets = _phase_crossings(t, ds["cpg_phase"].values[:, region], t0)
+        else:
+            onsets = Activation.from_config(config, s_joint).onset_times(t0)
         c_act = wave_speed(s, onsets, period)
         # continuous along the body (successive joints differ by less than half a cycle), with
         # the head-most joint in [-1/2, 1/2): negative when the curvature peak precedes the onset
@@ -169,6 +172,18 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         d = config.drive
         out["activation_wave_speed"] = d.frequency * d.wavelength  # the prescribed wave's speed
     out["wave_speed_ratio"] = out["curvature_wave_speed"] / out["activation_wave_speed"]
+    return out
+
+
+def _phase_crossings(t: np.ndarray, theta: np.ndarray, t0: float) -> np.ndarray:
+    """First time >= t0 at which each column of theta (rad, increasing) crosses 2 pi n (s)."""
+    out = np.empty(theta.shape[1])
+    for j in range(theta.shape[1]):
+        c = theta[:, j] / (2 * np.pi)
+        k = np.ceil(np.interp(t0, t, c) - 1e-12)
+        i = int(np.searchsorted(c, k)) if np.all(np.diff(c) > 0) else int(np.argmax(c >= k))
+        i = min(max(i, 1), len(t) - 1)
+        out[j] = t[i - 1] + (k - c[i - 1]) * (t[i] - t[i - 1]) / (c[i] - c[i - 1])
     return out
 
 
@@ -228,7 +243,7 @@ def compute_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         waves = None
     if waves is not None:
         _wave_metrics(m, waves, config)
-    if config.drive.kind == "muscle" and "muscle_force" in ds:
+    if config.muscle_driven and "muscle_force" in ds:
         work = muscle_work(ds, config)
         m["work_net"] = float(work["net"].sum())
         m["work_positive"] = float(work["positive"].sum())
@@ -237,6 +252,12 @@ def compute_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     m["wall_time_s"] = float(ds.attrs.get("wall_time_s", float("nan")))
     m["n_links"] = int(ds.sizes["link"])
     m["steady_reached"] = bool(ds.attrs.get("steady_reached", 0))
+    if "cpg_phase" in ds:  # oscillator frequency over the last cycle, mean over the chain (Hz)
+        t = ds["time"].values
+        t0, t1 = last_cycle(ds, config)
+        th = ds["cpg_phase"].values[:, ds["has_muscle"].values > 0]
+        d = np.array([np.interp(t1, t, c) - np.interp(t0, t, c) for c in th.T])
+        m["cpg_frequency"] = float(np.mean(d) / (2 * np.pi * (t1 - t0)))
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in m.items()}
 
 
@@ -256,7 +277,7 @@ def _wave_metrics(m: dict[str, Any], waves: dict[str, Any], config: Config) -> N
 def per_joint_arrays(ds: xr.Dataset, config: Config) -> xr.Dataset:
     """The dataset with the per-joint analysis added: ``phase_lag`` (joint), ``work_per_joint`` etc."""
     out = ds.copy()
-    if config.drive.kind != "muscle" or "muscle_force" not in ds:
+    if not config.muscle_driven or "muscle_force" not in ds:
         return out
     nj = ds.sizes["joint"]
     lag = np.full(nj, np.nan)

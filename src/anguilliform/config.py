@@ -24,6 +24,7 @@ __all__ = [
     "BodyConfig",
     "Config",
     "ConfigError",
+    "CpgConfig",
     "DriveConfig",
     "FluidConfig",
     "MuscleConfig",
@@ -118,7 +119,9 @@ class FluidConfig(_Section):
 class DriveConfig(_Section):
     """What bends the body: a prescribed curvature wave (spec §8) or the muscles (§4-§6)."""
 
-    kind: Literal["prescribed", "muscle"] = Field("muscle", description="'prescribed' or 'muscle'")
+    kind: Literal["prescribed", "muscle", "cpg"] = Field(
+        "muscle", description="'prescribed', 'muscle' (square wave) or 'cpg' (oscillator chain)"
+    )
     amplitude: float = Field(16.0, description="prescribed curvature amplitude K (1/m)")
     wavelength: float = Field(1.0, gt=0, description="prescribed wavelength (body lengths)")
     frequency: float = Field(1.0, gt=0, le=1e3, description="prescribed frequency (Hz)")
@@ -182,6 +185,40 @@ class MuscleConfig(_Section):
     )
 
 
+class CpgConfig(_Section):
+    """Central pattern generator: a chain of phase oscillators, one per active joint (docs/cpg.md).
+
+    Intrinsic frequency and duty are those of ``activation``.
+    """
+
+    coupling_descending: float = Field(
+        6.0, ge=0, description="a_d, coupling from the head neighbour (rad/s)"
+    )
+    coupling_ascending: float = Field(
+        6.0, ge=0, description="a_a, coupling from the tail neighbour (rad/s)"
+    )
+    phase_bias: float | None = Field(
+        None,
+        description="phi per joint (rad); None: 2 pi h / lambda_a, the control activation's lag",
+    )
+    feedback_gain: float = Field(
+        0.0,
+        description="g = ipsilateral excitation + contralateral inhibition (rad/s per unit strain)",
+    )
+    feedback_delay: float = Field(0.0, ge=0, description="sensory delay, as a first-order lag (s)")
+    initial_phase: Literal["locked", "random"] = Field(
+        "locked", description="start in the travelling-wave state, or from random phases"
+    )
+    seed: int = Field(0, description="seed for random initial phases")
+    forcing_amplitude: float = Field(
+        0.0, description="tail bending: preferred curvature amplitude (1/m)"
+    )
+    forcing_frequency: float = Field(1.0, gt=0, description="tail bending frequency (Hz)")
+    forcing_region: float = Field(
+        0.8, ge=0, le=1, description="tail bending applies for s >= this x l"
+    )
+
+
 class Config(BaseModel):
     """A complete, validated, immutable configuration."""
 
@@ -195,6 +232,7 @@ class Config(BaseModel):
     drive: DriveConfig = DriveConfig()
     activation: ActivationConfig = ActivationConfig()
     muscle: MuscleConfig = MuscleConfig()
+    cpg: CpgConfig = CpgConfig()
 
     @model_validator(mode="after")
     def _cross_checks(self) -> Config:
@@ -225,9 +263,14 @@ class Config(BaseModel):
             return self.body.stiffness_scaling
         return "ab3" if self.drive.kind == "prescribed" else "ab2"
 
+    @property
+    def muscle_driven(self) -> bool:
+        """True for the drives with muscles ('muscle' and 'cpg')."""
+        return self.drive.kind in ("muscle", "cpg")
+
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dict (TOML-serialisable)."""
-        return self.model_dump()
+        return self.model_dump(exclude_none=True)  # TOML has no null: None means "default"
 
     def to_toml(self) -> str:
         """The full configuration as TOML text (stored in every result file)."""

@@ -110,7 +110,11 @@ class Swimmer:
     # ---- state layout -------------------------------------------------------------------------
     @property
     def muscle_driven(self) -> bool:
-        return self.config.drive.kind == "muscle"
+        return self.config.muscle_driven
+
+    @property
+    def cpg(self) -> bool:
+        return self.config.drive.kind == "cpg"
 
     @property
     def n_act(self) -> int:
@@ -118,12 +122,29 @@ class Swimmer:
 
     @property
     def n_state(self) -> int:
-        return 2 * self.n + 4 + 6 * self.n_act
+        return 2 * self.n + 4 + (8 if self.cpg else 6) * self.n_act
+
+    @property
+    def phase_bias(self) -> float:
+        """CPG phase lag per active joint (rad): cpg.phase_bias or 2 pi h / lambda_a."""
+        pb = self.config.cpg.phase_bias
+        lam = self.config.activation.wavelength * self.config.body.length
+        return 2 * np.pi * self.h / lam if pb is None else pb
 
     def initial_state(self) -> np.ndarray:
-        """Straight, at rest, head at the origin, tail along +x, muscles at rest (spec §5)."""
+        """Straight, at rest, head at the origin, tail along +x, muscles at rest (spec §5).
+
+        CPG phases: the locked travelling wave theta_k = -2 pi s_k / lambda_a (so that the first
+        onsets are those of the square-wave drive), or uniform random phases in that cycle.
+        """
         y = np.zeros(self.n_state)
         y[0] = self.s_link[0]
+        if self.cpg and self.n_act:
+            lam = self.config.activation.wavelength * self.config.body.length
+            th = -2 * np.pi * self.s_joint[self.active] / lam
+            if self.config.cpg.initial_phase == "random":
+                th = -2 * np.pi * np.random.default_rng(self.config.cpg.seed).random(self.n_act)
+            y[2 * self.n + 4 + 6 * self.n_act : 2 * self.n + 4 + 7 * self.n_act] = th
         return y
 
     def atol_vector(self) -> np.ndarray:
@@ -142,7 +163,7 @@ class Swimmer:
         if d.kind == "prescribed":
             drive = K.DRIVE_PRESCRIBED
         elif self.n_act:
-            drive = K.DRIVE_MUSCLE
+            drive = K.DRIVE_CPG if self.cpg else K.DRIVE_MUSCLE
         fluid = (
             bool(f.enabled), f.density, c.body.semi_height, f.normal_coefficient,
             f.tangential_coefficient, f.viscosity, 0 if f.tangential_law == "normal_velocity" else 1,
@@ -153,15 +174,29 @@ class Swimmer:
         )  # fmt: skip
         head = (self.n, self.h, self.mass, self.inertia)
         body = (self.EI, self.delta, c.body.damping_target == "absolute", self.delta_link)
-        mus = (self.muscle.as_array(), self.gain, self.arm, self.muscle.L0, c.muscle.strain_scale)
+        cp = c.cpg
+        cpar = np.array([
+            2 * np.pi * c.activation.frequency, cp.coupling_descending, cp.coupling_ascending,
+            self.phase_bias, cp.feedback_gain, cp.feedback_delay, c.activation.duty,
+            cp.forcing_amplitude, 2 * np.pi * cp.forcing_frequency, cp.forcing_region * c.body.length,
+            2 * np.pi / (c.activation.wavelength * c.body.length),
+        ])  # fmt: skip
+        mus = (
+            self.muscle.as_array(),
+            self.gain,
+            self.arm,
+            self.muscle.L0,
+            c.muscle.strain_scale,
+            cpar,
+        )
         return head + body + fluid + (drive, *pres), mus
 
     def kernel_args(self, stim: np.ndarray) -> tuple:
         """Arguments of ``_kernels.rhs_kernel(t, y, *args)`` with the stimulus fixed to ``stim``."""
-        pre, (mpar, gain, arm, L0, scale) = self._args
+        pre, (mpar, gain, arm, L0, scale, cpar) = self._args
         act = self.active.astype(np.int64) if self.n_act else np.zeros(0, np.int64)
         stim = np.ascontiguousarray(stim, dtype=float)
-        return (*pre, act, stim, mpar, gain, arm, L0, scale)
+        return (*pre, act, stim, mpar, gain, arm, L0, scale, cpar)
 
     def rhs_segment(self, stim: np.ndarray):
         """``fun(t, y)`` with the muscle stimulus fixed to ``stim`` (2 n_act,), for one segment."""
@@ -184,12 +219,17 @@ class Swimmer:
         Bending modes give |lambda| ~ omega_max (undamped) or omega_max^2 delta/EI (Kelvin-Voigt
         damping, overdamped above omega = 2 EI/delta, i.e. on the negative real axis).
         """
-        from ._integrate import fd_jacobian
-
-        args = self.kernel_args(np.zeros(2 * self.n_act))
+        # forward differences through the rhs closure (not the compiled fd_jacobian, so that
+        # choosing a method does not cost a JIT compilation)
+        f = self.rhs_segment(np.zeros(2 * self.n_act))
         y = self.initial_state()
         n = 2 * self.n + 4
-        jac = fd_jacobian(0.0, y, K.rhs_kernel(0.0, y, *args), args)[:n, :n]
+        f0 = f(0.0, y)[:n]
+        jac = np.empty((n, n))
+        for k in range(n):
+            e = y.copy()
+            e[k] += 1e-7
+            jac[:, k] = (f(0.0, e)[:n] - f0) / 1e-7
         return np.linalg.eigvals(jac)
 
     def stiffness_estimate(self) -> float:
@@ -229,20 +269,25 @@ class Swimmer:
         out["calcium_free"] = y[base : base + 2 * m].reshape(shape)
         out["calcium_bound"] = y[base + 2 * m : base + 4 * m].reshape(shape)
         out["stress"] = y[base + 4 * m : base + 6 * m].reshape(shape)
+        if self.cpg:
+            out["cpg_phase"] = y[base + 6 * m : base + 7 * m]
+            out["cpg_strain"] = y[base + 7 * m : base + 8 * m]
         return out
 
     def kinematics(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Midpoint positions and velocities of one state: x, y, vx, vy, each (N,)."""
+        """Midpoint positions and velocities of one state from (S 9): x, y, vx, vy, each (N,)."""
         st = self.unpack(y)
         phi, om = st["phi"], st["omega"]
-        x, yy = K.chain_positions(
-            float(st["x1"]), float(st["y1"]), np.ascontiguousarray(phi), self.h
+        c, s = np.cos(phi), np.sin(phi)
+        hh = 0.5 * self.h
+        x = st["x1"] + np.concatenate([[0.0], np.cumsum(hh * (c[:-1] + c[1:]))])
+        yy = st["y1"] + np.concatenate([[0.0], np.cumsum(hh * (s[:-1] + s[1:]))])
+        vx = st["vx1"] - np.concatenate(
+            [[0.0], np.cumsum(hh * (s[:-1] * om[:-1] + s[1:] * om[1:]))]
         )
-        tmp = np.empty(self.n)
-        K._d_apply(np.sin(phi) * om, self.h, tmp)
-        vx = st["vx1"] - tmp
-        K._d_apply(np.cos(phi) * om, self.h, tmp)
-        vy = st["vy1"] + tmp
+        vy = st["vy1"] + np.concatenate(
+            [[0.0], np.cumsum(hh * (c[:-1] * om[:-1] + c[1:] * om[1:]))]
+        )
         return x, yy, vx, vy
 
     def preferred_curvature(self, t: float, y: np.ndarray) -> np.ndarray:
@@ -269,6 +314,15 @@ class Swimmer:
                 k * self.s_joint[None, :] - om * T[:, None]
             )
         kappa = np.zeros((T.size, self.n - 1))
+        cp = self.config.cpg
+        if self.cpg and cp.forcing_amplitude != 0.0:
+            lam = self.config.activation.wavelength * self.config.body.length
+            sel = self.s_joint >= cp.forcing_region * self.config.body.length
+            arg = (
+                2 * np.pi * cp.forcing_frequency * T[:, None]
+                - 2 * np.pi * self.s_joint[None, sel] / lam
+            )
+            kappa[:, sel] += cp.forcing_amplitude * np.sin(arg)
         if self.n_act:
             p = self.unpack(Y)["stress"]  # (2, n_act, n_t)
             kappa[:, self.active] = (self.gain[1][:, None] * p[1] - self.gain[0][:, None] * p[0]).T
@@ -304,4 +358,7 @@ def state_labels(swimmer: Swimmer) -> list[str]:
     for name in ("calcium_free", "calcium_bound", "stress"):
         for side in ("left", "right"):
             labels += [f"{name}[{side}, joint {j}]" for j in joints]
+    if swimmer.cpg:
+        labels += [f"cpg_phase[joint {j}]" for j in joints]
+        labels += [f"cpg_strain[joint {j}]" for j in joints]
     return labels

@@ -59,7 +59,7 @@ def plot_snapshots(res: Result, n_frames: int = 10) -> Figure:
     idx = [int(np.argmin(abs(t - tk))) for tk in np.linspace(t0, t1, n_frames, endpoint=False)]
     fig, ax = plt.subplots(figsize=(7, 7))
     offset = 0.12 * length
-    head_frac = cfg.activation.head_fraction if cfg.drive.kind == "muscle" else 0.0
+    head_frac = cfg.activation.head_fraction if cfg.muscle_driven else 0.0
     for k, i in enumerate(idx):
         pts = centreline(ds, i, h) - c0 - speed * e * (t[i] - t0)
         X = -(pts @ e) / length

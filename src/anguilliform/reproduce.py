@@ -68,6 +68,14 @@ TABLE_KEYS = [
 ]
 QUICK = {"simulation.t_end": 3.0, "simulation.stop": "t_end", "simulation.n_links": 21}
 
+#: Extension (issue 8): CPG feedback gains, and the entrainment experiment (isolated-notochord
+#: analogue: muscles disconnected, the body bent sinusoidally, the CPG sensing it through feedback).
+FEEDBACK_GAINS = (-40.0, -20.0, -10.0, 0.0, 10.0, 20.0)
+ENTRAIN_GAINS = (0.0, 20.0, 60.0, 150.0)
+ENTRAIN_FREQS = (0.7, 0.8, 0.9, 1.1, 1.2, 1.3, 1.5)
+ENTRAIN = {"muscle.force_density": 0.0, "cpg.forcing_amplitude": 20.0, "cpg.forcing_region": 0.0,
+           "simulation.t_end": 16.0, "simulation.stop": "t_end"}  # fmt: skip
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -114,6 +122,30 @@ def plan(quick: bool = False, only: Sequence[str] | None = None) -> list[RunSpec
             runs.append(
                 RunSpec(
                     f"interp_{b}_{i:02d}", b, {**base, **over}, "interpretation", f"{b}: {label}"
+                )
+            )
+    for g in FEEDBACK_GAINS if not quick else (-20.0, 0.0, 20.0):
+        runs.append(
+            RunSpec(
+                f"ext_gain_{g:+g}",
+                "cpg",
+                {**base, "cpg.feedback_gain": g},
+                "extension",
+                f"gain {g:+g}",
+            )
+        )
+    for g in ENTRAIN_GAINS if not quick else (0.0, 60.0):
+        for f in ENTRAIN_FREQS if not quick else (0.8, 1.5):
+            over = {**ENTRAIN, "cpg.feedback_gain": g, "cpg.forcing_frequency": f}
+            if quick:
+                over["simulation.t_end"] = 6.0
+            runs.append(
+                RunSpec(
+                    f"ext_entrain_g{g:g}_f{f:g}",
+                    "cpg",
+                    over,
+                    "entrainment",
+                    f"gain {g:g}, {f:g} Hz",
                 )
             )
     if only:
@@ -369,6 +401,8 @@ def write_report(
                 ["reading"] + [h for _, h, _ in TABLE_KEYS], _metric_rows(names, metrics, labels3)
             )
 
+    _extension(doc, specs, results, metrics, figs)
+
     doc.h(2, "Figures")
 
     def save(fig: Any, name: str, caption: str) -> None:
@@ -453,6 +487,106 @@ def write_report(
         doc.html.append("<pre>" + html.escape(results["control"].config.to_toml()) + "</pre>")
     doc.write(out, "anguilliform reproduction report")
     return metrics
+
+
+def cpg_frequency(res: Any, window: float = 4.0) -> float:
+    """Mean oscillator frequency over the last ``window`` seconds (Hz)."""
+    ds = res.dataset
+    t = ds["time"].values
+    th = ds["cpg_phase"].values[:, ds["has_muscle"].values > 0]
+    t0 = max(t[0], t[-1] - window)
+    d = np.array([c[-1] - np.interp(t0, t, c) for c in th.T])
+    return float(d.mean() / (2 * np.pi * (t[-1] - t0)))
+
+
+def _extension(
+    doc: _Doc, specs: Sequence[RunSpec], results: dict, metrics: dict, figs: Path
+) -> None:
+    """Extension section: CPG with edge-cell feedback (docs/cpg.md)."""
+    import matplotlib.pyplot as plt
+
+    from . import plotting
+
+    gains = [s for s in specs if s.group == "extension" and s.name in results]
+    ent = [s for s in specs if s.group == "entrainment" and s.name in results]
+    if not gains and not ent:
+        return
+    doc.h(2, "Extension: central pattern generator with edge-cell feedback")
+    doc.p(
+        "A chain of phase oscillators drives the muscles (docs/cpg.md). Without feedback it reproduces the control activation exactly; the feedback gain g (rad/s per unit strain) couples the sensed curvature back to the phases."
+    )
+    if gains:
+        rows = []
+        for s in gains:
+            m = metrics[s.name]
+            rows.append([s.label, f"{m['wave_speed_ratio']:.3f}", f"{m['activation_wave_speed']:.3f}", f"{m['swim_speed']:.3f}",
+                         f"{m['phase_lag_24']:.3f}", f"{m['phase_lag_76']:.3f}", f"{1e3 * m['work_net']:.4f}", f"{m['cpg_frequency']:.3f}"])  # fmt: skip
+        doc.table(
+            [
+                "feedback",
+                "ratio",
+                "activation wave (BL/s)",
+                "U (BL/s)",
+                "lag 24 %",
+                "lag 76 %",
+                "W net (mJ)",
+                "CPG f (Hz)",
+            ],
+            rows,
+        )
+        best = min(
+            gains,
+            key=lambda s: (
+                (metrics[s.name]["phase_lag_24"] - 0.10) ** 2
+                + (metrics[s.name]["phase_lag_76"] - 0.23) ** 2
+            ),
+        )
+        doc.p(f"Closest to the lamprey lags (0.10 at 24 %, 0.23 at 76 %): {best.label}.")
+        fig = plotting.plot_phase([results[s.name] for s in gains])
+        fig.savefig(figs / "ext_phase_lags.png", dpi=110)
+        plt.close(fig)
+        doc.img(
+            "figures/ext_phase_lags.png",
+            "phase-lag profiles for a range of feedback gains, with the lamprey data",
+        )
+    if ent:
+        gs = sorted({s.overrides["cpg.feedback_gain"] for s in ent})
+        fs = sorted({s.overrides["cpg.forcing_frequency"] for s in ent})
+        rows = []
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for g in gs:
+            row, locked = [f"g = {g:g}"], []
+            for f in fs:
+                s = next(
+                    (
+                        x
+                        for x in ent
+                        if x.overrides["cpg.feedback_gain"] == g
+                        and x.overrides["cpg.forcing_frequency"] == f
+                    ),
+                    None,
+                )
+                if s is None:
+                    row.append("–")
+                    continue
+                fc = cpg_frequency(results[s.name])
+                ok = abs(fc - f) < 0.01 * f
+                row.append(f"{fc:.3f}{' (locked)' if ok else ''}")
+                if ok:
+                    locked.append(f)
+            rows.append(row)
+            ax.plot(locked, [g] * len(locked), "s", ms=8)
+        doc.table(["feedback gain"] + [f"forcing {f:g} Hz" for f in fs], rows)
+        ax.set_xlabel("forcing frequency (Hz)")
+        ax.set_ylabel("feedback gain (rad/s per unit strain)")
+        ax.set_title("entrainment: forcing frequencies at which the CPG locks", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(figs / "ext_entrainment.png", dpi=110)
+        plt.close(fig)
+        doc.img(
+            "figures/ext_entrainment.png",
+            "entrainment range of the CPG (muscles disconnected, body bent sinusoidally) against feedback gain",
+        )
 
 
 def reproduce(

@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
-from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
 from ._reference import reference_rhs
@@ -104,7 +103,7 @@ def _segment_breaks(sw: Swimmer, t_end: float) -> np.ndarray:
     period = 1.0 / sw.config.frequency
     cycles = period * np.arange(1, int(math.floor(t_end / period + 1e-9)) + 1)
     pts = [cycles]
-    if sw.n_act:
+    if sw.n_act and not sw.cpg:  # the CPG's switches are state-dependent: found by step control
         pts.append(sw.activation.switch_times(t_end))
     t = np.unique(np.concatenate([*pts, [t_end]]))
     t = t[(t > 1e-12) & (t <= t_end)]
@@ -270,6 +269,8 @@ def _segment(
                 t_eval[:n_ok], Y[:, :n_ok], -1, f"step size underflow at t = {t_fail:.6g} s", nfev
             )
         return _Segment(t_eval, Y, 0, "ok", nfev, h_last=h_last)
+    from scipy.integrate import solve_ivp  # only for the solve_ivp methods (import cost ~0.5 s)
+
     kw: dict[str, Any] = {}
     if method in ("Radau", "BDF", "LSODA") and fun.__module__ != "anguilliform._reference":
         kw["jac"] = lambda t, y: fd_jacobian(t, y, fun(t, y), args)
@@ -289,6 +290,8 @@ def _diagnose(
     good: np.ndarray,
 ) -> SimulationError:  # fmt: skip
     """Rerun the failed segment recording the first non-finite state or derivative."""
+    from scipy.integrate import solve_ivp
+
     labels = state_labels(sw)
     found: dict[str, Any] = {}
 
@@ -415,8 +418,6 @@ def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, An
 def _muscle_variables(
     sw: Swimmer, T: np.ndarray, Y: np.ndarray, psi: np.ndarray, dpsi: np.ndarray,
 ) -> dict[str, Any]:  # fmt: skip
-    from ._kernels import muscle_lengths
-
     nt, nj = psi.shape
     st = sw.unpack(Y)
     act = sw.active
@@ -426,16 +427,24 @@ def _muscle_variables(
         ca[:, :, act] = np.moveaxis(st["calcium_free"], -1, 0)
         caf[:, :, act] = np.moveaxis(st["calcium_bound"], -1, 0)
         p[:, :, act] = np.moveaxis(st["stress"], -1, 0)
-        stim[:, :, act] = sw.activation.stimulus(T)
+        if sw.cpg:
+            cyc = st["cpg_phase"].T / (2 * np.pi)  # (n_t, n_act)
+            d = sw.config.activation.duty
+            for side, shift in ((0, 0.0), (1, 0.5)):
+                c = cyc - shift
+                stim[:, side, act] = ((c >= 0) & (c - np.floor(c) < d)).astype(float)
+        else:
+            stim[:, :, act] = sw.activation.stimulus(T)
         # force that produces each side's share of the preferred curvature (spec §9)
         force[:, :, act] = (sw.EI[act] / sw.arm) * sw.gain * p[:, :, act]
-    w_all = sw.b_joint / 2.0 if sw.config.muscle.arm == "half_width" else sw.b_joint.copy()
-    L_, V_ = np.empty((2, nj)), np.empty((2, nj))
-    for i in range(nt):
-        muscle_lengths(
-            psi[i], dpsi[i], sw.h, w_all, sw.muscle.L0, sw.config.muscle.strain_scale, L_, V_
-        )
-        lm[i], vm[i] = L_, V_
+    # (S 36) mapped onto the preparation (spec §5), vectorised over time
+    w = sw.b_joint / 2.0 if sw.config.muscle.arm == "half_width" else sw.b_joint.copy()
+    L0, scale, h = sw.muscle.L0, sw.config.muscle.strain_scale, sw.h
+    ch, sh = np.cos(psi / 2), np.sin(psi / 2)
+    lm[:, 0] = L0 + scale * L0 * ((h * ch + 2 * w * sh) / h - 1)
+    lm[:, 1] = L0 + scale * L0 * ((h * ch - 2 * w * sh) / h - 1)
+    vm[:, 0] = scale * L0 * (-0.5 * h * sh + w * ch) * dpsi / h
+    vm[:, 1] = scale * L0 * (-0.5 * h * sh - w * ch) * dpsi / h
     dims = ("time", "side", "joint")
     return {
         "activation": (dims, stim, {"long_name": "stimulus on (1) / off (0)"}),
@@ -454,4 +463,19 @@ def _muscle_variables(
         ),
         "muscle_force": (dims, force, {"units": "N", "long_name": "muscle force f_X of spec §9"}),
         "has_muscle": (("joint",), np.isin(np.arange(nj), act).astype(np.int8)),
+        **_cpg_variables(sw, st, nt, nj),
+    }
+
+
+def _cpg_variables(sw: Swimmer, st: dict[str, np.ndarray], nt: int, nj: int) -> dict[str, Any]:
+    if not sw.cpg:
+        return {}
+    ph = np.zeros((nt, nj))
+    ph[:, sw.active] = st["cpg_phase"].T
+    return {
+        "cpg_phase": (
+            ("time", "joint"),
+            ph,
+            {"units": "rad", "long_name": "oscillator phase (0 without muscle)"},
+        )
     }
