@@ -393,7 +393,7 @@ def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, An
     }
     if sw.muscle_driven:
         data.update(_muscle_variables(sw, T, Y, psi, dpsi))
-    coords = {
+    coords: dict[str, Any] = {
         "time": ("time", T, {"units": "s"}),
         "link": ("link", np.arange(1, n + 1)),
         "joint": ("joint", np.arange(1, n)),
