@@ -67,3 +67,15 @@ def test_feedback_sign_and_tail_phase_lag():
     mn = simulate(load_config("cpg", {**over, "cpg.feedback_gain": -20.0})).metrics()
     assert mp["phase_lag_76"] < m0["phase_lag_76"] < mn["phase_lag_76"]
     assert mp["activation_wave_speed"] < m0["activation_wave_speed"] < mn["activation_wave_speed"]
+
+
+def test_perturbation_recovers_and_continuation_is_seamless():
+    from anguilliform.extension import perturbation
+
+    r = perturbation(0.0, t_push=4.0, t_end=10.0, yaw_kick=3.0)
+    ratio = r["tail_amplitude"] / r["tail_amplitude_unpushed"]
+    assert abs(ratio[0] - 1) > 0.02  # the push really disturbs the gait
+    assert r["recovered"] and abs(ratio[-1] - 1) < 0.02
+    # with a zero kick the continuation reproduces the unpushed cycles exactly
+    z = perturbation(0.0, t_push=4.0, t_end=8.0, yaw_kick=0.0)
+    np.testing.assert_array_equal(z["tail_amplitude"], z["tail_amplitude_unpushed"])

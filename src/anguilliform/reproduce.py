@@ -70,7 +70,7 @@ QUICK = {"simulation.t_end": 3.0, "simulation.stop": "t_end", "simulation.n_link
 
 #: Extension (issue 8): CPG feedback gains, and the entrainment experiment (isolated-notochord
 #: analogue: muscles disconnected, the body bent sinusoidally, the CPG sensing it through feedback).
-FEEDBACK_GAINS = (-40.0, -20.0, -10.0, 0.0, 10.0, 20.0)
+FEEDBACK_GAINS = (-40.0, -20.0, -10.0, -5.0, -2.5, 0.0, 10.0, 20.0)
 ENTRAIN_GAINS = (0.0, 20.0, 60.0, 150.0)
 ENTRAIN_FREQS = (0.7, 0.8, 0.9, 1.1, 1.2, 1.3, 1.5)
 ENTRAIN = {"muscle.force_density": 0.0, "cpg.forcing_amplitude": 20.0, "cpg.forcing_region": 0.0,

@@ -99,14 +99,14 @@ def open_result(path: str | Path) -> Result:
     return Result(ds, cfg)
 
 
-def _segment_breaks(sw: Swimmer, t_end: float) -> np.ndarray:
+def _segment_breaks(sw: Swimmer, t_end: float, t_start: float = 0.0) -> np.ndarray:
     period = 1.0 / sw.config.frequency
     cycles = period * np.arange(1, int(math.floor(t_end / period + 1e-9)) + 1)
     pts = [cycles]
     if sw.n_act and not sw.cpg:  # the CPG's switches are state-dependent: found by step control
         pts.append(sw.activation.switch_times(t_end))
     t = np.unique(np.concatenate([*pts, [t_end]]))
-    t = t[(t > 1e-12) & (t <= t_end)]
+    t = t[(t > t_start + 1e-12) & (t <= t_end)]
     keep = np.concatenate([np.diff(t) > 1e-9, [True]])  # drop near-duplicates, keep t_end
     return t[keep]
 
@@ -118,6 +118,7 @@ def simulate(
     output: str | Path | None = None,
     initial_state: np.ndarray | None = None,
     reference: bool = False,
+    t_start: float = 0.0,
 ) -> Result:
     """Integrate the swimmer of ``config`` from rest (or from ``initial_state``).
 
@@ -131,6 +132,9 @@ def simulate(
         If given, the result is written there (NetCDF); on failure the partial result is written.
     initial_state
         State vector, layout of :mod:`anguilliform._kernels` (default: straight, at rest).
+    t_start
+        Initial time (s), with ``initial_state`` to continue a run (e.g. after a perturbation);
+        the run ends at ``simulation.t_end``.
     reference
         Use the plain numpy right-hand side of :mod:`anguilliform._reference` (dense Lagrange
         solve) with a solve_ivp method ('dopri5'/'auto' become DOP853): slow, for verification.
@@ -146,11 +150,13 @@ def simulate(
     y = sw.initial_state() if initial_state is None else np.array(initial_state, dtype=float)
     if y.shape != (sw.n_state,):
         raise ValueError(f"initial_state has shape {y.shape}: expected ({sw.n_state},)")
-    n_out = int(math.floor(t_end / sim.output_interval + 1e-9))
-    t_out = sim.output_interval * np.arange(n_out + 1)
+    if not 0.0 <= t_start < t_end:
+        raise ValueError(f"t_start = {t_start}: must be in [0, simulation.t_end = {t_end})")
+    n_out = int(math.floor((t_end - t_start) / sim.output_interval + 1e-9))
+    t_out = t_start + sim.output_interval * np.arange(n_out + 1)
     if t_end - t_out[-1] > 1e-9:
         t_out = np.append(t_out, t_end)
-    breaks = _segment_breaks(sw, t_end)
+    breaks = _segment_breaks(sw, t_end, t_start)
     period = 1.0 / config.frequency
     atol = sw.atol_vector()
     method = sw.solver_method()
@@ -160,13 +166,13 @@ def simulate(
     zero_stim = np.zeros(2 * sw.n_act)
     h_prev = 0.0
 
-    ts: list[np.ndarray] = [np.array([0.0])]
+    ts: list[np.ndarray] = [np.array([t_start])]
     ys: list[np.ndarray] = [y[:, None]]
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "segments": 0}
     com_cycles = [_com(sw, y)]
     speeds: list[float] = []
     steady = False
-    t0 = 0.0
+    t0 = t_start
     wall0 = _time.perf_counter()
     bar = _Progress(t_end) if progress else None
     error: SimulationError | None = None

@@ -1,0 +1,86 @@
+"""Experiments beyond the source with the CPG drive (issue 8; docs/cpg.md)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .analysis import swimming_metrics
+from .config import load_config
+from .model import Swimmer
+from .simulate import Result, simulate
+
+__all__ = ["cycle_series", "perturbation"]
+
+
+def cycle_series(res: Result) -> dict[str, np.ndarray]:
+    """Per-cycle swim speed and tail amplitude (BL/s, BL) for every full cycle of a run."""
+    ds, cfg = res.dataset, res.config
+    period = 1.0 / cfg.frequency
+    t = ds["time"].values
+    ends = period * np.arange(1, int(np.floor(t[-1] / period + 1e-9)) + 1)
+    ends = ends[ends - period >= t[0] - 1e-9]
+    speed, amp = [], []
+    for e in ends:
+        sub = ds.isel(time=np.flatnonzero((t >= e - period - 1e-9) & (t <= e + 1e-9)))
+        m = swimming_metrics(sub, cfg)
+        speed.append(m["swim_speed"])
+        amp.append(m["tail_amplitude"])
+    return {"cycle_end": ends, "swim_speed": np.array(speed), "tail_amplitude": np.array(amp)}
+
+
+def perturbation(
+    gain: float,
+    *,
+    t_push: float = 8.0,
+    t_end: float = 20.0,
+    yaw_kick: float = 3.0,
+    head_fraction: float = 0.25,
+    tolerance: float = 0.02,
+    overrides: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """A lateral push mid-swim: at ``t_push`` the links of the front ``head_fraction`` of the body
+    get an extra angular velocity ``yaw_kick`` (rad/s), bending the head sideways. Returns the
+    recovery time: from the push to the end of the first cycle after which every cycle's tail
+    amplitude stays within ``tolerance`` (relative) of the same cycle of the unpushed continuation.
+    """
+    over = {"simulation.stop": "t_end", "cpg.feedback_gain": gain, **(overrides or {})}
+    before = simulate(load_config("cpg", {**over, "simulation.t_end": t_push}))
+    sw = Swimmer.from_config(before.config)
+    ds = before.dataset
+    y = _state_at_end(sw, ds)
+    n = sw.n
+    front = np.flatnonzero(sw.s_link < head_fraction * before.config.body.length)
+    cfg = load_config("cpg", {**over, "simulation.t_end": t_end})
+    unpushed = cycle_series(simulate(cfg, initial_state=y, t_start=t_push))
+    y[n + 4 + front] += yaw_kick
+    cs = cycle_series(simulate(cfg, initial_state=y, t_start=t_push))
+    ref = unpushed["tail_amplitude"]
+    dev = np.abs(cs["tail_amplitude"] / ref - 1)
+    bad = np.flatnonzero(dev > tolerance)
+    recovered = bad.size == 0 or bad[-1] < dev.size - 1
+    t_rec = float(cs["cycle_end"][bad[-1]] - t_push) if bad.size else 0.0
+    return {"gain": gain, "recovery_time_s": t_rec if recovered else None, "recovered": bool(recovered),
+            "tail_amplitude_unpushed": ref, "cycle_end": cs["cycle_end"],
+            "tail_amplitude": cs["tail_amplitude"], "swim_speed": cs["swim_speed"]}  # fmt: skip
+
+
+def _state_at_end(sw: Swimmer, ds: xr.Dataset) -> np.ndarray:
+    """The full state vector at the last sample of a result (for continuing a run)."""
+    n, m = sw.n, sw.n_act
+    y = np.zeros(sw.n_state)
+    y[0], y[1] = ds["x"].values[-1, 0], ds["y"].values[-1, 0]
+    y[2 : n + 2] = ds["phi"].values[-1]
+    y[n + 2], y[n + 3] = ds["vx"].values[-1, 0], ds["vy"].values[-1, 0]
+    y[n + 4 : 2 * n + 4] = ds["omega"].values[-1]
+    base = 2 * n + 4
+    act = sw.active
+    for i, name in enumerate(("calcium_free", "calcium_bound", "stress")):
+        y[base + 2 * m * i : base + 2 * m * (i + 1)] = ds[name].values[-1][:, act].ravel()
+    if sw.cpg:
+        y[base + 6 * m : base + 7 * m] = ds["cpg_phase"].values[-1, act]
+        if "cpg_strain" in ds:
+            y[base + 7 * m :] = ds["cpg_strain"].values[-1, act]
+    return y
