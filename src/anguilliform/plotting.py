@@ -156,22 +156,26 @@ def plot_muscles(res: Result, positions: tuple[float, ...] = (0.5, 0.9)) -> Figu
     return fig
 
 
-def plot_phase(results: list[Result] | Result, ax: Any = None) -> Figure:
+def plot_phase(
+    results: list[Result] | Result, ax: Any = None, labels: list[str] | None = None
+) -> Figure:
     """Phase lag (activation onset → maximal convex curvature) against position, with the lamprey
-    data [Fig. 15]."""
+    data [Fig. 15]. ``labels`` default to the runs' configuration names."""
     results = [results] if isinstance(results, Result) else results
-    fig = ax.figure if ax is not None else plt.figure(figsize=(6, 4.5))
+    labels = labels or [r.config.name for r in results]
+    fig = ax.figure if ax is not None else plt.figure(figsize=(6.5, 4.8))
     ax = ax if ax is not None else fig.add_subplot()
-    for res in results:
+    colors = plt.get_cmap("tab20")(np.linspace(0, 1, max(len(results), 2)))[: len(results)]
+    for res, lab, col in zip(results, labels, colors, strict=True):
         w = wave_analysis(res.dataset, res.config)
         if "phase_lag" not in w:
             raise ValueError(f"{res.config.name}: phase lag needs the muscle drive")
-        ax.plot(w["s"] / res.config.body.length, w["phase_lag"], "-o", ms=3, label=res.config.name)
+        ax.plot(w["s"] / res.config.body.length, w["phase_lag"], "-o", ms=3, label=lab, color=col)
     lx, ly = zip(*LAMPREY_PHASE_LAG, strict=True)
     ax.plot(lx, ly, "ks", ms=8, label="lamprey")
     ax.set_xlabel("position s/l")
     ax.set_ylabel("phase lag (fraction of cycle)")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     return fig
 

@@ -542,7 +542,7 @@ def _extension(
             ),
         )
         doc.p(f"Closest to the lamprey lags (0.10 at 24 %, 0.23 at 76 %): {best.label}.")
-        fig = plotting.plot_phase([results[s.name] for s in gains])
+        fig = plotting.plot_phase([results[s.name] for s in gains], labels=[s.label for s in gains])
         fig.savefig(figs / "ext_phase_lags.png", dpi=110)
         plt.close(fig)
         doc.img(
@@ -586,6 +586,40 @@ def _extension(
         doc.img(
             "figures/ext_entrainment.png",
             "entrainment range of the CPG (muscles disconnected, body bent sinusoidally) against feedback gain",
+        )
+    if gains:
+        from .extension import perturbation
+
+        doc.h(3, "Perturbation: a lateral push mid-swim")
+        doc.p(
+            "At t = 8 s the front quarter of the body gets an extra yaw rate of 3 rad/s. Recovery time: "
+            "until every later cycle's tail amplitude is within 2 % of the unpushed continuation "
+            "(computed at report time from fresh runs, not cached)."
+        )
+        rows = []
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for g in (0.0, 20.0, -20.0):
+            r = perturbation(g)
+            rec = f"{r['recovery_time_s']:.0f} s" if r["recovered"] else "not recovered"
+            rows.append([f"{g:+g}", rec])
+            ax.plot(
+                r["cycle_end"],
+                r["tail_amplitude"] / r["tail_amplitude_unpushed"],
+                "-o",
+                ms=3,
+                label=f"g = {g:+g}",
+            )
+        doc.table(["feedback gain", "recovery time"], rows)
+        ax.axhspan(0.98, 1.02, color="0.9")
+        ax.set_xlabel("end of cycle (s)")
+        ax.set_ylabel("tail amplitude / unpushed")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(figs / "ext_perturbation.png", dpi=110)
+        plt.close(fig)
+        doc.img(
+            "figures/ext_perturbation.png",
+            "recovery of the tail amplitude after a lateral push, with and without feedback",
         )
 
 

@@ -163,7 +163,7 @@ def simulate(
     if reference and method in ("dopri5", "rkc"):
         method = "DOP853"
     diag_method = "RK45" if method in ("dopri5", "rkc") else method
-    zero_stim = np.zeros(2 * sw.n_act)
+    np.zeros(2 * sw.n_act)
     h_prev = 0.0
 
     ts: list[np.ndarray] = [np.array([t_start])]
@@ -177,18 +177,27 @@ def simulate(
     bar = _Progress(t_end) if progress else None
     error: SimulationError | None = None
     try:
-        for t1 in breaks:
-            stim = sw.activation.stimulus(0.5 * (t0 + t1)).ravel() if sw.n_act else zero_stim
-            fun = reference_rhs(sw, stim) if reference else sw.rhs_segment(stim)
-            inside = t_out[(t_out > t0 + 1e-12) & (t_out < t1 - 1e-12)]
-            t_eval = np.concatenate([inside, [t1]])
+        starts = np.concatenate([[t_start], breaks[:-1]])
+        if sw.n_act:
+            stims = sw.activation.stimulus(0.5 * (starts + breaks)).reshape(breaks.size, -1)
+        else:
+            stims = np.zeros((breaks.size, 0))
+        lo = np.searchsorted(t_out, starts + 1e-12, side="right")
+        hi = np.searchsorted(t_out, breaks - 1e-12, side="left")
+        for i_seg, t1 in enumerate(breaks):
+            stim = stims[i_seg]
+            fun = reference_rhs(sw, stim) if reference else None
+            inside = t_out[lo[i_seg] : hi[i_seg]]
+            t_eval = np.append(inside, t1)
             sol = _segment(sw, method, fun, stim, t0, t1, y, t_eval, atol, h_prev)
             h_prev = sol.h_last
-            for k in ("nfev", "njev", "nlu"):
-                stats[k] += int(getattr(sol, k))
+            stats["nfev"] += sol.nfev
+            stats["njev"] += sol.njev
+            stats["nlu"] += sol.nlu
             stats["segments"] += 1
             good = np.isfinite(sol.y).all(axis=0)
             if sol.status < 0 or not good.all() or sol.t.size != t_eval.size:
+                fun = fun or sw.rhs_segment(stim)
                 error = _diagnose(sw, fun, diag_method, t0, t1, y, sol, good)
                 n_ok = int(np.argmin(good)) if not good.all() else sol.t.size
                 n_ok = min(n_ok, inside.size)  # the segment end t1 is stored only if on the grid
@@ -256,7 +265,7 @@ class _Segment:
 
 
 def _segment(
-    sw: Swimmer, method: str, fun: Callable, stim: np.ndarray, t0: float, t1: float, y0: np.ndarray,
+    sw: Swimmer, method: str, fun: Callable | None, stim: np.ndarray, t0: float, t1: float, y0: np.ndarray,
     t_eval: np.ndarray, atol: np.ndarray, h_prev: float,
 ) -> _Segment:  # fmt: skip
     """Integrate one segment with the compiled DOPRI5 or a solve_ivp method."""
@@ -277,6 +286,7 @@ def _segment(
         return _Segment(t_eval, Y, 0, "ok", nfev, h_last=h_last)
     from scipy.integrate import solve_ivp  # only for the solve_ivp methods (import cost ~0.5 s)
 
+    fun = fun or sw.rhs_segment(stim)
     kw: dict[str, Any] = {}
     if method in ("Radau", "BDF", "LSODA") and fun.__module__ != "anguilliform._reference":
         kw["jac"] = lambda t, y: fd_jacobian(t, y, fun(t, y), args)
