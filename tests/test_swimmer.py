@@ -56,6 +56,9 @@ def test_wave_analysis_recovers_synthetic_speed():
     w = wave_analysis(ds, cfg)
     assert w["curvature_wave_speed_convex"] == pytest.approx(0.37, rel=1e-3)
     assert w["curvature_wave_speed_concave"] == pytest.approx(0.37, rel=1e-3)
+    assert w["curvature_wave_speed_harmonic"] == pytest.approx(
+        0.37, rel=1e-9
+    )  # exact for a sinusoid
 
 
 def test_no_stimulus_stays_straight_and_still():

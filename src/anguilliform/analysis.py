@@ -144,6 +144,12 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     s = s_joint[region]
     convex = extremum_times(t, kappa, t0, t1, maximum=True)
     concave = extremum_times(t, kappa, t0, t1, maximum=False)
+    # beyond the source: the time of maximum of each joint's first Fourier harmonic, insensitive
+    # to flat-topped or double-peaked curvature maxima (which make the sample maximum jump)
+    w = (t >= t0 - 1e-9) & (t < t1 - 1e-9)
+    coef = (kappa[w] * np.exp(2j * np.pi * t[w, None] / period)).sum(axis=0)
+    harmonic = np.mod(np.angle(coef), 2 * np.pi) / (2 * np.pi) * period + t0
+    c_harm = wave_speed(s, harmonic, period)
     c_convex = wave_speed(s, convex, period)
     c_concave = wave_speed(s, concave, period)
     out: dict[str, Any] = {
@@ -154,6 +160,8 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         "curvature_wave_speed_convex": c_convex / length,
         "curvature_wave_speed_concave": c_concave / length,
         "curvature_wave_speed": 0.5 * (c_convex + c_concave) / length,
+        "t_harmonic": harmonic,
+        "curvature_wave_speed_harmonic": c_harm / length,
     }
     if config.muscle_driven and "activation" in ds:
         # onsets of the left muscles from the activation model itself (exact switching times; the
@@ -167,7 +175,14 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         # the head-most joint in [-1/2, 1/2): negative when the curvature peak precedes the onset
         lag = unwrap_times(convex - onsets, period) / period
         lag -= np.floor(lag[0] + 0.5)
-        out.update(t_onset=onsets, activation_wave_speed=c_act / length, phase_lag=lag)
+        lag_h = unwrap_times(harmonic - onsets, period) / period
+        lag_h -= np.floor(lag_h[0] + 0.5)
+        out.update(
+            t_onset=onsets,
+            activation_wave_speed=c_act / length,
+            phase_lag=lag,
+            phase_lag_harmonic=lag_h,
+        )
     else:
         d = config.drive
         out["activation_wave_speed"] = d.frequency * d.wavelength  # the prescribed wave's speed
@@ -268,10 +283,14 @@ def _wave_metrics(m: dict[str, Any], waves: dict[str, Any], config: Config) -> N
     m["activation_wave_speed"] = waves["activation_wave_speed"]
     m["wave_speed_ratio"] = waves["wave_speed_ratio"]
     m["slip"] = m["swim_speed"] / waves["curvature_wave_speed"]
+    m["curvature_wave_speed_harmonic"] = waves["curvature_wave_speed_harmonic"]
     if "phase_lag" in waves:
         s_rel = waves["s"] / config.body.length
         for frac in (0.24, 0.76):
             m[f"phase_lag_{round(frac * 100)}"] = float(np.interp(frac, s_rel, waves["phase_lag"]))
+            m[f"phase_lag_harmonic_{round(frac * 100)}"] = float(
+                np.interp(frac, s_rel, waves["phase_lag_harmonic"])
+            )
 
 
 def per_joint_arrays(ds: xr.Dataset, config: Config) -> xr.Dataset:
@@ -284,6 +303,13 @@ def per_joint_arrays(ds: xr.Dataset, config: Config) -> xr.Dataset:
     try:
         waves = wave_analysis(ds, config)
         lag[waves["region"]] = waves["phase_lag"]
+        lag_h = np.full(nj, np.nan)
+        lag_h[waves["region"]] = waves["phase_lag_harmonic"]
+        out["phase_lag_harmonic"] = (
+            "joint",
+            lag_h,
+            {"units": "cycle", "long_name": "onset -> max of the first harmonic of curvature"},
+        )
     except ValueError:  # no waves to analyse (fewer than 3 active joints)
         pass
     out["phase_lag"] = ("joint", lag, {"units": "cycle", "long_name": "onset -> max convex curvature",

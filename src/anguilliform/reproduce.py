@@ -56,6 +56,7 @@ INTERPRETATION_BASES = ("control", "no_damping", "no_velocity")
 TABLE_KEYS = [
     ("wave_speed_ratio", "ratio", "{:.3f}"),
     ("curvature_wave_speed", "c_κ (BL/s)", "{:.3f}"),
+    ("curvature_wave_speed_harmonic", "c_κ harmonic", "{:.3f}"),
     ("swim_speed", "U (BL/s)", "{:.3f}"),
     ("slip", "slip", "{:.3f}"),
     ("head_amplitude", "head amp (BL)", "{:.3f}"),
