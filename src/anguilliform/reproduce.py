@@ -358,7 +358,7 @@ def write_report(
         rows = [*rows[:1], pub, diff, *rows[1:]]
     doc.table(header, rows)
     doc.p(
-        "c_ζ is calibrated once so that the control ratio is 0.78 (`anguilliform calibrate`); every other number is a prediction. Work is the sum over all muscles over the last full cycle; lags are fractions of a cycle from activation onset to maximal convex curvature."
+        "c_ζ is calibrated once so that the control ratio is 0.78 (`anguilliform calibrate`); every other number is a prediction. Work is the sum over all muscles over the last full cycle; lags are fractions of a cycle from activation onset to maximal convex curvature. 'c_κ harmonic' (beyond the source) times each joint's curvature by the maximum of its first Fourier harmonic instead of its sample maximum; where the curvature waveform is far from sinusoidal (no_lv, no_velocity, no_taper) the source's peak-based speed exceeds it by up to 20 %."
     )
     if "turn" in metrics and metrics["turn"].get("turning_radius"):
         doc.p(
