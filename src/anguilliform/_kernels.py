@@ -37,39 +37,6 @@ DRIVE_NONE, DRIVE_PRESCRIBED, DRIVE_MUSCLE, DRIVE_CPG = 0, 1, 2, 3
 
 
 @njit(cache=True)
-def chain_positions(x1, y1, phi, h):
-    """Link midpoints from (S 9). phi (N,) -> x, y (N,) in m."""
-    n = phi.shape[0]
-    x = np.empty(n)
-    y = np.empty(n)
-    x[0] = x1
-    y[0] = y1
-    for i in range(n - 1):
-        x[i + 1] = x[i] + 0.5 * h * (np.cos(phi[i]) + np.cos(phi[i + 1]))
-        y[i + 1] = y[i] + 0.5 * h * (np.sin(phi[i]) + np.sin(phi[i + 1]))
-    return x, y
-
-
-@njit(cache=True)
-def _d_apply(z, h, out):
-    """out = D z, with D the (N, N) midpoint matrix of (S 9): (Dz)_1 = 0, (Dz)_{i+1} = (Dz)_i + h(z_i + z_{i+1})/2."""
-    out[0] = 0.0
-    for i in range(z.shape[0] - 1):
-        out[i + 1] = out[i] + 0.5 * h * (z[i] + z[i + 1])
-
-
-@njit(cache=True)
-def _dt_apply(g, h, out):
-    """out = D^T g: (D^T g)_k = (h/2)(R_{k+1} + [k >= 2] R_k), R_k = sum_{i >= k} g_i."""
-    n = g.shape[0]
-    r_next = 0.0  # R_{k+1}
-    for k in range(n - 1, -1, -1):
-        r_k = r_next + g[k]
-        out[k] = 0.5 * h * (r_next + (r_k if k >= 1 else 0.0))
-        r_next = r_k
-
-
-@njit(cache=True)
 def taylor_forces(vx, vy, phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy):
     """Force on each link, h W (N), from Taylor's law (spec §8b, (S 6–8)); written into fx, fy."""
     sq8 = np.sqrt(8.0 * rho_f * a * mu)
@@ -88,25 +55,6 @@ def taylor_forces(vx, vy, phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy):
         # W = -F_N n - F_T t, force on link = h W
         fx[i] = -h * (fn * (-s) + ft * c)
         fy[i] = -h * (fn * c + ft * s)
-
-
-@njit(cache=True)
-def muscle_lengths(psi, dpsi, h, w, L0, scale, L_out, V_out):
-    """(S 36) mapped onto the preparation (spec §5): lengths (m) and lengthening rates (m/s).
-
-    psi, dpsi, w have shape (n_act,); L_out, V_out have shape (2, n_act), row 0 left, row 1 right.
-    """
-    for k in range(psi.shape[0]):
-        ch = np.cos(0.5 * psi[k])
-        sh = np.sin(0.5 * psi[k])
-        lr = h * ch - 2.0 * w[k] * sh
-        ll = h * ch + 2.0 * w[k] * sh
-        vr = (-0.5 * h * sh - w[k] * ch) * dpsi[k]
-        vl = (-0.5 * h * sh + w[k] * ch) * dpsi[k]
-        L_out[0, k] = L0 + scale * L0 * (ll / h - 1.0)
-        L_out[1, k] = L0 + scale * L0 * (lr / h - 1.0)
-        V_out[0, k] = scale * L0 * vl / h
-        V_out[1, k] = scale * L0 * vr / h
 
 
 @njit(cache=True)

@@ -282,7 +282,7 @@ def plot_fit(traces: Any, fitted: list[np.ndarray]) -> Figure:
 def plot_work(results: list[Result], joints: tuple[int, int] = (3, 18)) -> Figure:
     """Net muscle work per joint over the last cycle for several runs, and the cumulative work of
     both sides at a head and a tail joint over that cycle (first run) [Fig. 17]."""
-    from .analysis import muscle_work
+    from .analysis import muscle_power, muscle_work
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     for res in results:
@@ -295,24 +295,15 @@ def plot_work(results: list[Result], joints: tuple[int, int] = (3, 18)) -> Figur
     a1.set_ylabel("net work per cycle, both sides (mJ)")
     a1.legend(fontsize=7)
     res = results[0]
-    ds, cfg = res.dataset, res.config
-    t0, t1 = last_cycle(ds, cfg)
-    t = ds["time"].values
-    sel = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
-    h = cfg.body.length / cfg.simulation.n_links
-    psi = ds["joint_angle"].values[sel]
-    dpsi = np.diff(ds["omega"].values[sel], axis=1)
-    bj = cfg.body.head_half_width * (1 - cfg.body.taper * ds["s_joint"].values / cfg.body.length)
-    arm = bj / 2 if cfg.muscle.arm == "half_width" else bj
-    ch, sh = np.cos(psi / 2), np.sin(psi / 2)
-    vel = np.stack([(-0.5 * h * sh + arm * ch) * dpsi, (-0.5 * h * sh - arm * ch) * dpsi], 1)
-    power = -ds["muscle_force"].values[sel] * vel
+    cfg = res.config
+    tw, power = muscle_power(res.dataset, cfg)
+    t0 = tw[0]
     from scipy.integrate import cumulative_trapezoid
 
     for j in joints:
         for side, ls in ((0, "-"), (1, "--")):
-            cum = cumulative_trapezoid(power[:, side, j - 1], t[sel], initial=0.0)
-            a2.plot(t[sel] - t0, 1e3 * cum, ls, label=f"joint {j} {('left', 'right')[side]}")
+            cum = cumulative_trapezoid(power[:, side, j - 1], tw, initial=0.0)
+            a2.plot(tw - t0, 1e3 * cum, ls, label=f"joint {j} {('left', 'right')[side]}")
     a2.set_xlabel("time in the last cycle (s)")
     a2.set_ylabel("cumulative work (mJ)")
     a2.set_title(f"{cfg.name}: work time course", fontsize=9)
