@@ -373,7 +373,8 @@ def calibrate_cmd(
     )
     out.print(
         "To ship it, set `curvature_gain = <value>` in the [muscle] section of "
-        "src/anguilliform/presets/control.toml (every experiment preset extends control)."
+        "src/anguilliform/presets/control.toml (every experiment preset extends control).",
+        markup=False,
     )
 
 
