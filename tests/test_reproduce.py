@@ -57,3 +57,19 @@ def test_animation_frame_count(tmp_path):
     assert n == len(range(0, n_samples, 10))
     frames = iio.imread(path, index=None)
     assert frames.shape[0] == n
+
+
+def test_reproduce_cli_quick_only(tmp_path):
+    from typer.testing import CliRunner
+
+    from anguilliform.cli import app
+
+    out = tmp_path / "r"
+    r = CliRunner().invoke(
+        app, ["reproduce", "--quick", "--only", "control", "-o", str(out), "--jobs", "1"]
+    )
+    assert r.exit_code == 0, r.output
+    assert "1 computed" in r.stdout
+    assert json.loads((out / "metrics.json").read_text())["control"]["n_links"] == 21
+    r = CliRunner().invoke(app, ["reproduce", "--quick", "--only", "nonsense", "-o", str(out)])
+    assert r.exit_code == 2 and "--only nonsense" in r.stderr

@@ -323,12 +323,10 @@ def animate(res: Result, path: Any, *, fps: int = 20, every: int = 1, trail: flo
     h = length / cfg.simulation.n_links
     t = ds["time"].values
     idx = np.arange(0, t.size, max(1, every))
-    xs, ys = ds["x"].values, ds["y"].values
-    pad = 0.3 * length
-    xlim = (xs.min() - pad, xs.max() + pad)
-    ylim = (ys.min() - pad, ys.max() + pad)
+    cx, cy = ds["com_x"].values, ds["com_y"].values
+    half_w, half_h = 1.25 * length, 0.75 * length  # camera follows the centre of mass
     frames = []
-    fig, ax = plt.subplots(figsize=(6, 6 * (ylim[1] - ylim[0]) / (xlim[1] - xlim[0]) + 0.5), dpi=80)
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=90)
     for i in idx:
         ax.clear()
         pts = centreline(ds, i, h)
@@ -345,10 +343,13 @@ def animate(res: Result, path: Any, *, fps: int = 20, every: int = 1, trail: flo
                     ax.plot(seg[:, 0] + off[0], seg[:, 1] + off[1], color=col, lw=3)
         sel = (t >= t[i] - trail) & (t <= t[i])
         ax.plot(ds["com_x"].values[sel], ds["com_y"].values[sel], color="tab:green", lw=1)
-        ax.set_xlim(*xlim)
-        ax.set_ylim(*ylim)
+        ax.set_xlim(cx[i] - half_w, cx[i] + half_w)
+        ax.set_ylim(cy[i] - half_h, cy[i] + half_h)
         ax.set_aspect("equal")
-        ax.set_title(f"{cfg.name}   t = {t[i]:6.2f} s", fontsize=9)
+        ax.set_title(
+            f"{cfg.name}   t = {t[i]:6.2f} s   (red: left muscles on, blue: right; green: COM path)",
+            fontsize=8,
+        )
         ax.set_xlabel("x (m)")
         fig.canvas.draw()
         frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
