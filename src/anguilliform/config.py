@@ -33,8 +33,6 @@ __all__ = [
     "load_config",
 ]
 
-METHODS = ("auto", "dopri5", "rkc", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
-
 
 class ConfigError(ValueError):
     """A configuration key has a value outside its allowed range (message names key, value, range)."""

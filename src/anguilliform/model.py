@@ -292,15 +292,7 @@ class Swimmer:
 
     def preferred_curvature(self, t: float, y: np.ndarray) -> np.ndarray:
         """kappa_j (1/m) at every joint, (N-1,), for state y at time t."""
-        d = self.config.drive
-        if d.kind == "prescribed":
-            pres = self._args[0][-6:]  # K, k, omega, ramp, offset, s_joint
-            return K.prescribed_curvature(t, *pres)
-        kappa = np.zeros(self.n - 1)
-        if self.n_act:
-            p = self.unpack(y)["stress"]
-            kappa[self.active] = self.gain[1] * p[1] - self.gain[0] * p[0]
-        return kappa
+        return self.preferred_curvature_series(np.array([float(t)]), y[:, None])[0]
 
     def preferred_curvature_series(self, T: np.ndarray, Y: np.ndarray) -> np.ndarray:
         """kappa (n_t, N-1) in 1/m for states Y (n_state, n_t) at times T (n_t,)."""
