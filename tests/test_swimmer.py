@@ -72,6 +72,15 @@ def test_no_stimulus_stays_straight_and_still():
     assert np.max(abs(ds.com_x - ds.com_x[0])) == 0.0
 
 
+def test_stimulated_muscles_without_force_leave_the_body_straight():
+    cfg = load_config("control", {**SHORT, "simulation.t_end": 2.0, "muscle.left_force_factor": 0.0,
+                                  "muscle.right_force_factor": 0.0})  # fmt: skip
+    ds = simulate(cfg).dataset
+    assert float(ds.calcium_bound.max()) > 0.5 and float(ds.stress.max()) > 1e4  # muscles work
+    assert np.max(abs(ds.phi.values)) == 0.0
+    assert np.max(abs(ds.com_x - ds.com_x[0])) == 0.0
+
+
 def test_straight_mean_path_and_left_right_mirror():
     base = {**SHORT, "simulation.t_end": 6.0}
     a = simulate(load_config("control", base))

@@ -142,6 +142,9 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         )
     kappa = ds["curvature"].values[:, region]
     s = s_joint[region]
+    in_cycle = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+    if np.min(np.ptp(kappa[in_cycle], axis=0)) < 1e-9:
+        raise ValueError("the curvature does not oscillate at every joint of the region: no waves")
     convex = extremum_times(t, kappa, t0, t1, maximum=True)
     concave = extremum_times(t, kappa, t0, t1, maximum=False)
     # beyond the source: the time of maximum of each joint's first Fourier harmonic, insensitive
