@@ -50,78 +50,57 @@ def _rms(err, y, y_new, rtol, atol):
     return np.sqrt(acc / err.shape[0])
 
 
-@njit(cache=True)
-def _initial_step(t0, y0, f0, rtol, atol, args):
-    """Hairer's starting step (as scipy's select_initial_step, order 4)."""
-    n = y0.shape[0]
-    d0 = 0.0
-    d1 = 0.0
-    for i in range(n):
-        sc = atol[i] + abs(y0[i]) * rtol
-        d0 += (y0[i] / sc) ** 2
-        d1 += (f0[i] / sc) ** 2
-    d0 = np.sqrt(d0 / n)
-    d1 = np.sqrt(d1 / n)
-    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
-    y1 = y0 + h0 * f0
-    f1 = rhs_kernel(t0 + h0, y1, *args)
-    d2 = 0.0
-    for i in range(n):
-        sc = atol[i] + abs(y0[i]) * rtol
-        d2 += ((f1[i] - f0[i]) / sc) ** 2
-    d2 = np.sqrt(d2 / n) / h0
-    if d1 <= 1e-15 and d2 <= 1e-15:
-        h1 = max(1e-6, h0 * 1e-3)
-    else:
-        h1 = (0.01 / max(d1, d2)) ** (1 / 5)
-    return min(100 * h0, h1)
-
-
 @njit(cache=True, error_model="numpy")
 def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
-    """Integrate dy/dt = rhs_kernel(t, y, *args) from t0 to t1.
+    """Integrate dy/dt = rhs_kernel(t, y, *args) from t0 to t1, starting with step h0 (> 0; see
+    :func:`initial_step`).
 
     Returns (Y (n, len(t_eval)) at t_eval ⊂ (t0, t1], y(t1), the last accepted step, nfev, status,
     t_fail). status: 0 ok, -1 non-finite error estimate at the smallest step, -2 step too small.
+    The right-hand side is called from one place only (stage loop, FSAL), which keeps the compiled
+    code, and the compile time, small.
     """
     n = y0.shape[0]
     K = np.empty((7, n))
     Y = np.empty((n, t_eval.shape[0]))
     y = y0.copy()
     t = t0
-    f = rhs_kernel(t, y, *args)
-    nfev = 1
+    nfev = 0
     h = h0
-    if h <= 0.0:
-        h = _initial_step(t0, y0, f, rtol, atol, args)
-        nfev += 1
     h_last = h
     i_eval = 0
     y_new = np.empty(n)
     ys = np.empty(n)
     err = np.empty(n)
+    first = 0  # stage 0 (f at the start) is evaluated once, then carried over (FSAL)
     while t < t1:
         h = min(h, max_step)
         if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
             h = t1 - t
         rejected = False
         while True:
-            K[0] = f
-            for s in range(1, 6):
-                for i in range(n):
-                    acc = 0.0
-                    for j in range(s):
-                        acc += _A[s, j] * K[j, i]
-                    ys[i] = y[i] + h * acc
-                K[s] = rhs_kernel(t + _C[s] * h, ys, *args)
-            for i in range(n):
-                acc = 0.0
-                for j in range(6):
-                    acc += _B[j] * K[j, i]
-                y_new[i] = y[i] + h * acc
-            f_new = rhs_kernel(t + h, y_new, *args)
-            nfev += 6
-            K[6] = f_new
+            for s in range(first, 7):
+                if s == 0:
+                    ys[:] = y
+                    ts = t
+                elif s < 6:
+                    for i in range(n):
+                        acc = 0.0
+                        for j in range(s):
+                            acc += _A[s, j] * K[j, i]
+                        ys[i] = y[i] + h * acc
+                    ts = t + _C[s] * h
+                else:
+                    for i in range(n):
+                        acc = 0.0
+                        for j in range(6):
+                            acc += _B[j] * K[j, i]
+                        ys[i] = y[i] + h * acc
+                    y_new[:] = ys
+                    ts = t + h
+                K[s] = rhs_kernel(ts, ys, *args)
+                nfev += 1
+            first = 1
             for i in range(n):
                 acc = 0.0
                 for j in range(7):
@@ -154,12 +133,25 @@ def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
         h_last = h
         t = t_new
         y[:] = y_new
-        f = f_new
+        K[0] = K[6]
         factor = 10.0 if en == 0.0 else min(10.0, 0.9 * en ** (-0.2))
         if rejected:
             factor = min(1.0, factor)
         h *= factor
     return Y, y, h_last, nfev, OK, t
+
+
+def initial_step(fun, t0: float, y0: np.ndarray, rtol: float, atol: np.ndarray) -> float:
+    """Hairer's starting step for an order-4 method (as scipy's ``select_initial_step``)."""
+    f0 = fun(t0, y0)
+    sc = atol + np.abs(y0) * rtol
+    d0 = np.sqrt(np.mean((y0 / sc) ** 2))
+    d1 = np.sqrt(np.mean((f0 / sc) ** 2))
+    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    f1 = fun(t0 + h0, y0 + h0 * f0)
+    d2 = np.sqrt(np.mean(((f1 - f0) / sc) ** 2)) / h0
+    h1 = max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15 else (0.01 / max(d1, d2)) ** (1 / 5)
+    return float(min(100 * h0, h1))
 
 
 @njit(cache=True)

@@ -269,12 +269,14 @@ def _segment(
     t_eval: np.ndarray, atol: np.ndarray, h_prev: float,
 ) -> _Segment:  # fmt: skip
     """Integrate one segment with the compiled DOPRI5 or a solve_ivp method."""
-    from ._integrate import dopri5, fd_jacobian, rkc
+    from ._integrate import dopri5, fd_jacobian, initial_step, rkc
 
     sim = sw.config.simulation
     args = sw.kernel_args(stim)
     if method in ("dopri5", "rkc"):
         stepper = dopri5 if method == "dopri5" else rkc
+        if h_prev <= 0.0 and method == "dopri5":
+            h_prev = initial_step(fun or sw.rhs_segment(stim), t0, y0, sim.rtol, atol)
         Y, _, h_last, nfev, status, t_fail = stepper(
             t0, t1, y0, t_eval, sim.rtol, atol, h_prev, sim.max_step, args
         )
