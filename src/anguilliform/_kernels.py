@@ -5,11 +5,13 @@ State layout (length 2N + 4 + 6 n_act), see :func:`anguilliform.simulate.state_l
     y = [x1, y1, phi_1..phi_N, vx1, vy1, omega_1..omega_N,
          Ca (2, n_act), Caf (2, n_act), P (2, n_act)]   # muscle blocks row 0 = left, row 1 = right
 
+CPG drive: followed by the oscillator phases theta (n_act) and the filtered strains sigma (n_act).
+
 Reduced coordinates q = (x1, y1, phi) (spec §3 "Resolved (method)"): midpoints follow from (S 9) by
-x_{i+1} = x_i + (h/2)(cos phi_i + cos phi_{i+1}), so inextensibility holds to rounding. The equations
-of motion are the Lagrange form of (S 10–14): M(q) q'' = Q(q, q'), with M = [[m_tot I, B], [B^T,
-G∘cos(phi_k − phi_l) + diag J]], G = D^T diag(m) D constant. x1 and y1 are eliminated by the two
-momentum rows (f_N = g_N = 0), leaving an N×N SPD system solved by Cholesky.
+x_{i+1} = x_i + (h/2)(cos phi_i + cos phi_{i+1}), so inextensibility holds to rounding. The
+accelerations come from the Newton–Euler equations (S 10–14): the joint forces solve a
+block-tridiagonal (2×2) SPD system, in O(N) (:func:`_chain_accelerations`). The dense Lagrange form
+of the same equations is the numpy reference path (``anguilliform._reference``).
 """
 
 from __future__ import annotations

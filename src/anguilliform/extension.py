@@ -77,7 +77,7 @@ def _state_at_end(sw: Swimmer, ds: xr.Dataset) -> np.ndarray:
     y[n + 4 : 2 * n + 4] = ds["omega"].values[-1]
     base = 2 * n + 4
     act = sw.active
-    for i, name in enumerate(("calcium_free", "calcium_bound", "stress")):
+    for i, name in enumerate(("calcium_free", "calcium_bound", "stress") if m else ()):
         y[base + 2 * m * i : base + 2 * m * (i + 1)] = ds[name].values[-1][:, act].ravel()
     if sw.cpg:
         y[base + 6 * m : base + 7 * m] = ds["cpg_phase"].values[-1, act]

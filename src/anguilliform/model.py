@@ -16,7 +16,7 @@ from . import _kernels as K
 from .activation import Activation
 from .config import Config
 from .muscle import MuscleParameters, muscle_parameters
-from .units import CM, STRESS_UNIT
+from .units import STRESS_UNIT, WIDTH_UNIT
 
 __all__ = ["Swimmer", "state_labels"]
 
@@ -89,7 +89,11 @@ class Swimmer:
         arm = bj / 2.0 if mc.arm == "half_width" else bj.copy()
         area_factor = bj / b0 if mc.stress_scaling == "area" else np.ones_like(bj)
         base_gain = (
-            mc.curvature_gain * mc.force_density * (bj / CM) ** 2 * area_factor / STRESS_UNIT
+            mc.curvature_gain
+            * mc.force_density
+            * (bj / WIDTH_UNIT) ** 2
+            * area_factor
+            / STRESS_UNIT
         )
         gain = np.vstack([mc.left_force_factor * base_gain, mc.right_force_factor * base_gain])
         mpar = muscle_parameters(

@@ -305,7 +305,6 @@ def write_report(
     specs: Sequence[RunSpec], out: Path, status: dict[str, str], quick: bool, wall: float
 ) -> dict[str, Any]:
     """Metrics from the run files, figures, report.md / report.html / metrics.json."""
-    import matplotlib.pyplot as plt
 
     from . import plotting
     from .simulate import open_result
@@ -407,9 +406,7 @@ def write_report(
     doc.h(2, "Figures")
 
     def save(fig: Any, name: str, caption: str) -> None:
-        fig.savefig(figs / f"{name}.png", dpi=110)
-        plt.close(fig)
-        doc.img(f"figures/{name}.png", caption)
+        _save_figure(doc, figs, fig, name, caption)
 
     if "control" in results:
         r = results["control"]
@@ -490,6 +487,15 @@ def write_report(
     return metrics
 
 
+def _save_figure(doc: _Doc, figs: Path, fig: Any, name: str, caption: str) -> None:
+    """Write ``figs/name.png``, close the figure, and link it in the report."""
+    import matplotlib.pyplot as plt
+
+    fig.savefig(figs / f"{name}.png", dpi=110)
+    plt.close(fig)
+    doc.img(f"figures/{name}.png", caption)
+
+
 def cpg_frequency(res: Any, window: float = 4.0) -> float:
     """Mean oscillator frequency over the last ``window`` seconds (Hz)."""
     ds = res.dataset
@@ -544,12 +550,8 @@ def _extension(
         )
         doc.p(f"Closest to the lamprey lags (0.10 at 24 %, 0.23 at 76 %): {best.label}.")
         fig = plotting.plot_phase([results[s.name] for s in gains], labels=[s.label for s in gains])
-        fig.savefig(figs / "ext_phase_lags.png", dpi=110)
-        plt.close(fig)
-        doc.img(
-            "figures/ext_phase_lags.png",
-            "phase-lag profiles for a range of feedback gains, with the lamprey data",
-        )
+        _save_figure(doc, figs, fig, "ext_phase_lags",
+                     "phase-lag profiles for a range of feedback gains, with the lamprey data")  # fmt: skip
     if ent:
         gs = sorted({s.overrides["cpg.feedback_gain"] for s in ent})
         fs = sorted({s.overrides["cpg.forcing_frequency"] for s in ent})
@@ -582,12 +584,8 @@ def _extension(
         ax.set_ylabel("feedback gain (rad/s per unit strain)")
         ax.set_title("entrainment: forcing frequencies at which the CPG locks", fontsize=9)
         fig.tight_layout()
-        fig.savefig(figs / "ext_entrainment.png", dpi=110)
-        plt.close(fig)
-        doc.img(
-            "figures/ext_entrainment.png",
-            "entrainment range of the CPG (muscles disconnected, body bent sinusoidally) against feedback gain",
-        )
+        _save_figure(doc, figs, fig, "ext_entrainment",
+                     "entrainment range of the CPG (muscles disconnected, body bent sinusoidally) against feedback gain")  # fmt: skip
     if gains:
         from .extension import perturbation
 
@@ -616,12 +614,8 @@ def _extension(
         ax.set_ylabel("tail amplitude / unpushed")
         ax.legend(fontsize=7)
         fig.tight_layout()
-        fig.savefig(figs / "ext_perturbation.png", dpi=110)
-        plt.close(fig)
-        doc.img(
-            "figures/ext_perturbation.png",
-            "recovery of the tail amplitude after a lateral push, with and without feedback",
-        )
+        _save_figure(doc, figs, fig, "ext_perturbation",
+                     "recovery of the tail amplitude after a lateral push, with and without feedback")  # fmt: skip
 
 
 def reproduce(

@@ -1,4 +1,5 @@
-"""Integration of the swimmer with ``scipy.integrate.solve_ivp``, and the result object.
+"""Integration of the swimmer (compiled dopri5/rkc, or a ``scipy.integrate.solve_ivp`` method), and
+the result object.
 
 The run is cut into segments at every cycle boundary and, for the muscle drive, at every activation
 switching time (spec §6), so no integrator steps across a discontinuity of the stimulus.
