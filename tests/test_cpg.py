@@ -76,6 +76,13 @@ def test_perturbation_recovers_and_continuation_is_seamless():
     ratio = r["tail_amplitude"] / r["tail_amplitude_unpushed"]
     assert abs(ratio[0] - 1) > 0.02  # the push really disturbs the gait
     assert r["recovered"] and abs(ratio[-1] - 1) < 0.02
-    # with a zero kick the continuation reproduces the unpushed cycles exactly
-    z = perturbation(0.0, t_push=4.0, t_end=8.0, yaw_kick=0.0)
-    np.testing.assert_array_equal(z["tail_amplitude"], z["tail_amplitude_unpushed"])
+    # the unpushed continuation (a restart from the stored state at t_push) reproduces the
+    # cycles of an uninterrupted run
+    from anguilliform.extension import cycle_series
+
+    whole = cycle_series(simulate(load_config("cpg", {**SHORT, "simulation.t_end": 10.0})))
+    after = whole["cycle_end"] > 4.0 + 1e-9
+    np.testing.assert_allclose(r["cycle_end"], whole["cycle_end"][after])
+    np.testing.assert_allclose(
+        r["tail_amplitude_unpushed"], whole["tail_amplitude"][after], rtol=1e-8
+    )

@@ -80,11 +80,32 @@ def run(
     plot: Annotated[
         bool, typer.Option(help="also write a snapshot PNG beside the NetCDF file")
     ] = True,
+    restart: Annotated[
+        Path | None,
+        typer.Option(
+            "--restart",
+            help="continue from the last state of this result file; --t-end is then the new end "
+            "time (default: extend by the file's simulated duration)",
+        ),
+    ] = None,
 ) -> None:
     """Run a preset (or TOML file) and write a NetCDF result and a snapshot PNG."""
-    from .simulate import SimulationError, simulate
+    from .simulate import SimulationError, open_result, simulate
 
     overrides = parse_sets(set_)
+    previous = None
+    if restart is not None:
+        if not restart.exists():
+            fail(f"--restart {str(restart)!r}: file does not exist")
+        try:
+            previous = open_result(restart)
+        except (OSError, ValueError) as exc:
+            fail(f"--restart {restart}: cannot read it as a result file: {exc}")
+        t_last = float(previous.dataset.time[-1])
+        duration = t_last - float(previous.dataset.attrs.get("t_start_s", 0.0))
+        overrides.setdefault("simulation.t_end", t_last + duration)
+        if t_end is not None and t_end <= t_last:
+            fail(f"--t-end = {t_end}: must exceed the restart file's last time {t_last:g} s")
     if t_end is not None:
         overrides["simulation.t_end"] = t_end
     if n_links is not None:
@@ -94,8 +115,14 @@ def run(
     except ConfigError as exc:
         fail(str(exc))
     path = output or Path(f"{config.name}.nc")
+    if restart is not None and path.resolve() == restart.resolve():
+        fail(f"-o {path}: would overwrite the restart file; choose another output")
     try:
-        result = simulate(config, progress=not as_json and sys.stderr.isatty(), output=path)
+        result = simulate(
+            config, progress=not as_json and sys.stderr.isatty(), output=path, initial=previous
+        )
+    except ValueError as exc:
+        fail(f"--restart {restart}: {exc}")
     except SimulationError as exc:
         fail(f"{exc}\npartial result written to {path}", code=1)
     metrics = result.metrics()

@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import xarray as xr
 
 from .analysis import swimming_metrics
 from .config import load_config
@@ -49,12 +48,11 @@ def perturbation(
     over = {"simulation.stop": "t_end", "cpg.feedback_gain": gain, **(overrides or {})}
     before = simulate(load_config("cpg", {**over, "simulation.t_end": t_push}))
     sw = Swimmer.from_config(before.config)
-    ds = before.dataset
-    y = _state_at_end(sw, ds)
+    y = sw.layout.from_dataset(before.dataset)
     n = sw.n
     front = np.flatnonzero(sw.s_link < head_fraction * before.config.body.length)
     cfg = load_config("cpg", {**over, "simulation.t_end": t_end})
-    unpushed = cycle_series(simulate(cfg, initial_state=y, t_start=t_push))
+    unpushed = cycle_series(simulate(cfg, initial=before))  # exact restart: its own reference
     y[n + 4 + front] += yaw_kick
     cs = cycle_series(simulate(cfg, initial_state=y, t_start=t_push))
     ref = unpushed["tail_amplitude"]
@@ -65,22 +63,3 @@ def perturbation(
     return {"gain": gain, "recovery_time_s": t_rec if recovered else None, "recovered": bool(recovered),
             "tail_amplitude_unpushed": ref, "cycle_end": cs["cycle_end"],
             "tail_amplitude": cs["tail_amplitude"], "swim_speed": cs["swim_speed"]}  # fmt: skip
-
-
-def _state_at_end(sw: Swimmer, ds: xr.Dataset) -> np.ndarray:
-    """The full state vector at the last sample of a result (for continuing a run)."""
-    n, m = sw.n, sw.n_act
-    y = np.zeros(sw.n_state)
-    y[0], y[1] = ds["x"].values[-1, 0], ds["y"].values[-1, 0]
-    y[2 : n + 2] = ds["phi"].values[-1]
-    y[n + 2], y[n + 3] = ds["vx"].values[-1, 0], ds["vy"].values[-1, 0]
-    y[n + 4 : 2 * n + 4] = ds["omega"].values[-1]
-    base = 2 * n + 4
-    act = sw.active
-    for i, name in enumerate(("calcium_free", "calcium_bound", "stress") if m else ()):
-        y[base + 2 * m * i : base + 2 * m * (i + 1)] = ds[name].values[-1][:, act].ravel()
-    if sw.cpg:
-        y[base + 6 * m : base + 7 * m] = ds["cpg_phase"].values[-1, act]
-        if "cpg_strain" in ds:
-            y[base + 7 * m :] = ds["cpg_strain"].values[-1, act]
-    return y

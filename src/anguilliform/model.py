@@ -7,7 +7,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -16,6 +16,7 @@ from . import _kernels as K
 from .activation import Activation
 from .config import Config
 from .muscle import MuscleParameters, muscle_parameters
+from .state import StateLayout
 from .units import STRESS_UNIT, WIDTH_UNIT
 
 __all__ = ["Swimmer", "state_labels"]
@@ -42,8 +43,6 @@ class Swimmer:
     arm: np.ndarray  # (n_act,) muscle arm w (m)
     muscle: MuscleParameters
     activation: Activation
-    _H: np.ndarray = field(repr=False)  # (N, N) reduced mass kernel G - u u^T / m_tot
-    _u: np.ndarray = field(repr=False)  # (N,) D^T m
 
     @classmethod
     def from_config(cls, config: Config) -> Swimmer:
@@ -73,16 +72,6 @@ class Swimmer:
         else:
             delta = 0.5 * a * b0 * b_joint**2 * b.damping
             delta_link = 0.5 * a * b0 * b_link**2 * b.damping
-        # D (N, N): x_i = x_1 + sum_k D_ik cos(phi_k), (S 9)
-        D = np.zeros((n, n))
-        for i in range(1, n):
-            D[i, :] = D[i - 1, :]
-            D[i, i - 1] += 0.5 * h
-            D[i, i] += 0.5 * h
-        u = D.T @ mass
-        G = D.T @ (mass[:, None] * D)
-        H = G - np.outer(u, u) / mass.sum()
-
         act = Activation.from_config(config, s_joint)
         active = act.joints
         bj = b_joint[active]
@@ -108,7 +97,7 @@ class Swimmer:
             config=config, n=n, h=h, s_link=s_link, s_joint=s_joint, b_link=b_link,
             b_joint=b_joint, mass=mass, inertia=inertia, EI=EI, delta=delta,
             delta_link=delta_link, active=active, gain=gain, arm=arm, muscle=mpar,
-            activation=act, _H=H, _u=u,
+            activation=act,
         )  # fmt: skip
 
     # ---- state layout -------------------------------------------------------------------------
@@ -124,9 +113,14 @@ class Swimmer:
     def n_act(self) -> int:
         return int(self.active.shape[0]) if self.muscle_driven else 0
 
+    @cached_property
+    def layout(self) -> StateLayout:
+        """The state-vector layout (:mod:`anguilliform.state`)."""
+        return StateLayout(self.n, self.n_act, self.cpg)
+
     @property
     def n_state(self) -> int:
-        return 2 * self.n + 4 + (8 if self.cpg else 6) * self.n_act
+        return self.layout.size
 
     @property
     def phase_bias(self) -> float:
@@ -148,15 +142,12 @@ class Swimmer:
             th = -2 * np.pi * self.s_joint[self.active] / lam
             if self.config.cpg.initial_phase == "random":
                 th = -2 * np.pi * np.random.default_rng(self.config.cpg.seed).random(self.n_act)
-            y[2 * self.n + 4 + 6 * self.n_act : 2 * self.n + 4 + 7 * self.n_act] = th
+            y[self.layout.block("cpg_phase")] = th
         return y
 
     def atol_vector(self) -> np.ndarray:
         """Absolute tolerances: ``simulation.atol`` for mechanics and calcium, scaled by P0 for stress."""
-        atol = np.full(self.n_state, self.config.simulation.atol)
-        if self.n_act:
-            atol[2 * self.n + 4 + 4 * self.n_act :] *= self.muscle.P0
-        return atol
+        return self.layout.atol(self.config.simulation.atol, self.muscle.P0)
 
     # ---- right-hand side ----------------------------------------------------------------------
     @cached_property
@@ -262,21 +253,8 @@ class Swimmer:
 
     # ---- derived quantities of a state --------------------------------------------------------
     def unpack(self, y: np.ndarray) -> dict[str, np.ndarray]:
-        """Named views of a state (or of states stacked along the last axis)."""
-        n, m = self.n, self.n_act
-        out = {
-            "x1": y[0], "y1": y[1], "phi": y[2 : n + 2], "vx1": y[n + 2], "vy1": y[n + 3],
-            "omega": y[n + 4 : 2 * n + 4],
-        }  # fmt: skip
-        base = 2 * n + 4
-        shape = (2, m, *y.shape[1:])
-        out["calcium_free"] = y[base : base + 2 * m].reshape(shape)
-        out["calcium_bound"] = y[base + 2 * m : base + 4 * m].reshape(shape)
-        out["stress"] = y[base + 4 * m : base + 6 * m].reshape(shape)
-        if self.cpg:
-            out["cpg_phase"] = y[base + 6 * m : base + 7 * m]
-            out["cpg_strain"] = y[base + 7 * m : base + 8 * m]
-        return out
+        """Named views of a state (or of states stacked along the last axis): StateLayout.unpack."""
+        return self.layout.unpack(y)
 
     def kinematics(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
         """Midpoint positions and velocities of one state from (S 9): x, y, vx, vy, each (N,)."""
@@ -347,14 +325,4 @@ class Swimmer:
 
 def state_labels(swimmer: Swimmer) -> list[str]:
     """A name for every entry of the state vector (used in error messages)."""
-    n, m = swimmer.n, swimmer.n_act
-    labels = ["x1", "y1"] + [f"phi[link {i + 1}]" for i in range(n)]
-    labels += ["vx1", "vy1"] + [f"omega[link {i + 1}]" for i in range(n)]
-    joints = swimmer.active[:m] + 1 if m else []
-    for name in ("calcium_free", "calcium_bound", "stress"):
-        for side in ("left", "right"):
-            labels += [f"{name}[{side}, joint {j}]" for j in joints]
-    if swimmer.cpg:
-        labels += [f"cpg_phase[joint {j}]" for j in joints]
-        labels += [f"cpg_strain[joint {j}]" for j in joints]
-    return labels
+    return swimmer.layout.labels(swimmer.active)

@@ -24,6 +24,7 @@ from ._reference import reference_rhs
 from ._version import __version__
 from .config import Config, _build
 from .model import Swimmer, state_labels
+from .state import FINAL_STATE
 
 __all__ = ["Result", "SimulationError", "open_result", "simulate"]
 
@@ -120,8 +121,9 @@ def simulate(
     initial_state: np.ndarray | None = None,
     reference: bool = False,
     t_start: float = 0.0,
+    initial: Result | None = None,
 ) -> Result:
-    """Integrate the swimmer of ``config`` from rest (or from ``initial_state``).
+    """Integrate the swimmer of ``config`` from rest (or from ``initial_state``, or ``initial``).
 
     Parameters
     ----------
@@ -136,6 +138,12 @@ def simulate(
     t_start
         Initial time (s), with ``initial_state`` to continue a run (e.g. after a perturbation);
         the run ends at ``simulation.t_end``.
+    initial
+        Restart: continue from the last state of this result (its full state, the CPG's filtered
+        strain included, its last time and last solver step), up to ``simulation.t_end``. The
+        configuration may differ from the result's (e.g. a lesion made mid-swim) as long as the
+        state layout is the same. A run restarted at a cycle boundary equals the uninterrupted run
+        (tests/test_restart.py).
     reference
         Use the plain numpy right-hand side of :mod:`anguilliform._reference` (dense Lagrange
         solve) with a solve_ivp method ('dopri5'/'auto' become DOP853): slow, for verification.
@@ -148,6 +156,17 @@ def simulate(
     sw = Swimmer.from_config(config)
     sim = config.simulation
     t_end = sim.t_end
+    h_prev = 0.0
+    prior_speeds: list[float] = []
+    if initial is not None:
+        if initial_state is not None:
+            raise ValueError("give initial_state or initial (a result to restart from), not both")
+        initial_state = sw.layout.from_dataset(initial.dataset)
+        t_start = float(initial.dataset["time"].values[-1])
+        h_prev = float(initial.dataset.attrs.get("last_step_s", 0.0))
+        prior_speeds = [
+            float(v) for v in np.atleast_1d(initial.dataset.attrs["cycle_speeds_m_per_s"])
+        ]
     y = sw.initial_state() if initial_state is None else np.array(initial_state, dtype=float)
     if y.shape != (sw.n_state,):
         raise ValueError(f"initial_state has shape {y.shape}: expected ({sw.n_state},)")
@@ -164,14 +183,12 @@ def simulate(
     if reference and method in ("dopri5", "rkc"):
         method = "DOP853"
     diag_method = "RK45" if method in ("dopri5", "rkc") else method
-    np.zeros(2 * sw.n_act)
-    h_prev = 0.0
 
     ts: list[np.ndarray] = [np.array([t_start])]
     ys: list[np.ndarray] = [y[:, None]]
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "segments": 0}
     com_cycles = [_com(sw, y)]
-    speeds: list[float] = []
+    speeds: list[float] = list(prior_speeds)
     steady = False
     t0 = t_start
     wall0 = _time.perf_counter()
@@ -238,6 +255,8 @@ def simulate(
         "wall_time_s": wall,
         "steady_reached": int(steady),
         "cycle_speeds_m_per_s": np.asarray(speeds, dtype=float),
+        "last_step_s": float(h_prev),
+        "t_start_s": float(t_start),
     }
     ds = build_dataset(sw, T, Y, attrs)
     if error is None and sw.muscle_driven:
@@ -409,6 +428,11 @@ def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, An
         ),
         "half_width": (("link",), sw.b_link, {"units": "m"}),
         "bending_stiffness": (("joint",), sw.EI, {"units": "N m^2"}),
+        FINAL_STATE: (
+            ("state",),
+            Y[:, -1],
+            {"long_name": "full state vector at the last sample (restart; anguilliform.state)"},
+        ),
     }
     if sw.muscle_driven:
         data.update(_muscle_variables(sw, T, Y, psi, dpsi))
@@ -418,6 +442,7 @@ def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, An
         "joint": ("joint", np.arange(1, n)),
         "s_link": ("link", sw.s_link, {"units": "m", "long_name": "arc length of link midpoint"}),
         "s_joint": ("joint", sw.s_joint, {"units": "m", "long_name": "arc length of joint"}),
+        "state": ("state", sw.layout.labels(sw.active), {"long_name": "state vector entry"}),
     }
     if sw.muscle_driven:
         coords["side"] = ("side", ["left", "right"])
@@ -491,10 +516,17 @@ def _cpg_variables(sw: Swimmer, st: dict[str, np.ndarray], nt: int, nj: int) -> 
         return {}
     ph = np.zeros((nt, nj))
     ph[:, sw.active] = st["cpg_phase"].T
+    sigma = np.zeros((nt, nj))
+    sigma[:, sw.active] = st["cpg_strain"].T
     return {
         "cpg_phase": (
             ("time", "joint"),
             ph,
             {"units": "rad", "long_name": "oscillator phase (0 without muscle)"},
-        )
+        ),
+        "cpg_strain": (
+            ("time", "joint"),
+            sigma,
+            {"units": "1", "long_name": "filtered left-side strain fed back to the CPG"},
+        ),
     }
