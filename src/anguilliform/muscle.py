@@ -19,7 +19,6 @@ from .units import MM, MN_PER_MM2
 __all__ = [
     "PARAMETER_SETS",
     "MuscleParameters",
-    "muscle_derivatives",
     "muscle_parameters",
     "solve_pdot",
 ]
@@ -207,17 +206,6 @@ def _muscle_point(ca, caf, p, L, V, stim, par):
     else:
         dp = A * par[_I_ALPC] - kP  # (S 32) with α constant
     return dca, dcaf, dp
-
-
-@njit(cache=True)
-def muscle_derivatives(ca, caf, p, L, V, stim, par, dca, dcaf, dp):
-    """Vectorised (S 27–35) over flat arrays of muscles; results written into dca, dcaf, dp.
-
-    All arrays have shape ``(n,)``: ``ca``, ``caf`` (dimensionless), ``p`` (Pa), ``L`` (m),
-    ``V`` (m/s, > 0 lengthening), ``stim`` (0 or 1). ``par`` from :meth:`MuscleParameters.as_array`.
-    """
-    for i in range(ca.shape[0]):
-        dca[i], dcaf[i], dp[i] = _muscle_point(ca[i], caf[i], p[i], L[i], V[i], stim[i], par)
 
 
 @njit(cache=True)

@@ -1,0 +1,98 @@
+"""Numerics against independent implementations: the compiled rhs against the numpy reference at
+random states, one compiled DOPRI5 step against scipy's RK45, and RKC's order of convergence."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from anguilliform import Swimmer, load_config
+from anguilliform._integrate import dopri5, rkc
+from anguilliform._reference import reference_rhs
+
+
+def _random_state(sw, rng):
+    """A bent, moving state with muscle states inside their physical bounds."""
+    lay = sw.layout
+    y = np.zeros(lay.size)
+    y[0:2] = rng.normal(0, 0.05, 2)
+    y[lay.block("phi")] = np.cumsum(rng.normal(0, 0.3, sw.n))
+    y[lay.block("vx1")] = rng.normal(0, 0.1)
+    y[lay.block("vy1")] = rng.normal(0, 0.1)
+    y[lay.block("omega")] = rng.normal(0, 2.0, sw.n)
+    if sw.n_act:
+        y[lay.block("calcium_free")] = rng.uniform(0, 1, 2 * sw.n_act)
+        y[lay.block("calcium_bound")] = rng.uniform(0, 1, 2 * sw.n_act)
+        y[lay.block("stress")] = rng.uniform(0, 1, 2 * sw.n_act) * sw.muscle.P0
+    return y
+
+
+SWIMMERS = {
+    name: Swimmer.from_config(load_config(name, over))
+    for name, over in {
+        "prescribed": {"simulation.n_links": 13},
+        "control": {"simulation.n_links": 17},
+        "no_damping": {"simulation.n_links": 9, "body.damping_target": "absolute"},
+    }.items()
+}
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    name=st.sampled_from(sorted(SWIMMERS)),
+    seed=st.integers(0, 2**32 - 1),
+    t=st.floats(0.0, 10.0),
+)
+def test_compiled_rhs_equals_numpy_reference(name, seed, t):
+    sw = SWIMMERS[name]
+    rng = np.random.default_rng(seed)
+    y = _random_state(sw, rng)
+    stim = rng.integers(0, 2, 2 * sw.n_act).astype(float)
+    fast = sw.rhs_segment(stim)(t, y)
+    ref = reference_rhs(sw, stim)(t, y)
+    scale = np.abs(ref).max() + 1e-300
+    np.testing.assert_allclose(fast, ref, rtol=1e-9, atol=1e-11 * scale)
+
+
+@pytest.mark.parametrize("name", ["prescribed", "control"])
+def test_one_dopri5_step_equals_scipy_rk45(name):
+    from scipy.integrate import RK45
+
+    sw = SWIMMERS[name]
+    y0 = _random_state(sw, np.random.default_rng(1))
+    stim = np.ones(2 * sw.n_act)
+    fun = sw.rhs_segment(stim)
+    h, rtol = 2.0**-13, 0.5  # exact in binary; loose tolerance: both accept the first step as given
+    atol = np.full(y0.size, 1.0)
+    ref = RK45(fun, 0.25, y0, t_bound=0.25 + h, first_step=h, rtol=rtol, atol=atol)
+    ref.step()
+    assert ref.t == pytest.approx(0.25 + h, abs=1e-15)
+    Y, y1, _, nfev, status, _ = dopri5(
+        0.25, 0.25 + h, y0, np.array([0.25 + h]), rtol, atol, h, np.inf, sw.kernel_args(stim)
+    )
+    assert status == 0 and nfev == 7  # one step: six stages + the FSAL stage
+    np.testing.assert_allclose(y1, ref.y, rtol=1e-12, atol=1e-12 * np.abs(ref.y).max())
+    np.testing.assert_allclose(Y[:, 0], ref.y, rtol=1e-12, atol=1e-12 * np.abs(ref.y).max())
+
+
+def test_rkc_is_second_order():
+    """Fixed steps (every step accepted: huge tolerance, max_step = h) on the damped prescribed
+    swimmer; the error against a tight DOP853 solution falls as h^2."""
+    from scipy.integrate import solve_ivp
+
+    sw = Swimmer.from_config(load_config("prescribed", {"simulation.n_links": 11}))
+    y0 = sw.initial_state()
+    t0, t1 = 0.0, 0.2
+    args = sw.kernel_args(np.zeros(0))
+    ref = solve_ivp(sw.rhs_segment(np.zeros(0)), (t0, t1), y0, method="DOP853", rtol=1e-13,
+                    atol=1e-15).y[:, -1]  # fmt: skip
+    steps = np.array([4e-3, 2e-3, 1e-3, 5e-4])
+    errs = []
+    for h in steps:
+        _, y1, _, _, status, _ = rkc(
+            t0, t1, y0, np.array([t1]), 0.9, np.full(y0.size, 1e3), h, h, args
+        )
+        assert status == 0
+        errs.append(np.abs(y1 - ref).max())
+    slope = np.polyfit(np.log(steps), np.log(errs), 1)[0]
+    assert 1.8 < slope < 2.3, (slope, errs)
