@@ -10,12 +10,14 @@ Invalid input raises :class:`ConfigError`, whose message names the key, the valu
 
 from __future__ import annotations
 
+import math
 import tomllib
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
+import annotated_types
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -39,7 +41,11 @@ class ConfigError(ValueError):
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", strict=False, validate_default=True)
+    # allow_inf_nan=False: NaN and ±inf are refused for every float (issue 11: a NaN gain made the
+    # integrator spin forever); the one exception, simulation.max_step, opts back in to inf.
+    model_config = ConfigDict(
+        frozen=True, extra="forbid", strict=False, validate_default=True, allow_inf_nan=False
+    )
 
 
 class SimulationConfig(_Section):
@@ -60,7 +66,15 @@ class SimulationConfig(_Section):
         1e-9, gt=0, lt=1, description="absolute tolerance (m, rad, m/s; stress scaled by P0)"
     )
     output_interval: float = Field(0.01, gt=0, description="spacing of output samples (s)")
-    max_step: float = Field(float("inf"), gt=0, description="largest solver step (s)")
+    max_step: float = Field(
+        float("inf"), gt=0, allow_inf_nan=True, description="largest solver step (s); inf: none"
+    )
+    max_steps: int = Field(
+        1_000_000,
+        ge=1,
+        le=10**9,
+        description="cap on solver steps (accepted + rejected) per segment (at most one cycle)",
+    )
     stop: Literal["t_end", "steady"] = Field(
         "t_end", description="'t_end': run to t_end; 'steady': stop when the cycle speed settles"
     )
@@ -293,15 +307,37 @@ def list_presets() -> dict[str, str]:
     return out
 
 
-def _read_toml(name_or_path: str | Path) -> tuple[dict[str, Any], str]:
+def _loads(text: str, where: str) -> dict[str, Any]:
+    """Parse TOML; a syntax error or a duplicate key becomes a one-line ConfigError naming the file
+    and the line (tomllib's message carries '(at line L, column C)')."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{where}: invalid TOML: {exc}") from None
+
+
+def _read_toml(
+    name_or_path: str | Path, base_dir: Path | None = None
+) -> tuple[dict[str, Any], str, Path | None]:
+    """(data, name, directory of the file or None for a preset). A relative ``.toml`` path is
+    taken relative to ``base_dir`` (the directory of the including file) when given."""
     path = Path(name_or_path)
-    if path.suffix == ".toml" and path.exists():
-        return tomllib.loads(path.read_text()), path.stem
+    if path.suffix == ".toml":
+        if base_dir is not None and not path.is_absolute():
+            path = base_dir / path
+        if path.exists():
+            try:
+                text = path.read_text()
+            except (OSError, UnicodeDecodeError) as exc:
+                raise ConfigError(f"{path}: cannot read: {exc}") from None
+            return _loads(text, str(path)), path.stem, path.resolve().parent
+        if base_dir is not None:
+            raise ConfigError(f"extends = {str(name_or_path)!r}: no file {str(path)!r}")
     entry = _preset_dir() / f"{name_or_path}.toml"
     if not entry.is_file():
         names = ", ".join(list_presets())
         raise ConfigError(f"no preset or TOML file named {str(name_or_path)!r} (presets: {names})")
-    return tomllib.loads(entry.read_text()), str(name_or_path)
+    return _loads(entry.read_text(), f"preset {name_or_path}"), str(name_or_path), None
 
 
 def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
@@ -314,15 +350,18 @@ def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _resolve(name_or_path: str | Path, seen: tuple[str, ...] = ()) -> tuple[dict[str, Any], str]:
-    data, name = _read_toml(name_or_path)
-    if name in seen:
-        raise ConfigError(f"extends: cycle through presets {' -> '.join((*seen, name))}")
+def _resolve(
+    name_or_path: str | Path, seen: tuple[str, ...] = (), base_dir: Path | None = None
+) -> tuple[dict[str, Any], str]:
+    data, name, here = _read_toml(name_or_path, base_dir)
+    ident = str(here / f"{name}.toml") if here else name
+    if ident in seen:
+        raise ConfigError(f"extends: cycle through presets {' -> '.join((*seen, ident))}")
     parent = data.pop("extends", None)
     if parent is not None:
         if not isinstance(parent, str):
             raise ConfigError(f"extends = {parent!r}: must be the name of a preset (a string)")
-        base, _ = _resolve(parent, (*seen, name))
+        base, _ = _resolve(parent, (*seen, ident), here)  # a file path: relative to this file
         base.pop("description", None)
         data = _merge(base, data)
     return data, name
@@ -375,11 +414,46 @@ def _format_errors(exc: ValidationError, data: Mapping[str, Any]) -> str:
         if err["type"] == "value_error":
             lines.append(msg.removeprefix("Value error, "))
             continue
+        value = err.get("input")
+        if isinstance(value, float) and not math.isfinite(value) and len(err["loc"]) == 2:
+            what = "not a number" if math.isnan(value) else "not finite"
+            lines.append(f"{key} = {value!r}: {what} (allowed: {_allowed(*err['loc'])})")
+            continue
         if key:
             lines.append(f"{key} = {err.get('input')!r}: {msg.lower()}")
         else:
             lines.append(msg)
+    if len(lines) == 1:  # one error, one line
+        return f"invalid configuration: {lines[0]}"
     return "invalid configuration:\n  " + "\n  ".join(lines)
+
+
+def _allowed(section: Any, name: Any) -> str:
+    """The allowed range of a numeric field, e.g. '0 < t_end <= 100000' (for error messages)."""
+    model = Config.model_fields[str(section)].annotation
+    info = getattr(model, "model_fields", {}).get(str(name))
+    if info is None:
+        return "a finite number"
+    lo: tuple[str, float] | None = None
+    hi: tuple[str, float] | None = None
+    for c in info.metadata:
+        if isinstance(c, annotated_types.Gt):
+            lo = (">", c.gt)
+        elif isinstance(c, annotated_types.Ge):
+            lo = (">=", c.ge)
+        elif isinstance(c, annotated_types.Lt):
+            hi = ("<", c.lt)
+        elif isinstance(c, annotated_types.Le):
+            hi = ("<=", c.le)
+    extra = ", or inf" if name == "max_step" else ""
+    if lo and hi:
+        rng = f"{lo[1]:g} {lo[0].replace('>', '<')} {name} {hi[0]} {hi[1]:g}"
+    elif lo or hi:
+        op, bound = lo or hi  # type: ignore[misc]
+        rng = f"{name} {op} {bound:g}"
+    else:
+        return "any finite number"
+    return f"a finite number, {rng}{extra}"
 
 
 def load_config(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None) -> Config:
