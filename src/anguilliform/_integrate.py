@@ -38,7 +38,10 @@ _P = np.array(
     ]
 )
 
-OK, NON_FINITE, STEP_TOO_SMALL = 0, -1, -2
+# Status of a call of dopri5/rkc. BUDGET: max_steps attempts made before t1; the caller may resume
+# from (t, y) with h_next (and the same ``work`` array), which continues the same step sequence.
+OK, BUDGET, NON_FINITE, STEP_TOO_SMALL = 0, 1, -1, -2
+_RKC_HRHO_MAX = 1e8  # 1.54 h rho bound: s = 1 + sqrt(1 + 1.54 h rho) <= 10^4 stages
 
 
 @njit(cache=True)
@@ -51,12 +54,16 @@ def _rms(err, y, y_new, rtol, atol):
 
 
 @njit(cache=True, error_model="numpy")
-def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
+def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, args):
     """Integrate dy/dt = rhs_kernel(t, y, *args) from t0 to t1, starting with step h0 (> 0; see
-    :func:`initial_step`).
+    :func:`initial_step`), making at most ``max_steps`` step attempts (accepted or rejected), so
+    that no call can run forever. ``work`` is unused (the same signature as :func:`rkc`).
 
-    Returns (Y (n, len(t_eval)) at t_eval ⊂ (t0, t1], y(t1), the last accepted step, nfev, status,
-    t_fail). status: 0 ok, -1 non-finite error estimate at the smallest step, -2 step too small.
+    Returns (Y (n, len(t_eval)), n_eval, y, t, h_last, h_next, nfev, n_steps, status): the first
+    n_eval columns of Y hold y at t_eval[:n_eval] ⊂ (t0, t], y the state at t (t1 unless stopped),
+    h_last the last accepted step, h_next the proposed next step. status: 0 ok, 1 step budget
+    used up (resume from (t, y) with h_next: the same steps follow), -1 non-finite error estimate
+    at the smallest step (or a non-finite step), -2 step too small.
     The right-hand side is called from one place only (stage loop, FSAL), which keeps the compiled
     code, and the compile time, small.
     """
@@ -73,12 +80,18 @@ def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
     ys = np.empty(n)
     err = np.empty(n)
     first = 0  # stage 0 (f at the start) is evaluated once, then carried over (FSAL)
+    n_steps = 0
     while t < t1:
+        if n_steps >= max_steps:
+            return Y, i_eval, y, t, h_last, h, nfev, n_steps, BUDGET
         h = min(h, max_step)
+        if not (h > 0.0 and h < np.inf):  # a NaN step would never shrink below the limits
+            return Y, i_eval, y, t, h_last, h, nfev, n_steps, NON_FINITE
         if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
             h = t1 - t
         rejected = False
         while True:
+            n_steps += 1
             for s in range(first, 7):
                 if s == 0:
                     ys[:] = y
@@ -109,7 +122,7 @@ def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
             en = _rms(err, y, y_new, rtol, atol)
             if not np.isfinite(en):
                 if h < 1e-12 * max(1.0, abs(t)):
-                    return Y, y, h_last, nfev, NON_FINITE, t
+                    return Y, i_eval, y, t, h_last, h, nfev, n_steps, NON_FINITE
                 h *= 0.2
                 rejected = True
                 continue
@@ -118,7 +131,7 @@ def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
             h *= max(0.2, 0.9 * en ** (-0.2))
             rejected = True
             if h < 1e-14 * max(1.0, abs(t)):
-                return Y, y, h_last, nfev, STEP_TOO_SMALL, t
+                return Y, i_eval, y, t, h_last, h, nfev, n_steps, STEP_TOO_SMALL
         # dense output for the requested times in (t, t + h]
         t_new = t + h if t + h < t1 else t1
         while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
@@ -138,7 +151,7 @@ def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
         if rejected:
             factor = min(1.0, factor)
         h *= factor
-    return Y, y, h_last, nfev, OK, t
+    return Y, i_eval, y, t, h_last, h, nfev, n_steps, OK
 
 
 def initial_step(fun, t0: float, y0: np.ndarray, rtol: float, atol: np.ndarray) -> float:
@@ -204,14 +217,17 @@ def spectral_radius(t, y, f0, args, v0, iters):
 
 
 @njit(cache=True, error_model="numpy")
-def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
+def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, args):
     """Second-order Runge–Kutta–Chebyshev method (Sommeijer, Shampine & Verwer 1997, J Comput
     Appl Math 88:315) for problems whose stiff eigenvalues lie near the negative real axis, such
     as the Kelvin–Voigt damping of the bending modes (overdamped above ω = 2 EI/δ).
 
     Stages s = 1 + sqrt(1 + 1.54 h ρ) with ρ from :func:`spectral_radius` (every 25 steps);
     damping ε = 2/13; local error estimate 0.8 (y_n − y_{n+1}) + 0.4 h (F_n + F_{n+1}).
-    Output at t_eval by cubic Hermite interpolation. Same returns as :func:`dopri5`.
+    Output at t_eval by cubic Hermite interpolation. Same arguments and returns as
+    :func:`dopri5`; ``work`` (n + 2,) carries ρ, the steps since its estimate and the power
+    iteration's direction between calls (ρ = 0 on the first call: estimated here), so that a
+    resumed call continues the same step sequence.
     """
     n = y0.shape[0]
     Y = np.empty((n, t_eval.shape[0]))
@@ -219,27 +235,44 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
     t = t0
     f = rhs_kernel(t, y, *args)
     nfev = 1
-    v = f.copy() + 1e-3
-    rho, v = spectral_radius(t, y, f, args, v, 20)
-    nfev += 20
+    if work[0] > 0.0:
+        rho = work[0]
+        v = work[2:].copy()
+        steps_since_rho = int(work[1])
+    else:
+        v = f.copy() + 1e-3
+        rho, v = spectral_radius(t, y, f, args, v, 20)
+        nfev += 20
+        steps_since_rho = 0
     h = h0
     if h <= 0.0:
         h = min(max_step, 0.1 / max(rho, 1.0) * 10.0, 1e-3)
     i_eval = 0
-    steps_since_rho = 0
+    n_steps = 0
     yjm1 = np.empty(n)
     yjm2 = np.empty(n)
     yj = np.empty(n)
     h_last = h
+    status = OK
     while t < t1:
+        if n_steps >= max_steps:
+            status = BUDGET
+            break
         if steps_since_rho >= 25:
             rho, v = spectral_radius(t, y, f, args, v, 10)
             nfev += 10
             steps_since_rho = 0
         h = min(h, max_step)
+        if not (h > 0.0 and h < np.inf and np.isfinite(rho)):
+            status = NON_FINITE
+            break
         if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
             h = t1 - t
+        failed = False
         while True:
+            n_steps += 1
+            if 1.54 * h * rho > _RKC_HRHO_MAX:  # at most ~10^4 stages: shorten the step instead
+                h = _RKC_HRHO_MAX / (1.54 * rho)
             s = 1 + int(np.sqrt(1.0 + 1.54 * h * rho))
             s = max(s, 2)
             # Chebyshev coefficients (RKC, eps = 2/13)
@@ -302,14 +335,20 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
             err = np.sqrt(acc / n)
             if not np.isfinite(err):
                 if h < 1e-12 * max(1.0, abs(t)):
-                    return Y, y, h_last, nfev, NON_FINITE, t
+                    status = NON_FINITE
+                    failed = True
+                    break
                 h *= 0.1
                 continue
             if err <= 1.0:
                 break
             h *= max(0.1, 0.8 / err ** (1.0 / 3.0))
             if h < 1e-14 * max(1.0, abs(t)):
-                return Y, y, h_last, nfev, STEP_TOO_SMALL, t
+                status = STEP_TOO_SMALL
+                failed = True
+                break
+        if failed:
+            break
         t_new = t + h if t + h < t1 else t1
         while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
             th = (t_eval[i_eval] - t) / h
@@ -328,4 +367,7 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
         # step-size proposal of RKC (with the previous error)
         fac = 0.8 * (1.0 / max(err, 1e-10)) ** (1.0 / 3.0)
         h *= min(10.0, max(0.1, fac))
-    return Y, y, h_last, nfev, OK, t
+    work[0] = rho
+    work[1] = steps_since_rho
+    work[2:] = v
+    return Y, i_eval, y, t, h_last, h, nfev, n_steps, status

@@ -2,7 +2,7 @@
 
 Every function reads only the saved dataset (and its configuration), so metrics recomputed from a
 result file equal those of the run. Lengths are reported in body lengths (BL), speeds in BL/s,
-work in J per cycle.
+work in J over the last cycle (units: :data:`METRIC_UNITS`).
 """
 
 from __future__ import annotations
@@ -16,7 +16,39 @@ import xarray as xr
 from .activation import Activation
 from .config import Config
 
-__all__ = ["compute_metrics", "extremum_times", "wave_analysis", "wave_speed"]
+__all__ = ["METRIC_UNITS", "compute_metrics", "extremum_times", "wave_analysis", "wave_speed"]
+
+#: Unit of every metric of :func:`compute_metrics` (docs/metrics.md); BL = body length. Shown by
+#: the metrics table and ``run --json`` (``"units"``); "1": dimensionless.
+METRIC_UNITS: dict[str, str] = {
+    "swim_speed": "BL/s",
+    "turning_radius": "BL",
+    "head_amplitude": "BL",
+    "tail_amplitude": "BL",
+    "heading_drift": "rad/cycle",
+    "heading": "rad",
+    "cycle_start_s": "s",
+    "cycle_end_s": "s",
+    "curvature_wave_speed": "BL/s",
+    "curvature_wave_speed_convex": "BL/s",
+    "curvature_wave_speed_concave": "BL/s",
+    "curvature_wave_speed_harmonic": "BL/s",
+    "activation_wave_speed": "BL/s",
+    "wave_speed_ratio": "1",
+    "slip": "1",
+    "phase_lag_24": "cycle",
+    "phase_lag_76": "cycle",
+    "phase_lag_harmonic_24": "cycle",
+    "phase_lag_harmonic_76": "cycle",
+    "cpg_frequency": "Hz",
+    "work_net": "J/cycle",
+    "work_positive": "J/cycle",
+    "work_negative": "J/cycle",
+    "simulated_time_s": "s",
+    "wall_time_s": "s",
+    "n_links": "1",
+    "steady_reached": "boolean",
+}
 
 
 def last_cycle(ds: xr.Dataset, config: Config) -> tuple[float, float]:
@@ -314,14 +346,21 @@ def per_joint_arrays(ds: xr.Dataset, config: Config) -> xr.Dataset:
         out["phase_lag_harmonic"] = (
             "joint",
             lag_h,
-            {"units": "cycle", "long_name": "onset -> max of the first harmonic of curvature"},
+            {
+                "units": "1",
+                "long_name": "phase lag, fraction of a cycle: onset -> max of the first harmonic of curvature",
+            },
         )
     except ValueError:  # no waves to analyse (fewer than 3 active joints)
         pass
-    out["phase_lag"] = ("joint", lag, {"units": "cycle", "long_name": "onset -> max convex curvature",
-                                       "note": "NaN at joints without muscles"})  # fmt: skip
+    out["phase_lag"] = ("joint", lag, {"units": "1", "note": "NaN at joints without muscles",
+                                       "long_name": "phase lag, fraction of a cycle: onset -> max convex curvature"})  # fmt: skip
     work = muscle_work(ds, config)
     for k, name in (("net", "work_per_joint"), ("positive", "work_positive_per_joint"),
                     ("negative", "work_negative_per_joint")):  # fmt: skip
-        out[name] = (("side", "joint"), work[k], {"units": "J per cycle"})
+        out[name] = (
+            ("side", "joint"),
+            work[k],
+            {"units": "J", "long_name": f"{k} muscle work over the last cycle"},
+        )
     return out

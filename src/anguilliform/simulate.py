@@ -7,8 +7,12 @@ switching time (spec §6), so no integrator steps across a discontinuity of the 
 
 from __future__ import annotations
 
+import datetime as _dt
 import math
+import multiprocessing
 import os
+import signal
+import threading
 import time as _time
 import tomllib
 from collections.abc import Callable
@@ -25,7 +29,13 @@ from ._version import __version__
 from .config import Config, _build
 from .model import Swimmer, state_labels
 
-__all__ = ["Result", "SimulationError", "open_result", "simulate"]
+__all__ = ["Result", "SimulationError", "SimulationInterrupted", "open_result", "simulate"]
+
+# Result.status (dataset attribute ``status``)
+FINISHED, FAILED, STEP_CAP, INTERRUPTED = 0, -1, -2, -3
+# step attempts per call of the compiled integrators: the interrupt flag is checked between calls
+# (a resumed call continues the same step sequence, so chunking does not change results)
+_CHUNK_STEPS = 500
 
 
 class SimulationError(RuntimeError):
@@ -46,6 +56,61 @@ class SimulationError(RuntimeError):
         self.time = time
         self.quantity = quantity
         self.partial = partial
+
+
+class SimulationInterrupted(KeyboardInterrupt):
+    """SIGINT (Ctrl-C) or SIGTERM arrived during :func:`simulate`; the run stopped cleanly.
+
+    A subclass of :class:`KeyboardInterrupt`, not of :class:`SimulationError`, so that an
+    interrupt keeps its usual meaning in library code: ``except SimulationError`` (or
+    ``except Exception``) around a run does not swallow it, ``except KeyboardInterrupt`` catches it.
+
+    Attributes
+    ----------
+    time : float
+        Simulated time (s) reached.
+    signum : int
+        The signal (``signal.SIGINT`` or ``signal.SIGTERM``).
+    partial : Result
+        The result up to ``time`` (also written to ``output`` when one was given).
+    """
+
+    def __init__(self, message: str, time: float, signum: int, partial: Result | None):
+        super().__init__(message)
+        self.time = time
+        self.signum = signum
+        self.partial = partial
+
+
+class _Signals:
+    """While active, SIGINT and SIGTERM only set ``signum``; the run checks it between segments and
+    between chunks of steps (a signal cannot interrupt compiled code). Installed only in the main
+    thread of the main process (sweep and reproduce workers keep their own handling); signals
+    that are ignored (SIG_IGN) stay ignored; the previous handlers are restored on exit."""
+
+    def __init__(self, enabled: bool):
+        self.signum = 0
+        self._old: dict[int, Any] = {}
+        self._enabled = (
+            enabled
+            and threading.current_thread() is threading.main_thread()
+            and multiprocessing.parent_process() is None
+        )
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.signum = signum
+
+    def __enter__(self) -> _Signals:
+        if self._enabled:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                old = signal.getsignal(sig)
+                if old is not signal.SIG_IGN:
+                    self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old if old is not None else signal.SIG_DFL)
 
 
 @dataclass
@@ -120,6 +185,7 @@ def simulate(
     initial_state: np.ndarray | None = None,
     reference: bool = False,
     t_start: float = 0.0,
+    handle_signals: bool = True,
 ) -> Result:
     """Integrate the swimmer of ``config`` from rest (or from ``initial_state``).
 
@@ -139,11 +205,20 @@ def simulate(
     reference
         Use the plain numpy right-hand side of :mod:`anguilliform._reference` (dense Lagrange
         solve) with a solve_ivp method ('dopri5'/'auto' become DOP853): slow, for verification.
+    handle_signals
+        In the main thread of the main process, SIGINT (Ctrl-C) and SIGTERM stop the run at the
+        next chunk of solver steps (compiled code cannot be interrupted), the partial result is
+        written to ``output`` and :class:`SimulationInterrupted` (a ``KeyboardInterrupt``) is
+        raised. The previous handlers are restored afterwards. False: leave signals alone.
 
     Raises
     ------
     SimulationError
-        When the solver fails or the state becomes non-finite; names the time and the quantity.
+        When the solver fails, the state becomes non-finite or ``simulation.max_steps`` is
+        exceeded; names the time and the quantity. ``partial`` is None if the initial state or
+        its rate of change is not finite (nothing was integrated, nothing written).
+    SimulationInterrupted
+        On SIGINT or SIGTERM (see ``handle_signals``), with the partial result.
     """
     sw = Swimmer.from_config(config)
     sim = config.simulation
@@ -158,13 +233,18 @@ def simulate(
     if t_end - t_out[-1] > 1e-9:
         t_out = np.append(t_out, t_end)
     breaks = _segment_breaks(sw, t_end, t_start)
+    starts = np.concatenate([[t_start], breaks[:-1]])
+    if sw.n_act:
+        stims = sw.activation.stimulus(0.5 * (starts + breaks)).reshape(breaks.size, -1)
+    else:
+        stims = np.zeros((breaks.size, 0))
+    _check_initial(sw, t_start, y, sw.rhs_segment(stims[0]))
     period = 1.0 / config.frequency
     atol = sw.atol_vector()
-    method = sw.solver_method()
+    method = _solver_method(sw, t_start)
     if reference and method in ("dopri5", "rkc"):
         method = "DOP853"
     diag_method = "RK45" if method in ("dopri5", "rkc") else method
-    np.zeros(2 * sw.n_act)
     h_prev = 0.0
 
     ts: list[np.ndarray] = [np.array([t_start])]
@@ -177,12 +257,10 @@ def simulate(
     wall0 = _time.perf_counter()
     bar = _Progress(t_end) if progress else None
     error: SimulationError | None = None
+    status = FINISHED
+    signals = _Signals(handle_signals)
     try:
-        starts = np.concatenate([[t_start], breaks[:-1]])
-        if sw.n_act:
-            stims = sw.activation.stimulus(0.5 * (starts + breaks)).reshape(breaks.size, -1)
-        else:
-            stims = np.zeros((breaks.size, 0))
+        signals.__enter__()
         lo = np.searchsorted(t_out, starts + 1e-12, side="right")
         hi = np.searchsorted(t_out, breaks - 1e-12, side="left")
         for i_seg, t1 in enumerate(breaks):
@@ -190,7 +268,7 @@ def simulate(
             fun = reference_rhs(sw, stim) if reference else None
             inside = t_out[lo[i_seg] : hi[i_seg]]
             t_eval = np.append(inside, t1)
-            sol = _segment(sw, method, fun, stim, t0, t1, y, t_eval, atol, h_prev)
+            sol = _segment(sw, method, fun, stim, t0, t1, y, t_eval, atol, h_prev, signals)
             h_prev = sol.h_last
             stats["nfev"] += sol.nfev
             stats["njev"] += sol.njev
@@ -198,8 +276,14 @@ def simulate(
             stats["segments"] += 1
             good = np.isfinite(sol.y).all(axis=0)
             if sol.status < 0 or not good.all() or sol.t.size != t_eval.size:
-                fun = fun or sw.rhs_segment(stim)
-                error = _diagnose(sw, fun, diag_method, t0, t1, y, sol, good)
+                if sol.status in (STEP_CAP, INTERRUPTED):
+                    status = sol.status
+                    t_at = float(sol.t_stop)
+                    error = SimulationError(sol.message, t_at, "solver steps", None)
+                else:
+                    status = FAILED
+                    fun = fun or sw.rhs_segment(stim)
+                    error = _diagnose(sw, fun, diag_method, t0, t1, y, sol, good, signals)
                 n_ok = int(np.argmin(good)) if not good.all() else sol.t.size
                 n_ok = min(n_ok, inside.size)  # the segment end t1 is stored only if on the grid
                 ts.append(sol.t[:n_ok])
@@ -221,14 +305,24 @@ def simulate(
                     if abs(v2 - v1) <= sim.steady_tolerance * abs(v2):
                         steady = True
                         break
+            if signals.signum and t1 < breaks[-1]:  # between segments
+                status = INTERRUPTED
+                error = SimulationError(f"interrupted at t = {t0:.6g} s", t0, "signal", None)
+                break
     finally:
+        signals.__exit__()
         if bar:
             bar.close()
     wall = _time.perf_counter() - wall0
     T = np.concatenate(ts)
     Y = np.concatenate(ys, axis=1)
+    if status == INTERRUPTED:
+        error = SimulationError(
+            f"interrupted by {signal.Signals(signals.signum).name} at t = {float(T[-1]):.6g} s",
+            float(T[-1]), "signal", None,
+        )  # fmt: skip
     attrs = {
-        "status": -1 if error else 0,
+        "status": status,
         "message": str(error) if error else "simulation finished",
         "method": method,
         "nfev": stats["nfev"],
@@ -245,12 +339,64 @@ def simulate(
 
         ds = per_joint_arrays(ds, config)
     result = Result(ds, config)
+    if error is None:
+        _store_metrics(result)
     if output is not None:
         result.to_netcdf(output)
+    if status == INTERRUPTED:
+        raise SimulationInterrupted(str(error), float(T[-1]), signals.signum, result)
     if error is not None:
         error.partial = result
         raise error
     return result
+
+
+def _check_initial(sw: Swimmer, t0: float, y: np.ndarray, fun: Callable) -> None:
+    """Refuse a non-finite initial state or rate of change before integrating (names the entry)."""
+    labels = state_labels(sw)
+    with np.errstate(all="ignore"):
+        dy = fun(t0, y) if np.isfinite(y).all() else y
+    for what, arr in (("initial state", y), ("rate of change at the start of", dy)):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            k = int(np.argmax(bad))
+            msg = (
+                f"{what} {labels[k]} = {arr[k]} at t = {t0:.6g} s: not finite "
+                f"({int(bad.sum())} of {arr.size} entries); check the parameters"
+            )
+            raise SimulationError(msg, t0, labels[k], None)
+
+
+def _solver_method(sw: Swimmer, t0: float) -> str:
+    """``Swimmer.solver_method`` with a failed stiffness estimate turned into a SimulationError."""
+    try:
+        with np.errstate(all="ignore"):
+            return sw.solver_method()
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        msg = (
+            f"simulation.method = 'auto': the stiffness estimate at t = {t0:.6g} s failed ({exc}); "
+            "the Jacobian is not finite: check body.young_modulus, body.damping and the masses"
+        )
+        raise SimulationError(msg, t0, "Jacobian", None) from None
+
+
+def _store_metrics(result: Result) -> None:
+    """The run's scalar metrics as attributes ``metric_<name>`` (None omitted, bools as 0/1)."""
+    import json
+
+    from .analysis import METRIC_UNITS
+
+    try:
+        metrics = result.metrics()
+    except ValueError:  # less than one cycle recorded (a continued run): no cycle metrics
+        return
+    attrs = result.dataset.attrs
+    for k, v in metrics.items():
+        if v is None:
+            continue
+        attrs[f"metric_{k}"] = int(v) if isinstance(v, bool) else v
+    units = {k: METRIC_UNITS.get(k, "") for k in metrics if metrics[k] is not None}
+    attrs["metric_units"] = json.dumps(units)
 
 
 @dataclass
@@ -263,39 +409,94 @@ class _Segment:
     njev: int = 0
     nlu: int = 0
     h_last: float = 0.0
+    t_stop: float = 0.0
+
+
+class _Abort(Exception):
+    """Raised inside a solve_ivp right-hand side to stop at an interrupt or the step cap."""
+
+    def __init__(self, status: int, message: str, t: float):
+        super().__init__(message)
+        self.status, self.message, self.t = status, message, t
 
 
 def _segment(
     sw: Swimmer, method: str, fun: Callable | None, stim: np.ndarray, t0: float, t1: float, y0: np.ndarray,
-    t_eval: np.ndarray, atol: np.ndarray, h_prev: float,
+    t_eval: np.ndarray, atol: np.ndarray, h_prev: float, signals: _Signals,
 ) -> _Segment:  # fmt: skip
-    """Integrate one segment with the compiled DOPRI5 or a solve_ivp method."""
-    from ._integrate import dopri5, fd_jacobian, initial_step, rkc
+    """Integrate one segment with the compiled DOPRI5/RKC or a solve_ivp method.
+
+    The compiled integrators run in chunks of at most ``_CHUNK_STEPS`` step attempts, resumed
+    exactly; between chunks the interrupt flag and the cap ``simulation.max_steps`` are checked.
+    """
+    from ._integrate import BUDGET, dopri5, fd_jacobian, initial_step, rkc
 
     sim = sw.config.simulation
     args = sw.kernel_args(stim)
     if method in ("dopri5", "rkc"):
         stepper = dopri5 if method == "dopri5" else rkc
         if h_prev <= 0.0 and method == "dopri5":
-            h_prev = initial_step(fun or sw.rhs_segment(stim), t0, y0, sim.rtol, atol)
-        Y, _, h_last, nfev, status, t_fail = stepper(
-            t0, t1, y0, t_eval, sim.rtol, atol, h_prev, sim.max_step, args
-        )
+            with np.errstate(all="ignore"):
+                h_prev = initial_step(fun or sw.rhs_segment(stim), t0, y0, sim.rtol, atol)
+        work = np.zeros(y0.size + 2)  # rkc's carried state (fresh per segment, as before)
+        t, y, h, n_done, nfev, steps = t0, y0, h_prev, 0, 0, 0
+        cols: list[np.ndarray] = []
+        h_last = h_prev
+        while True:
+            budget = min(_CHUNK_STEPS, sim.max_steps - steps)
+            Y, n_eval, y, t, h_last, h, nf, ns, status, = stepper(
+                t, t1, y, t_eval[n_done:], sim.rtol, atol, h, sim.max_step, budget, work, args
+            )  # fmt: skip
+            cols.append(Y[:, :n_eval])
+            n_done += n_eval
+            nfev += nf
+            steps += ns
+            if status != BUDGET:
+                break
+            if steps >= sim.max_steps:
+                msg = (
+                    f"simulation.max_steps = {sim.max_steps} solver steps used in the segment "
+                    f"{t0:.6g} s -> {t1:.6g} s, stopped at t = {t:.6g} s (step {h:.3g} s): "
+                    "the problem is too stiff or unstable for these parameters"
+                )
+                return _Segment(t_eval[:n_done], np.hstack(cols), STEP_CAP, msg, nfev, t_stop=t)
+            if signals.signum:
+                msg = f"interrupted at t = {t:.6g} s"
+                return _Segment(t_eval[:n_done], np.hstack(cols), INTERRUPTED, msg, nfev, t_stop=t)
+        Yall = np.hstack(cols)
         if status != 0:
-            n_ok = int(np.searchsorted(t_eval, t_fail, side="right"))
             return _Segment(
-                t_eval[:n_ok], Y[:, :n_ok], -1, f"step size underflow at t = {t_fail:.6g} s", nfev
+                t_eval[:n_done], Yall, -1, f"step size underflow at t = {t:.6g} s", nfev, t_stop=t
             )
-        return _Segment(t_eval, Y, 0, "ok", nfev, h_last=h_last)
+        return _Segment(t_eval, Yall, 0, "ok", nfev, h_last=h_last, t_stop=t1)
     from scipy.integrate import solve_ivp  # only for the solve_ivp methods (import cost ~0.5 s)
 
-    fun = fun or sw.rhs_segment(stim)
+    inner = fun or sw.rhs_segment(stim)
+    max_fev = 12 * sim.max_steps  # solve_ivp hides its step count: bound the evaluations
+    count = [0]
+
+    def guarded(t: float, y: np.ndarray) -> np.ndarray:
+        count[0] += 1
+        if signals.signum:
+            raise _Abort(INTERRUPTED, f"interrupted at t = {t:.6g} s", t)
+        if count[0] > max_fev:
+            msg = (
+                f"simulation.max_steps = {sim.max_steps}: more than {max_fev} right-hand-side "
+                f"evaluations in the segment {t0:.6g} s -> {t1:.6g} s, stopped at t = {t:.6g} s"
+            )
+            raise _Abort(STEP_CAP, msg, t)
+        return inner(t, y)
+
     kw: dict[str, Any] = {}
-    if method in ("Radau", "BDF", "LSODA") and fun.__module__ != "anguilliform._reference":
-        kw["jac"] = lambda t, y: fd_jacobian(t, y, fun(t, y), args)
-    sol = solve_ivp(fun, (t0, t1), y0, method=method, t_eval=t_eval, rtol=sim.rtol, atol=atol,
-                    max_step=sim.max_step, **kw)  # fmt: skip
-    return _Segment(sol.t, sol.y, sol.status, sol.message, sol.nfev, sol.njev, sol.nlu)
+    if method in ("Radau", "BDF", "LSODA") and inner.__module__ != "anguilliform._reference":
+        kw["jac"] = lambda t, y: fd_jacobian(t, y, inner(t, y), args)
+    try:
+        sol = solve_ivp(guarded, (t0, t1), y0, method=method, t_eval=t_eval, rtol=sim.rtol,
+                        atol=atol, max_step=sim.max_step, **kw)  # fmt: skip
+    except _Abort as stop:
+        empty = np.empty((y0.size, 0))
+        return _Segment(t_eval[:0], empty, stop.status, stop.message, count[0], t_stop=t0)
+    return _Segment(sol.t, sol.y, sol.status, sol.message, sol.nfev, sol.njev, sol.nlu, t_stop=t1)
 
 
 def _com(sw: Swimmer, y: np.ndarray) -> np.ndarray:
@@ -306,15 +507,20 @@ def _com(sw: Swimmer, y: np.ndarray) -> np.ndarray:
 
 def _diagnose(
     sw: Swimmer, fun: Callable, method: str, t0: float, t1: float, y0: np.ndarray, sol: Any,
-    good: np.ndarray,
+    good: np.ndarray, signals: _Signals,
 ) -> SimulationError:  # fmt: skip
     """Rerun the failed segment recording the first non-finite state or derivative."""
     from scipy.integrate import solve_ivp
 
     labels = state_labels(sw)
     found: dict[str, Any] = {}
+    count = [0]
+    max_fev = 12 * sw.config.simulation.max_steps
 
     def watch(t: float, y: np.ndarray) -> np.ndarray:
+        count[0] += 1
+        if signals.signum or count[0] > max_fev:  # the diagnosis gives up rather than hang
+            raise _Abort(FAILED, "diagnosis stopped", t)
         dy = fun(t, y)
         if not found:
             for name, arr in (("state", y), ("rate of change of", dy)):
@@ -325,8 +531,12 @@ def _diagnose(
         return dy
 
     sim = sw.config.simulation
-    solve_ivp(watch, (t0, t1), y0, method=method, rtol=sim.rtol, atol=sw.atol_vector(),
-              max_step=sim.max_step)  # fmt: skip
+    try:
+        with np.errstate(all="ignore"):
+            solve_ivp(watch, (t0, t1), y0, method=method, rtol=sim.rtol, atol=sw.atol_vector(),
+                      max_step=sim.max_step)  # fmt: skip
+    except _Abort:
+        pass
     if found:
         t, what = found["t"], found["what"]
         msg = f"non-finite value at t = {t:.6g} s: {what} (integrating {t0:.6g} s -> {t1:.6g} s)"
@@ -390,40 +600,87 @@ def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, An
         "x": (("time", "link"), x, {"units": "m", "long_name": "link midpoint x"}),
         "y": (("time", "link"), y, {"units": "m", "long_name": "link midpoint y"}),
         "phi": (("time", "link"), phi, {"units": "rad", "long_name": "link angle"}),
-        "vx": (("time", "link"), vx, {"units": "m/s"}),
-        "vy": (("time", "link"), vy, {"units": "m/s"}),
+        "vx": (("time", "link"), vx, {"units": "m/s", "long_name": "link midpoint x velocity"}),
+        "vy": (("time", "link"), vy, {"units": "m/s", "long_name": "link midpoint y velocity"}),
         "omega": (("time", "link"), om, {"units": "rad/s", "long_name": "link angular velocity"}),
-        "joint_angle": (("time", "joint"), psi, {"units": "rad"}),
+        "joint_angle": (
+            ("time", "joint"),
+            psi,
+            {"units": "rad", "long_name": "joint angle phi[j+1] - phi[j]"},
+        ),
         "curvature": (("time", "joint"), curv, {"units": "1/m", "long_name": "spline dphi/ds"}),
-        "preferred_curvature": (("time", "joint"), kappa_pref, {"units": "1/m"}),
-        "com_x": (("time",), (m * x).sum(1) / m.sum(), {"units": "m"}),
-        "com_y": (("time",), (m * y).sum(1) / m.sum(), {"units": "m"}),
-        "kinetic_energy": (("time",), kinetic, {"units": "J"}),
-        "elastic_energy": (("time",), elastic, {"units": "J"}),
-        "momentum_x": (("time",), (m * vx).sum(1), {"units": "kg m/s"}),
-        "momentum_y": (("time",), (m * vy).sum(1), {"units": "kg m/s"}),
+        "preferred_curvature": (
+            ("time", "joint"),
+            kappa_pref,
+            {"units": "1/m", "long_name": "preferred curvature kappa (spec §8, §9)"},
+        ),
+        "com_x": (
+            ("time",),
+            (m * x).sum(1) / m.sum(),
+            {"units": "m", "long_name": "centre of mass x"},
+        ),
+        "com_y": (
+            ("time",),
+            (m * y).sum(1) / m.sum(),
+            {"units": "m", "long_name": "centre of mass y"},
+        ),
+        "kinetic_energy": (("time",), kinetic, {"units": "J", "long_name": "kinetic energy"}),
+        "elastic_energy": (("time",), elastic, {"units": "J", "long_name": "elastic energy"}),
+        "momentum_x": (
+            ("time",),
+            (m * vx).sum(1),
+            {"units": "kg m/s", "long_name": "linear momentum x"},
+        ),
+        "momentum_y": (
+            ("time",),
+            (m * vy).sum(1),
+            {"units": "kg m/s", "long_name": "linear momentum y"},
+        ),
         "angular_momentum": (
             ("time",),
             (m * (x * vy - y * vx)).sum(1) + (sw.inertia * om).sum(1),
             {"units": "kg m^2/s", "long_name": "angular momentum about the origin"},
         ),
-        "half_width": (("link",), sw.b_link, {"units": "m"}),
-        "bending_stiffness": (("joint",), sw.EI, {"units": "N m^2"}),
+        "half_width": (
+            ("link",),
+            sw.b_link,
+            {"units": "m", "long_name": "half-width b at link midpoint"},
+        ),
+        "bending_stiffness": (
+            ("joint",),
+            sw.EI,
+            {"units": "N m^2", "long_name": "bending stiffness EI at joint"},
+        ),
     }
     if sw.muscle_driven:
         data.update(_muscle_variables(sw, T, Y, psi, dpsi))
     coords: dict[str, Any] = {
-        "time": ("time", T, {"units": "s"}),
-        "link": ("link", np.arange(1, n + 1)),
-        "joint": ("joint", np.arange(1, n)),
+        "time": (
+            "time",
+            T,
+            {"units": "s", "long_name": "simulated time", "standard_name": "time", "axis": "T"},
+        ),
+        "link": ("link", np.arange(1, n + 1), {"units": "1", "long_name": "link index (1: head)"}),
+        "joint": (
+            "joint",
+            np.arange(1, n),
+            {"units": "1", "long_name": "joint index (j joins links j and j+1)"},
+        ),
         "s_link": ("link", sw.s_link, {"units": "m", "long_name": "arc length of link midpoint"}),
         "s_joint": ("joint", sw.s_joint, {"units": "m", "long_name": "arc length of joint"}),
     }
     if sw.muscle_driven:
-        coords["side"] = ("side", ["left", "right"])
+        coords["side"] = ("side", ["left", "right"], {"long_name": "body side of the muscle"})
     ds = xr.Dataset(data, coords=coords)
+    now = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     ds.attrs.update(
         {
+            # CF-1.10 global attributes (metadata conventions for NetCDF)
+            "Conventions": "CF-1.10",
+            "title": f"anguilliform run {sw.config.name!r}: {sw.config.description or 'custom'}",
+            "history": f"{now} anguilliform {__version__}: simulate",
+            "source": f"anguilliform {__version__}, neuromechanical swimming model",
+            "references": "McMillen, Williams & Holmes (2008), PLoS Comput Biol 4(8): e1000157",
             "config": sw.config.to_toml(),
             "name": sw.config.name,
             "anguilliform_version": __version__,
@@ -466,7 +723,7 @@ def _muscle_variables(
     vm[:, 1] = scale * L0 * (-0.5 * h * sh - w * ch) * dpsi / h
     dims = ("time", "side", "joint")
     return {
-        "activation": (dims, stim, {"long_name": "stimulus on (1) / off (0)"}),
+        "activation": (dims, stim, {"units": "1", "long_name": "stimulus on (1) / off (0)"}),
         "calcium_free": (dims, ca, {"units": "1", "long_name": "free calcium Ca"}),
         "calcium_bound": (dims, caf, {"units": "1", "long_name": "filament-bound calcium Caf"}),
         "stress": (dims, p, {"units": "Pa", "long_name": "muscle stress P"}),
@@ -481,7 +738,15 @@ def _muscle_variables(
             {"units": "m/s", "long_name": "lengthening rate (preparation)"},
         ),
         "muscle_force": (dims, force, {"units": "N", "long_name": "muscle force f_X of spec §9"}),
-        "has_muscle": (("joint",), np.isin(np.arange(nj), act).astype(np.int8)),
+        "has_muscle": (
+            ("joint",),
+            np.isin(np.arange(nj), act).astype(np.int8),
+            {
+                "long_name": "joint carries muscles",
+                "flag_values": np.array([0, 1], np.int8),
+                "flag_meanings": "no_muscle muscle",
+            },
+        ),
         **_cpg_variables(sw, st, nt, nj),
     }
 
