@@ -6,7 +6,9 @@ Exit status: 0 success, 1 simulation failure (partial results are written), 2 in
 from __future__ import annotations
 
 import json
+import os
 import sys
+import tempfile
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -17,9 +19,7 @@ from rich.table import Table
 
 from .config import ConfigError, list_presets, load_config
 
-app = typer.Typer(
-    add_completion=False, no_args_is_help=True, help="Neuromechanical anguilliform swimmer."
-)
+app = typer.Typer(add_completion=False, no_args_is_help=True)
 err = Console(stderr=True)
 out = Console()
 
@@ -51,38 +51,116 @@ def _json_default(o: Any) -> Any:
 
 
 def print_metrics(metrics: dict[str, Any], title: str) -> None:
+    from .analysis import METRIC_UNITS
+
     table = Table(title=title, show_header=True)
     table.add_column("metric")
     table.add_column("value", justify="right")
+    table.add_column("unit")
     for k, v in metrics.items():
-        table.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
+        value = f"{v:.6g}" if isinstance(v, float) else str(v)
+        table.add_row(k, value, METRIC_UNITS.get(k, ""))
     out.print(table)
+
+
+def check_writable(path: Path, option: str) -> None:
+    """Fail (exit 2) now, before any work, if ``path`` could not be written later."""
+    if path.is_dir():
+        fail(f"{option} {str(path)!r}: is a directory")
+    parent = path.absolute().parent
+    while not parent.exists():  # the missing directories will be created: check the first one
+        parent = parent.parent
+    if not parent.is_dir():
+        fail(f"{option} {str(path)!r}: {str(parent)!r} is not a directory")
+    try:  # a real probe: permissions, read-only or special file systems (root ignores modes)
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=".anguilliform-probe-"):
+            pass
+    except OSError as exc:
+        fail(f"{option} {str(path)!r}: cannot write in {str(parent)!r} ({exc.strerror})")
+    if path.exists() and not os.access(path, os.W_OK):
+        fail(f"{option} {str(path)!r}: the file is not writable")
+
+
+def read_result(path: Path) -> Any:
+    """open_result, with a missing, non-NetCDF or truncated file a one-line error (exit 2)."""
+    from .simulate import open_result
+
+    if not path.exists():
+        fail(f"result file {str(path)!r} does not exist")
+    try:
+        return open_result(path)
+    except (OSError, ValueError, KeyError) as exc:
+        fail(f"cannot read {path}: {' '.join(str(exc).split())}")
+
+
+def _version_callback(value: bool) -> None:
+    if value:
+        from ._version import __version__
+
+        out.print(f"anguilliform {__version__}", highlight=False)
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            callback=_version_callback,
+            is_eager=True,
+            metavar="",
+            help="print the version and exit",
+        ),
+    ] = False,
+) -> None:
+    """Neuromechanical anguilliform swimmer."""
 
 
 SetOpt = Annotated[
     list[str] | None,
     typer.Option("--set", "-s", help="override a key: section.key=value (repeatable)"),
 ]
+#: Above this estimated size of a result file, ``run`` warns before starting.
+LARGE_OUTPUT_BYTES = 200e6
 
 
 @app.command()
 def run(
     name: Annotated[str, typer.Argument(help="preset name or TOML file")],
     set_: SetOpt = None,
-    t_end: Annotated[float | None, typer.Option("--t-end", help="simulated time (s)")] = None,
+    t_end: Annotated[
+        float | None,
+        typer.Option(
+            "--t-end",
+            help='simulated time (s); under stop = "steady" the maximum (the run ends when the '
+            "cycle-mean speed settles)",
+        ),
+    ] = None,
     n_links: Annotated[int | None, typer.Option("--n-links", help="number of links N")] = None,
     output: Annotated[
-        Path | None, typer.Option("-o", "--output", help="NetCDF file (default NAME.nc)")
+        Path | None, typer.Option("-o", "--output", help="NetCDF file (default: NAME.nc)")
     ] = None,
     as_json: Annotated[
-        bool, typer.Option("--json", help="print the metrics as one JSON object")
+        bool,
+        typer.Option(
+            "--json", metavar="", help='print the metrics as one JSON object (with "units")'
+        ),
     ] = False,
     plot: Annotated[
-        bool, typer.Option(help="also write a snapshot PNG beside the NetCDF file")
-    ] = True,
+        bool,
+        typer.Option("--plot", metavar="", help="also write a snapshot PNG beside the NetCDF file"),
+    ] = False,
 ) -> None:
-    """Run a preset (or TOML file) and write a NetCDF result and a snapshot PNG."""
-    from .simulate import SimulationError, simulate
+    """Run a preset (or TOML file): writes the result to NAME.nc in the current directory (or the
+    -o file), and with --plot a snapshot PNG beside it; prints each path written and the metrics.
+
+    Under stop = "steady" (e.g. the control preset) --t-end is a maximum: the run stops when the
+    cycle-mean speed settles, and warns if it did not. Ctrl-C (or SIGTERM) stops the run and
+    writes the partial result (exit 130, or 143). Exit 1: the simulation failed (partial result
+    written); 2: invalid input.
+    """
+    from .simulate import SimulationError, SimulationInterrupted, output_size, simulate
 
     overrides = parse_sets(set_)
     if t_end is not None:
@@ -94,17 +172,55 @@ def run(
     except ConfigError as exc:
         fail(str(exc))
     path = output or Path(f"{config.name}.nc")
+    check_writable(path, "--output")
+    if plot:
+        check_writable(path.with_suffix(".png"), "--plot")
+    info = err.print if as_json else out.print  # stdout carries only the JSON with --json
+    size = output_size(config)
+    if size > LARGE_OUTPUT_BYTES:
+        sim = config.simulation
+        err.print(
+            f"[yellow]warning:[/] the result will be {'up to ' if sim.stop == 'steady' else ''}"
+            f"about {size / 1e6:.0f} MB ({sim.t_end:g} s every {sim.output_interval:g} s, "
+            f"N = {sim.n_links}), held in memory and written to {path}; a larger "
+            "--set simulation.output_interval=... makes it smaller",
+            highlight=False,
+            soft_wrap=True,
+        )
     try:
         result = simulate(config, progress=not as_json and sys.stderr.isatty(), output=path)
+    except SimulationInterrupted as exc:
+        err.print(
+            f"interrupted at t = {exc.time:.6g} s; partial result written to {path}",
+            highlight=False,
+            soft_wrap=True,
+        )
+        raise typer.Exit(128 + exc.signum) from None
     except SimulationError as exc:
-        fail(f"{exc}\npartial result written to {path}", code=1)
+        if exc.partial is None:  # refused before integrating: nothing was written
+            fail(str(exc))
+        fail(f"{exc}; partial result written to {path}", code=1)
+    info(f"wrote {path}", highlight=False, soft_wrap=True)
     metrics = result.metrics()
     if plot:
         from .plotting import plot_snapshots
 
         plot_snapshots(result).savefig(path.with_suffix(".png"), dpi=120)
+        info(f"wrote {path.with_suffix('.png')}", highlight=False, soft_wrap=True)
+    if config.simulation.stop == "steady" and not metrics["steady_reached"]:
+        sim = config.simulation
+        err.print(
+            f"[yellow]warning:[/] the swimming speed did not settle within t_end = {sim.t_end:g} s "
+            f"(steady_tolerance {sim.steady_tolerance:g}): the metrics are transient; "
+            "a longer --t-end lets the run reach the steady state",
+            highlight=False,
+            soft_wrap=True,
+        )
     if as_json:
-        sys.stdout.write(json.dumps(metrics, default=_json_default) + "\n")
+        from .analysis import METRIC_UNITS
+
+        units = {k: METRIC_UNITS.get(k, "") for k in metrics}
+        sys.stdout.write(json.dumps({**metrics, "units": units}, default=_json_default) + "\n")
     else:
         print_metrics(metrics, f"{config.name} -> {path}")
 
@@ -136,14 +252,8 @@ def plot_cmd(
 ) -> None:
     """Draw figures from a result file."""
     from . import plotting
-    from .simulate import open_result
 
-    if not path.exists():
-        fail(f"result file {str(path)!r} does not exist")
-    try:
-        res = open_result(path)
-    except (OSError, ValueError) as exc:
-        fail(f"cannot read {path}: {exc}")
+    res = read_result(path)
     chosen = [k for k, v in (("snapshots", snapshots), ("waves", waves), ("muscles", muscles),
                              ("phase", phase), ("path", path_)) if v]  # fmt: skip
     chosen = chosen or ["snapshots"]
@@ -372,9 +482,15 @@ def calibrate_cmd(
         f"(published 0.40), slip {m['slip']:.4f} (published 0.51), {len(res.evaluations)} runs"
     )
     out.print(
-        "To ship it, set `curvature_gain = <value>` in the [muscle] section of "
+        f"To use it: anguilliform run control --set muscle.curvature_gain={res.curvature_gain:.6g}",
+        markup=False,
+        highlight=False,
+    )
+    out.print(
+        f"To ship it, set `curvature_gain = {res.curvature_gain:.6g}` in the [muscle] section of "
         "src/anguilliform/presets/control.toml (every experiment preset extends control).",
         markup=False,
+        highlight=False,
     )
 
 
@@ -419,16 +535,35 @@ def animate_cmd(
 ) -> None:
     """Animate a run: the body in the lab frame, muscles coloured, centre-of-mass trail."""
     from .plotting import animate
-    from .simulate import open_result
 
-    if not path.exists():
-        fail(f"result file {str(path)!r} does not exist")
     _check_range("--fps", fps, 1, 120)
     _check_range("--every", every, 1, 10_000)
     if output.suffix not in (".gif", ".mp4"):
         fail(f"--output {str(output)!r}: must end in .gif or .mp4")
-    n = animate(open_result(path), output, fps=fps, every=every)
+    if output.suffix == ".mp4" and not _mp4_writer():
+        fail(
+            f"--output {str(output)!r}: writing MP4 needs ffmpeg (pip install imageio-ffmpeg, "
+            "or av); write a .gif instead"
+        )
+    check_writable(output, "--output")
+    res = read_result(path)
+    n = animate(res, output, fps=fps, every=every)
     out.print(f"wrote {output} ({n} frames)")
+
+
+def _mp4_writer() -> bool:
+    """True if imageio can write MP4: the pyav plugin, or imageio-ffmpeg with its ffmpeg binary."""
+    import importlib.util
+
+    if importlib.util.find_spec("av") is not None:
+        return True
+    try:
+        import imageio_ffmpeg
+
+        imageio_ffmpeg.get_ffmpeg_exe()
+    except Exception:  # not installed, or no binary found
+        return False
+    return True
 
 
 @app.command("sweep")

@@ -165,6 +165,18 @@ def open_result(path: str | Path) -> Result:
     return Result(ds, cfg)
 
 
+def output_size(config: Config) -> int:
+    """Estimated size (bytes) of the result of ``config``: 8 bytes per stored value, with
+    ``simulation.t_end / simulation.output_interval`` samples (an upper bound under stop='steady')."""
+    sim = config.simulation
+    n, nj = sim.n_links, sim.n_links - 1
+    per_sample = 6 * n + 3 * nj + 8  # (time, link), (time, joint) and (time,) variables
+    if config.muscle_driven:
+        per_sample += 7 * 2 * nj + (nj if config.drive.kind == "cpg" else 0)
+    n_samples = math.floor(sim.t_end / sim.output_interval) + 2
+    return 8 * per_sample * n_samples
+
+
 def _segment_breaks(sw: Swimmer, t_end: float, t_start: float = 0.0) -> np.ndarray:
     period = 1.0 / sw.config.frequency
     cycles = period * np.arange(1, int(math.floor(t_end / period + 1e-9)) + 1)
@@ -220,6 +232,14 @@ def simulate(
     SimulationInterrupted
         On SIGINT or SIGTERM (see ``handle_signals``), with the partial result.
     """
+    with _Signals(handle_signals) as signals:  # from the start: a signal during setup counts too
+        return _run(config, progress, output, initial_state, reference, t_start, signals)
+
+
+def _run(
+    config: Config, progress: bool, output: str | Path | None, initial_state: np.ndarray | None,
+    reference: bool, t_start: float, signals: _Signals,
+) -> Result:  # fmt: skip
     sw = Swimmer.from_config(config)
     sim = config.simulation
     t_end = sim.t_end
@@ -258,12 +278,13 @@ def simulate(
     bar = _Progress(t_end) if progress else None
     error: SimulationError | None = None
     status = FINISHED
-    signals = _Signals(handle_signals)
     try:
-        signals.__enter__()
         lo = np.searchsorted(t_out, starts + 1e-12, side="right")
         hi = np.searchsorted(t_out, breaks - 1e-12, side="left")
         for i_seg, t1 in enumerate(breaks):
+            if signals.signum:  # between segments (and before the first)
+                status = INTERRUPTED
+                break
             stim = stims[i_seg]
             fun = reference_rhs(sw, stim) if reference else None
             inside = t_out[lo[i_seg] : hi[i_seg]]
@@ -305,12 +326,7 @@ def simulate(
                     if abs(v2 - v1) <= sim.steady_tolerance * abs(v2):
                         steady = True
                         break
-            if signals.signum and t1 < breaks[-1]:  # between segments
-                status = INTERRUPTED
-                error = SimulationError(f"interrupted at t = {t0:.6g} s", t0, "signal", None)
-                break
     finally:
-        signals.__exit__()
         if bar:
             bar.close()
     wall = _time.perf_counter() - wall0
@@ -356,13 +372,13 @@ def _check_initial(sw: Swimmer, t0: float, y: np.ndarray, fun: Callable) -> None
     labels = state_labels(sw)
     with np.errstate(all="ignore"):
         dy = fun(t0, y) if np.isfinite(y).all() else y
-    for what, arr in (("initial state", y), ("rate of change at the start of", dy)):
+    for what, arr in (("initial state {} = {}", y), ("initial rate of change d({})/dt = {}", dy)):
         bad = ~np.isfinite(arr)
         if bad.any():
             k = int(np.argmax(bad))
             msg = (
-                f"{what} {labels[k]} = {arr[k]} at t = {t0:.6g} s: not finite "
-                f"({int(bad.sum())} of {arr.size} entries); check the parameters"
+                f"{what.format(labels[k], arr[k])} at t = {t0:.6g} s is not finite "
+                f"({int(bad.sum())} of {arr.size} entries): check the parameters"
             )
             raise SimulationError(msg, t0, labels[k], None)
 
