@@ -9,7 +9,7 @@ from ._version import __version__
 from .config import Config, ConfigError, list_presets, load_config
 from .model import Swimmer, state_labels
 from .muscle import MuscleParameters, muscle_parameters
-from .simulate import Result, SimulationError, open_result, simulate
+from .simulate import Result, SimulationError, SimulationInterrupted, open_result, simulate
 
 __all__ = [
     "Config",
@@ -17,6 +17,7 @@ __all__ = [
     "MuscleParameters",
     "Result",
     "SimulationError",
+    "SimulationInterrupted",
     "Swimmer",
     "__version__",
     "list_presets",

@@ -438,13 +438,13 @@ def _allowed(section: Any, name: Any) -> str:
     hi: tuple[str, float] | None = None
     for c in info.metadata:
         if isinstance(c, annotated_types.Gt):
-            lo = (">", c.gt)
+            lo = (">", float(c.gt))  # type: ignore[arg-type]
         elif isinstance(c, annotated_types.Ge):
-            lo = (">=", c.ge)
+            lo = (">=", float(c.ge))  # type: ignore[arg-type]
         elif isinstance(c, annotated_types.Lt):
-            hi = ("<", c.lt)
+            hi = ("<", float(c.lt))  # type: ignore[arg-type]
         elif isinstance(c, annotated_types.Le):
-            hi = ("<=", c.le)
+            hi = ("<=", float(c.le))  # type: ignore[arg-type]
     extra = ", or inf" if name == "max_step" else ""
     if lo and hi:
         rng = f"{lo[1]:g} {lo[0].replace('>', '<')} {name} {hi[0]} {hi[1]:g}"
