@@ -59,7 +59,9 @@ def test_result_file_roundtrip_and_attrs(tmp_path):
 def test_cli_run_json_and_plot(tmp_path):
     runner = CliRunner()
     out = tmp_path / "p.nc"
-    r = runner.invoke(app, ["run", "prescribed", "--t-end", "1", "-o", str(out), "--json"])
+    r = runner.invoke(
+        app, ["run", "prescribed", "--t-end", "1", "-o", str(out), "--json", "--plot"]
+    )
     assert r.exit_code == 0, r.output
     metrics = json.loads(r.stdout.strip().splitlines()[-1])
     assert metrics["n_links"] == 21 and metrics["simulated_time_s"] == 1.0
