@@ -210,34 +210,46 @@ def test_large_output_warned_before_starting(tmp_path):
 UNITS_BANNED = ("per", "cycle", "BL")
 
 
-def test_netcdf_follows_cf_conventions(tmp_path):
+def _check_cf(path: Path) -> xr.Dataset:
+    """A hand-written CF check: global attributes, long_name everywhere, UDUNITS-valid units."""
     import cf_units
+
+    ds = xr.load_dataset(path, engine="h5netcdf")
+    for key in ("Conventions", "title", "history", "source", "references"):
+        assert ds.attrs.get(key), f"{path.name}: no global {key}"
+    assert ds.attrs["Conventions"] == "CF-1.10"
+    for var in [*ds.data_vars, *ds.coords]:
+        attrs = ds[var].attrs
+        assert attrs.get("long_name"), f"{path.name}: {var} has no long_name"
+        if "units" in attrs:
+            assert not any(b in attrs["units"] for b in UNITS_BANNED), (var, attrs["units"])
+            cf_units.Unit(attrs["units"])  # UDUNITS-valid, or raises
+        else:  # only labels, flags and integer indices may go without units
+            assert ds[var].dtype.kind in "iuUSO" or "flag_values" in attrs, f"{var}: no units"
+    return ds
+
+
+def test_netcdf_follows_cf_conventions(tmp_path):
     import cf_xarray  # noqa: F401  (registers the .cf accessor)
 
     for name in ("prescribed", "cpg"):
         path = tmp_path / f"{name}.nc"
         simulate(load_config(name, {"simulation.t_end": 1.0}), output=path)
-        ds = xr.open_dataset(path, engine="h5netcdf")
-        for key in ("Conventions", "title", "history", "source", "references"):
-            assert ds.attrs.get(key), key
-        assert ds.attrs["Conventions"] == "CF-1.10"
-        for var in [*ds.data_vars, *ds.coords]:
-            attrs = ds[var].attrs
-            assert attrs.get("long_name"), f"{name}: {var} has no long_name"
-            if "units" in attrs:
-                assert not any(b in attrs["units"] for b in UNITS_BANNED), (var, attrs["units"])
-                cf_units.Unit(attrs["units"])  # UDUNITS-valid, or raises
-            elif var != "side" and "flag_values" not in attrs:
-                assert ds[var].dtype.kind in "iu", f"{var}: no units"
-        assert ds.cf["T"].name == "time"
-        assert ds.attrs["metric_swim_speed"] == pytest.approx(ds.attrs["metric_swim_speed"])
-        units = json.loads(ds.attrs["metric_units"])
-        assert units["swim_speed"] == "BL/s"
+        ds = _check_cf(path)
+        assert ds.cf["T"].name == "time" and ds.cf["time"].attrs["units"] == "s"
+        assert json.loads(ds.attrs["metric_units"])["swim_speed"] == "BL/s"
         m = open_result(path).metrics()
         assert ds.attrs["metric_wave_speed_ratio"] == pytest.approx(
             m["wave_speed_ratio"], rel=1e-12
         )
-        ds.close()
+        assert ds.attrs["metric_n_links"] == 21
+
+
+def test_muscle_protocol_files_follow_cf_conventions(tmp_path):
+    out = tmp_path / "sine.nc"
+    r = CliRunner().invoke(app, ["muscle", "sine", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    _check_cf(out)
 
 
 # ---- step cap and exact chunking -----------------------------------------------------------------

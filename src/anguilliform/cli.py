@@ -1,6 +1,7 @@
 """Command-line interface: a thin layer over the library (style.md §11).
 
-Exit status: 0 success, 1 simulation failure (partial results are written), 2 invalid input.
+Exit status: 0 success, 1 simulation failure (partial results are written), 2 invalid input,
+130 (SIGINT) or 143 (SIGTERM): `run` interrupted (partial result written).
 """
 
 from __future__ import annotations
@@ -310,6 +311,10 @@ def _save_protocol(ds, output: Path, csv: bool, fig) -> None:
         paths = write_traces(dataset_traces(ds), output.with_suffix(""))
         out.print("wrote " + ", ".join(map(str, paths)))
     else:
+        from .simulate import cf_global_attributes
+
+        title = f"anguilliform muscle {ds.attrs.get('protocol', 'protocol')}"
+        ds.attrs.update(cf_global_attributes(title, f"muscle {ds.attrs.get('protocol', '')}"))
         ds.to_netcdf(output.with_suffix(".nc"), engine="h5netcdf")
         out.print(f"wrote {output.with_suffix('.nc')}")
     fig.savefig(output.with_suffix(".png"), dpi=120)

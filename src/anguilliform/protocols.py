@@ -101,15 +101,19 @@ def run_muscle(
     lam = force_length_factor(L, out[2], par)
     return xr.Dataset(
         {
-            "calcium_free": ("time", out[0], {"units": "1"}),
-            "calcium_bound": ("time", out[1], {"units": "1"}),
+            "calcium_free": ("time", out[0], {"units": "1", "long_name": "free calcium Ca"}),
+            "calcium_bound": (
+                "time",
+                out[1],
+                {"units": "1", "long_name": "filament-bound calcium Caf"},
+            ),
             "stress": ("time", out[2], {"units": "Pa", "long_name": "muscle stress P"}),
-            "length": ("time", L, {"units": "m"}),
+            "length": ("time", L, {"units": "m", "long_name": "muscle length"}),
             "velocity": ("time", V, {"units": "m/s", "long_name": "lengthening rate"}),
-            "stimulus": ("time", stim),
-            "force_length_factor": ("time", lam, {"long_name": "lambda(l_c)"}),
+            "stimulus": ("time", stim, {"units": "1", "long_name": "stimulus on (1) / off (0)"}),
+            "force_length_factor": ("time", lam, {"units": "1", "long_name": "lambda(l_c)"}),
         },
-        coords={"time": ("time", t, {"units": "s"})},
+        coords={"time": ("time", t, {"units": "s", "long_name": "time", "standard_name": "time"})},
     )
 
 
@@ -129,7 +133,9 @@ def isometric(
     t = dt * np.arange(int(round(duration / dt)) + 1)
     runs = [run_muscle(params, t, L * MM, 0.0, [(0.0, tetanus)]) for L in lengths_mm]
     ds = xr.concat([r.drop_vars("length") for r in runs], dim="length")
-    ds = ds.assign_coords(length=("length", np.asarray(lengths_mm) * MM, {"units": "m"}))
+    ds = ds.assign_coords(
+        length=("length", np.asarray(lengths_mm) * MM, {"units": "m", "long_name": "held length"})
+    )
     ds.attrs.update(protocol="isometric", tetanus_s=tetanus, parameters=repr(params))
     return ds
 
@@ -172,7 +178,13 @@ def sine(
     for ph in phases:
         wins = [(max(a, 0.0), b) for a, b in _sine_windows(ph, duty, frequency, n_cycles) if b > 0]
         runs.append(run_muscle(params, t, L, V, wins))
-    ds = xr.concat(runs, dim="phase").assign_coords(phase=("phase", np.asarray(phases, float)))
+    ds = xr.concat(runs, dim="phase").assign_coords(
+        phase=(
+            "phase",
+            np.asarray(phases, float),
+            {"units": "1", "long_name": "stimulus phase, fraction of a cycle after mid-length"},
+        )
+    )
     last = ds.time >= (n_cycles - 1) / frequency - 1e-12
     power = -(ds.stress * ds.velocity).where(last, 0.0)
     ds["work"] = (

@@ -688,15 +688,10 @@ def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, An
     if sw.muscle_driven:
         coords["side"] = ("side", ["left", "right"], {"long_name": "body side of the muscle"})
     ds = xr.Dataset(data, coords=coords)
-    now = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+    title = f"anguilliform run {sw.config.name!r}: {sw.config.description or 'custom'}"
     ds.attrs.update(
         {
-            # CF-1.10 global attributes (metadata conventions for NetCDF)
-            "Conventions": "CF-1.10",
-            "title": f"anguilliform run {sw.config.name!r}: {sw.config.description or 'custom'}",
-            "history": f"{now} anguilliform {__version__}: simulate",
-            "source": f"anguilliform {__version__}, neuromechanical swimming model",
-            "references": "McMillen, Williams & Holmes (2008), PLoS Comput Biol 4(8): e1000157",
+            **cf_global_attributes(title, "simulate"),
             "config": sw.config.to_toml(),
             "name": sw.config.name,
             "anguilliform_version": __version__,
@@ -705,6 +700,18 @@ def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, An
         }
     )
     return ds
+
+
+def cf_global_attributes(title: str, what: str) -> dict[str, str]:
+    """The CF-1.10 global attributes of every file the package writes (docs/metrics.md)."""
+    now = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+    return {
+        "Conventions": "CF-1.10",
+        "title": title,
+        "history": f"{now} anguilliform {__version__}: {what}",
+        "source": f"anguilliform {__version__}, neuromechanical swimming model",
+        "references": "McMillen, Williams & Holmes (2008), PLoS Comput Biol 4(8): e1000157",
+    }
 
 
 def _muscle_variables(
