@@ -431,6 +431,20 @@ def animate_cmd(
     out.print(f"wrote {output} ({n} frames)")
 
 
+def _warnings_to_stderr(logger: str) -> None:
+    """Show the library's warnings (e.g. a skipped journal line) as ``warning: ...`` on stderr."""
+    import logging
+
+    class _Handler(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            err.print(f"[yellow]warning:[/] {record.getMessage()}", highlight=False, soft_wrap=True)
+
+    lg = logging.getLogger(logger)
+    if not any(isinstance(h, _Handler) for h in lg.handlers):
+        lg.addHandler(_Handler(logging.WARNING))
+        lg.propagate = False
+
+
 @app.command("sweep")
 def sweep_cmd(
     spec: Annotated[str, typer.Argument(help="sweep TOML file, or a shipped sweep name")],
@@ -446,24 +460,38 @@ def sweep_cmd(
     keep_runs: Annotated[
         bool, typer.Option("--keep-runs", help="keep every run's NetCDF file")
     ] = False,
+    overwrite: Annotated[
+        bool,
+        typer.Option(
+            "--overwrite",
+            help="the output directory holds a sweep of another specification: discard it and start over",
+        ),
+    ] = False,
 ) -> None:
-    """Run a parameter sweep; resumes where a previous run of the same command stopped."""
+    """Run a parameter sweep; resumes where a previous run of the same command stopped.
+
+    Ctrl-C (exit 130) or SIGTERM (exit 143) stops the workers and keeps every finished run: rerun
+    the same command to resume.
+    """
+    from ._workers import Interrupted, interrupts
     from .sweep import load_sweep, run_sweep
 
     if jobs is not None and not 1 <= jobs <= 1024:
         fail(f"--jobs = {jobs}: must be in [1, 1024]")
-    try:
-        sp = load_sweep(spec)
-    except ConfigError as exc:
-        fail(str(exc))
-    c = run_sweep(
-        sp,
-        output,
-        jobs=jobs,
-        scheduler=scheduler,
-        keep_runs=keep_runs,
-        progress=sys.stderr.isatty(),
-    )
+    _warnings_to_stderr("anguilliform.sweep")
+    with interrupts():
+        try:
+            sp = load_sweep(spec)
+            c = run_sweep(sp, output, jobs=jobs, scheduler=scheduler, keep_runs=keep_runs,
+                          progress=sys.stderr.isatty(), overwrite=overwrite)  # fmt: skip
+        except ConfigError as exc:
+            fail(str(exc))
+        except Interrupted as exc:
+            if exc.total == 0:  # before the sweep started: nothing to resume
+                fail(f"interrupted ({exc.signal_name}) before the sweep started", exc.exit_code)
+            fail(f"interrupted ({exc.signal_name}): {exc.done} of {exc.total} points done, kept in "
+                 f"{output / 'journal.jsonl'} and {output / 'results.nc'}; rerun the same command "
+                 "to resume", exc.exit_code)  # fmt: skip
     out.print(f"{c['total']} points: {c['computed']} computed now, {c['ok']} ok, {c['failed']} failed "
               f"-> {output / 'results.nc'}")  # fmt: skip
 
@@ -472,12 +500,20 @@ def sweep_cmd(
 def sweep_report_cmd(
     directory: Annotated[Path, typer.Argument(help="sweep output directory")],
     metrics: Annotated[
-        str, typer.Option(help="comma-separated metric names")
-    ] = "wave_speed_ratio,swim_speed,slip,work_net",
+        str | None,
+        typer.Option(
+            help="comma-separated metric names [default: wave_speed_ratio,swim_speed,slip,work_net]"
+        ),
+    ] = None,
 ) -> None:
     """Response plots, heat maps and Sobol' indices of a finished sweep."""
     from .sweep import sweep_report
 
     if not (directory / "results.nc").exists():
         fail(f"{directory}: no results.nc (run `anguilliform sweep` first)")
-    out.print(f"wrote {sweep_report(directory, metrics.split(','))}")
+    names = None if metrics is None else [m.strip() for m in metrics.split(",") if m.strip()]
+    try:
+        path = sweep_report(directory, names)
+    except ConfigError as exc:
+        fail(str(exc))
+    out.print(f"wrote {path}")

@@ -1,10 +1,11 @@
 """Parameter sweeps and sensitivity analysis (local processes, or a Dask cluster).
 
-A sweep specification (TOML)::
+The specification format (every key, its type, default and allowed values) is in docs/sweeps.md;
+:class:`SweepFile` validates it. In short::
 
     base = "control"                   # preset or TOML file every point starts from
     design = "grid"                    # grid | points | random | lhs | sobol
-    seed = 12345                       # recorded; used by random, lhs and sobol
+    seed = 12345                       # used by random, lhs and sobol
     samples = 64                       # random/lhs: points; sobol: base samples N (N (D + 2) runs)
     [fixed]                            # overrides applied to every point
     "simulation.t_end" = 8.0
@@ -13,6 +14,12 @@ A sweep specification (TOML)::
     "body.damping" = { low = 10.0, high = 100.0, scale = "log" }        # random / lhs / sobol
     [[points]]                         # design = "points"
     "body.damping" = 25.0
+
+**Identity.** A point is identified by its fully resolved configuration (the base preset with
+``[fixed]`` and the point applied, as the TOML stored in every result file) and the package version:
+its key is a hash of both. A directory records the ordered list of its points' keys in ``spec.json``;
+a specification whose points differ from it (another base, ``[fixed]``, design, version, ...) is
+refused unless ``overwrite=True`` starts the directory afresh.
 
 Every finished run (ok or failed) is appended to ``DIR/journal.jsonl`` (flushed and fsynced: a
 crash or Ctrl-C loses no finished run) and the table ``DIR/results.nc`` (one row per run: the varied
@@ -24,25 +31,202 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import os
 import time
 import tomllib
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from . import _workers
+from ._version import __version__
 from .config import ConfigError, load_config
 
-__all__ = ["SweepSpec", "load_sweep", "run_sweep", "sobol_indices"]
+__all__ = [
+    "SweepDirectoryError",
+    "SweepFile",
+    "SweepParameter",
+    "SweepSpec",
+    "load_sweep",
+    "run_sweep",
+    "sobol_indices",
+]
+
+log = logging.getLogger(__name__)
 
 DESIGNS = ("grid", "points", "random", "lhs", "sobol")
+RANGED = ("random", "lhs", "sobol")
+#: Seconds to wait for a Dask scheduler before giving up (a wrong address fails fast).
+CONNECT_TIMEOUT_S = 5.0
+#: Files a sweep writes into its directory (``--overwrite`` removes exactly these).
+_OUTPUTS = ("journal.jsonl", "results.nc", "spec.json", "report.md", "sobol_indices.png")
+
+
+class SweepDirectoryError(ConfigError):
+    """The output directory holds a sweep of another specification."""
+
+
+class SweepParameter(BaseModel):
+    """One varied key: ``values`` (grid) or ``low``, ``high``, ``scale`` (random, lhs, sobol)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True)
+
+    values: list[bool | int | float | str] | None = Field(
+        None, min_length=1, description="grid values, each once"
+    )
+    low: float | None = Field(None, description="lower bound (finite; > 0 for scale = 'log')")
+    high: float | None = Field(None, description="upper bound (finite, > low)")
+    scale: Literal["linear", "log"] = Field("linear", description="sample uniformly in x or log x")
+
+
+def _is_section(v: Any) -> bool:
+    return isinstance(v, dict) and not set(v) & set(SweepParameter.model_fields)
+
+
+def _flatten(table: Any, where: str, sections: Callable[[Any], bool]) -> Any:
+    """``{"body": {"damping": x}}`` (an unquoted dotted TOML key) -> ``{"body.damping": x}``."""
+    if not isinstance(table, dict):
+        return table
+    out: dict[str, Any] = {}
+    for k, v in table.items():
+        items = [(f"{k}.{k2}", v2) for k2, v2 in v.items()] if sections(v) else [(k, v)]
+        for name, value in items:
+            if name in out:
+                raise ValueError(f"{where}.{name!r}: given twice")
+            out[name] = value
+    return out
+
+
+class SweepFile(BaseModel):
+    """A sweep specification as read from TOML (docs/sweeps.md); validated on construction."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True)
+
+    description: str = Field("", description="one line, shown in the report")
+    base: str = Field("control", description="preset name or configuration TOML file")
+    design: Literal["grid", "points", "random", "lhs", "sobol"] = Field(
+        "grid", description="how the points are chosen"
+    )
+    seed: int = Field(12345, ge=0, le=2**63 - 1, description="seed of random, lhs and sobol")
+    samples: int = Field(
+        16, ge=1, le=1_000_000, description="random/lhs: points; sobol: base samples N (2^m)"
+    )
+    max_worker_deaths: int = Field(
+        2, ge=1, le=100, description="a point that kills its worker this often is marked failed"
+    )
+    fixed: dict[str, Any] = Field(default_factory=dict, description="overrides of every point")
+    parameters: dict[str, SweepParameter] = Field(default_factory=dict)
+    points: list[dict[str, Any]] = Field(default_factory=list, description="design = 'points'")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _dotted(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        data = dict(data)
+        if "fixed" in data:
+            data["fixed"] = _flatten(data["fixed"], "fixed", lambda v: isinstance(v, dict))
+        if "parameters" in data:
+            data["parameters"] = _flatten(data["parameters"], "parameters", _is_section)
+        if isinstance(data.get("points"), list):
+            data["points"] = [
+                _flatten(p, f"points[{i}]", lambda v: isinstance(v, dict))
+                for i, p in enumerate(data["points"])
+            ]
+        return data
+
+    @model_validator(mode="after")
+    def _checks(self) -> SweepFile:
+        d = self.design
+        for k, p in self.parameters.items():
+            where = f"parameters.{k!r}"
+            if d == "grid":
+                if p.values is None or p.low is not None or p.high is not None:
+                    raise ValueError(
+                        f"{where} = {_show(p)}: design = 'grid' needs {{ values = [...] }} only"
+                    )
+                twice = [v for i, v in enumerate(p.values) if v in p.values[:i]]
+                if twice:
+                    raise ValueError(
+                        f"{where}.values = {p.values}: {twice[0]!r} given twice (each grid value once)"
+                    )
+            elif d in RANGED:
+                if p.values is not None or p.low is None or p.high is None:
+                    raise ValueError(
+                        f"{where} = {_show(p)}: design = {d!r} needs {{ low = ..., high = ... }}"
+                    )
+                for name, v in (("low", p.low), ("high", p.high)):
+                    if not math.isfinite(v):
+                        raise ValueError(f"{where}.{name} = {v}: must be a finite number")
+                if not p.low < p.high:
+                    raise ValueError(f"{where}: low = {p.low}, high = {p.high}: need low < high")
+                if p.scale == "log" and p.low <= 0:
+                    raise ValueError(f"{where}.low = {p.low}: must be > 0 for scale = 'log'")
+        if d == "points":
+            if not self.points:
+                raise ValueError("design = 'points' needs a [[points]] list")
+            if self.parameters:
+                raise ValueError(
+                    f"[parameters] ({', '.join(self.parameters)}): not used by design = 'points'; "
+                    "give the values in each [[points]] table"
+                )
+            for i, pt in enumerate(self.points):
+                if not pt:
+                    raise ValueError(f"points[{i}] is empty: give at least one key")
+        else:
+            if not self.parameters:
+                raise ValueError("[parameters] is empty: nothing to vary")
+            if self.points:
+                raise ValueError(f"[[points]]: only used by design = 'points' (design = {d!r})")
+        if d == "sobol" and self.samples & (self.samples - 1):
+            raise ValueError(
+                f"samples = {self.samples}: must be a power of 2 for design = 'sobol' "
+                "(e.g. 64, 128, 256)"
+            )
+        varied = set(self.parameters) | {k for pt in self.points for k in pt}
+        both = sorted(varied & set(self.fixed))
+        if both:
+            where = "[parameters]" if self.parameters else "[[points]]"
+            raise ValueError(
+                f"{', '.join(map(repr, both))}: given both in [fixed] and in {where}; "
+                "give each key in one place"
+            )
+        return self
+
+
+def _show(p: SweepParameter) -> str:
+    return (
+        "{ " + ", ".join(f"{k} = {v!r}" for k, v in p.model_dump(exclude_none=True).items()) + " }"
+    )
+
+
+def _format_errors(exc: ValidationError) -> str:
+    parts = []
+    for e in exc.errors():
+        loc = [
+            str(x)
+            for x in e["loc"]
+            if not str(x).startswith(("function-", "list[", "bool", "int", "float", "str"))
+        ]
+        key = loc[0] if loc else ""
+        for x in loc[1:]:
+            key += f".{x!r}" if "." in x else f".{x}"
+        if e["type"] == "value_error":
+            parts.append(str(e["msg"]).removeprefix("Value error, "))
+        elif e["type"] == "extra_forbidden":
+            model = SweepParameter if len(loc) > 1 else SweepFile
+            parts.append(f"{key}: unknown key (allowed: {', '.join(model.model_fields)})")
+        else:
+            parts.append(f"{key} = {e.get('input')!r}: {str(e['msg']).lower()}")
+    return "; ".join(dict.fromkeys(parts))
 
 
 @dataclass(frozen=True)
@@ -56,6 +240,7 @@ class SweepSpec:
     samples: int = 16
     seed: int = 12345
     max_worker_deaths: int = 2
+    description: str = ""
 
     def problem(self) -> dict[str, Any]:
         """The SALib problem of the ranged parameters (log-scaled ones in log10 units)."""
@@ -113,65 +298,86 @@ class SweepSpec:
                         for (k, p), v in zip(self.parameters.items(), row, strict=True)})  # fmt: skip
         return out
 
+    def resolve(self) -> tuple[list[dict[str, Any]], list[str]]:
+        """The points and their keys; raises ConfigError for an invalid point or two equal ones."""
+        points = self.points()
+        keys: list[str] = []
+        seen: dict[str, int] = {}
+        for i, pt in enumerate(points):
+            try:
+                cfg = load_config(self.base, {**self.fixed, **pt})
+            except ConfigError as exc:
+                raise ConfigError(f"sweep {self.name!r}, point {i} {pt}: {exc}") from None
+            k = point_key(cfg.to_toml())
+            if k in seen:
+                raise ConfigError(
+                    f"sweep {self.name!r}: points {seen[k]} {points[seen[k]]} and {i} {pt} are the "
+                    "same configuration; every point must differ"
+                )
+            seen[k] = i
+            keys.append(k)
+        return points, keys
 
-def _fail(msg: str) -> None:
-    raise ConfigError(msg)
+    def record(self, keys: Sequence[str]) -> dict[str, Any]:
+        """What ``spec.json`` holds: the specification and the identity of its points."""
+        return {**self.__dict__, "anguilliform_version": __version__,
+                "points_sha256": _digest(keys), "n_points": len(keys)}  # fmt: skip
+
+
+def point_key(config_toml: str, version: str = __version__) -> str:
+    """A point's identity: a hash of its resolved configuration (TOML) and the package version."""
+    return hashlib.sha256(f"anguilliform {version}\n{config_toml}".encode()).hexdigest()[:20]
+
+
+def _digest(keys: Sequence[str]) -> str:
+    return hashlib.sha256("\n".join(keys).encode()).hexdigest()
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
-    """Read and validate a sweep specification; every point's configuration is validated too."""
+    """Read and validate a sweep specification; every point's configuration is validated too.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, the key, its value and what is allowed.
+    """
     path = Path(path)
-    if not path.exists():
+    if path.is_file():
+        source, name = path, path.stem
+        try:
+            text = path.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"{path}: cannot read ({exc})") from None
+    else:
         from importlib import resources
 
         entry = resources.files("anguilliform") / "sweeps" / f"{path}.toml"
         if not entry.is_file():
-            _fail(f"no sweep specification {str(path)!r} (file or shipped name)")
-        data = tomllib.loads(entry.read_text())
-        name = str(path)
-    else:
-        data = tomllib.loads(path.read_text())
-        name = path.stem
-    allowed = {"base", "design", "seed", "samples", "fixed", "parameters", "points", "description",
-               "max_worker_deaths"}  # fmt: skip
-    unknown = set(data) - allowed
-    if unknown:
-        _fail(
-            f"sweep key(s) {', '.join(sorted(unknown))}: unknown (allowed: {', '.join(sorted(allowed))})"
-        )
-    design = data.get("design", "grid")
-    if design not in DESIGNS:
-        _fail(f"design = {design!r}: must be one of {', '.join(DESIGNS)}")
-    params = data.get("parameters", {})
-    for k, p in params.items():
-        if design == "grid" and not (
-            isinstance(p, dict) and isinstance(p.get("values"), list) and p["values"]
-        ):
-            _fail(f"parameters.{k} = {p!r}: a grid needs a non-empty 'values' list")
-        if design in ("random", "lhs", "sobol"):
-            if not (isinstance(p, dict) and "low" in p and "high" in p and p["low"] < p["high"]):
-                _fail(f"parameters.{k} = {p!r}: needs 'low' < 'high'")
-            if p.get("scale", "linear") not in ("linear", "log"):
-                _fail(f"parameters.{k}.scale = {p.get('scale')!r}: must be 'linear' or 'log'")
-            if p.get("scale") == "log" and p["low"] <= 0:
-                _fail(f"parameters.{k}.low = {p['low']}: must be > 0 for scale = 'log'")
-    samples = int(data.get("samples", 16))
-    if samples < 1:
-        _fail(f"samples = {samples}: must be >= 1")
-    spec = SweepSpec(name, str(data.get("base", "control")), design, params, dict(data.get("fixed", {})),
-                     list(data.get("points", [])), samples, int(data.get("seed", 12345)),
-                     int(data.get("max_worker_deaths", 2)))  # fmt: skip
-    if design == "points" and not spec.points_list:
-        _fail("design = 'points' needs a [[points]] list")
-    if design != "points" and not params:
-        _fail("[parameters] is empty: nothing to vary")
-    for pt in spec.points()[:1] + spec.points()[-1:]:
-        load_config(spec.base, {**spec.fixed, **pt})  # validates keys and ranges before any work
+            raise ConfigError(f"no sweep specification {str(path)!r} (file or shipped name)")
+        source, name, text = Path(f"{path}.toml"), str(path), entry.read_text()
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: invalid TOML: {exc}") from None
+    try:
+        f = SweepFile.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{source}: {_format_errors(exc)}") from None
+    except ValueError as exc:  # from the dotted-key flattening
+        raise ConfigError(f"{source}: {exc}") from None
+    params = {
+        k: p.model_dump(exclude_none=True, exclude_defaults=True) for k, p in f.parameters.items()
+    }
+    if f.design in RANGED:
+        for k, p in f.parameters.items():
+            params[k]["scale"] = p.scale
+    spec = SweepSpec(name, f.base, f.design, params, dict(f.fixed), [dict(p) for p in f.points],
+                     f.samples, f.seed, f.max_worker_deaths, f.description)  # fmt: skip
+    try:
+        spec.resolve()  # validates every point's keys and ranges before any work
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
     return spec
-
-
-def point_key(point: dict[str, Any]) -> str:
-    return hashlib.sha1(json.dumps(point, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def run_point(base: str, overrides: dict[str, Any], keep: str | None = None) -> dict[str, Any]:
@@ -194,25 +400,51 @@ def run_point(base: str, overrides: dict[str, Any], keep: str | None = None) -> 
                 "wall_time_s": time.perf_counter() - t0}  # fmt: skip
 
 
+#: The fields every journal line has, and their types.
+_ROW = {"key": str, "index": int, "point": dict, "status": str, "error": str, "metrics": dict,
+        "wall_time_s": (int, float)}  # fmt: skip
+
+
 class Journal:
-    """Append-only record of finished runs; the results table is derived from it."""
+    """Append-only record of finished runs; the results table is derived from it.
+
+    A line that is not JSON (a torn write) or lacks a field is skipped with a warning: its run is
+    simply redone. Appending after a torn last line starts on a new line.
+    """
 
     def __init__(self, out: Path):
         self.path = out / "journal.jsonl"
         self.out = out
         self.rows: dict[str, dict[str, Any]] = {}
-        if self.path.exists():
-            for line in self.path.read_text().splitlines():
-                if line.strip():
-                    try:
-                        r = json.loads(line)
-                    except json.JSONDecodeError:  # a torn last line from a crash
-                        continue
-                    self.rows[r["key"]] = r
+        self._torn = False
+        if not self.path.exists():
+            return
+        data = self.path.read_bytes()
+        self._torn = bool(data) and not data.endswith(b"\n")
+        for n, line in enumerate(data.decode("utf-8", errors="replace").splitlines(), 1):
+            if not line.strip():
+                continue
+            try:
+                r = json.loads(line)
+            except json.JSONDecodeError:
+                log.warning("%s line %d: not valid JSON (a torn write?), skipped; that run is redone",
+                            self.path, n)  # fmt: skip
+                continue
+            bad = [
+                k for k, t in _ROW.items() if not isinstance(r, dict) or not isinstance(r.get(k), t)
+            ]
+            if bad:
+                log.warning("%s line %d: no valid %s, skipped; that run is redone",
+                            self.path, n, ", ".join(bad))  # fmt: skip
+                continue
+            self.rows[r["key"]] = r
 
     def add(self, row: dict[str, Any]) -> None:
         self.rows[row["key"]] = row
         with self.path.open("a") as f:
+            if self._torn:
+                f.write("\n")
+                self._torn = False
             f.write(json.dumps(row, default=float) + "\n")
             f.flush()
             os.fsync(f.fileno())
@@ -233,7 +465,11 @@ class Journal:
         )
         data = {}
         for p in pnames:
-            data[p] = ("run", np.array([float(r["point"].get(p, np.nan)) for r in rows]))
+            vals = [r["point"].get(p, np.nan) for r in rows]
+            numeric = all(isinstance(v, (int, float)) for v in vals)
+            data[p] = ("run", np.array(vals, dtype=float if numeric else object))
+            if not numeric:
+                data[p] = ("run", np.array([str(v) for v in vals], dtype=object))
         for m in mnames:
             vals = [r["metrics"].get(m) for r in rows]
             data[f"metric.{m}"] = (
@@ -252,8 +488,81 @@ class Journal:
         return target
 
 
-def _local_executor(jobs: int) -> ProcessPoolExecutor:
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn"))
+def _spec_diff(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
+    """Human-readable differences between two ``spec.json`` records (the keys that matter)."""
+
+    def flat(d: dict[str, Any]) -> dict[str, Any]:
+        out = {k: d.get(k) for k in ("base", "design", "anguilliform_version")}
+        if d.get("design") in RANGED:
+            out.update(seed=d.get("seed"), samples=d.get("samples"))
+        for section in ("fixed", "parameters"):
+            for k, v in (d.get(section) or {}).items():
+                out[f"{section}.{json.dumps(k)}"] = v
+        if d.get("points_list"):
+            out["points"] = d.get("points_list")
+        return out
+
+    a, b = flat(old), flat(new)
+    return [
+        f"{k}: {a.get(k)!r} -> {b.get(k)!r}"
+        for k in dict.fromkeys([*a, *b])
+        if a.get(k) != b.get(k)
+    ]
+
+
+def _check_directory(out: Path, record: dict[str, Any], overwrite: bool) -> None:
+    """Refuse a directory made by another specification (unless overwriting it)."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"output directory {str(out)!r}: exists and is not a directory")
+    f = out / "spec.json"
+    if overwrite or not f.exists():
+        return
+    try:
+        old = json.loads(f.read_text())
+    except (OSError, ValueError) as exc:
+        raise SweepDirectoryError(
+            f"sweep directory {str(out)!r}: spec.json is unreadable ({exc}); use --overwrite to start over"
+        ) from None
+    if isinstance(old, dict) and old.get("points_sha256") == record["points_sha256"]:
+        return
+    diffs = _spec_diff(old, record) if isinstance(old, dict) else []
+    if not isinstance(old, dict) or "points_sha256" not in old:
+        what = "a sweep written without point identities (an older anguilliform)"
+    elif diffs:
+        shown = "; ".join(diffs[:4]) + ("; ..." if len(diffs) > 4 else "")
+        what = f"a sweep of another specification ({shown})"
+    else:
+        what = f"a sweep whose resolved configurations differ (the base {record['base']!r} changed)"
+    raise SweepDirectoryError(
+        f"sweep directory {str(out)!r} holds {what}; rerun with --overwrite to discard it and start over, "
+        "or choose another output directory"
+    )
+
+
+def _clear(out: Path) -> None:
+    """Remove what an earlier sweep wrote into ``out`` (and nothing else)."""
+    for name in _OUTPUTS:
+        (out / name).unlink(missing_ok=True)
+    for png in out.glob("response_*.png"):
+        png.unlink()
+    runs = out / "runs"
+    if runs.is_dir():
+        for nc in runs.glob("[0-9][0-9][0-9][0-9][0-9]_*.nc"):
+            nc.unlink()
+        if not any(runs.iterdir()):
+            runs.rmdir()
+
+
+def _connect(address: str) -> Any:
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=CONNECT_TIMEOUT_S)
+    except Exception as exc:  # OSError (timeout, refused), ValueError (malformed address), ...
+        raise ConfigError(
+            f"scheduler {address!r}: cannot connect ({exc}); start one with `dask scheduler`, "
+            "or leave out --scheduler to run on local processes"
+        ) from None
 
 
 def run_sweep(
@@ -265,12 +574,41 @@ def run_sweep(
     keep_runs: bool = False,
     progress: bool = True,
     runner: Callable[..., dict[str, Any]] = run_point,
+    overwrite: bool = False,
 ) -> dict[str, int]:
-    """Run every point not yet in the journal; returns counts {total, done, ok, failed, computed}."""
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "spec.json").write_text(json.dumps({**spec.__dict__}, indent=1, default=str))
-    points = spec.points()
-    keys = [point_key(p) for p in points]
+    """Run every point not yet in the journal; returns counts {total, done, ok, failed, computed}.
+
+    Raises
+    ------
+    ConfigError
+        Before any work: an invalid point, two equal points, an unreachable scheduler, or (as
+        :class:`SweepDirectoryError`) ``out`` holding a sweep of another specification and
+        ``overwrite`` false. ``overwrite=True`` removes that sweep's files and starts afresh.
+    anguilliform._workers.Interrupted
+        On Ctrl-C or SIGTERM (under :func:`anguilliform._workers.interrupts`): the workers are
+        stopped, every finished run is kept, and ``done``/``total`` say how far the sweep got.
+    """
+    points, keys = spec.resolve()
+    record_ = spec.record(keys)
+    _check_directory(out, record_, overwrite)
+    client = _connect(scheduler) if isinstance(scheduler, str) else scheduler
+    try:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"output directory {str(out)!r}: {exc.strerror or exc}") from None
+        if overwrite:
+            _clear(out)
+        tmp = out / f".spec.{os.getpid()}.tmp"
+        tmp.write_text(json.dumps(record_, indent=1, default=str))
+        os.replace(tmp, out / "spec.json")
+        return _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner)
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
+
+
+def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> dict[str, int]:
     journal = Journal(out)
     todo = [
         (i, k, p)
@@ -291,26 +629,24 @@ def run_sweep(
         keep = str(runs_dir / f"{i:05d}_{k}.nc") if keep_runs else None
         return spec.base, {**spec.fixed, **p}, keep
 
-    computed = len(todo)
+    interrupted: KeyboardInterrupt | None = None
     try:
-        if scheduler is not None:
-            _run_dask(scheduler, todo, args_of, record, runner)
+        if client is not None:
+            _run_dask(client, todo, args_of, record, runner)
         else:
-            _run_local(
-                max(1, jobs or os.cpu_count() or 1),
-                todo,
-                args_of,
-                record,
-                runner,
-                spec.max_worker_deaths,
-            )
+            _run_local(max(1, jobs or os.cpu_count() or 1), todo, args_of, record, runner,
+                       spec.max_worker_deaths)  # fmt: skip
+    except KeyboardInterrupt as exc:
+        interrupted = exc
     finally:
         if bar:
             bar.close()
         journal.write_table(keys)
     rows = [journal.rows[k] for k in keys if k in journal.rows]
+    if interrupted is not None:
+        raise _workers.as_interrupted(interrupted, len(rows), len(points)) from None
     return {"total": len(points), "done": len(rows), "ok": sum(r["status"] == "ok" for r in rows),
-            "failed": sum(r["status"] != "ok" for r in rows), "computed": computed}  # fmt: skip
+            "failed": sum(r["status"] != "ok" for r in rows), "computed": len(todo)}  # fmt: skip
 
 
 def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
@@ -320,12 +656,18 @@ def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
     queue = list(todo)
     while queue:
         suspects = []
-        with _local_executor(jobs) as pool:
-            futs = {pool.submit(runner, *args_of(*item)): item for item in queue}
+        with _workers.pool(jobs) as pool:
+            futs = dict(
+                zip(
+                    _workers.submit_all(pool, runner, [args_of(*it) for it in queue]),
+                    queue,
+                    strict=True,
+                )
+            )
             queue = []
             pending = set(futs)
             while pending:
-                done, pending = wait(pending, return_when="FIRST_COMPLETED")
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for f in done:
                     item = futs[f]
                     try:
@@ -339,9 +681,10 @@ def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
         for item in suspects:
             k = item[1]
             while True:
-                with _local_executor(1) as solo:
+                with _workers.pool(1) as solo:
+                    (fut,) = _workers.submit_all(solo, runner, [args_of(*item)])
                     try:
-                        record(*item, solo.submit(runner, *args_of(*item)).result())
+                        record(*item, fut.result())
                         break
                     except BrokenProcessPool:
                         deaths[k] = deaths.get(k, 0) + 1
@@ -351,14 +694,14 @@ def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
                             break
 
 
-def _run_dask(scheduler, todo, args_of, record, runner) -> None:
-    """A Dask cluster (address or Client). Dask reschedules a task whose worker died and marks it
-    KilledWorker after the cluster's allowed failures; that is recorded as the run's failure."""
-    from distributed import Client, as_completed
+def _run_dask(client, todo, args_of, record, runner) -> None:
+    """A Dask cluster (a Client). Dask reschedules a task whose worker died and marks it
+    KilledWorker after the cluster's allowed failures; that is recorded as the run's failure.
+    On an interrupt the outstanding tasks are cancelled."""
+    from distributed import as_completed
 
-    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    futs = {}
     try:
-        futs = {}
         for item in todo:
             f = client.submit(runner, *args_of(*item), pure=False, key=f"point-{item[1]}")
             futs[f] = item
@@ -369,9 +712,9 @@ def _run_dask(scheduler, todo, args_of, record, runner) -> None:
             except Exception as exc:
                 record(*item, {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
                                "metrics": {}, "wall_time_s": 0.0})  # fmt: skip
-    finally:
-        if not isinstance(scheduler, Client):
-            client.close()
+    except BaseException:
+        client.cancel(list(futs))
+        raise
 
 
 class _SweepProgress:
@@ -412,27 +755,46 @@ def sobol_indices(
     return {k: np.asarray(res[k]) for k in ("S1", "S1_conf", "ST", "ST_conf")}
 
 
-def sweep_report(
-    out: Path, metrics: Sequence[str] = ("wave_speed_ratio", "swim_speed", "slip", "work_net")
-) -> Path:
+DEFAULT_METRICS = ("wave_speed_ratio", "swim_speed", "slip", "work_net")
+
+
+def sweep_report(out: Path, metrics: Sequence[str] | None = None) -> Path:
     """Response plots (lines, heat maps or scatter) and, for Sobol' designs, the indices with
-    confidence intervals; PNGs and ``DIR/report.md``."""
+    confidence intervals; PNGs and ``DIR/report.md``.
+
+    ``metrics`` default to those of :data:`DEFAULT_METRICS` the table has; a metric named
+    explicitly that the table lacks raises ConfigError before anything is written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import xarray as xr
 
-    spec_d = json.loads((out / "spec.json").read_text())
-    spec = SweepSpec(**{k: v for k, v in spec_d.items() if k in SweepSpec.__dataclass_fields__})
-    ds = xr.load_dataset(out / "results.nc", engine="h5netcdf")
+    try:
+        spec_d = json.loads((out / "spec.json").read_text())
+        spec = SweepSpec(**{k: v for k, v in spec_d.items() if k in SweepSpec.__dataclass_fields__})
+        ds = xr.load_dataset(out / "results.nc", engine="h5netcdf")
+    except (OSError, ValueError, TypeError) as exc:
+        raise ConfigError(f"{out}: not a readable sweep directory ({exc})") from None
+    available = sorted(
+        str(v).removeprefix("metric.") for v in ds.data_vars if str(v).startswith("metric.")
+    )
+    if metrics is None:
+        metrics = [m for m in DEFAULT_METRICS if m in available]
+    else:
+        unknown = [m for m in metrics if m not in available]
+        if unknown or not metrics:
+            raise ConfigError(
+                f"--metrics {','.join(metrics)}: {', '.join(map(repr, unknown)) or 'none given'} "
+                f"not in {out / 'results.nc'} (available: {', '.join(available) or 'none: no run succeeded'})"
+            )
     ok = ds.status.values == "ok"
     params = (
         list(spec.parameters)
         if spec.parameters
         else sorted({k for p in spec.points_list for k in p})
     )
-    metrics = [m for m in metrics if f"metric.{m}" in ds]
     lines = [f"# Sweep `{spec.name}`\n", f"base `{spec.base}`, design `{spec.design}`, seed {spec.seed}, "
              f"{ds.sizes['run']} runs: {int(ok.sum())} ok, {int((~ok).sum())} failed; total run time "
              f"{float(ds.wall_time_s.sum()):.0f} s.\n"]  # fmt: skip

@@ -1,0 +1,144 @@
+"""Worker processes that die with their parent, and SIGINT/SIGTERM as a clean stop (issue 11).
+
+``sweep`` and ``reproduce`` run their simulations in spawned worker processes. Three rules:
+
+* Only the parent handles Ctrl-C. A terminal sends SIGINT to the whole foreground process group,
+  workers included; a worker that raised ``KeyboardInterrupt`` mid-run would print a traceback (or,
+  in a simulation that handles SIGINT itself, hand back a partial run that the parent might record).
+  So workers ignore SIGINT from their first instruction: they are spawned while the parent ignores it
+  (an ignored signal stays ignored across ``exec``), and their initializer ignores it again.
+* Workers die with their parent, however it dies. On ``kill -9`` no Python code of the parent runs,
+  so the workers must notice themselves: on Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel
+  kill them the moment the parent goes (even inside a long compiled loop that holds the GIL); elsewhere,
+  and as a second line, a daemon thread exits the worker once its parent pid changes. The
+  multiprocessing resource tracker then sees its last pipe close and exits too.
+* On SIGINT or SIGTERM the parent raises :class:`Interrupted`, kills its workers (their runs are
+  lost, every finished run is already on disk), and the command exits ``128 + signal``: 130 for
+  SIGINT, 143 for SIGTERM (the shell's convention, so a caller can tell the two apart).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Future, ProcessPoolExecutor
+from multiprocessing import get_context
+from typing import Any
+
+__all__ = ["Interrupted", "as_interrupted", "interrupts", "pool", "stop_pool", "submit_all"]
+
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM stopped the work; ``done`` of ``total`` items were finished (and kept)."""
+
+    def __init__(self, signum: int = signal.SIGINT, done: int = 0, total: int = 0) -> None:
+        super().__init__(signum, done, total)
+        self.signum = int(signum)
+        self.done = done
+        self.total = total
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+    @property
+    def signal_name(self) -> str:
+        return signal.Signals(self.signum).name
+
+
+@contextlib.contextmanager
+def interrupts() -> Iterator[None]:
+    """SIGINT and SIGTERM raise :class:`Interrupted` in the main thread; later ones are ignored so
+    that the cleanup (stopping workers, writing the table) is not itself interrupted."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        raise Interrupted(signum)
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def as_interrupted(exc: KeyboardInterrupt, done: int, total: int) -> Interrupted:
+    """The :class:`Interrupted` to raise for ``exc`` (a plain Ctrl-C outside :func:`interrupts`)."""
+    return Interrupted(getattr(exc, "signum", signal.SIGINT), done, total)
+
+
+def _watch_parent(parent: int) -> None:
+    while True:
+        time.sleep(0.5)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
+def _worker_init(parent: int) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL))
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+
+
+@contextlib.contextmanager
+def pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
+    """A pool of spawned workers that ignore SIGINT and die with this process. Leaving the block by
+    an exception (an interrupt among them) kills the workers instead of waiting for their runs."""
+    ex = ProcessPoolExecutor(
+        max_workers=jobs,
+        mp_context=get_context("spawn"),
+        initializer=_worker_init,
+        initargs=(os.getpid(),),
+    )
+    try:
+        yield ex
+    except BaseException:
+        stop_pool(ex)
+        raise
+    ex.shutdown()
+
+
+def submit_all(
+    pool: ProcessPoolExecutor, fn: Callable[..., Any], args: Iterable[tuple]
+) -> list[Future]:
+    """Submit ``fn(*a)`` for every ``a``; workers are spawned here, so SIGINT is ignored meanwhile
+    (the disposition is inherited across exec: a worker ignores it before its first import)."""
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        return [pool.submit(fn, *a) for a in args]
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
+
+
+def stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Kill the pool's workers now (their runs are abandoned) and release the pool."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.join(2)
+            if p.is_alive():
+                p.kill()
+                p.join(2)
