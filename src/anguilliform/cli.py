@@ -389,20 +389,37 @@ def reproduce_cmd(
     quick: Annotated[bool, typer.Option("--quick", help="smoke mode: short runs, N = 21")] = False,
     only: Annotated[str | None, typer.Option("--only", help="comma-separated run names")] = None,
 ) -> None:
-    """Rerun every experiment of the source and write report.md, report.html, metrics.json."""
+    """Rerun every experiment of the source and write report.md, report.html, metrics.json.
+
+    Ctrl-C (exit 130) or SIGTERM (exit 143) stops the runs in flight; finished runs are kept and a
+    rerun of the same command reuses them.
+    """
+    import time
+
+    from ._workers import Interrupted, interrupts
     from .reproduce import reproduce
 
+    started = time.perf_counter()
     if jobs is not None and not 1 <= jobs <= 1024:
         fail(f"--jobs = {jobs}: must be in [1, 1024]")
-    try:
-        res = reproduce(output, jobs=jobs, quick=quick, only=only.split(",") if only else None,
-                        progress=sys.stderr.isatty())  # fmt: skip
-    except ValueError as exc:
-        fail(str(exc))
+    with interrupts():
+        try:
+            res = reproduce(output, jobs=jobs, quick=quick, only=only.split(",") if only else None,
+                            progress=sys.stderr.isatty(), started=started)  # fmt: skip
+        except ValueError as exc:
+            fail(str(exc))
+        except Interrupted as exc:
+            if exc.total == 0:
+                fail(f"interrupted ({exc.signal_name}) before any run started", exc.exit_code)
+            where = "while writing the report" if exc.done == exc.total else ""
+            fail(f"interrupted ({exc.signal_name}){' ' + where if where else ''}: {exc.done} of "
+                 f"{exc.total} runs done, kept in {output / 'runs'}; rerun the same command to "
+                 "resume", exc.exit_code)  # fmt: skip
     st = res["status"]
     failed = [k for k, v in st.items() if v.startswith("failed")]
     out.print(f"{len(st)} runs: {sum(v == 'computed' for v in st.values())} computed, "
-              f"{sum(v == 'reused' for v in st.values())} reused, {len(failed)} failed")  # fmt: skip
+              f"{sum(v == 'reused' for v in st.values())} reused, {len(failed)} failed "
+              f"in {time.perf_counter() - started:.0f} s")  # fmt: skip
     out.print(f"wrote {output / 'report.md'}, {output / 'report.html'}, {output / 'metrics.json'}")
     if failed:
         raise typer.Exit(1)

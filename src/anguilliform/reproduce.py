@@ -13,14 +13,14 @@ import json
 import os
 import platform
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from . import _workers
 from ._version import __version__
 from .config import Config, list_presets, load_config
 
@@ -224,13 +224,16 @@ def run_all(
                 if bar:
                     bar.advance(task)
         elif todo:
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
-                futs = [pool.submit(_execute, s, p) for s, p in todo]
+            with _workers.pool(jobs) as pool:
+                futs = _workers.submit_all(pool, _execute, todo)
                 for f in as_completed(futs):
                     name, st = f.result()
                     status[name] = st
                     if bar:
                         bar.advance(task)
+    except KeyboardInterrupt as exc:
+        # finished runs are on disk and will be reused; a killed run left no current file
+        raise _workers.as_interrupted(exc, len(status), len(specs)) from None
     finally:
         if bar:
             bar.stop()
@@ -302,9 +305,14 @@ def _metric_rows(
 
 
 def write_report(
-    specs: Sequence[RunSpec], out: Path, status: dict[str, str], quick: bool, wall: float
+    specs: Sequence[RunSpec], out: Path, status: dict[str, str], quick: bool, started: float
 ) -> dict[str, Any]:
-    """Metrics from the run files, figures, report.md / report.html / metrics.json."""
+    """Metrics from the run files, figures, report.md / report.html / metrics.json.
+
+    ``started`` is the ``time.perf_counter()`` of the command's start: the wall time in the report
+    covers everything up to writing it (runs, the report's own perturbation runs, figures).
+    """
+    import time
 
     from . import plotting
     from .simulate import open_result
@@ -327,7 +335,7 @@ def write_report(
             "QUICK MODE: short runs (3 s, N = 21, no steady-state criterion). These numbers are a smoke test of the pipeline, not results; run `anguilliform reproduce` without --quick for the reproduction."
         )
     doc.p(
-        f"anguilliform {__version__}; {_dt.datetime.now().isoformat(timespec='seconds')}; {platform.node()} ({platform.platform()}, {os.cpu_count()} cores, Python {platform.python_version()}); {len(specs)} runs, {sum(v == 'computed' for v in status.values())} computed, {sum(v == 'reused' for v in status.values())} reused, wall time {wall:.0f} s."
+        f"anguilliform {__version__}; {_dt.datetime.now().isoformat(timespec='seconds')}; {platform.node()} ({platform.platform()}, {os.cpu_count()} cores, Python {platform.python_version()}); {len(specs)} runs, {sum(v == 'computed' for v in status.values())} computed, {sum(v == 'reused' for v in status.values())} reused, wall time {_WALL} s."
     )
     failed = {k: v for k, v in status.items() if v.startswith("failed")}
     if failed:
@@ -483,8 +491,15 @@ def write_report(
     if "control" in results:
         doc.md.append("```toml\n" + results["control"].config.to_toml() + "```\n")
         doc.html.append("<pre>" + html.escape(results["control"].config.to_toml()) + "</pre>")
+    wall = f"{time.perf_counter() - started:.0f}"
+    doc.md = [x.replace(_WALL, wall) for x in doc.md]
+    doc.html = [x.replace(_WALL, wall) for x in doc.html]
     doc.write(out, "anguilliform reproduction report")
     return metrics
+
+
+#: Placeholder for the wall time, filled in just before the report is written.
+_WALL = "@@WALL_TIME@@"
 
 
 def _save_figure(doc: _Doc, figs: Path, fig: Any, name: str, caption: str) -> None:
@@ -625,12 +640,27 @@ def reproduce(
     quick: bool = False,
     only: Sequence[str] | None = None,
     progress: bool = True,
+    started: float | None = None,
 ) -> dict[str, Any]:
-    """Plan, run (or reuse) and report. Returns {"status": ..., "metrics": ...}."""
+    """Plan, run (or reuse) and report. Returns {"status": ..., "metrics": ...}.
+
+    ``started``: ``time.perf_counter()`` at the start of the command (default: now), for the
+    report's wall time. Raises ValueError for an unusable ``out`` or ``only`` before any run, and
+    :class:`anguilliform._workers.Interrupted` on Ctrl-C or SIGTERM (finished runs are kept).
+    """
     import time
 
+    t0 = time.perf_counter() if started is None else started
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--output {str(out)!r}: exists and is not a directory")
     specs = plan(quick, only)
-    t0 = time.perf_counter()
+    try:
+        (out / "runs").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"--output {str(out)!r}: {exc.strerror or exc}") from None
     status = run_all(specs, out, jobs, progress)
-    metrics = write_report(specs, out, status, quick, time.perf_counter() - t0)
+    try:
+        metrics = write_report(specs, out, status, quick, t0)
+    except KeyboardInterrupt as exc:
+        raise _workers.as_interrupted(exc, len(status), len(specs)) from None
     return {"status": status, "metrics": metrics}

@@ -79,30 +79,29 @@ class SweepParameter(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid", strict=True)
 
-    values: list[bool | int | float | str] | None = Field(
-        None, min_length=1, description="grid values, each once"
-    )
+    values: list[Any] | None = Field(None, min_length=1, description="grid values, each once")
     low: float | None = Field(None, description="lower bound (finite; > 0 for scale = 'log')")
     high: float | None = Field(None, description="upper bound (finite, > low)")
     scale: Literal["linear", "log"] = Field("linear", description="sample uniformly in x or log x")
 
 
-def _is_section(v: Any) -> bool:
-    return isinstance(v, dict) and not set(v) & set(SweepParameter.model_fields)
-
-
-def _flatten(table: Any, where: str, sections: Callable[[Any], bool]) -> Any:
+def _flatten(table: Any, where: str, leaf: Callable[[Any], bool]) -> Any:
     """``{"body": {"damping": x}}`` (an unquoted dotted TOML key) -> ``{"body.damping": x}``."""
     if not isinstance(table, dict):
         return table
     out: dict[str, Any] = {}
     for k, v in table.items():
-        items = [(f"{k}.{k2}", v2) for k2, v2 in v.items()] if sections(v) else [(k, v)]
-        for name, value in items:
+        section = "." not in k and isinstance(v, dict) and bool(v) and not leaf(v)
+        for name, value in v.items() if section else [(k, v)]:
+            name = f"{k}.{name}" if section else name
             if name in out:
-                raise ValueError(f"{where}.{name!r}: given twice")
+                raise ValueError(f"{where}.{json.dumps(name)}: given twice")
             out[name] = value
     return out
+
+
+def _is_parameter(v: Any) -> bool:
+    return isinstance(v, dict) and bool(set(v) & set(SweepParameter.model_fields))
 
 
 class SweepFile(BaseModel):
@@ -133,13 +132,12 @@ class SweepFile(BaseModel):
             return data
         data = dict(data)
         if "fixed" in data:
-            data["fixed"] = _flatten(data["fixed"], "fixed", lambda v: isinstance(v, dict))
+            data["fixed"] = _flatten(data["fixed"], "fixed", lambda v: False)
         if "parameters" in data:
-            data["parameters"] = _flatten(data["parameters"], "parameters", _is_section)
+            data["parameters"] = _flatten(data["parameters"], "parameters", _is_parameter)
         if isinstance(data.get("points"), list):
             data["points"] = [
-                _flatten(p, f"points[{i}]", lambda v: isinstance(v, dict))
-                for i, p in enumerate(data["points"])
+                _flatten(p, f"points[{i}]", lambda v: False) for i, p in enumerate(data["points"])
             ]
         return data
 
@@ -147,12 +145,17 @@ class SweepFile(BaseModel):
     def _checks(self) -> SweepFile:
         d = self.design
         for k, p in self.parameters.items():
-            where = f"parameters.{k!r}"
+            where = f"parameters.{json.dumps(k)}"
             if d == "grid":
                 if p.values is None or p.low is not None or p.high is not None:
                     raise ValueError(
                         f"{where} = {_show(p)}: design = 'grid' needs {{ values = [...] }} only"
                     )
+                for i, v in enumerate(p.values):
+                    if not isinstance(v, (bool, int, float, str)):
+                        raise ValueError(
+                            f"{where}.values[{i}] = {v!r}: must be a number, string or boolean"
+                        )
                 twice = [v for i, v in enumerate(p.values) if v in p.values[:i]]
                 if twice:
                     raise ValueError(
@@ -218,7 +221,7 @@ def _format_errors(exc: ValidationError) -> str:
         ]
         key = loc[0] if loc else ""
         for x in loc[1:]:
-            key += f".{x!r}" if "." in x else f".{x}"
+            key += f".{json.dumps(x)}" if "." in x else f".{x}"
         if e["type"] == "value_error":
             parts.append(str(e["msg"]).removeprefix("Value error, "))
         elif e["type"] == "extra_forbidden":
@@ -307,11 +310,12 @@ class SweepSpec:
             try:
                 cfg = load_config(self.base, {**self.fixed, **pt})
             except ConfigError as exc:
-                raise ConfigError(f"sweep {self.name!r}, point {i} {pt}: {exc}") from None
+                msg = str(exc).removeprefix("invalid configuration:\n  ").replace("\n  ", "; ")
+                raise ConfigError(f"point {i} {pt}: {msg}") from None
             k = point_key(cfg.to_toml())
             if k in seen:
                 raise ConfigError(
-                    f"sweep {self.name!r}: points {seen[k]} {points[seen[k]]} and {i} {pt} are the "
+                    f"points {seen[k]} {points[seen[k]]} and {i} {pt} are the "
                     "same configuration; every point must differ"
                 )
             seen[k] = i
@@ -588,7 +592,10 @@ def run_sweep(
         On Ctrl-C or SIGTERM (under :func:`anguilliform._workers.interrupts`): the workers are
         stopped, every finished run is kept, and ``done``/``total`` say how far the sweep got.
     """
-    points, keys = spec.resolve()
+    try:
+        points, keys = spec.resolve()
+    except ConfigError as exc:
+        raise ConfigError(f"sweep {spec.name!r}: {exc}") from None
     record_ = spec.record(keys)
     _check_directory(out, record_, overwrite)
     client = _connect(scheduler) if isinstance(scheduler, str) else scheduler
