@@ -1,15 +1,29 @@
 """Sweeps: designs, local and Dask execution, faults, resume, Sobol' wiring (issue 7)."""
 
+import json
+import logging
 import math
 import os
+import re
+import signal
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
 
-from anguilliform import ConfigError
-from anguilliform.sweep import SweepSpec, load_sweep, run_point, run_sweep, sobol_indices
+from anguilliform import ConfigError, load_config
+from anguilliform.sweep import (
+    Journal,
+    SweepDirectoryError,
+    SweepSpec,
+    load_sweep,
+    point_key,
+    run_point,
+    run_sweep,
+    sobol_indices,
+)
 
 GRID = """
 base = "prescribed"
@@ -110,14 +124,177 @@ def test_run_that_raises_is_recorded(tmp_path):
 
 def test_resume_computes_only_missing_points(tmp_path):
     out = tmp_path / "res"
-    half = GRID.replace("[25.0, 50.0]", "[25.0]")
-    c1 = run_sweep(_spec(tmp_path, half, "half.toml"), out, jobs=1, progress=False)
-    assert c1["computed"] == 2
-    c2 = run_sweep(_spec(tmp_path), out, jobs=1, progress=False)
-    assert c2["computed"] == 2 and c2["done"] == 4
-    # a crash mid-write leaves a torn last line: that run is redone, nothing else
+    spec = _spec(tmp_path)
+    assert run_sweep(spec, out, jobs=2, progress=False)["computed"] == 4
     journal = out / "journal.jsonl"
     lines = journal.read_text().splitlines()
-    journal.write_text("\n".join(lines[:-1]) + "\n" + lines[-1][: len(lines[-1]) // 2])
-    c3 = run_sweep(_spec(tmp_path), out, jobs=1, progress=False)
-    assert c3["computed"] == 1 and c3["done"] == 4
+    # an interrupted sweep: two runs finished, the second line torn by a crash mid-write
+    journal.write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])
+    c = run_sweep(spec, out, jobs=2, progress=False)
+    assert c["computed"] == 3 and c["done"] == 4 and c["ok"] == 4
+    assert len(_table(out).run) == 4
+
+
+def test_edited_spec_is_refused_and_overwrite_starts_over(tmp_path):
+    out = tmp_path / "ed"
+    run_sweep(_spec(tmp_path), out, jobs=2, progress=False)
+    longer = _spec(tmp_path, GRID.replace('t_end" = 1.0', 't_end" = 2.0'), "g2.toml")
+    with pytest.raises(SweepDirectoryError, match=r'fixed\."simulation\.t_end": 1\.0 -> 2\.0'):
+        run_sweep(longer, out, jobs=2, progress=False)
+    other_base = _spec(tmp_path, GRID.replace('"prescribed"', '"control"'), "g3.toml")
+    with pytest.raises(SweepDirectoryError, match="base: 'prescribed' -> 'control'"):
+        run_sweep(other_base, out, jobs=2, progress=False)
+    assert _table(out)["metric.simulated_time_s"].values.tolist() == [1.0] * 4  # untouched
+    c = run_sweep(longer, out, jobs=2, progress=False, overwrite=True)
+    assert c["computed"] == 4 and c["ok"] == 4
+    assert _table(out)["metric.simulated_time_s"].values.tolist() == [2.0] * 4
+    assert len((out / "journal.jsonl").read_text().splitlines()) == 4
+    # the same specification under another file name (or reformatted) resumes
+    (tmp_path / "copy.toml").write_text((tmp_path / "g2.toml").read_text() + "\n# a comment\n")
+    assert run_sweep(load_sweep(tmp_path / "copy.toml"), out, progress=False)["computed"] == 0
+
+
+def test_point_identity_is_the_resolved_configuration_and_version():
+    spec = SweepSpec("s", "prescribed", "points", {}, {"simulation.t_end": 1.0},
+                     [{"body.damping": 25.0}, {"body.damping": 50.0}])  # fmt: skip
+    _, keys = spec.resolve()
+    cfg = load_config("prescribed", {"simulation.t_end": 1.0, "body.damping": 25.0})
+    assert keys[0] == point_key(cfg.to_toml()) != point_key(cfg.to_toml(), version="0.0.0")
+    # the default value written out is the same configuration as leaving it out
+    same = SweepSpec("s", "prescribed", "points", {}, {"simulation.t_end": 1.0},
+                     [{"body.damping": 25.0, "body.taper": cfg.body.taper}])  # fmt: skip
+    assert same.resolve()[1][0] == keys[0]
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (('"simulation.n_links" = 8', '"simulation.n_links" = 8\n"body.damping" = 5.0'),
+         "'body.damping': given both in \\[fixed\\] and in \\[parameters\\]"),
+        (("[25.0, 50.0]", "[25.0, 50.0, 25]"),
+         r'parameters\."body\.damping"\.values = \[25\.0, 50\.0, 25\]: 25 given twice'),
+        (('design = "grid"', 'design = "points"\n[[points]]\n"body.damping" = 1.0\n'
+          '[[points]]\n"body.damping" = 1'), "not used by design = 'points'"),
+        (("{ values = [8.0, 16.0] }", "{ valeus = [8.0] }"),
+         r'parameters\."drive\.amplitude"\.valeus: unknown key \(allowed: values, low, high, scale\)'),
+        (('design = "grid"', 'design = "grid"\nseed = -1'), "seed = -1: input should be greater"),
+        (('design = "grid"', 'design = "grid"\nsamples = 2.5'), "samples = 2.5: input should be"),
+        (("{ values = [8.0, 16.0] }", "{ low = 1.0, high = nan }"), "design = 'grid' needs"),
+        (('"simulation.t_end" = 1.0', '"simulation.t_end" = 1.0\n"simulation.t_end" = 2.0'),
+         r"invalid TOML: .*line 6"),
+    ],
+)  # fmt: skip
+def test_invalid_specs_name_file_key_and_value(tmp_path, edit, message):
+    with pytest.raises(ConfigError, match=r"g\.toml: .*" + message):
+        _spec(tmp_path, GRID.replace(*edit))
+
+
+def test_ranged_and_sobol_rules(tmp_path):
+    lhs = GRID.replace('design = "grid"', 'design = "sobol"\nsamples = 8').replace(
+        "{ values = [8.0, 16.0] }", "{ low = 5.0, high = inf }").replace(
+        "{ values = [25.0, 50.0] }", "{ low = 10.0, high = 60.0 }")  # fmt: skip
+    with pytest.raises(ConfigError, match=r'"drive\.amplitude"\.high = inf: must be a finite'):
+        _spec(tmp_path, lhs)
+    with pytest.raises(ConfigError, match="samples = 6: must be a power of 2"):
+        _spec(tmp_path, lhs.replace("samples = 8", "samples = 6").replace("inf", "20.0"))
+    dup = GRID.replace('design = "grid"', 'design = "points"').split("[parameters]")[0]
+    dup += '[[points]]\n"body.damping" = 25.0\n[[points]]\n"body.damping" = 25\n'
+    with pytest.raises(ConfigError, match=r"points 0 .* and 1 .* are the same configuration"):
+        _spec(tmp_path, dup)
+    # unquoted dotted keys are the same keys
+    dotted = GRID.replace('"simulation.t_end"', "simulation.t_end").replace(
+        '"body.damping"', "body.damping")  # fmt: skip
+    assert _spec(tmp_path, dotted).points() == _spec(tmp_path).points()
+
+
+def test_journal_skips_torn_and_keyless_lines_and_appends_on_a_new_line(tmp_path, caplog):
+    row = {"key": "a", "index": 0, "point": {"x": 1.0}, "status": "ok", "error": "",
+           "metrics": {"m": 2.0}, "wall_time_s": 0.1}  # fmt: skip
+    good = json.dumps(row)
+    (tmp_path / "journal.jsonl").write_text(
+        good + "\n" + json.dumps({"index": 1}) + "\n[1, 2]\n" + good.replace('"a"', '"b"')[:30]
+    )
+    with caplog.at_level(logging.WARNING, logger="anguilliform.sweep"):
+        j = Journal(tmp_path)
+    assert list(j.rows) == ["a"]
+    msgs = [r.getMessage() for r in caplog.records]
+    assert any("line 2: no valid key" in m for m in msgs), msgs
+    assert any("line 3: no valid key" in m for m in msgs), msgs
+    assert any("line 4: not valid JSON" in m for m in msgs), msgs
+    j.add({**row, "key": "c"})
+    lines = (tmp_path / "journal.jsonl").read_text().splitlines()
+    assert json.loads(lines[-1])["key"] == "c" and len(lines) == 5
+    assert list(Journal(tmp_path).rows) == ["a", "c"]
+
+
+def _interrupter(base, overrides, keep=None):
+    """Sends SIGINT to the sweep (its parent) on one point, as a Ctrl-C would, then hangs."""
+    if overrides["drive.amplitude"] == 16.0 and overrides["body.damping"] == 50.0:
+        os.kill(os.getppid(), signal.SIGINT)
+        time.sleep(600)
+    return run_point(base, overrides, keep)
+
+
+def test_interrupt_stops_workers_keeps_finished_runs_and_resumes(tmp_path):
+    from anguilliform._workers import Interrupted, interrupts
+
+    out = tmp_path / "int"
+    spec = _spec(tmp_path)
+    t0 = time.monotonic()
+    with interrupts(), pytest.raises(Interrupted) as info:
+        run_sweep(spec, out, jobs=1, progress=False, runner=_interrupter)
+    assert time.monotonic() - t0 < 120  # the hanging worker was not waited for
+    exc = info.value
+    assert (exc.signum, exc.exit_code, exc.total) == (signal.SIGINT, 130, 4)
+    assert exc.done == 3 == len(_table(out).run)  # jobs=1: the first three finished
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    c = run_sweep(spec, out, jobs=1, progress=False)
+    assert c["computed"] == 1 and c["ok"] == 4
+
+
+def _cli(*args):
+    from typer.testing import CliRunner
+
+    from anguilliform.cli import app
+
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
+def test_cli_refusals_are_one_line_exit_2_and_write_nothing(tmp_path):
+    good = tmp_path / "g.toml"
+    good.write_text(GRID)
+    out = tmp_path / "s"
+    out.mkdir()
+    (out / "spec.json").write_text(json.dumps({"base": "prescribed", "design": "grid"}))
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    # a finished-looking sweep directory whose report must survive a bad --metrics
+    rep = tmp_path / "rep"
+    rep.mkdir()
+    j = Journal(rep)
+    j.add({"key": "k", "index": 0, "point": {"body.damping": 1.0}, "status": "ok", "error": "",
+           "metrics": {"swim_speed": 0.3}, "wall_time_s": 0.1})  # fmt: skip
+    j.write_table(["k"])
+    (rep / "spec.json").write_text(json.dumps({"name": "r", "base": "control", "design": "points",
+                                               "parameters": {}, "points_list": [{"body.damping": 1.0}]}))  # fmt: skip
+    (rep / "report.md").write_text("good report")
+    cases = [
+        (["sweep", good, "-o", out], "holds a sweep written without point identities"),
+        (["sweep", good, "-o", a_file], "exists and is not a directory"),
+        (["sweep", good, "-o", tmp_path / "n", "--scheduler", "tcp://127.0.0.1:1"],
+         "scheduler 'tcp://127.0.0.1:1': cannot connect"),
+        (["sweep-report", rep, "--metrics", "swim_speed,nonsense"],
+         "'nonsense' not in .* \\(available: swim_speed\\)"),
+        (["reproduce", "--quick", "--only", "control", "-o", a_file],
+         "--output '.*file.txt': exists and is not a directory"),
+    ]  # fmt: skip
+    for args, message in cases:
+        t0 = time.monotonic()
+        r = _cli(*args)
+        assert r.exit_code == 2, (args, r.output)
+        assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+        assert re.search(message, " ".join(r.stderr.split())), (message, r.stderr)
+        assert time.monotonic() - t0 < 30, args
+    assert not (tmp_path / "n").exists() and a_file.read_text() == "x"
+    assert (rep / "report.md").read_text() == "good report"
+    assert sorted(p.name for p in out.iterdir()) == ["spec.json"]
