@@ -298,3 +298,14 @@ def test_cli_refusals_are_one_line_exit_2_and_write_nothing(tmp_path):
     assert not (tmp_path / "n").exists() and a_file.read_text() == "x"
     assert (rep / "report.md").read_text() == "good report"
     assert sorted(p.name for p in out.iterdir()) == ["spec.json"]
+
+
+def test_every_example_in_the_docs_loads(tmp_path):
+    text = (Path(__file__).parents[1] / "docs" / "sweeps.md").read_text()
+    blocks = re.findall(r"```toml\n(.*?)```", text, flags=re.S)
+    designs = []
+    for i, b in enumerate(blocks):
+        spec = _spec(tmp_path, b, f"ex{i}.toml")
+        designs.append(spec.design)
+        assert spec.resolve()[0]
+    assert sorted(designs) == sorted(["grid", "points", "random", "lhs", "sobol"])
