@@ -1,6 +1,7 @@
 """reproduce and animate (issue 6)."""
 
 import json
+import re
 
 import imageio.v3 as iio
 import pytest
@@ -18,6 +19,7 @@ def test_quick_reproduce_writes_report_and_reuses_runs(tmp_path):
         assert (out / f).exists(), f
     report = (out / "report.md").read_text()
     assert "QUICK SMOKE MODE" in report and "published control" in report
+    assert re.search(r"wall time \d+ s\.", report)  # filled in once the report is complete
     mtimes = {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()}
     second = reproduce(out, jobs=1, quick=True, only=["control", "no_damping"], progress=False)
     assert second["status"] == {"control": "reused", "no_damping": "reused"}

@@ -378,6 +378,18 @@ def calibrate_cmd(
     )
 
 
+def _process_start() -> float:
+    """``time.perf_counter()`` at this process's start (interpreter start-up and imports included)."""
+    import time
+
+    try:
+        import psutil  # a dependency of distributed
+
+        return time.perf_counter() - max(0.0, time.time() - psutil.Process().create_time())
+    except Exception:  # no psutil, or no process table: count from now
+        return time.perf_counter()
+
+
 @app.command("reproduce")
 def reproduce_cmd(
     output: Annotated[Path, typer.Option("-o", "--output", help="output directory")] = Path(
@@ -399,7 +411,7 @@ def reproduce_cmd(
     from ._workers import Interrupted, interrupts
     from .reproduce import reproduce
 
-    started = time.perf_counter()
+    started = _process_start()
     if jobs is not None and not 1 <= jobs <= 1024:
         fail(f"--jobs = {jobs}: must be in [1, 1024]")
     with interrupts():

@@ -405,7 +405,7 @@ def run_point(base: str, overrides: dict[str, Any], keep: str | None = None) -> 
 
 
 #: The fields every journal line has, and their types.
-_ROW = {"key": str, "index": int, "point": dict, "status": str, "error": str, "metrics": dict,
+_ROW: dict[str, type | tuple[type, ...]] = {"key": str, "index": int, "point": dict, "status": str, "error": str, "metrics": dict,
         "wall_time_s": (int, float)}  # fmt: skip
 
 
