@@ -1,7 +1,8 @@
-"""Interrupting a sweep through the CLI: Ctrl-C, SIGTERM and kill -9, then resume (issue 11)."""
+"""Interrupting sweep and reproduce through the CLI: Ctrl-C, SIGTERM, kill -9, then resume (issue 11)."""
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -119,3 +120,28 @@ def test_kill_9_leaves_no_process_and_resumes(tmp_path):
     alive = _all_gone(kids)
     assert not alive, [(p.pid, p.cmdline()) for p in alive]
     _resume(tmp_path, _journal_lines(tmp_path))
+
+
+@pytest.mark.slow
+def test_interrupted_reproduce_reports_stops_workers_and_resumes(tmp_path):
+    args = [*CLI, "reproduce", "--quick", "--only", "control,no_damping,no_taper", "-o", "rep"]
+    proc = subprocess.Popen([*args, "-j", "2"], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    runs = tmp_path / "rep" / "runs"
+    deadline = time.monotonic() + 120
+    while not (runs.exists() and any(runs.glob("*.nc"))):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no run file within 120 s"
+        time.sleep(0.1)
+    kids = psutil.Process(proc.pid).children(recursive=True)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert re.search(r"interrupted \(SIGINT\): \d of 3 runs done, kept in rep/runs; rerun", stderr)
+    assert not _all_gone(kids)
+    r = subprocess.run(
+        [*args, "-j", "2"], cwd=tmp_path, capture_output=True, text=True, timeout=600
+    )
+    assert r.returncode == 0, r.stderr
+    assert re.search(r"3 runs: \d computed, [1-3] reused, 0 failed", r.stdout), r.stdout

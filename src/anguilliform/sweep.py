@@ -762,6 +762,10 @@ def sobol_indices(
     return {k: np.asarray(res[k]) for k in ("S1", "S1_conf", "ST", "ST_conf")}
 
 
+def _tick(v: Any) -> str:
+    return f"{v:g}" if isinstance(v, (int, float, np.number)) else str(v)
+
+
 DEFAULT_METRICS = ("wave_speed_ratio", "swim_speed", "slip", "work_net")
 
 
@@ -824,13 +828,13 @@ def sweep_report(out: Path, metrics: Sequence[str] | None = None) -> Path:
                 grid[vb.index(xb), va.index(xa)] = v
             fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
             im = ax1.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
-            ax1.set_xticks(range(len(va)), [f"{v:g}" for v in va])
-            ax1.set_yticks(range(len(vb)), [f"{v:g}" for v in vb])
+            ax1.set_xticks(range(len(va)), [_tick(v) for v in va])
+            ax1.set_yticks(range(len(vb)), [_tick(v) for v in vb])
             ax1.set_xlabel(a)
             ax1.set_ylabel(b)
             fig.colorbar(im, ax=ax1, label=m)
             for j, xb in enumerate(vb):
-                ax2.plot(va, grid[j], "-o", ms=3, label=f"{b} = {xb:g}")
+                ax2.plot(va, grid[j], "-o", ms=3, label=f"{b} = {_tick(xb)}")
             ax2.set_xlabel(a)
             ax2.set_ylabel(m)
             ax2.legend(fontsize=7)
