@@ -126,7 +126,7 @@ def submit_all(
         return [pool.submit(fn, *a) for a in args]
     finally:
         if main:
-            signal.signal(signal.SIGINT, old)
+            signal.signal(signal.SIGINT, signal.SIG_DFL if old is None else old)
 
 
 def stop_pool(pool: ProcessPoolExecutor) -> None:

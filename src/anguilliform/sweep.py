@@ -39,7 +39,8 @@ import tomllib
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, wait
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
@@ -303,6 +304,10 @@ class SweepSpec:
 
     def resolve(self) -> tuple[list[dict[str, Any]], list[str]]:
         """The points and their keys; raises ConfigError for an invalid point or two equal ones."""
+        return self._resolved
+
+    @cached_property
+    def _resolved(self) -> tuple[list[dict[str, Any]], list[str]]:
         points = self.points()
         keys: list[str] = []
         seen: dict[str, int] = {}
@@ -324,7 +329,7 @@ class SweepSpec:
 
     def record(self, keys: Sequence[str]) -> dict[str, Any]:
         """What ``spec.json`` holds: the specification and the identity of its points."""
-        return {**self.__dict__, "anguilliform_version": __version__,
+        return {**{f.name: getattr(self, f.name) for f in fields(self)}, "anguilliform_version": __version__,
                 "points_sha256": _digest(keys), "n_points": len(keys)}  # fmt: skip
 
 
