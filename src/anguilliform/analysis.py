@@ -152,6 +152,8 @@ def unwrap_times(times: np.ndarray, period: float) -> np.ndarray:
 def wave_speed(s: np.ndarray, times: np.ndarray, period: float) -> float:
     """Speed (m/s) of a wave whose passage times at positions s are ``times``: slope of s vs t."""
     tt = unwrap_times(times, period)
+    if np.ptp(tt) <= 1e-12 * period:  # e.g. a body settling into a static shape
+        raise ValueError("every position passes at the same time: no travelling wave")
     return float(np.polyfit(tt, s, 1)[0])
 
 

@@ -661,6 +661,9 @@ def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> 
             "failed": sum(r["status"] != "ok" for r in rows), "computed": len(todo)}  # fmt: skip
 
 
+GRACE_S = 0.5  # on an interrupt, how long finished runs in transit from the workers are awaited
+
+
 def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
     """Local processes. When a worker dies, the pool is rebuilt; the runs that were in flight are
     retried one at a time, and a run that kills its worker ``max_deaths`` times is marked failed."""
@@ -678,8 +681,8 @@ def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
             )
             queue = []
             pending = set(futs)
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+
+            def harvest(done: set, futs: dict = futs, suspects: list = suspects) -> None:
                 for f in done:
                     item = futs[f]
                     try:
@@ -689,6 +692,17 @@ def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
                     except Exception as exc:
                         record(*item, {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
                                        "metrics": {}, "wall_time_s": 0.0})  # fmt: skip
+
+            try:
+                while pending:
+                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    harvest(done)
+            except KeyboardInterrupt:
+                # keep the runs that finished: also those whose results are still in transit
+                # from the workers (a short grace), then stop the pool
+                done, _ = wait(pending, timeout=GRACE_S)
+                harvest({f for f in done if not f.cancelled() and f.exception() is None})
+                raise
         # isolate the suspects: each alone in a fresh single-worker pool
         for item in suspects:
             k = item[1]
