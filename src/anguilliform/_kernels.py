@@ -72,13 +72,16 @@ def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):
 
 
 @njit(cache=True, error_model="numpy")
-def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):
+def _chain_accelerations(n, h, m11, m12, m22, J, s, c, om, fx, fy, tau, dy):
     """Accelerations of the chain from applied link forces (fx, fy) and torques tau, in O(N).
 
-    Link i: u_i = (h/2)(-sin, cos) (torque arm of a force at its tail joint), r_i = (h/2)(cos, sin)
-    (midpoint -> tail joint), P_i = u_i u_i^T / J_i. Joint k joins links k and k+1. With
-    b_i^± = F_i/m_i ± u_i tau_i/J_i ∓ omega_i^2 r_i, the constraint rows are
-    (P_k - I/m_k) lam_{k-1} + (I/m_k + I/m_{k+1} + P_k + P_{k+1}) lam_k + (P_{k+1} - I/m_{k+1}) lam_{k+1}
+    Link i has the symmetric 2x2 inverse translational mass Q_i = (m11, m12; m12, m22)
+    (I/m_i for the bare body; (m_i I + mu_i n_i n_i^T)^-1 with the added mass mu_i of the reactive
+    fluid, docs/model.md (R 6)) and rotary inertia J_i. u_i = (h/2)(-sin, cos) (torque arm of a
+    force at its tail joint), r_i = (h/2)(cos, sin) (midpoint -> tail joint), P_i = u_i u_i^T / J_i.
+    Joint k joins links k and k+1. With b_i^± = Q_i F_i ± u_i tau_i/J_i ∓ omega_i^2 r_i, the
+    constraint rows are
+    (P_k - Q_k) lam_{k-1} + (Q_k + Q_{k+1} + P_k + P_{k+1}) lam_k + (P_{k+1} - Q_{k+1}) lam_{k+1}
     = b_{k+1}^- - b_k^+, solved by block (2x2) forward elimination and back substitution.
     Writes a_1 into dy[n+2], dy[n+3] and the angular accelerations into dy[n+4 : 2n+4].
     """
@@ -100,24 +103,23 @@ def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):
         pb11 = ux[b] * ux[b] / J[b]
         pb12 = ux[b] * uy[b] / J[b]
         pb22 = uy[b] * uy[b] / J[b]
-        im = 1.0 / m[a] + 1.0 / m[b]
-        d11[k] = im + pa11 + pb11
-        d12[k] = pa12 + pb12
-        d22[k] = im + pa22 + pb22
+        d11[k] = m11[a] + m11[b] + pa11 + pb11
+        d12[k] = m12[a] + m12[b] + pa12 + pb12
+        d22[k] = m22[a] + m22[b] + pa22 + pb22
         # b_a^+ and b_b^-
-        bpx = fx[a] / m[a] + ux[a] * tau[a] / J[a] - om[a] * om[a] * rx[a]
-        bpy = fy[a] / m[a] + uy[a] * tau[a] / J[a] - om[a] * om[a] * ry[a]
-        bmx = fx[b] / m[b] - ux[b] * tau[b] / J[b] + om[b] * om[b] * rx[b]
-        bmy = fy[b] / m[b] - uy[b] * tau[b] / J[b] + om[b] * om[b] * ry[b]
+        bpx = m11[a] * fx[a] + m12[a] * fy[a] + ux[a] * tau[a] / J[a] - om[a] * om[a] * rx[a]
+        bpy = m12[a] * fx[a] + m22[a] * fy[a] + uy[a] * tau[a] / J[a] - om[a] * om[a] * ry[a]
+        bmx = m11[b] * fx[b] + m12[b] * fy[b] - ux[b] * tau[b] / J[b] + om[b] * om[b] * rx[b]
+        bmy = m12[b] * fx[b] + m22[b] * fy[b] - uy[b] * tau[b] / J[b] + om[b] * om[b] * ry[b]
         r1[k] = bmx - bpx
         r2[k] = bmy - bpy
-    # off-diagonal block between joints k and k+1 (through link k+1): E = P_{k+1} - I/m_{k+1}
+    # off-diagonal block between joints k and k+1 (through link k+1): E = P_{k+1} - Q_{k+1}
     e11, e12, e22 = ws[9], ws[10], ws[11]
     for k in range(nj - 1):
         b = k + 1
-        e11[k] = ux[b] * ux[b] / J[b] - 1.0 / m[b]
-        e12[k] = ux[b] * uy[b] / J[b]
-        e22[k] = uy[b] * uy[b] / J[b] - 1.0 / m[b]
+        e11[k] = ux[b] * ux[b] / J[b] - m11[b]
+        e12[k] = ux[b] * uy[b] / J[b] - m12[b]
+        e22[k] = uy[b] * uy[b] / J[b] - m22[b]
     # forward elimination: D'_k = D_k - E D'^-1 E, r'_k = r_k - E D'^-1 r'_{k-1}
     i11, i12, i22 = ws[12], ws[13], ws[14]
     for k in range(nj):
@@ -147,8 +149,13 @@ def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):
         lx[k] = i11[k] * v1 + i12[k] * v2
         ly[k] = i12[k] * v1 + i22[k] * v2
     # link 1 (head): only its tail joint
-    dy[n + 2] = (fx[0] + lx[0]) / m[0]
-    dy[n + 3] = (fy[0] + ly[0]) / m[0]
+    gx = fx[0]
+    gy = fy[0]
+    if nj > 0:
+        gx += lx[0]
+        gy += ly[0]
+    dy[n + 2] = m11[0] * gx + m12[0] * gy
+    dy[n + 3] = m12[0] * gx + m22[0] * gy
     for i in range(n):
         tx = 0.0
         ty = 0.0
@@ -159,6 +166,57 @@ def _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy):
             tx += lx[i - 1]
             ty += ly[i - 1]
         dy[n + 4 + i] = (tau[i] + ux[i] * tx + uy[i] * ty) / J[i]
+
+
+@njit(cache=True)
+def reactive_forces(vx, vy, om, s, c, h, ma, fx, fy, tau):
+    """Lighthill's reactive forces on the links (docs/model.md (R 4)-(R 7)), added into fx, fy, tau.
+
+    ma (N,) is the lateral added mass per unit length m_a (kg/m). Per link, with u = v.t, w = v.n and
+    mu = m_a h, the velocity part of -d/dt(mu w n) (the acceleration part, -mu n n^T a, is inertia
+    and sits in the mass matrix) and the Munk moment of the convected slice momentum:
+        F_i += mu omega (u n + w t),   tau_i += -mu u w                        (R 5)
+    and at the tail end s = l, where the slice momentum is shed into the wake (Lighthill 1971):
+        F_tail = m_a (u w n - w^2 t / 2),  w = w_N + (h/2) omega_N, arm (h/2) t_N   (R 7)
+    """
+    n = om.shape[0]
+    for i in range(n):
+        u = c[i] * vx[i] + s[i] * vy[i]
+        w = -s[i] * vx[i] + c[i] * vy[i]
+        mu = ma[i] * h
+        fx[i] += mu * om[i] * (-u * s[i] + w * c[i])
+        fy[i] += mu * om[i] * (u * c[i] + w * s[i])
+        tau[i] -= mu * u * w
+    k = n - 1
+    ut = c[k] * vx[k] + s[k] * vy[k]
+    wt = -s[k] * vx[k] + c[k] * vy[k] + 0.5 * h * om[k]
+    fn = ma[k] * ut * wt
+    ft = -0.5 * ma[k] * wt * wt
+    fx[k] += -fn * s[k] + ft * c[k]
+    fy[k] += fn * c[k] + ft * s[k]
+    tau[k] += 0.5 * h * fn  # (h/2) t x F_tail
+
+
+@njit(cache=True)
+def added_mass_blocks(m, J, s, c, h, ma):
+    """Inverse translational masses (m11, m12, m22) and rotary inertias of the links, (R 6).
+
+    (m I + mu n n^T)^-1 = I/m - beta n n^T with beta = mu / (m (m + mu)), mu = m_a h;
+    J + m_a h^3 / 12 (the slice's lateral velocity varies linearly along the rigid link).
+    """
+    n = m.shape[0]
+    m11 = np.empty(n)
+    m12 = np.empty(n)
+    m22 = np.empty(n)
+    Jt = np.empty(n)
+    for i in range(n):
+        mu = ma[i] * h
+        beta = mu / (m[i] * (m[i] + mu))
+        m11[i] = 1.0 / m[i] - beta * s[i] * s[i]
+        m12[i] = beta * s[i] * c[i]
+        m22[i] = 1.0 / m[i] - beta * c[i] * c[i]
+        Jt[i] = J[i] + mu * h * h / 12.0
+    return m11, m12, m22, Jt
 
 
 @njit(cache=True, error_model="numpy")
@@ -199,7 +257,7 @@ def _cpg(t, y, dy, off, nact, act, psi, h, w, cpar):
 @njit(cache=True, error_model="numpy")
 def rhs_kernel(
     t, y, n, h, m, J, EI, delta, damp_abs, delta_link,
-    fluid_on, rho_f, a, cn, ct, mu, tlaw,
+    fluid_on, rho_f, a, cn, ct, mu, tlaw, reactive, ma,
     drive, K, kwave, omega, ramp, offset, s_joint,
     act, stim, mpar, gain, w, L0, scale, cpar,
 ):  # fmt: skip
@@ -288,7 +346,13 @@ def rhs_kernel(
 
     # O(N) Newton-Euler solve (S 10-14): joint forces lam_k = (f_k, g_k), k = 0..N-2, from the
     # block-tridiagonal SPD system a_k^+ = a_{k+1}^- (the two links' accelerations at joint k)
-    _chain_accelerations(n, h, m, J, s, c, om, fx, fy, tau, dy)
+    if reactive:  # Lighthill's added mass: inertia (R 6) plus velocity and tail terms (R 5, R 7)
+        reactive_forces(vx, vy, om, s, c, h, ma, fx, fy, tau)
+        m11, m12, m22, Jt = added_mass_blocks(m, J, s, c, h, ma)
+        _chain_accelerations(n, h, m11, m12, m22, Jt, s, c, om, fx, fy, tau, dy)
+    else:
+        im = 1.0 / m
+        _chain_accelerations(n, h, im, np.zeros(n), im, J, s, c, om, fx, fy, tau, dy)
     dy[0] = vx1
     dy[1] = vy1
     dy[2 : n + 2] = om

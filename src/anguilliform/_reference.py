@@ -71,6 +71,41 @@ def reference_rhs(sw: Swimmer, stim: np.ndarray):
     d = c.drive
     kw = 2 * np.pi / (d.wavelength * c.body.length)
 
+    mu = sw.added_mass * h  # (R 1): added mass of each link (kg)
+    Ja = mu * h**2 / 12.0
+    Dt = D[-1] + np.eye(n)[-1] * h / 2  # tail point: x_tail = x_1 + Dt cos(phi)
+    ma_tail = sw.added_mass[-1]
+
+    def _reactive_lagrange(M, Q, phi, vx1, vy1, om):
+        """Dense Lagrange form of (R 3): T_w = sum mu_i w_i^2 / 2 + Ja_i omega_i^2 / 2, w = A(phi) q',
+        A = [-sin phi, cos phi, D o cos(phi_i - phi_k)]; generalised force
+        -(d/dt dT_w/dq' - dT_w/dq) = -A^T mu A q'' - A^T mu A' q' - A'^T mu w + dT_w/dq,
+        plus the tail force (R 7) through the Jacobian of the tail point."""
+        s, co = np.sin(phi), np.cos(phi)
+        dphi = phi[:, None] - phi[None, :]
+        qd = np.concatenate([[vx1, vy1], om])
+        A = np.column_stack([-s, co, D * np.cos(dphi)])
+        Ad = np.column_stack([-co * om, -s * om, -D * np.sin(dphi) * (om[:, None] - om[None, :])])
+        w = A @ qd
+        # dw_i/dphi_j
+        dw = D * np.sin(dphi) * om[None, :]
+        dw[np.diag_indices(n)] += -co * vx1 - s * vy1 - (D * np.sin(dphi)) @ om
+        dT = np.concatenate([[0.0, 0.0], dw.T @ (mu * w)])
+        M = M + A.T @ (mu[:, None] * A)
+        M[2:, 2:] += np.diag(Ja)
+        Q = Q - A.T @ (mu * (Ad @ qd)) - Ad.T @ (mu * w) + dT
+        # tail force at s = l (R 7)
+        vt = np.array([vx1 - Dt @ (s * om), vy1 + Dt @ (co * om)])
+        tt = np.array([co[-1], s[-1]])
+        nn = np.array([-s[-1], co[-1]])
+        ut, wt = vt @ tt, vt @ nn
+        F = ma_tail * (ut * wt * nn - 0.5 * wt**2 * tt)
+        jac = np.zeros((2, n + 2))
+        jac[0, 0] = jac[1, 1] = 1.0
+        jac[0, 2:] = -Dt * s
+        jac[1, 2:] = Dt * co
+        return M, Q + jac.T @ F
+
     def fun(t: float, y: np.ndarray) -> np.ndarray:
         phi = y[2 : n + 2]
         vx1, vy1 = y[n + 2], y[n + 3]
@@ -82,7 +117,7 @@ def reference_rhs(sw: Swimmer, stim: np.ndarray):
         ayv = -D @ (s * om**2)
         fx = np.zeros(n)
         fy = np.zeros(n)
-        if f.enabled:
+        if sw.resistive:
             vn = -s * vx + co * vy
             vt = co * vx + s * vy
             fn = (
@@ -158,6 +193,8 @@ def reference_rhs(sw: Swimmer, stim: np.ndarray):
         M[1, 2:] = M[2:, 1] = co * u
         M[2:, 2:] = G * np.cos(phi[:, None] - phi[None, :]) + np.diag(J)
         Q = np.concatenate([[gx.sum(), gy.sum()], tau - s * (D.T @ gx) + co * (D.T @ gy)])
+        if sw.reactive:
+            M, Q = _reactive_lagrange(M, Q, phi, vx1, vy1, om)
         acc = np.linalg.solve(M, Q)
         dy[0], dy[1] = vx1, vy1
         dy[2 : n + 2] = om

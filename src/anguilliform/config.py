@@ -100,9 +100,20 @@ class BodyConfig(_Section):
 
 
 class FluidConfig(_Section):
-    """Taylor's resistive forces (spec §8b)."""
+    """Hydrodynamic forces: Taylor's resistive law (spec §8b) and Lighthill's reactive (added-mass)
+    forces (docs/fluid.md, docs/model.md "Reactive forces")."""
 
-    enabled: bool = Field(True, description="hydrodynamic forces on (False: W = 0)")
+    enabled: bool = Field(True, description="hydrodynamic forces on (False: no fluid at all)")
+    model: Literal["resistive", "reactive", "combined"] = Field(
+        "resistive",
+        description="'resistive' (Taylor), 'reactive' (Lighthill added mass alone) or 'combined'",
+    )
+    added_mass_coefficient: float = Field(
+        1.0,
+        ge=0,
+        le=100,
+        description="C_a: lateral added mass per unit length m_a = C_a rho_f pi a^2 (dimensionless)",
+    )
     density: float = Field(1000.0, ge=0, description="fluid density rho_f (kg/m^3)")
     viscosity: float = Field(1e-3, ge=0, description="dynamic viscosity mu (Pa s)")
     normal_coefficient: float = Field(1.0, ge=0, description="C_N (dimensionless)")

@@ -158,6 +158,80 @@ class Swimmer:
             atol[2 * self.n + 4 + 4 * self.n_act :] *= self.muscle.P0
         return atol
 
+    # ---- fluid -------------------------------------------------------------------------------
+    @property
+    def resistive(self) -> bool:
+        """Taylor's resistive forces on (spec §8b): fluid.model 'resistive' or 'combined'."""
+        f = self.config.fluid
+        return bool(f.enabled) and f.model in ("resistive", "combined")
+
+    @property
+    def reactive(self) -> bool:
+        """Lighthill's reactive forces on (docs/model.md (R 1-7)): 'reactive' or 'combined'."""
+        f = self.config.fluid
+        return bool(f.enabled) and f.model in ("reactive", "combined")
+
+    @cached_property
+    def added_mass(self) -> np.ndarray:
+        """(N,) lateral added mass per unit length m_a = C_a rho_f pi a^2 (kg/m), (R 1).
+
+        The section is an ellipse of semi-axes a (vertical) and b (lateral, in the swimming plane);
+        moving along b it carries rho_f pi a^2 per unit length (the semi-axis across the motion).
+        Zero when the reactive forces are off.
+        """
+        f, a = self.config.fluid, self.config.body.semi_height
+        value = f.added_mass_coefficient * f.density * np.pi * a**2 if self.reactive else 0.0
+        return np.full(self.n, value)
+
+    def water_momentum(self, y: np.ndarray) -> np.ndarray:
+        """Slice momentum of the water, sum_i m_a h w_i n_i (kg m/s), (R 2); y one state or (n_state, n_t)."""
+        _x, _y, vx, vy = self._midpoint_velocities(y)
+        phi = self.unpack(y)["phi"]
+        s, c = np.sin(phi), np.cos(phi)
+        mu = (self.added_mass * self.h)[:, None] if np.ndim(y) > 1 else self.added_mass * self.h
+        w = -s * vx + c * vy
+        return np.array([np.sum(-mu * w * s, axis=0), np.sum(mu * w * c, axis=0)])
+
+    def water_energy(self, y: np.ndarray) -> np.ndarray:
+        """Kinetic energy of the water slices (J), sum_i (m_a h w_i^2 + m_a h^3 omega_i^2 / 12) / 2."""
+        _x, _y, vx, vy = self._midpoint_velocities(y)
+        st = self.unpack(y)
+        s, c, om = np.sin(st["phi"]), np.cos(st["phi"]), st["omega"]
+        mu = (self.added_mass * self.h)[:, None] if np.ndim(y) > 1 else self.added_mass * self.h
+        w = -s * vx + c * vy
+        return 0.5 * np.sum(mu * (w**2 + self.h**2 * om**2 / 12.0), axis=0)
+
+    def tail_shedding(self, y: np.ndarray) -> dict[str, np.ndarray]:
+        """Lighthill's tail term (R 7): force F_tail (N), and its power F_tail . v_tail (W) = m_a u w^2 / 2.
+
+        With u = v.t < 0 when the tail moves head first, -power = m_a w^2 (-u) / 2 is the kinetic
+        energy shed into the wake per unit time.
+        """
+        _x, _y, vx, vy = self._midpoint_velocities(y)
+        st = self.unpack(y)
+        phi, om = st["phi"][-1], st["omega"][-1]
+        s, c = np.sin(phi), np.cos(phi)
+        u = c * vx[-1] + s * vy[-1]
+        w = -s * vx[-1] + c * vy[-1] + 0.5 * self.h * om
+        ma = self.added_mass[-1]
+        fn, ft = ma * u * w, -0.5 * ma * w * w
+        return {
+            "fx": -fn * s + ft * c, "fy": fn * c + ft * s, "u": u, "w": w,
+            "power": 0.5 * ma * u * w * w,
+        }  # fmt: skip
+
+    def _midpoint_velocities(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
+        if np.ndim(y) == 1:
+            return self.kinematics(y)
+        st = self.unpack(y)
+        phi, om = st["phi"], st["omega"]
+        c, s = np.cos(phi), np.sin(phi)
+        hh = 0.5 * self.h
+        zero = np.zeros((1, phi.shape[1]))
+        vx = st["vx1"] - np.concatenate([zero, np.cumsum(hh * (s[:-1] * om[:-1] + s[1:] * om[1:]), 0)])
+        vy = st["vy1"] + np.concatenate([zero, np.cumsum(hh * (c[:-1] * om[:-1] + c[1:] * om[1:]), 0)])
+        return None, None, vx, vy
+
     # ---- right-hand side ----------------------------------------------------------------------
     @cached_property
     def _args(self) -> tuple:
@@ -169,8 +243,9 @@ class Swimmer:
         elif self.n_act:
             drive = K.DRIVE_CPG if self.cpg else K.DRIVE_MUSCLE
         fluid = (
-            bool(f.enabled), f.density, c.body.semi_height, f.normal_coefficient,
+            self.resistive, f.density, c.body.semi_height, f.normal_coefficient,
             f.tangential_coefficient, f.viscosity, 0 if f.tangential_law == "normal_velocity" else 1,
+            self.reactive, self.added_mass,
         )  # fmt: skip
         pres = (
             d.amplitude, 2 * np.pi / (d.wavelength * c.body.length), 2 * np.pi * d.frequency,
