@@ -72,7 +72,7 @@ def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):
 
 
 @njit(cache=True, error_model="numpy")
-def _chain_accelerations(n, h, m11, m12, m22, J, s, c, om, fx, fy, tau, dy):
+def _chain_accelerations(n, h, m, m11, m12, m22, J, s, c, om, fx, fy, tau, dy):
     """Accelerations of the chain from applied link forces (fx, fy) and torques tau, in O(N).
 
     Link i has the symmetric 2x2 inverse translational mass Q_i = (m11, m12; m12, m22)
@@ -84,9 +84,23 @@ def _chain_accelerations(n, h, m11, m12, m22, J, s, c, om, fx, fy, tau, dy):
     (P_k - Q_k) lam_{k-1} + (Q_k + Q_{k+1} + P_k + P_{k+1}) lam_k + (P_{k+1} - Q_{k+1}) lam_{k+1}
     = b_{k+1}^- - b_k^+, solved by block (2x2) forward elimination and back substitution.
     Writes a_1 into dy[n+2], dy[n+3] and the angular accelerations into dy[n+4 : 2n+4].
+    With m12 all zero (isotropic links, no reactive fluid) Q F is evaluated as F / m, so that the
+    resistive model's arithmetic, and its results, are those of the scalar-mass recursion.
     """
     nj = n - 1
-    ws = np.empty((17, n))  # one workspace for the recursion
+    aniso = False
+    for i in range(n):
+        if m12[i] != 0.0 or m11[i] != m22[i]:
+            aniso = True
+    ws = np.empty((19, n))  # one workspace for the recursion
+    gx, gy = ws[17], ws[18]  # Q_i F_i
+    for i in range(n):
+        if aniso:
+            gx[i] = m11[i] * fx[i] + m12[i] * fy[i]
+            gy[i] = m12[i] * fx[i] + m22[i] * fy[i]
+        else:
+            gx[i] = fx[i] / m[i]
+            gy[i] = fy[i] / m[i]
     ux, uy, rx, ry = ws[0], ws[1], ws[2], ws[3]
     for i in range(n):
         ux[i] = -0.5 * h * s[i]
@@ -107,10 +121,10 @@ def _chain_accelerations(n, h, m11, m12, m22, J, s, c, om, fx, fy, tau, dy):
         d12[k] = m12[a] + m12[b] + pa12 + pb12
         d22[k] = m22[a] + m22[b] + pa22 + pb22
         # b_a^+ and b_b^-
-        bpx = m11[a] * fx[a] + m12[a] * fy[a] + ux[a] * tau[a] / J[a] - om[a] * om[a] * rx[a]
-        bpy = m12[a] * fx[a] + m22[a] * fy[a] + uy[a] * tau[a] / J[a] - om[a] * om[a] * ry[a]
-        bmx = m11[b] * fx[b] + m12[b] * fy[b] - ux[b] * tau[b] / J[b] + om[b] * om[b] * rx[b]
-        bmy = m12[b] * fx[b] + m22[b] * fy[b] - uy[b] * tau[b] / J[b] + om[b] * om[b] * ry[b]
+        bpx = gx[a] + ux[a] * tau[a] / J[a] - om[a] * om[a] * rx[a]
+        bpy = gy[a] + uy[a] * tau[a] / J[a] - om[a] * om[a] * ry[a]
+        bmx = gx[b] - ux[b] * tau[b] / J[b] + om[b] * om[b] * rx[b]
+        bmy = gy[b] - uy[b] * tau[b] / J[b] + om[b] * om[b] * ry[b]
         r1[k] = bmx - bpx
         r2[k] = bmy - bpy
     # off-diagonal block between joints k and k+1 (through link k+1): E = P_{k+1} - Q_{k+1}
@@ -149,13 +163,17 @@ def _chain_accelerations(n, h, m11, m12, m22, J, s, c, om, fx, fy, tau, dy):
         lx[k] = i11[k] * v1 + i12[k] * v2
         ly[k] = i12[k] * v1 + i22[k] * v2
     # link 1 (head): only its tail joint
-    gx = fx[0]
-    gy = fy[0]
+    gx0 = fx[0]
+    gy0 = fy[0]
     if nj > 0:
-        gx += lx[0]
-        gy += ly[0]
-    dy[n + 2] = m11[0] * gx + m12[0] * gy
-    dy[n + 3] = m12[0] * gx + m22[0] * gy
+        gx0 += lx[0]
+        gy0 += ly[0]
+    if aniso:
+        dy[n + 2] = m11[0] * gx0 + m12[0] * gy0
+        dy[n + 3] = m12[0] * gx0 + m22[0] * gy0
+    else:
+        dy[n + 2] = gx0 / m[0]
+        dy[n + 3] = gy0 / m[0]
     for i in range(n):
         tx = 0.0
         ty = 0.0
@@ -349,10 +367,10 @@ def rhs_kernel(
     if reactive:  # Lighthill's added mass: inertia (R 6) plus velocity and tail terms (R 5, R 7)
         reactive_forces(vx, vy, om, s, c, h, ma, fx, fy, tau)
         m11, m12, m22, Jt = added_mass_blocks(m, J, s, c, h, ma)
-        _chain_accelerations(n, h, m11, m12, m22, Jt, s, c, om, fx, fy, tau, dy)
+        _chain_accelerations(n, h, m, m11, m12, m22, Jt, s, c, om, fx, fy, tau, dy)
     else:
         im = 1.0 / m
-        _chain_accelerations(n, h, im, np.zeros(n), im, J, s, c, om, fx, fy, tau, dy)
+        _chain_accelerations(n, h, m, im, np.zeros(n), im, J, s, c, om, fx, fy, tau, dy)
     dy[0] = vx1
     dy[1] = vy1
     dy[2 : n + 2] = om
