@@ -44,6 +44,26 @@ def per_sim_second(preset: str, over: dict, repeats: int = 5) -> dict:
     }  # fmt: skip
 
 
+def fluid_cost(repeats: int, resistive: dict | None = None) -> dict:
+    """Control, N = 21, 5 s: Lighthill's combined fluid (docs/fluid.md) against Taylor's alone."""
+    over = {"simulation.t_end": 5.0}
+    res = resistive or per_sim_second("control", over, repeats)
+    comb = per_sim_second("control", {**over, "fluid.model": "combined"}, repeats)
+    return {
+        "resistive": res, "combined": comb,
+        "ratio_wall": comb["wall_per_sim_s"] / res["wall_per_sim_s"],
+        "ratio_per_rhs": (comb["wall_per_sim_s"] / comb["nfev"]) / (res["wall_per_sim_s"] / res["nfev"]),
+    }  # fmt: skip
+
+
+def fluid_cost_line(f: dict) -> str:
+    c = f["combined"]
+    return (
+        f"{'control, N = 21, fluid combined':34s} {c['wall_per_sim_s']:18.4f}  {c['method']}, "
+        f"{f['ratio_wall']:.2f}x resistive (per rhs call {f['ratio_per_rhs']:.2f}x)"
+    )
+
+
 def startup() -> dict:
     """Import + first run with an empty JIT cache; whole CLI process with a warm cache."""
     code = (
@@ -73,11 +93,18 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
     ap.add_argument("--no-elastica", action="store_true", help="skip the PyElastica comparison")
+    ap.add_argument(
+        "--fluid-only", action="store_true", help="only the combined/resistive cost ratio"
+    )
     args = ap.parse_args()
     OUT.mkdir(exist_ok=True)
     rep = 2 if args.quick else 5
+    if args.fluid_only:
+        print(fluid_cost_line(fluid_cost(rep)))
+        return
     results: dict = {"machine": os.uname().nodename, "cores": os.cpu_count()}
     results["control_N21"] = per_sim_second("control", {"simulation.t_end": 5.0}, rep)
+    results["fluid_cost"] = fluid_cost(rep, results["control_N21"])
     results["prescribed_N100"] = per_sim_second(
         "prescribed", {"simulation.n_links": 100, "simulation.t_end": 2.0}, rep
     )
@@ -128,6 +155,7 @@ def main() -> None:
     print(
         f"{'control, N = 21':34s} {c['wall_per_sim_s']:18.4f}  {c['method']}, {c['nfev'] / 5:.0f} rhs/s"
     )
+    print(fluid_cost_line(results["fluid_cost"]))
     p = results["prescribed_N100"]
     print(
         f"{'prescribed, N = 100':34s} {p['wall_per_sim_s']:18.4f}  {p['method']}, speed error vs converged {p['swim_speed_rel_error']:+.1e}"

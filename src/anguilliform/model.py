@@ -185,7 +185,7 @@ class Swimmer:
 
     def water_momentum(self, y: np.ndarray) -> np.ndarray:
         """Slice momentum of the water, sum_i m_a h w_i n_i (kg m/s), (R 2); y one state or (n_state, n_t)."""
-        _x, _y, vx, vy = self._midpoint_velocities(y)
+        vx, vy = self._midpoint_velocities(y)
         phi = self.unpack(y)["phi"]
         s, c = np.sin(phi), np.cos(phi)
         mu = (self.added_mass * self.h)[:, None] if np.ndim(y) > 1 else self.added_mass * self.h
@@ -194,7 +194,7 @@ class Swimmer:
 
     def water_energy(self, y: np.ndarray) -> np.ndarray:
         """Kinetic energy of the water slices (J), sum_i (m_a h w_i^2 + m_a h^3 omega_i^2 / 12) / 2."""
-        _x, _y, vx, vy = self._midpoint_velocities(y)
+        vx, vy = self._midpoint_velocities(y)
         st = self.unpack(y)
         s, c, om = np.sin(st["phi"]), np.cos(st["phi"]), st["omega"]
         mu = (self.added_mass * self.h)[:, None] if np.ndim(y) > 1 else self.added_mass * self.h
@@ -207,7 +207,7 @@ class Swimmer:
         With u = v.t < 0 when the tail moves head first, -power = m_a w^2 (-u) / 2 is the kinetic
         energy shed into the wake per unit time.
         """
-        _x, _y, vx, vy = self._midpoint_velocities(y)
+        vx, vy = self._midpoint_velocities(y)
         st = self.unpack(y)
         phi, om = st["phi"][-1], st["omega"][-1]
         s, c = np.sin(phi), np.cos(phi)
@@ -220,17 +220,22 @@ class Swimmer:
             "power": 0.5 * ma * u * w * w,
         }  # fmt: skip
 
-    def _midpoint_velocities(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _midpoint_velocities(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Midpoint velocities vx, vy, (N,) or (N, n_t), of one state or of states (n_state, n_t)."""
         if np.ndim(y) == 1:
-            return self.kinematics(y)
+            return self.kinematics(y)[2:]
         st = self.unpack(y)
         phi, om = st["phi"], st["omega"]
         c, s = np.cos(phi), np.sin(phi)
         hh = 0.5 * self.h
         zero = np.zeros((1, phi.shape[1]))
-        vx = st["vx1"] - np.concatenate([zero, np.cumsum(hh * (s[:-1] * om[:-1] + s[1:] * om[1:]), 0)])
-        vy = st["vy1"] + np.concatenate([zero, np.cumsum(hh * (c[:-1] * om[:-1] + c[1:] * om[1:]), 0)])
-        return None, None, vx, vy
+        vx = st["vx1"] - np.concatenate(
+            [zero, np.cumsum(hh * (s[:-1] * om[:-1] + s[1:] * om[1:]), 0)]
+        )
+        vy = st["vy1"] + np.concatenate(
+            [zero, np.cumsum(hh * (c[:-1] * om[:-1] + c[1:] * om[1:]), 0)]
+        )
+        return vx, vy
 
     # ---- right-hand side ----------------------------------------------------------------------
     @cached_property
