@@ -102,15 +102,34 @@ def answer(table: dict[str, dict[str, dict[str, Any]]]) -> str:
 
 
 def figure(keep: dict[str, Result], path: Path) -> Path:
-    from .plotting import plot_phase
+    """Phase lag vs position: control under resistive and combined fluid, and the lamprey data."""
+    import matplotlib
 
-    fig = plot_phase(
-        [keep["resistive"], keep["combined"]],
-        labels=["control, resistive (Taylor)", "control, combined (Taylor + Lighthill)"],
-    )
-    fig.axes[0].set_title("phase lag vs position: water inertia", fontsize=9)
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .analysis import wave_analysis
+    from .plotting import LAMPREY_PHASE_LAG
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.6))
+    styles = {"resistive": ("C0", "o", "resistive (Taylor)"),
+              "combined": ("C3", "^", "combined (Taylor + Lighthill added mass)")}  # fmt: skip
+    for model, res in keep.items():
+        col, mk, lab = styles[model]
+        w = wave_analysis(res.dataset, res.config)
+        ax.plot(w["s"] / res.config.body.length, w["phase_lag"], "-", marker=mk, ms=4, color=col,
+                label=f"control, {lab}")  # fmt: skip
+    lx, ly = zip(*LAMPREY_PHASE_LAG, strict=True)
+    ax.plot(lx, ly, "ks", ms=8, label="lamprey (0.10 → 0.23)")
+    ax.set_xlabel("position s/l")
+    ax.set_ylabel("phase lag, activation onset → max convex curvature (cycle)")
+    ax.set_title("Phase lag along the body: does water inertia move it towards the lamprey's?",
+                 fontsize=9)  # fmt: skip
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
+    plt.close(fig)
     return path
 
 
