@@ -190,3 +190,42 @@ def test_combined_run_agrees_with_reference():
     for k, v in ref.items():
         if isinstance(v, float) and k != "wall_time_s" and abs(v) > 1e-12:
             assert fast[k] == pytest.approx(v, rel=1e-6), k
+
+
+def test_cli_run_combined_prints_metrics(tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from anguilliform.cli import app
+
+    r = CliRunner().invoke(app, ["run", "control", "--set", "fluid.model=combined", "--t-end", "2",
+                                 "-o", str(tmp_path / "c.nc"), "--json", "--no-plot"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    m = json.loads(r.stdout.strip().splitlines()[-1])
+    assert m["swim_speed"] > 0 and 0 < m["wave_speed_ratio"] < 2
+
+
+def test_fluid_config_rejects_unknown_model():
+    from anguilliform.config import ConfigError
+
+    with pytest.raises(ConfigError, match=r"fluid\.model"):
+        load_config("control", {"fluid.model": "potential"})
+    with pytest.raises(ConfigError, match=r"fluid\.added_mass_coefficient"):
+        load_config("control", {"fluid.added_mass_coefficient": -1})
+
+
+def test_study_table_and_answer_from_metrics():
+    from anguilliform.fluid_study import KEYS, answer, report_section
+
+    def row(ratio, l24, l76):
+        return dict.fromkeys(KEYS, 0.5) | {"wave_speed_ratio": ratio, "phase_lag_24": l24,
+                                           "phase_lag_76": l76}  # fmt: skip
+
+    table = {"control": {"resistive": row(0.78, 0.0, 0.18), "combined": row(0.83, 0.02, 0.13)}}
+    text = report_section(table)
+    assert "| control | resistive | 0.780 |" in text and "**combined** | 0.830" in text
+    a = answer(table)
+    assert "still travels slower" in a and "does not move towards the lamprey's as a whole" in a
+    table["control"]["combined"] = row(1.05, 0.08, 0.21)
+    assert "no longer travels slower" in answer(table) and "moves towards" in answer(table)
