@@ -15,6 +15,7 @@ import signal
 import threading
 import time as _time
 import tomllib
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -402,9 +403,11 @@ def _store_metrics(result: Result) -> None:
 
     from .analysis import METRIC_UNITS
 
-    try:
-        metrics = result.metrics()
-    except ValueError:  # less than one cycle recorded (a continued run): no cycle metrics
+    try:  # a convenience for the file: warnings (e.g. no wave to fit) are the caller's to see
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            metrics = result.metrics()
+    except (ValueError, TypeError, np.linalg.LinAlgError):  # e.g. less than one cycle recorded
         return
     attrs = result.dataset.attrs
     for k, v in metrics.items():
@@ -460,7 +463,7 @@ def _segment(
         h_last = h_prev
         while True:
             budget = min(_CHUNK_STEPS, sim.max_steps - steps)
-            Y, n_eval, y, t, h_last, h, nf, ns, status, = stepper(
+            Y, n_eval, y, t, h_last, h, nf, ns, status = stepper(
                 t, t1, y, t_eval[n_done:], sim.rtol, atol, h, sim.max_step, budget, work, args
             )  # fmt: skip
             cols.append(Y[:, :n_eval])
