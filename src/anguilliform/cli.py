@@ -322,6 +322,8 @@ def _save_protocol(ds, output: Path, csv: bool, fig) -> None:
 
 
 def _check_range(name: str, value: float, lo: float, hi: float) -> None:
+    if value != value:  # NaN fails every comparison: say what it is
+        fail(f"{name} = nan: not a number (allowed: {lo} <= value <= {hi})")
     if not (lo <= value <= hi):
         fail(f"{name} = {value}: must be in [{lo}, {hi}]")
 

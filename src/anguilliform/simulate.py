@@ -127,6 +127,8 @@ class Result:
 
     @property
     def status(self) -> int:
+        """0 finished, -1 failed (non-finite or solver), -2 ``simulation.max_steps`` exceeded,
+        -3 interrupted (SIGINT/SIGTERM); the last three only on partial results."""
         return int(self.dataset.attrs["status"])
 
     @property
