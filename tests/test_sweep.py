@@ -278,8 +278,14 @@ def test_cli_refusals_are_one_line_exit_2_and_write_nothing(tmp_path):
     (rep / "spec.json").write_text(json.dumps({"name": "r", "base": "control", "design": "points",
                                                "parameters": {}, "points_list": [{"body.damping": 1.0}]}))  # fmt: skip
     (rep / "report.md").write_text("good report")
+    overlap = tmp_path / "o.toml"
+    overlap.write_text(
+        GRID.replace('"simulation.n_links" = 8', '"simulation.n_links" = 8\n"body.damping" = 5.0')
+    )
     cases = [
         (["sweep", good, "-o", out], "holds a sweep written without point identities"),
+        (["sweep", overlap, "-o", tmp_path / "n"],
+         r"o\.toml: 'body\.damping': given both in \[fixed\] and in \[parameters\]"),
         (["sweep", good, "-o", a_file], "exists and is not a directory"),
         (["sweep", good, "-o", tmp_path / "n", "--scheduler", "tcp://127.0.0.1:1"],
          "scheduler 'tcp://127.0.0.1:1': cannot connect"),

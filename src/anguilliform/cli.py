@@ -378,6 +378,13 @@ def calibrate_cmd(
     )
 
 
+def _plain(message: str) -> str:
+    """``message`` printed as is: ``[fixed]``, ``[parameters]`` are not rich markup."""
+    from rich.markup import escape as _escape
+
+    return _escape(message)
+
+
 def _process_start() -> float:
     """``time.perf_counter()`` at this process's start (interpreter start-up and imports included)."""
     import time
@@ -419,14 +426,14 @@ def reproduce_cmd(
             res = reproduce(output, jobs=jobs, quick=quick, only=only.split(",") if only else None,
                             progress=sys.stderr.isatty(), started=started)  # fmt: skip
         except ValueError as exc:
-            fail(str(exc))
+            fail(_plain(str(exc)))
         except Interrupted as exc:
             if exc.total == 0:
                 fail(f"interrupted ({exc.signal_name}) before any run started", exc.exit_code)
             where = "while writing the report" if exc.done == exc.total else ""
-            fail(f"interrupted ({exc.signal_name}){' ' + where if where else ''}: {exc.done} of "
-                 f"{exc.total} runs done, kept in {output / 'runs'}; rerun the same command to "
-                 "resume", exc.exit_code)  # fmt: skip
+            fail(_plain(f"interrupted ({exc.signal_name}){' ' + where if where else ''}: "
+                        f"{exc.done} of {exc.total} runs done, kept in {output / 'runs'}; rerun the "
+                        "same command to resume"), exc.exit_code)  # fmt: skip
     st = res["status"]
     failed = [k for k, v in st.items() if v.startswith("failed")]
     out.print(f"{len(st)} runs: {sum(v == 'computed' for v in st.values())} computed, "
@@ -466,7 +473,11 @@ def _warnings_to_stderr(logger: str) -> None:
 
     class _Handler(logging.Handler):
         def emit(self, record: logging.LogRecord) -> None:
-            err.print(f"[yellow]warning:[/] {record.getMessage()}", highlight=False, soft_wrap=True)
+            err.print(
+                f"[yellow]warning:[/] {_plain(record.getMessage())}",
+                highlight=False,
+                soft_wrap=True,
+            )
 
     lg = logging.getLogger(logger)
     if not any(isinstance(h, _Handler) for h in lg.handlers):
@@ -514,13 +525,13 @@ def sweep_cmd(
             c = run_sweep(sp, output, jobs=jobs, scheduler=scheduler, keep_runs=keep_runs,
                           progress=sys.stderr.isatty(), overwrite=overwrite)  # fmt: skip
         except ConfigError as exc:
-            fail(str(exc))
+            fail(_plain(str(exc)))
         except Interrupted as exc:
             if exc.total == 0:  # before the sweep started: nothing to resume
                 fail(f"interrupted ({exc.signal_name}) before the sweep started", exc.exit_code)
-            fail(f"interrupted ({exc.signal_name}): {exc.done} of {exc.total} points done, kept in "
-                 f"{output / 'journal.jsonl'} and {output / 'results.nc'}; rerun the same command "
-                 "to resume", exc.exit_code)  # fmt: skip
+            fail(_plain(f"interrupted ({exc.signal_name}): {exc.done} of {exc.total} points done, "
+                        f"kept in {output / 'journal.jsonl'} and {output / 'results.nc'}; rerun the "
+                        "same command to resume"), exc.exit_code)  # fmt: skip
     out.print(f"{c['total']} points: {c['computed']} computed now, {c['ok']} ok, {c['failed']} failed "
               f"-> {output / 'results.nc'}")  # fmt: skip
 
@@ -539,10 +550,10 @@ def sweep_report_cmd(
     from .sweep import sweep_report
 
     if not (directory / "results.nc").exists():
-        fail(f"{directory}: no results.nc (run `anguilliform sweep` first)")
+        fail(_plain(f"{directory}: no results.nc (run `anguilliform sweep` first)"))
     names = None if metrics is None else [m.strip() for m in metrics.split(",") if m.strip()]
     try:
         path = sweep_report(directory, names)
     except ConfigError as exc:
-        fail(str(exc))
+        fail(_plain(str(exc)))
     out.print(f"wrote {path}")
