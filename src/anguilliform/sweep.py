@@ -218,7 +218,7 @@ def _format_errors(exc: ValidationError) -> str:
         loc = [
             str(x)
             for x in e["loc"]
-            if not str(x).startswith(("function-", "list[", "bool", "int", "float", "str"))
+            if not str(x).startswith("function-")  # a validator's own step, not a key
         ]
         key = loc[0] if loc else ""
         for x in loc[1:]:
