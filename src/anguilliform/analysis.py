@@ -8,15 +8,27 @@ work in J per cycle.
 from __future__ import annotations
 
 import math
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Literal
 
 import numpy as np
 import xarray as xr
+from scipy.interpolate import CubicSpline
 
 from .activation import Activation
 from .config import Config
 
-__all__ = ["compute_metrics", "extremum_times", "wave_analysis", "wave_speed"]
+__all__ = [
+    "VARIANTS",
+    "AnalysisVariant",
+    "compute_metrics",
+    "extremum_times",
+    "local_wave_speed",
+    "variant_ratio",
+    "wave_analysis",
+    "wave_speed",
+    "wave_speed_ratio_variants",
+]
 
 
 def last_cycle(ds: xr.Dataset, config: Config) -> tuple[float, float]:
@@ -259,11 +271,18 @@ def compute_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         waves = wave_analysis(ds, config)
     except ValueError:  # too few joints in the region: wave metrics undefined (None)
         keys = ("curvature_wave_speed", "curvature_wave_speed_convex", "curvature_wave_speed_concave",
-                "activation_wave_speed", "wave_speed_ratio", "slip")  # fmt: skip
+                "activation_wave_speed", "wave_speed_ratio", "slip", "wave_speed_ratio_min",
+                "wave_speed_ratio_max")  # fmt: skip
         m.update(dict.fromkeys(keys))
+        m["wave_speed_ratio_variants"] = {}
         waves = None
     if waves is not None:
         _wave_metrics(m, waves, config)
+        variants = wave_speed_ratio_variants(ds, config)
+        m["wave_speed_ratio_variants"] = variants
+        finite = [v for v in variants.values() if v is not None]
+        m["wave_speed_ratio_min"] = min(finite)
+        m["wave_speed_ratio_max"] = max(finite)
     if config.muscle_driven and "muscle_force" in ds:
         work = muscle_work(ds, config)
         m["work_net"] = float(work["net"].sum())
@@ -325,3 +344,173 @@ def per_joint_arrays(ds: xr.Dataset, config: Config) -> xr.Dataset:
                     ("negative", "work_negative_per_joint")):  # fmt: skip
         out[name] = (("side", "joint"), work[k], {"units": "J per cycle"})
     return out
+
+
+# ---- analysis uncertainty: defensible variants of the source's wave analysis ---------------------
+
+
+@dataclass(frozen=True)
+class AnalysisVariant:
+    """One reading of the source's wave-speed analysis (spec §9; issue 13).
+
+    The source says: interpolate φ by a cubic spline in s, differentiate, take the times of maximal
+    concave and convex curvature in a cycle at each position and regress position against time over
+    the active region. It leaves open where the curvature is sampled, the exact region, how many
+    cycles, how a maximum is timed and which way the regression goes. Each field is one of those
+    choices; the defaults are those of :func:`wave_analysis` (``wave_speed_ratio``).
+    """
+
+    label: str
+    points: Literal["joints", "spline"] = "joints"  # spline κ at the joints, or at n_points
+    n_points: int = 60  # spline points on [start, end] l when points = "spline"
+    start: float | None = None  # region start (fraction of l); None: head_fraction (muscles)
+    end: float = 1.0  # region end (fraction of l)
+    cycles: int = 1  # the last cycle, or the mean over the last two
+    timing: Literal["peak", "convex", "concave", "harmonic"] = "peak"
+    regression: Literal["s_on_t", "t_on_s"] = "s_on_t"
+
+
+#: The variants reported as ``wave_speed_ratio_variants``; ``default`` is ``wave_speed_ratio``.
+VARIANTS: dict[str, AnalysisVariant] = {
+    "default": AnalysisVariant(
+        "spline κ at the joints, s ≥ 0.1 l, last cycle, mean of concave and convex peak times, "
+        "position regressed on time"
+    ),
+    "time_on_position": AnalysisVariant(
+        "time regressed on position (speed = 1 / slope)", regression="t_on_s"
+    ),
+    "convex_only": AnalysisVariant("maximal convex curvature only", timing="convex"),
+    "concave_only": AnalysisVariant("maximal concave curvature only", timing="concave"),
+    "harmonic": AnalysisVariant(
+        "time of maximum of each position's first Fourier harmonic", timing="harmonic"
+    ),
+    "last_two_cycles": AnalysisVariant("mean speed of the last two cycles", cycles=2),
+    "spline_points": AnalysisVariant(
+        "spline κ at 60 points on 0.1–0.95 l", points="spline", start=0.1, end=0.95
+    ),
+    "region_from_0.2": AnalysisVariant("region s ≥ 0.2 l", start=0.2),
+    "region_to_0.9": AnalysisVariant("region s ≤ 0.9 l (tail tip left out)", end=0.9),
+    "spline_two_cycles_t_on_s": AnalysisVariant(
+        "spline κ at 60 points on 0.1–0.95 l, last two cycles, time regressed on position",
+        points="spline",
+        start=0.1,
+        end=0.95,
+        cycles=2,
+        regression="t_on_s",
+    ),
+}
+
+
+def _regressed_speed(s: np.ndarray, times: np.ndarray, period: float, regression: str) -> float:
+    if regression == "s_on_t":
+        return wave_speed(s, times, period)
+    tt = unwrap_times(times, period)
+    return float(1.0 / np.polyfit(s, tt, 1)[0])
+
+
+def _harmonic_times(t: np.ndarray, f: np.ndarray, t0: float, t1: float, period: float) -> np.ndarray:
+    w = (t >= t0 - 1e-9) & (t < t1 - 1e-9)
+    coef = (f[w] * np.exp(2j * np.pi * t[w, None] / period)).sum(axis=0)
+    return np.mod(np.angle(coef), 2 * np.pi) / (2 * np.pi) * period + t0
+
+
+def _curvature_speed(
+    t: np.ndarray, s: np.ndarray, kappa: np.ndarray, t0: float, t1: float, v: AnalysisVariant,
+    period: float,
+) -> float:  # fmt: skip
+    """Curvature-wave speed (m/s) over [t0, t1) of the field kappa (n_t, n_s) at positions s."""
+
+    def speed(times: np.ndarray) -> float:
+        return _regressed_speed(s, times, period, v.regression)
+
+    if v.timing == "harmonic":
+        return speed(_harmonic_times(t, kappa, t0, t1, period))
+    c_convex = speed(extremum_times(t, kappa, t0, t1, maximum=True))
+    if v.timing == "convex":
+        return c_convex
+    c_concave = speed(extremum_times(t, kappa, t0, t1, maximum=False))
+    return c_concave if v.timing == "concave" else 0.5 * (c_convex + c_concave)
+
+
+def _activation_speed(
+    ds: xr.Dataset, config: Config, joints: np.ndarray, t0: float, v: AnalysisVariant
+) -> float:
+    """Activation-wave speed (m/s) over the joints ``joints`` (indices) from the cycle at t0."""
+    period = 1.0 / config.frequency
+    if not (config.muscle_driven and "activation" in ds):
+        d = config.drive
+        return d.frequency * d.wavelength * config.body.length
+    s_joint = ds["s_joint"].values
+    if "cpg_phase" in ds:
+        onsets = _phase_crossings(ds["time"].values, ds["cpg_phase"].values[:, joints], t0)
+    else:
+        act = Activation.from_config(config, s_joint)
+        pos = np.searchsorted(act.joints, joints)
+        onsets = act.onset_times(t0)[pos]
+    return _regressed_speed(s_joint[joints], onsets, period, v.regression)
+
+
+def variant_ratio(ds: xr.Dataset, config: Config, v: AnalysisVariant) -> float:
+    """Curvature/activation wave-speed ratio of a run under one analysis variant.
+
+    Raises ValueError when the variant is undefined for the run (too short, too few points).
+    """
+    length = config.body.length
+    period = 1.0 / config.frequency
+    t = ds["time"].values
+    _, t1 = last_cycle(ds, config)
+    if t1 - v.cycles * period < float(t[0]) - 1e-9:
+        raise ValueError(f"the run covers less than {v.cycles} cycles")
+    s_joint = ds["s_joint"].values
+    head = config.activation.head_fraction  # the region of wave_analysis starts here
+    start = head if v.start is None else v.start
+    # joints whose onsets give the activation wave (only joints with muscles have onsets)
+    lo = max(start, head) if config.muscle_driven else start
+    joints = np.flatnonzero(
+        (s_joint >= lo * length * (1 - 1e-12)) & (s_joint <= v.end * length * (1 + 1e-12))
+    )
+    if joints.size < 3:
+        raise ValueError(f"only {joints.size} joints in the region")
+    if v.points == "joints":
+        sel = np.flatnonzero(
+            (s_joint >= start * length * (1 - 1e-12)) & (s_joint <= v.end * length * (1 + 1e-12))
+        )
+        s, kappa = s_joint[sel], ds["curvature"].values[:, sel]
+    else:
+        s = np.linspace(start, v.end, v.n_points) * length
+        h = length / ds.sizes["link"]
+        s_link = (np.arange(ds.sizes["link"]) + 0.5) * h
+        kappa = CubicSpline(s_link, ds["phi"].values, axis=1)(s, 1)
+    c_curv, c_act = [], []
+    for k in range(v.cycles):
+        a, b = t1 - (k + 1) * period, t1 - k * period
+        c_curv.append(_curvature_speed(t, s, kappa, a, b, v, period))
+        c_act.append(_activation_speed(ds, config, joints, a, v))
+    return float(np.mean(c_curv) / np.mean(c_act))
+
+
+def wave_speed_ratio_variants(ds: xr.Dataset, config: Config) -> dict[str, float | None]:
+    """The wave-speed ratio under every variant of :data:`VARIANTS` (None where undefined)."""
+    out: dict[str, float | None] = {}
+    for name, v in VARIANTS.items():
+        try:
+            out[name] = variant_ratio(ds, config, v)
+        except (ValueError, np.linalg.LinAlgError):
+            out[name] = None
+    return out
+
+
+def local_wave_speed(
+    s: np.ndarray, times: np.ndarray, period: float, window: int = 5
+) -> tuple[np.ndarray, np.ndarray]:
+    """Local wave speed (m/s) along the body: slope of s against t in a moving window.
+
+    Returns the window centres (m) and the speeds; ``window`` consecutive positions per fit.
+    """
+    tt = unwrap_times(times, period)
+    n = len(s) - window + 1
+    if n < 1:
+        raise ValueError(f"{len(s)} positions: fewer than the window ({window})")
+    centres = np.array([s[i : i + window].mean() for i in range(n)])
+    speeds = np.array([np.polyfit(tt[i : i + window], s[i : i + window], 1)[0] for i in range(n)])
+    return centres, speeds
