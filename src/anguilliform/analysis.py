@@ -85,12 +85,24 @@ def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     radius = None
     if drift is not None and abs(drift) > 1e-12:
         radius = dist / abs(drift) / length  # arc per cycle / angle per cycle
+    # steadiness of a turn: heading drift of each of the last three cycles (needs four cycles)
+    drifts = []
+    if t1 - 4 * period >= t[0] - 1e-9:
+        ends = [np.array([np.interp(t1 - k * period, t, com[:, i]) for i in range(2)])
+                for k in range(5) if t1 - k * period >= t[0] - 1e-9]  # fmt: skip
+        steps = [ends[k] - ends[k + 1] for k in range(len(ends) - 1)]
+        for a, b in zip(steps[1:], steps[:-1], strict=True):  # (earlier, later) cycle pairs
+            drifts.append(float(math.atan2(a[0] * b[1] - a[1] * b[0], a @ b)))
+    spread = None
+    if len(drifts) >= 3 and abs(np.mean(drifts)) > 1e-12:
+        spread = float(np.ptp(drifts) / abs(np.mean(drifts)))
     return {
         "swim_speed": dist / period / length,
         "turning_radius": radius,
         "head_amplitude": amp[0],
         "tail_amplitude": amp[1],
         "heading_drift": drift,
+        "heading_drift_spread": spread,
         "heading": float(math.atan2(e[1], e[0])),
         "cycle_start_s": t0,
         "cycle_end_s": t1,
@@ -309,8 +321,22 @@ def _wave_metrics(m: dict[str, Any], waves: dict[str, Any], config: Config) -> N
     m["wave_speed_ratio"] = waves["wave_speed_ratio"]
     m["slip"] = m["swim_speed"] / waves["curvature_wave_speed"]
     m["curvature_wave_speed_harmonic"] = waves["curvature_wave_speed_harmonic"]
+    # where the curvature wave is slowest along the body, and how much faster it is at the tail
+    try:
+        period = 1.0 / config.frequency
+        grid, c_vex = local_wave_speed(waves["s"], waves["t_convex"], period)
+        _, c_cave = local_wave_speed(waves["s"], waves["t_concave"], period)
+        slowness = 0.5 * (1 / c_vex + 1 / c_cave)  # mean passage time per length (s/m)
+        i = int(np.argmax(slowness))
+        m["curvature_wave_local_min_position"] = float(grid[i] / config.body.length)
+        # 1: slowest at the tail; < 1: faster towards the tail; <= 0: the tail tip bends first
+        m["curvature_wave_tail_slowness"] = float(slowness[-1] / slowness[i])
+    except (ValueError, np.linalg.LinAlgError):
+        m["curvature_wave_local_min_position"] = m["curvature_wave_tail_slowness"] = None
     if "phase_lag" in waves:
         s_rel = waves["s"] / config.body.length
+        m["phase_lag_rostral"] = float(waves["phase_lag"][0])
+        m["phase_lag_front_mean"] = float(np.mean(waves["phase_lag"][s_rel <= 0.5]))
         for frac in (0.24, 0.76):
             m[f"phase_lag_{round(frac * 100)}"] = float(np.interp(frac, s_rel, waves["phase_lag"]))
             m[f"phase_lag_harmonic_{round(frac * 100)}"] = float(
@@ -408,7 +434,9 @@ def _regressed_speed(s: np.ndarray, times: np.ndarray, period: float, regression
     return float(1.0 / np.polyfit(s, tt, 1)[0])
 
 
-def _harmonic_times(t: np.ndarray, f: np.ndarray, t0: float, t1: float, period: float) -> np.ndarray:
+def _harmonic_times(
+    t: np.ndarray, f: np.ndarray, t0: float, t1: float, period: float
+) -> np.ndarray:
     w = (t >= t0 - 1e-9) & (t < t1 - 1e-9)
     coef = (f[w] * np.exp(2j * np.pi * t[w, None] / period)).sum(axis=0)
     return np.mod(np.angle(coef), 2 * np.pi) / (2 * np.pi) * period + t0
@@ -501,16 +529,20 @@ def wave_speed_ratio_variants(ds: xr.Dataset, config: Config) -> dict[str, float
 
 
 def local_wave_speed(
-    s: np.ndarray, times: np.ndarray, period: float, window: int = 5
+    s: np.ndarray, times: np.ndarray, period: float, degree: int = 3, n: int = 101
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Local wave speed (m/s) along the body: slope of s against t in a moving window.
+    """Local wave speed (m/s) along the body from the passage times ``times`` at positions ``s``.
 
-    Returns the window centres (m) and the speeds; ``window`` consecutive positions per fit.
+    The passage time is smoothed by a polynomial of ``degree`` in s (least squares; single-joint
+    noise in the timing of a flat-topped maximum would dominate finite differences), and the
+    local speed is 1 / (dt/ds) on ``n`` points spanning s. Returns (positions, speeds).
     """
+    if len(s) <= degree + 1:
+        raise ValueError(f"{len(s)} positions: too few for a degree-{degree} fit")
     tt = unwrap_times(times, period)
-    n = len(s) - window + 1
-    if n < 1:
-        raise ValueError(f"{len(s)} positions: fewer than the window ({window})")
-    centres = np.array([s[i : i + window].mean() for i in range(n)])
-    speeds = np.array([np.polyfit(tt[i : i + window], s[i : i + window], 1)[0] for i in range(n)])
-    return centres, speeds
+    scale = float(s[-1] - s[0])
+    p = np.polyfit((s - s[0]) / scale, tt, degree)
+    grid = np.linspace(s[0], s[-1], n)
+    slowness = np.polyval(np.polyder(p), (grid - s[0]) / scale) / scale  # s/m
+    with np.errstate(divide="ignore"):
+        return grid, 1.0 / slowness

@@ -1,0 +1,290 @@
+"""The source's published claims P1–P13 (experiments.md) and the model's verdict on each.
+
+Every claim is held to the metrics of the runs (``Result.metrics()``), never to anything tuned per
+experiment. A claim has one or more *parts*: a published number the model's value is compared
+with, or a measured criterion (for the qualitative claims). The verdict uses the model's analysis
+uncertainty: the wave-speed ratio is not one number but the range of ``wave_speed_ratio_variants``
+(the defensible readings of the source's analysis, :data:`anguilliform.analysis.VARIANTS`).
+
+Tolerance (defined once, :func:`tolerance`)
+    A published value printed with d decimals is held to its rounding half-width, 0.5 · 10⁻ᵈ, plus
+    the model's resolution :data:`RESOLUTION` = 0.015: at the source's N = 21 links the ratio is
+    known to ~2 % (it moves by +1 % at N = 42 and +2.4 % at N = 84, docs/reproduction.md), i.e.
+    0.015 on a ratio of 0.78. Values given in words ("≈ 1", "nearly equal") are taken as printed to
+    one decimal. So: 0.78 → ±0.02, 0.9 → ±0.065, "≈ 1" → ±0.065.
+    A part is *reproduced* when the distance from the published value to the model's interval
+    [min, max over the analysis variants] is within the tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = [
+    "CLAIMS",
+    "RESOLUTION",
+    "Claim",
+    "Criterion",
+    "Quantity",
+    "evaluate_claims",
+    "part_reproduced",
+    "tolerance",
+]
+
+#: Model resolution added to every tolerance (ratio change from N = 21 to N = 84 is ~2 %).
+RESOLUTION = 0.015
+
+Metrics = Mapping[str, Mapping[str, Any]]  # experiment -> its metrics
+
+
+def tolerance(decimals: int) -> float:
+    """Tolerance of a published value printed with ``decimals`` decimals (see the module doc)."""
+    return 0.5 * 10.0 ** (-decimals) + RESOLUTION
+
+
+def part_reproduced(interval: tuple[float, float], published: float, tol: float) -> bool:
+    """True when the distance from ``published`` to the model's interval is at most ``tol``."""
+    lo, hi = min(interval), max(interval)
+    dist = 0.0 if lo <= published <= hi else min(abs(lo - published), abs(hi - published))
+    return dist <= tol + 1e-12
+
+
+def _ratio_interval(m: Mapping[str, Any], scale: float = 1.0) -> tuple[float, float]:
+    vs = [v for v in (m.get("wave_speed_ratio_variants") or {}).values() if v is not None]
+    vs = vs or [m["wave_speed_ratio"]]
+    return scale * min(vs), scale * max(vs)
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A published number: the model's value and its interval under the analysis variants."""
+
+    label: str
+    experiment: str
+    published: float
+    decimals: int  # decimals printed by the source (1 for values in words, "≈ 1")
+    value: Callable[[Metrics], float]
+    interval: Callable[[Metrics], tuple[float, float]]
+    unit: str = ""
+    variants: Callable[[Metrics], Mapping[str, float | None]] | None = None
+
+    def evaluate(self, metrics: Metrics) -> dict[str, Any]:
+        v = float(self.value(metrics))
+        lo, hi = self.interval(metrics)
+        tol = tolerance(self.decimals)
+        within = {}  # analysis variant -> within the tolerance on its own
+        if self.variants is not None:
+            within = {k: abs(x - self.published) <= tol + 1e-12
+                      for k, x in self.variants(metrics).items() if x is not None}  # fmt: skip
+        return {"kind": "quantitative", "label": self.label, "experiment": self.experiment,
+                "value": v, "published": self.published, "difference": v - self.published,
+                "uncertainty": {"min": lo, "max": hi}, "tolerance": tol, "unit": self.unit,
+                "passed": part_reproduced((lo, hi), self.published, tol),
+                "passed_default": abs(v - self.published) <= tol + 1e-12,
+                "variants_within": sorted(k for k, ok in within.items() if ok)}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Criterion:
+    """A measured criterion for a qualitative statement: ``test`` returns (holds, what was measured)."""
+
+    label: str
+    criterion: str
+    test: Callable[[Metrics], tuple[bool, str]]
+
+    def evaluate(self, metrics: Metrics) -> dict[str, Any]:
+        ok, measured = self.test(metrics)
+        return {"kind": "qualitative", "label": self.label, "criterion": self.criterion,
+                "measured": measured, "passed": bool(ok)}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Claim:
+    id: str
+    experiment: str
+    claim: str  # the source's claim, as in experiments.md
+    parts: tuple[Quantity | Criterion, ...]
+
+    def evaluate(self, metrics: Metrics) -> dict[str, Any]:
+        """The claim's record: parts, headline value, uncertainty and verdict (paper.json)."""
+        need = {self.experiment} | {p.experiment for p in self.parts if isinstance(p, Quantity)}
+        base = {"id": self.id, "experiment": self.experiment, "claim": self.claim}
+        missing = sorted(n for n in need if n not in metrics)
+        if missing:
+            return {**base, "verdict": "not run", "value": None, "published": None,
+                    "difference": None, "uncertainty": None, "tolerance": None,
+                    "criterion": f"missing run(s): {', '.join(missing)}", "parts": []}  # fmt: skip
+        parts = []
+        for p in self.parts:
+            try:
+                parts.append(p.evaluate(metrics))
+            except (KeyError, TypeError, ValueError) as exc:  # a metric undefined for the run
+                parts.append({"kind": "qualitative" if isinstance(p, Criterion) else "quantitative",
+                              "label": p.label, "passed": False,
+                              "criterion": getattr(p, "criterion", ""),
+                              "measured": f"undefined ({type(exc).__name__}: {exc})"})  # fmt: skip
+        quant = [p for p in parts if p["kind"] == "quantitative"]
+        ok = all(p["passed"] for p in parts)
+        if quant:
+            verdict = "reproduced" if ok else "not reproduced"
+        else:
+            verdict = "qualitative: holds" if ok else "qualitative: fails"
+        head = quant[0] if quant else {}
+        crit = "; ".join(p["criterion"] for p in parts if p["kind"] == "qualitative")
+        # "reproduced" only thanks to the analysis uncertainty: say under which variants
+        only = sorted({v for p in quant if not p["passed_default"] for v in p["variants_within"]})
+        note = ""
+        if ok and quant and not all(p["passed_default"] for p in quant):
+            note = "only within the analysis uncertainty" + (
+                f" ({', '.join(only)})" if only else ""
+            )
+        return {**base, "verdict": verdict, "note": note, "value": head.get("value"),
+                "published": head.get("published"), "difference": head.get("difference"),
+                "uncertainty": head.get("uncertainty"), "tolerance": head.get("tolerance"),
+                "criterion": crit or None, "parts": parts}  # fmt: skip
+
+
+# ---- the claims ------------------------------------------------------------------------------
+
+
+def _ratio(experiment: str, label: str, published: float, decimals: int) -> Quantity:
+    return Quantity(
+        label,
+        experiment,
+        published,
+        decimals,
+        lambda m: m[experiment]["wave_speed_ratio"],
+        lambda m: _ratio_interval(m[experiment]),
+        variants=lambda m: m[experiment].get("wave_speed_ratio_variants") or {},
+    )
+
+
+def _swim(m: Metrics) -> float:
+    return float(m["control"]["swim_speed"])
+
+
+def _slip_interval(m: Metrics) -> tuple[float, float]:
+    c = m["control"]
+    lo, hi = _ratio_interval(c, c["activation_wave_speed"])
+    return c["swim_speed"] / hi, c["swim_speed"] / lo
+
+
+def _slip_variants(m: Metrics) -> dict[str, float | None]:
+    c = m["control"]
+    vs = c.get("wave_speed_ratio_variants") or {}
+    return {k: (c["swim_speed"] / (r * c["activation_wave_speed"]) if r else None)
+            for k, r in vs.items()}  # fmt: skip
+
+
+def _p3(m: Metrics) -> tuple[bool, str]:
+    c = m["control"]
+    a, b = c["phase_lag_24"], c["phase_lag_76"]
+    grad, lam = (b - a) / 0.52, (0.23 - 0.10) / 0.52
+    ok = b > a and a < 0.10 and b < 0.23 and 0.5 <= grad / lam <= 2.0
+    return ok, (
+        f"lag {a:.3f} (24 %) → {b:.3f} (76 %); gradient {grad:.3f} per BL "
+        f"= {grad / lam:.2f} × the lamprey's {lam:.3f}"
+    )
+
+
+def _p4(m: Metrics) -> tuple[bool, str]:
+    n = m["no_fluid"]
+    hi = _ratio_interval(n)[1]
+    pos, tail = n["curvature_wave_local_min_position"], n["curvature_wave_tail_slowness"]
+    ok = hi < 1.0 and 0.25 <= pos <= 0.75 and tail <= 1 / 1.05
+    return ok, (
+        f"ratio ≤ {hi:.3f} under every analysis variant; local wave speed slowest at "
+        f"{pos:.2f} l; passage time per length at the tail end {tail:.2f} × its maximum"
+    )
+
+
+def _p10(m: Metrics) -> tuple[bool, str]:
+    v, c = m["no_velocity"], m["control"]
+    fv, fc, r = v["phase_lag_front_mean"], c["phase_lag_front_mean"], v["phase_lag_rostral"]
+    ok = fv < fc and r <= 0.01
+    return ok, (
+        f"mean lag over s ≤ 0.5 l {fv:.3f} (control {fc:.3f}); lag at the most rostral active "
+        f"joint {r:.3f} (control {c['phase_lag_rostral']:.3f})"
+    )
+
+
+def _p13(m: Metrics) -> tuple[bool, str]:
+    t = m["turn"]
+    d, sp, rad = t["heading_drift"], t["heading_drift_spread"], t["turning_radius"]
+    ok = d is not None and abs(math.degrees(d)) >= 1.0 and sp is not None and sp <= 0.1
+    sp_txt = "undefined (fewer than four cycles)" if sp is None else f"{100 * sp:.1f} %"
+    rad_txt = "–" if rad is None else f"{rad:.2f} BL"
+    return ok, (
+        f"heading change {math.degrees(d or 0.0):.2f}° per cycle, spread over the last three "
+        f"cycles {sp_txt} of its mean; turning radius {rad_txt}"
+    )
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim("P1", "control", "ratio 0.78 (the calibration target)",
+          (_ratio("control", "ratio", 0.78, 2),)),
+    Claim("P2", "control", "swimming speed 0.40 BL/s (asymptote); slip 0.51; curvature wave 0.78 BL/s",
+          (Quantity("swimming speed", "control", 0.40, 2, _swim, lambda m: (_swim(m), _swim(m)),
+                    "BL/s"),
+           Quantity("slip", "control", 0.51, 2, lambda m: m["control"]["slip"], _slip_interval,
+                    variants=_slip_variants),
+           Quantity("curvature wave speed", "control", 0.78, 2,
+                    lambda m: m["control"]["curvature_wave_speed"],
+                    lambda m: _ratio_interval(m["control"], m["control"]["activation_wave_speed"]),
+                    "BL/s"))),
+    Claim("P3", "control", "phase lag rises from head to tail; smaller than the lamprey's 0.10 (24 %) "
+          "→ 0.23 (76 %) but with a similar gradient",
+          (Criterion("lag profile", "lag(76 %) > lag(24 %); lag(24 %) < 0.10 and lag(76 %) < 0.23; "
+                     "gradient between 0.5 and 2 times the lamprey's", _p3),)),
+    Claim("P4", "no_fluid", "a wave-speed difference persists (ratio < 1); the mechanical wave slows "
+          "slightly mid-body, then speeds up towards the tail",
+          (Criterion("ratio < 1, slowest mid-body", "ratio < 1 under every analysis variant; the "
+                     "local curvature-wave speed (passage time of the extrema smoothed by a cubic "
+                     "in s) is slowest within 0.25–0.75 l and at least 5 % faster at the tail end", _p4),)),
+    Claim("P5", "no_taper", "ratio ≈ 1 (taper is necessary for the difference)",
+          (_ratio("no_taper", "ratio", 1.0, 1),)),
+    Claim("P6", "no_damping", "ratio rises to 0.96 (damping is necessary for the difference)",
+          (_ratio("no_damping", "ratio", 0.96, 2),)),
+    Claim("P7", "no_lv", "ratio ≈ 1", (_ratio("no_lv", "ratio", 1.0, 1),)),
+    Claim("P8", "no_lv_half", "ratio nearly equal to control (≈ 0.78)",
+          (_ratio("no_lv_half", "ratio", 0.78, 1),)),
+    Claim("P9", "no_length", "ratio 0.79", (_ratio("no_length", "ratio", 0.79, 2),)),
+    Claim("P10", "no_velocity", "ratio 0.77; phase lags reduced over the first half of the body, "
+          "the lag in the most rostral segment abolished",
+          (_ratio("no_velocity", "ratio", 0.77, 2),
+           Criterion("rostral lags", "mean lag over s ≤ 0.5 l below the control's; lag at the most "
+                     "rostral active joint ≤ 0.01 cycle", _p10))),
+    Claim("P11", "freq_2hz", "ratio 0.71", (_ratio("freq_2hz", "ratio", 0.71, 2),)),
+    Claim("P12", "stiff", "ratio 0.9", (_ratio("stiff", "ratio", 0.9, 1),)),
+    Claim("P13", "turn", "a steady turn",
+          (Criterion("steady turn", "heading changes by ≥ 1° per cycle, by the same amount (spread "
+                     "≤ 10 % of the mean) in each of the last three cycles", _p13),)),
+)  # fmt: skip
+
+#: Experiments the claims need (besides the control).
+CLAIM_EXPERIMENTS: tuple[str, ...] = tuple(dict.fromkeys(c.experiment for c in CLAIMS))
+
+
+def evaluate_claims(metrics: Metrics) -> list[dict[str, Any]]:
+    """Every claim's record (see :meth:`Claim.evaluate`), in the order P1–P13."""
+    return [c.evaluate(metrics) for c in CLAIMS]
+
+
+def count_reproduced(records: list[dict[str, Any]]) -> int:
+    """Claims whose verdict is "reproduced" or "qualitative: holds"."""
+    return sum(r["verdict"] in ("reproduced", "qualitative: holds") for r in records)
+
+
+def ratio_distance(metrics: Metrics) -> float:
+    """Root-mean-square distance of the model's ratios (default analysis) to the published ones,
+    over the claims that publish a ratio (P1, P5–P9, P11, P12, and P10's ratio)."""
+    d = []
+    for c in CLAIMS:
+        for p in c.parts:
+            if isinstance(p, Quantity) and p.label == "ratio" and p.experiment in metrics:
+                v = metrics[p.experiment].get("wave_speed_ratio")
+                d.append((v - p.published) ** 2 if v is not None else 1.0)
+    return math.sqrt(sum(d) / len(d)) if d else math.nan
