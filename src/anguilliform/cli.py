@@ -481,3 +481,38 @@ def sweep_report_cmd(
     if not (directory / "results.nc").exists():
         fail(f"{directory}: no results.nc (run `anguilliform sweep` first)")
     out.print(f"wrote {sweep_report(directory, metrics.split(','))}")
+
+
+@app.command("readings-search")
+def readings_search_cmd(
+    output: Annotated[Path, typer.Option("-o", "--output", help="output directory")] = Path(
+        "readings"
+    ),
+    quick: Annotated[
+        bool, typer.Option("--quick", help="the §10 readings alone and 4 space-filling points")
+    ] = False,
+    jobs: Annotated[
+        int | None, typer.Option("--jobs", "-j", help="local processes (default: cores)")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="Dask scheduler, tcp://host:port")
+    ] = None,
+    limit: Annotated[
+        int | None, typer.Option("--limit", help="run only the first N readings (resumable)")
+    ] = None,
+    ship: Annotated[
+        Path | None,
+        typer.Option("--ship", help="write the best readings' overlays into this directory"),
+    ] = None,
+) -> None:
+    """Recalibrate every reading of the source and hold it to the claims (fitted, not defaults)."""
+    from .readings import readings_search, search_report
+
+    if jobs is not None and not 1 <= jobs <= 1024:
+        fail(f"--jobs = {jobs}: must be in [1, 1024]")
+    c = readings_search(output, quick=quick, jobs=jobs, scheduler=scheduler, limit=limit,
+                        progress=sys.stderr.isatty())  # fmt: skip
+    if ship is not None:
+        search_report(output, quick=quick, overlay_dir=ship)
+    out.print(f"{c['total']} readings: {c['computed']} computed now, {c['ok']} ok, "
+              f"{c['failed']} failed -> {output / 'readings.md'}")  # fmt: skip
