@@ -162,7 +162,7 @@ def _experiment_overrides(preset: str, reading: dict[str, Any]) -> dict[str, Any
 
 
 def calibrate_reading(
-    reading: dict[str, Any], target: float = 0.78, tol: float = 5e-4, max_evals: int = 10
+    reading: dict[str, Any], target: float = 0.78, tol: float = 5e-4, max_evals: int = 12
 ) -> tuple[float, dict[str, Any], list[tuple[float, float]]]:
     """c_ζ with the reading's control ratio = target: secant steps from the shipped value, then
     bisection once bracketed. Raises ValueError when it fails (recorded by the search)."""
@@ -186,23 +186,30 @@ def calibrate_reading(
         return a, cache[a], evals
     b = g0 * (0.85 if fa > 0 else 1.2)  # the control ratio rises with c_ζ (measured)
     fb = ratio(b)
-    while len(evals) < max_evals:
-        if abs(fb) < tol:
-            return b, cache[b], evals
-        if fa * fb < 0:  # bracketed: regula falsi inside [a, b]
-            c = b - fb * (b - a) / (fb - fa)
-        else:  # secant step, at most a factor 3
-            slope = (fb - fa) / (b - a) if b != a else 0.0
-            c = b - fb / slope if slope != 0 else b * 1.5
-            c = float(np.clip(c, b / 3, b * 3))
+    # 1. secant steps (at most a factor 3) until the target is bracketed
+    while fa * fb > 0 and abs(fb) >= tol and len(evals) < max_evals:
+        slope = (fb - fa) / (b - a) if b != a else 0.0
+        c = b - fb / slope if slope != 0 else b * 1.5
+        c = float(np.clip(c, b / 3, b * 3))
         if not (0.1 <= c <= 2000):
             break
+        a, fa, b, fb = b, fb, c, ratio(c)
+    # 2. inside the bracket: regula falsi alternating with bisection (the ratio can jump where
+    #    a curvature maximum changes sample, so plain regula falsi may stall)
+    k = 0
+    while fa * fb < 0 and abs(fb) >= tol and len(evals) < max_evals and abs(b - a) > 1e-3 * b:
+        c = b - fb * (b - a) / (fb - fa) if k % 2 == 0 else 0.5 * (a + b)
         fc = ratio(c)
-        if fa * fb < 0 and fa * fc > 0:
-            a, fa = c, fc
+        if fa * fc < 0:
+            b, fb = c, fc
         else:
-            a, fa = b, fb
-        b, fb = c, fc
+            a, fa = c, fc
+        k += 1
+    # where the ratio jumps across the target (a curvature maximum changing sample) there is no
+    # root: accept the closest point within 0.005 (the ratio is published to two digits)
+    best = min(evals, key=lambda e: abs(e[1] - target))
+    if abs(best[1] - target) <= max(tol, 5e-3):
+        return best[0], cache[best[0]], evals
     raise ValueError(
         "calibration failed: ratios "
         + ", ".join(f"{r:.3f} at c_zeta {g:.3g}" for g, r in evals)
@@ -239,6 +246,7 @@ def run_reading(base: str, point: dict[str, Any], keep: str | None = None) -> di
     flat: dict[str, Any] = {
         "curvature_gain": g,
         "calibration_runs": len(evals),
+        "calibration_residual": control["wave_speed_ratio"] - 0.78,
         "claims_reproduced": count_reproduced(records),
         "ratio_distance": ratio_distance(metrics),
         "control_swim_speed": control["swim_speed"],
