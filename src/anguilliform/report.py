@@ -119,8 +119,12 @@ class Report:
         heads = [b[3:].strip() for b in blocks[toc_at:] if b.startswith("## ")] if toc_at else []
         for i, b in enumerate(blocks):
             if i == toc_at:
-                items = "".join(f'<li><a href="#{slug(t)}">{html.escape(t)}</a></li>' for t in heads)
-                body_parts.append(f'<nav class="toc"><strong>Contents</strong><ul>{items}</ul></nav>')
+                items = "".join(
+                    f'<li><a href="#{slug(t)}">{html.escape(t)}</a></li>' for t in heads
+                )
+                body_parts.append(
+                    f'<nav class="toc"><strong>Contents</strong><ul>{items}</ul></nav>'
+                )
             if i == s0:
                 body_parts.append('<section class="summary" id="summary">')
             body_parts.append(_with_ids(md.render(b)))

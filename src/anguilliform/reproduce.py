@@ -8,7 +8,6 @@ an interrupted reproduce resumes. Metrics are always recomputed from the run fil
 from __future__ import annotations
 
 import datetime as _dt
-import html
 import json
 import os
 import platform
@@ -23,6 +22,7 @@ import numpy as np
 
 from ._version import __version__
 from .config import Config, list_presets, load_config
+from .report import Report
 
 __all__ = ["INTERPRETATIONS", "PUBLISHED", "RunSpec", "plan", "reproduce"]
 
@@ -149,6 +149,9 @@ def plan(quick: bool = False, only: Sequence[str] | None = None) -> list[RunSpec
                     f"gain {g:g}, {f:g} Hz",
                 )
             )
+    from .paper import extra_runs
+
+    runs += extra_runs(base, quick)  # calibration sensitivity, mechanism sweeps (issue 13)
     if only:
         unknown = set(only) - {r.name for r in runs}
         if unknown:
@@ -240,46 +243,8 @@ def run_all(
 # ---- report -----------------------------------------------------------------------------------
 
 
-class _Doc:
-    """Builds the same report as markdown and as HTML."""
-
-    def __init__(self) -> None:
-        self.md: list[str] = []
-        self.html: list[str] = []
-
-    def h(self, level: int, text: str) -> None:
-        self.md.append(f"{'#' * level} {text}\n")
-        self.html.append(f"<h{level}>{html.escape(text)}</h{level}>")
-
-    def p(self, text: str) -> None:
-        self.md.append(text + "\n")
-        self.html.append(f"<p>{html.escape(text)}</p>")
-
-    def table(self, header: list[str], rows: list[list[str]]) -> None:
-        self.md.append("| " + " | ".join(header) + " |")
-        self.md.append("|" + "---|" * len(header))
-        self.md.extend("| " + " | ".join(r) + " |" for r in rows)
-        self.md.append("")
-        th = "".join(f"<th>{html.escape(x)}</th>" for x in header)
-        trs = "".join(
-            "<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in r) + "</tr>" for r in rows
-        )
-        self.html.append(f"<table><tr>{th}</tr>{trs}</table>")
-
-    def img(self, rel: str, caption: str) -> None:
-        self.md.append(f"![{caption}]({rel})\n\n*{caption}*\n")
-        self.html.append(
-            f'<figure><img src="{rel}" style="max-width:900px"><figcaption>{html.escape(caption)}</figcaption></figure>'
-        )
-
-    def write(self, out: Path, title: str) -> None:
-        (out / "report.md").write_text("\n".join(self.md))
-        style = "body{font-family:sans-serif;max-width:1000px;margin:auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px;font-size:12px}"
-        (out / "report.html").write_text(
-            f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title><style>{style}</style></head><body>"
-            + "\n".join(self.html)
-            + "</body></html>"
-        )
+#: The report is markdown, rendered to HTML by markdown-it-py (anguilliform.report).
+_Doc = Report
 
 
 def _fmt(m: dict[str, Any], key: str, fmt: str) -> str:
@@ -319,6 +284,11 @@ def write_report(
             results[s.name] = open_result(p)
             metrics[s.name] = results[s.name].metrics()
     (out / "metrics.json").write_text(json.dumps(metrics, indent=1, default=float))
+    from . import paper
+
+    exp_names = [s.name for s in specs if s.group == "experiment"]
+    records = paper.write_paper_json(out, {n: metrics[n] for n in exp_names if n in metrics})
+    shift = paper.calibration_shift(specs, metrics)
     labels = {s.name: s.label for s in specs}
     doc = _Doc()
     doc.h(1, "anguilliform reproduction report" + (" — QUICK SMOKE MODE" if quick else ""))
@@ -329,10 +299,17 @@ def write_report(
     doc.p(
         f"anguilliform {__version__}; {_dt.datetime.now().isoformat(timespec='seconds')}; {platform.node()} ({platform.platform()}, {os.cpu_count()} cores, Python {platform.python_version()}); {len(specs)} runs, {sum(v == 'computed' for v in status.values())} computed, {sum(v == 'reused' for v in status.values())} reused, wall time {wall:.0f} s."
     )
+    paper.summary(doc, records, metrics, shift, quick)
+    doc.toc()
     failed = {k: v for k, v in status.items() if v.startswith("failed")}
     if failed:
         doc.h(2, "Failed runs")
         doc.table(["run", "error"], [[k, v] for k, v in failed.items()])
+
+    paper.claims_section(doc, records)
+    paper.uncertainty_section(doc, specs, metrics, exp_names)
+    paper.mechanism_section(doc, specs, metrics, figs,
+                            lambda fig, name, cap, alt: _save_figure(doc, figs, fig, name, cap, alt))  # fmt: skip
 
     exp = [s.name for s in specs if s.group == "experiment"]
     header = ["experiment"] + [h for _, h, _ in TABLE_KEYS]
@@ -405,25 +382,34 @@ def write_report(
 
     doc.h(2, "Figures")
 
-    def save(fig: Any, name: str, caption: str) -> None:
-        _save_figure(doc, figs, fig, name, caption)
+    def save(fig: Any, name: str, caption: str, alt: str | None = None) -> None:
+        _save_figure(doc, figs, fig, name, caption, alt)
 
     if "control" in results:
         r = results["control"]
         save(
             plotting.plot_snapshots(r),
             "control_snapshots",
-            "[Fig. 9] control: centreline over the last cycle, active segments marked, head shaded",
+            "[Fig. 9] control: centreline over the last cycle, active segments marked, head "
+            "shaded. Look for the amplitude growing from head to tail.",
+            "Snapshots of the control swimmer's centreline over one cycle, left and right active "
+            "segments in red and blue.",
         )
         save(
             plotting.plot_waves(r),
             "control_waves",
-            "[Fig. 11 right] control: activation and curvature waves",
+            "[Fig. 11 right] control: activation and curvature waves. Look at the slopes: the "
+            "curvature wave is slower than the activation wave.",
+            "Activation bars and loci of maximal convex and concave curvature against position and "
+            "time over the last cycle of the control run.",
         )
         save(
             plotting.plot_muscles(r),
             "control_muscles",
-            "[Fig. 11 left] control: muscle force and length, mid-body and tail",
+            "[Fig. 11 left] control: muscle force and length, mid-body and tail. Look for force "
+            "rising while the muscle still lengthens (active lengthening) at the tail.",
+            "Muscle force and length over two cycles at a mid-body and a tail joint, with "
+            "activation bars.",
         )
     for n, fig_no in (
         ("no_fluid", 12),
@@ -439,61 +425,81 @@ def write_report(
             save(
                 plotting.plot_waves(results[n]),
                 f"{n}_waves",
-                f"[Fig. {fig_no}] {n}: activation and curvature waves",
+                f"[Fig. {fig_no}] {n}: activation and curvature waves. Compare the slope of the "
+                "curvature loci with the control's (ratio in the title).",
+                f"Activation bars and loci of maximal curvature of the {n} run over one cycle.",
             )
             if fig_no in (13, 16):
                 save(
                     plotting.plot_snapshots(results[n]),
                     f"{n}_snapshots",
-                    f"[Fig. {fig_no}] {n}: body shapes",
+                    f"[Fig. {fig_no}] {n}: body shapes over the last cycle; compare with the "
+                    "control's amplitude and wavelength.",
+                    f"Centreline snapshots of the {n} run over one cycle.",
                 )
     lag_runs = [results[n] for n in exp if n in results and n != "no_fluid"]
     if lag_runs:
         save(
             plotting.plot_phase(lag_runs),
             "phase_lags",
-            "[Fig. 15] phase lag against position, all experiments (no_fluid omitted: it does not swim), with lamprey data",
+            "[Fig. 15] phase lag (activation onset to maximal convex curvature) against "
+            "position, all experiments (no_fluid omitted: it does not swim). Look for the rise "
+            "from head to tail and compare with the lamprey points.",
+            "Phase lag in cycles against position along the body for every experiment, with two "
+            "lamprey data points at 24 and 76 percent of the body.",
         )
     work_runs = [results[n] for n in ("control", "no_lv", "no_lv_half") if n in results]
     if work_runs:
         save(
             plotting.plot_work(work_runs),
             "work",
-            "[Fig. 17] work per joint over a cycle with and without length/velocity dependence; work time course at joints 3 and 18",
+            "[Fig. 17] work per joint over a cycle with and without length/velocity dependence; "
+            "work time course at joints 3 and 18. Look at where along the body the muscles do "
+            "negative work.",
+            "Net muscle work per joint for control, no_lv and no_lv_half, and the work time course "
+            "at a head and a tail joint.",
         )
     if "turn" in results:
         save(
             plotting.plot_path(results["turn"]),
             "turn_path",
-            "[Fig. 10] turn: path of the centre of mass",
+            "[Fig. 10] turn: path of the centre of mass. Look for a circle of constant radius "
+            "(a steady turn).",
+            "Path of the centre of mass of the turning swimmer in the plane.",
         )
     from .protocols import isometric, sine
 
     save(
         plotting.plot_isometric(isometric()),
         "muscle_isometric",
-        "[Fig. 5 left] muscle alone: isometric tetanus at three lengths",
+        "[Fig. 5 left] muscle alone: isometric tetanus at three lengths. Look for the "
+        "highest force at the middle length.",
+        "Muscle stress against time during a 0.36 s tetanus at 2.575, 2.7 and 2.825 mm.",
     )
     save(
         plotting.plot_sine(sine(phases=(0.0, 0.1, 0.3, 0.5))),
         "muscle_sine",
-        "[Fig. 5 right, 7] muscle alone: sinusoidal length change",
+        "[Fig. 5 right, 7] muscle alone: sinusoidal length change at four stimulus phases. "
+        "Look at how the force peak shifts with the phase.",
+        "Muscle length and force over a sinusoidal length cycle for stimulus phases 0, 0.1, "
+        "0.3 and 0.5.",
     )
     doc.h(2, "Configuration of the control run")
     if "control" in results:
-        doc.md.append("```toml\n" + results["control"].config.to_toml() + "```\n")
-        doc.html.append("<pre>" + html.escape(results["control"].config.to_toml()) + "</pre>")
+        doc.code(results["control"].config.to_toml(), "toml")
     doc.write(out, "anguilliform reproduction report")
     return metrics
 
 
-def _save_figure(doc: _Doc, figs: Path, fig: Any, name: str, caption: str) -> None:
-    """Write ``figs/name.png``, close the figure, and link it in the report."""
+def _save_figure(
+    doc: _Doc, figs: Path, fig: Any, name: str, caption: str, alt: str | None = None
+) -> None:
+    """Write ``figs/name.png``, close the figure, and link it in the report (caption, alt text)."""
     import matplotlib.pyplot as plt
 
     fig.savefig(figs / f"{name}.png", dpi=110)
     plt.close(fig)
-    doc.img(f"figures/{name}.png", caption)
+    doc.img(f"figures/{name}.png", caption, alt)
 
 
 def cpg_frequency(res: Any, window: float = 4.0) -> float:
@@ -551,7 +557,9 @@ def _extension(
         doc.p(f"Closest to the lamprey lags (0.10 at 24 %, 0.23 at 76 %): {best.label}.")
         fig = plotting.plot_phase([results[s.name] for s in gains], labels=[s.label for s in gains])
         _save_figure(doc, figs, fig, "ext_phase_lags",
-                     "phase-lag profiles for a range of feedback gains, with the lamprey data")  # fmt: skip
+                     "Phase-lag profiles for a range of feedback gains, with the lamprey data. Look "
+                     "for the gain whose profile passes closest to the lamprey points.",
+                     "Phase lag against position for several CPG feedback gains.")  # fmt: skip
     if ent:
         gs = sorted({s.overrides["cpg.feedback_gain"] for s in ent})
         fs = sorted({s.overrides["cpg.forcing_frequency"] for s in ent})
@@ -585,7 +593,9 @@ def _extension(
         ax.set_title("entrainment: forcing frequencies at which the CPG locks", fontsize=9)
         fig.tight_layout()
         _save_figure(doc, figs, fig, "ext_entrainment",
-                     "entrainment range of the CPG (muscles disconnected, body bent sinusoidally) against feedback gain")  # fmt: skip
+                     "Entrainment range of the CPG (muscles disconnected, body bent sinusoidally) "
+                     "against feedback gain. Look for the range widening with the gain.",
+                     "Markers at the forcing frequencies where the CPG locks, one row per gain.")  # fmt: skip
     if gains:
         from .extension import perturbation
 
@@ -615,7 +625,9 @@ def _extension(
         ax.legend(fontsize=7)
         fig.tight_layout()
         _save_figure(doc, figs, fig, "ext_perturbation",
-                     "recovery of the tail amplitude after a lateral push, with and without feedback")  # fmt: skip
+                     "Recovery of the tail amplitude after a lateral push, with and without "
+                     "feedback. Look for how fast each curve returns to the grey 2 % band.",
+                     "Tail amplitude relative to the unpushed run against time for three gains.")  # fmt: skip
 
 
 def reproduce(

@@ -1,0 +1,363 @@
+"""The reproduction held to the source: claims, analysis uncertainty, mechanism checks, summary.
+
+Hooks for :mod:`anguilliform.reproduce`: :func:`extra_runs` adds the runs these sections need
+(control at other c_ζ, for how the calibration moves under each analysis variant; 1-D damping and
+taper sweeps); :func:`write_paper_json` writes ``paper.json``; the ``*_section`` functions add
+report sections to a :class:`anguilliform.report.Report`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .analysis import VARIANTS
+from .claims import CLAIMS, RESOLUTION, count_reproduced, evaluate_claims
+from .config import load_config
+from .report import Report
+
+__all__ = ["extra_runs", "write_paper_json"]
+
+#: Control runs at these multiples of the shipped c_ζ: each variant's own calibration.
+GAIN_FACTORS = (0.75, 0.875, 1.125, 1.25)
+#: 1-D mechanism sweeps (spec values; the control's own value is the control run).
+DAMPINGS = (25.0, 100.0, 200.0, 350.0, 500.0)  # N s/m², control 50, no_damping 0
+TAPERS = (0.2, 0.4, 0.6, 0.9)  # control 0.8, no_taper 0
+
+MARK = {"reproduced": "✅ reproduced", "not reproduced": "❌ not reproduced",
+        "qualitative: holds": "✅ qualitative: holds", "qualitative: fails": "❌ qualitative: fails",
+        "not run": "– not run"}  # fmt: skip
+
+
+def extra_runs(base: dict[str, Any], quick: bool = False) -> list[Any]:
+    """RunSpecs for the calibration-sensitivity and mechanism groups."""
+    from .reproduce import RunSpec
+
+    g0 = load_config("control").muscle.curvature_gain
+    runs = []
+    for f in GAIN_FACTORS if not quick else (0.875, 1.125):
+        runs.append(RunSpec(f"calib_gain_{f:g}", "control",
+                            {**base, "muscle.curvature_gain": round(g0 * f, 6)}, "calibration",
+                            f"c_ζ = {g0 * f:.4g}"))  # fmt: skip
+    for d in DAMPINGS if not quick else (200.0,):
+        runs.append(RunSpec(f"mech_damping_{d:g}", "control", {**base, "body.damping": d},
+                            "mechanism", f"γ̄ = {d:g} N s/m²"))  # fmt: skip
+    for tp in TAPERS if not quick else (0.4,):
+        runs.append(RunSpec(f"mech_taper_{tp:g}", "control", {**base, "body.taper": tp},
+                            "mechanism", f"taper {tp:g}"))  # fmt: skip
+    return runs
+
+
+def write_paper_json(out: Path, metrics: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """Evaluate P1–P13 on the experiment metrics and write ``out/paper.json``."""
+    records = evaluate_claims(metrics)
+    doc = {
+        "source": "McMillen, Williams & Holmes (2008), PLoS Comput Biol 4(8): e1000157",
+        "tolerance": {
+            "rule": "published value printed with d decimals: 0.5·10^-d (rounding) + resolution; "
+            "values in words ('≈ 1', 'nearly equal') as one decimal. A quantity is reproduced when "
+            "the distance from the published value to the model's interval [min, max over the "
+            "analysis variants] is within the tolerance.",
+            "resolution": RESOLUTION,
+            "two_decimals": 0.005 + RESOLUTION,
+            "one_decimal_or_words": 0.05 + RESOLUTION,
+        },
+        "analysis_variants": {k: v.label for k, v in VARIANTS.items()},
+        "claims_reproduced": count_reproduced(records),
+        "claims": records,
+    }
+    (out / "paper.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False, default=float))
+    return records
+
+
+def _f(x: Any, fmt: str = "{:.3f}") -> str:
+    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else fmt.format(x)
+
+
+def _model_cell(r: dict[str, Any]) -> str:
+    parts = []
+    for p in r["parts"]:
+        if p["kind"] == "quantitative" and "value" in p:
+            u = p["uncertainty"]
+            parts.append(f"{p['label']} {p['value']:.3f} [{u['min']:.3f}, {u['max']:.3f}]")
+        else:
+            parts.append(p.get("measured", ""))
+    return "; ".join(parts)
+
+
+def _published_cell(r: dict[str, Any]) -> str:
+    q = [f"{p['label']} {p['published']:g}" for p in r["parts"] if p["kind"] == "quantitative"
+         and "published" in p]  # fmt: skip
+    return "; ".join(q) if q else r["claim"]
+
+
+def claims_table(records: list[dict[str, Any]], compact: bool = False) -> tuple[list, list]:
+    """(header, rows) of the claims table; compact: the summary's five columns."""
+    if compact:
+        header = ["claim", "experiment", "published", "model [analysis range]", "verdict"]
+        rows = []
+        for r in records:
+            q = [p for p in r["parts"] if p["kind"] == "quantitative" and "value" in p]
+            if q:
+                pub = ", ".join(f"{p['published']:g}" for p in q)
+                mod = ", ".join(f"{p['value']:.3f} [{p['uncertainty']['min']:.2f}–"
+                                f"{p['uncertainty']['max']:.2f}]" for p in q)  # fmt: skip
+            else:
+                pub, mod = r["claim"][:60] + ("…" if len(r["claim"]) > 60 else ""), "see below"
+            v = MARK.get(r["verdict"], r["verdict"]) + (" †" if r.get("note") else "")
+            rows.append([r["id"], f"`{r['experiment']}`", pub, mod, v])
+        return header, rows
+    header = ["claim", "experiment", "published", "model (default analysis) [min, max over "
+              "variants]", "difference", "tolerance", "verdict"]  # fmt: skip
+    rows = []
+    for r in records:
+        diff = "; ".join(f"{p['difference']:+.3f}" for p in r["parts"]
+                         if p["kind"] == "quantitative" and "difference" in p)  # fmt: skip
+        tol = "; ".join(f"±{p['tolerance']:.3f}" for p in r["parts"]
+                        if p["kind"] == "quantitative" and "tolerance" in p)  # fmt: skip
+        verdict = MARK.get(r["verdict"], r["verdict"])
+        if r.get("note"):
+            verdict += f" ({r['note']})"
+        rows.append([r["id"], f"`{r['experiment']}`", _published_cell(r), _model_cell(r),
+                     diff or "–", tol or "criterion", verdict])  # fmt: skip
+    return header, rows
+
+
+def claims_section(doc: Report, records: list[dict[str, Any]]) -> None:
+    doc.h(2, "The source's claims")
+    n = count_reproduced(records)
+    doc.p(
+        f"**{n} of {len(records)}** published claims (experiments.md P1–P13) are reproduced under "
+        "the defaults (the spec's reading, one calibration). Also in `paper.json`."
+    )
+    doc.p(
+        "**Tolerance.** A published value printed with d decimals is held to its rounding "
+        f"half-width 0.5·10⁻ᵈ plus the model's resolution {RESOLUTION} (at N = 21 the ratio moves "
+        "by ~2 % on refinement to N = 84, see *Convergence*): ±0.020 for 0.78, ±0.065 for 0.9. "
+        'Values given in words ("≈ 1", "nearly equal") are taken as printed to one decimal '
+        "(±0.065). The model's value is the range of the wave-speed ratio over the analysis "
+        "variants (*Analysis uncertainty*); a quantity is **reproduced** when the distance from "
+        "the published value to that range is within the tolerance. † marks a claim reproduced "
+        "only within the analysis uncertainty (the default analysis alone misses it); the "
+        "variants that reach it are named."
+    )
+    doc.table(*claims_table(records))
+    doc.p("**Criteria of the qualitative claims**, as measured:")
+    items = []
+    for r in records:
+        for p in r["parts"]:
+            if p["kind"] == "qualitative":
+                ok = "holds" if p["passed"] else "fails"
+                items.append(f"- **{r['id']}** ({p['label']}): {p['criterion']}. Measured: "
+                             f"{p.get('measured', '')} → {ok}.")  # fmt: skip
+    doc.p("\n".join(items))
+
+
+def calibration_shift(
+    specs: Sequence[Any], metrics: dict[str, dict[str, Any]], target: float = 0.78
+) -> dict[str, float | None]:
+    """c_ζ that each analysis variant would calibrate to (ratio = target), by interpolating the
+    variant's ratio over the control runs at several c_ζ; None when the target is not bracketed."""
+    runs = [s for s in specs if s.group == "calibration" and s.name in metrics]
+    if "control" not in metrics or not runs:
+        return {}
+    g0 = load_config("control").muscle.curvature_gain
+    pts = sorted([(g0, metrics["control"]), *((s.overrides["muscle.curvature_gain"],
+                                               metrics[s.name]) for s in runs)], key=lambda p: p[0])  # fmt: skip
+    out: dict[str, float | None] = {}
+    for name in VARIANTS:
+        gs = np.array([g for g, _ in pts])
+        rs = np.array([np.nan if m["wave_speed_ratio_variants"].get(name) is None
+                       else m["wave_speed_ratio_variants"][name] for _, m in pts])  # fmt: skip
+        root = None
+        for k in range(len(gs) - 1):  # nearest bracketing interval to g0
+            r0, r1 = rs[k] - target, rs[k + 1] - target
+            if np.isfinite(r0) and np.isfinite(r1) and r0 * r1 <= 0 and r0 != r1:
+                cand = gs[k] + (gs[k + 1] - gs[k]) * r0 / (r0 - r1)
+                if root is None or abs(cand - g0) < abs(root - g0):
+                    root = float(cand)
+        out[name] = root
+    return out
+
+
+def uncertainty_section(
+    doc: Report, specs: Sequence[Any], metrics: dict[str, dict[str, Any]], experiments: list[str]
+) -> dict[str, float | None]:
+    doc.h(2, "Analysis uncertainty")
+    doc.p(
+        "The source's analysis (spec §9) leaves choices open. The wave-speed ratio of every run "
+        "is computed under each defensible variant (`wave_speed_ratio_variants` in the metrics); "
+        "`default` is `wave_speed_ratio`, the one the calibration uses. The spread is the "
+        "model's analysis uncertainty, and the claims' verdicts use it."
+    )
+    doc.table(["variant", "what changes"], [[f"`{k}`", v.label] for k, v in VARIANTS.items()])
+    names = [n for n in experiments if n in metrics]
+    header = ["experiment", *VARIANTS, "min", "max", "spread"]
+    rows = []
+    for n in names:
+        v = metrics[n].get("wave_speed_ratio_variants") or {}
+        lo, hi = metrics[n].get("wave_speed_ratio_min"), metrics[n].get("wave_speed_ratio_max")
+        rows.append([n, *(_f(v.get(k)) for k in VARIANTS), _f(lo), _f(hi),
+                     _f(None if lo is None or hi is None else hi - lo)])  # fmt: skip
+    doc.table(header, rows)
+    shift = calibration_shift(specs, metrics)
+    if shift:
+        g0 = load_config("control").muscle.curvature_gain
+        doc.p(
+            f"**How the calibration moves.** c_ζ = {g0:g} is found with the default variant. "
+            "Had the calibration used another variant, c_ζ would be (interpolated over control "
+            "runs at " + ", ".join(f"{g0 * f:.3g}" for f in GAIN_FACTORS) + "):"
+        )
+        doc.table(["variant", "c_ζ", "change"],
+                  [[f"`{k}`", _f(v, "{:.3f}"), "outside the runs" if v is None else
+                    f"{100 * (v / g0 - 1):+.1f} %"] for k, v in shift.items()])  # fmt: skip
+    return shift
+
+
+def mechanism_section(
+    doc: Report, specs: Sequence[Any], metrics: dict[str, dict[str, Any]], figs: Path,
+    save: Any,
+) -> list[str]:  # fmt: skip
+    """Ratio vs damping, ratio vs taper, work with and without length/velocity dependence."""
+    import matplotlib.pyplot as plt
+
+    mech = {s.name: s for s in specs if s.group == "mechanism" and s.name in metrics}
+    if "control" not in metrics or not mech:
+        return []
+    doc.h(2, "Mechanism checks")
+    doc.p(
+        "The source concludes that passive damping, body taper and the muscles' nonlinear "
+        "(length and velocity) dependence together create the difference between the curvature "
+        "and activation waves. Each is tested by a 1-D sweep under the defaults (the spec's "
+        "reading, c_ζ fixed). A conclusion is *supported* when removing the ingredient produces "
+        "at least half the published effect on the ratio."
+    )
+    c = metrics["control"]
+    cfg = load_config("control")
+    sentences = []
+
+    def series(key: str, base_val: float, zero_run: str) -> tuple[np.ndarray, np.ndarray, list]:
+        pts = [(base_val, c)] + [(s.overrides[key], metrics[n]) for n, s in mech.items()
+                                 if key in s.overrides]  # fmt: skip
+        if zero_run in metrics:
+            pts.append((0.0, metrics[zero_run]))
+        pts.sort(key=lambda p: p[0])
+        x = np.array([p[0] for p in pts])
+        y = np.array([p[1]["wave_speed_ratio"] for p in pts])
+        return x, y, [p[1] for p in pts]
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    for ax, key, base_val, zero, xlabel, pub_zero, name in (
+        (axes[0], "body.damping", cfg.body.damping, "no_damping", "damping γ̄ (N s/m²)", 0.96,
+         "damping"),
+        (axes[1], "body.taper", cfg.body.taper, "no_taper", "taper (b(l) = b₀(1 − taper))", 1.0,
+         "taper"),
+    ):  # fmt: skip
+        x, y, ms = series(key, base_val, zero)
+        lo = [m.get("wave_speed_ratio_min") for m in ms]
+        hi = [m.get("wave_speed_ratio_max") for m in ms]
+        ax.fill_between(x, lo, hi, color="0.85", label="analysis range")
+        ax.plot(x, y, "o-", label="model (default analysis)")
+        ax.plot([0.0], [pub_zero], "ks", label=f"published without {name}")
+        ax.plot([base_val], [0.78], "k^", label="published control")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("wave-speed ratio")
+        ax.legend(fontsize=7)
+        r0 = float(y[x == 0.0][0]) if (x == 0.0).any() else math.nan
+        effect = (r0 - c["wave_speed_ratio"]) / (pub_zero - 0.78)
+        ok = effect >= 0.5
+        sentences.append(
+            f"**{name.capitalize()} is necessary for the difference: "
+            f"{'supported' if ok else 'not supported'} by the model under the defaults.** Without "
+            f"{name} the ratio is {r0:.3f} (control {c['wave_speed_ratio']:.3f}; published "
+            f"{pub_zero:g}): {100 * effect:.0f} % of the published rise. Over the sweep the ratio "
+            f"spans {np.nanmin(y):.3f}–{np.nanmax(y):.3f}."
+        )
+    wk = [n for n in ("control", "no_length", "no_velocity", "no_lv", "no_lv_half") if n in metrics]
+    ax = axes[2]
+    xs = np.arange(len(wk))
+    ax.bar(xs - 0.2, [1e3 * metrics[n]["work_positive"] for n in wk], 0.4, label="positive")
+    ax.bar(xs - 0.2, [1e3 * metrics[n]["work_negative"] for n in wk], 0.4, label="negative")
+    ax.bar(xs + 0.2, [1e3 * metrics[n]["work_net"] for n in wk], 0.4, label="net")
+    ax.set_xticks(xs, wk, rotation=20, fontsize=8)
+    ax.set_ylabel("muscle work per cycle, all muscles (mJ)")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    save(fig, "mechanism_sweeps",
+         "Mechanism checks. Left: ratio against damping γ̄ (look for the rise towards the "
+         "published 0.96 as γ̄ → 0). Middle: ratio against taper (look for the approach to 1 "
+         "without taper). Right: total muscle work per cycle with and without length/velocity "
+         "dependence (look at how much more net work the linear muscles do).",
+         "Three panels: wave-speed ratio against damping from 0 to 500 N s/m², ratio against "
+         "taper from 0 to 0.9, and bars of positive, negative and net muscle work for control, "
+         "no_length, no_velocity, no_lv and no_lv_half.")  # fmt: skip
+    if {"no_lv", "no_lv_half"} <= set(metrics):
+        lv, half = metrics["no_lv"], metrics["no_lv_half"]
+        r_eff = (lv["wave_speed_ratio"] - c["wave_speed_ratio"]) / (1.0 - 0.78)
+        ok = r_eff >= 0.5
+        sentences.append(
+            f"**The muscles' nonlinearity is necessary for the difference: "
+            f"{'supported' if ok else 'not supported'} by the model under the defaults.** "
+            f"Without length and velocity dependence the ratio is {lv['wave_speed_ratio']:.3f} "
+            f"({100 * r_eff:.0f} % of the published rise to ≈ 1) and the muscles do "
+            f"{lv['work_net'] / c['work_net']:.1f}× the control's net work "
+            f"({1e3 * lv['work_net']:.3f} vs {1e3 * c['work_net']:.3f} mJ per cycle); at half the "
+            f"force density (`no_lv_half`) the ratio is {half['wave_speed_ratio']:.3f}, the net "
+            f"work {half['work_net'] / c['work_net']:.2f}× and the speed "
+            f"{half['swim_speed'] / c['swim_speed']:.2f}× the control's."
+        )
+    doc.p("\n\n".join(sentences))
+    return sentences
+
+
+def summary(
+    doc: Report, records: list[dict[str, Any]], metrics: dict[str, dict[str, Any]],
+    shift: dict[str, float | None], quick: bool,
+) -> None:  # fmt: skip
+    """The one-screen summary: claims with verdicts, headline numbers, calibration, waves."""
+    doc.begin_summary()
+    doc.h(2, "Summary")
+    n = count_reproduced(records)
+    c = metrics.get("control", {})
+    g0 = load_config("control").muscle.curvature_gain
+    lines = [
+        f"**{n} of {len(records)} published claims reproduced** under the defaults (the spec's "
+        f"reading of the source, nothing tuned per experiment)"
+        + (" — QUICK MODE: smoke-test numbers, not results." if quick else ".")
+    ]
+    if c:
+        lines.append(
+            f"**Control:** ratio {c['wave_speed_ratio']:.3f} (published 0.78; analysis range "
+            f"{c['wave_speed_ratio_min']:.3f}–{c['wave_speed_ratio_max']:.3f}), swimming speed "
+            f"{c['swim_speed']:.3f} BL/s (0.40), slip {c['slip']:.3f} (0.51), curvature wave "
+            f"{c['curvature_wave_speed']:.3f} BL/s (0.78), phase lag {c['phase_lag_24']:.3f} → "
+            f"{c['phase_lag_76']:.3f} of a cycle at 24 → 76 % (lamprey 0.10 → 0.23)."
+        )
+    known = [v for v in shift.values() if v is not None]
+    cal = (f"**Calibration:** one gain, c_ζ = {g0:g}, root-found so that the control ratio is "
+           "0.78 (`anguilliform calibrate`)")  # fmt: skip
+    if known:
+        cal += (f"; under the other analysis variants it would be {min(known):.2f}–"
+                f"{max(known):.2f} ({100 * (min(known) / g0 - 1):+.0f} % to "
+                f"{100 * (max(known) / g0 - 1):+.0f} %)")  # fmt: skip
+    lines.append(cal + ".")
+    doc.p("  \n".join(lines))
+    doc.table(*claims_table(records, compact=True))
+    doc.p("† reproduced only within the analysis uncertainty. Details: *The source's claims*.")
+    doc.img("figures/control_waves.png",
+            "Control: passage of the activation (bars) and curvature (triangles) waves over the "
+            "last cycle. Look at the slopes: the curvature wave (fitted lines) is slower than "
+            "the activation wave, ratio 0.78.",
+            "Activation bars and the loci of maximal convex and concave curvature along the body "
+            "over one cycle of the control swimmer, with fitted wave-speed lines.")  # fmt: skip
+    doc.end_summary()
+
+
+def claim_experiments() -> list[str]:
+    return list(dict.fromkeys(c.experiment for c in CLAIMS))
