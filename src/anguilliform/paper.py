@@ -29,8 +29,8 @@ GAIN_FACTORS = (0.75, 0.875, 1.125, 1.25)
 DAMPINGS = (25.0, 100.0, 200.0, 350.0, 500.0)  # N s/m², control 50, no_damping 0
 TAPERS = (0.2, 0.4, 0.6, 0.9)  # control 0.8, no_taper 0
 
-MARK = {"reproduced": "✅ reproduced", "not reproduced": "❌ not reproduced",
-        "qualitative: holds": "✅ qualitative: holds", "qualitative: fails": "❌ qualitative: fails",
+MARK = {"reproduced": "✓ **reproduced**", "not reproduced": "✗ not reproduced",
+        "qualitative: holds": "✓ **qualitative: holds**", "qualitative: fails": "✗ qualitative: fails",
         "not run": "– not run"}  # fmt: skip
 
 

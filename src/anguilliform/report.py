@@ -29,12 +29,12 @@ pre { background: var(--bg-alt); padding: .7rem; overflow-x: auto; font-size: .8
 pre code { background: none; padding: 0; }
 table { border-collapse: collapse; margin: .8rem 0 1.2rem; font-size: .86rem;
         font-variant-numeric: tabular-nums; display: block; overflow-x: auto; }
-th, td { border: 1px solid var(--rule); padding: .25rem .55rem; text-align: right; vertical-align: top; }
-th { background: var(--bg-alt); text-align: center; }
-td:first-child, th:first-child { text-align: left; }
+th, td { border: 1px solid var(--rule); padding: .25rem .55rem; text-align: left; vertical-align: top; }
+th { background: var(--bg-alt); }
 tbody tr:nth-child(even) { background: #fbfbfc; }
 img { max-width: 100%; height: auto; display: block; margin: 1rem auto .3rem; }
-p > em:only-child { display: block; color: var(--muted); font-size: .9rem; margin-bottom: 1.4rem; }
+p:has(> img) + p > em:only-child { display: block; color: var(--muted); font-size: .9rem;
+                                   margin-bottom: 1.4rem; }
 blockquote { border-left: 4px solid var(--accent); margin: 1rem 0; padding: .3rem 1rem;
              background: var(--bg-alt); }
 .summary { border: 1px solid var(--rule); padding: .2rem 1.2rem 1rem; border-radius: 6px; }
