@@ -63,12 +63,34 @@ SetOpt = Annotated[
     list[str] | None,
     typer.Option("--set", "-s", help="override a key: section.key=value (repeatable)"),
 ]
+ReadingOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--reading",
+        help="a reading overlay (anguilliform presets lists them; fitted to the published ratios)",
+    ),
+]
+
+
+def reading_overrides_for(preset: str, reading: str | None) -> dict[str, Any]:
+    """The overrides of a reading overlay applied to a preset ({} without --reading)."""
+    if reading is None:
+        return {}
+    from .readings import FITTED_LABEL, apply_reading, load_reading
+
+    try:
+        over = apply_reading(preset, load_reading(reading))
+    except ConfigError as exc:
+        fail(str(exc))
+    err.print(f"reading {reading!r}: {FITTED_LABEL}, not the spec's defaults", highlight=False)
+    return over
 
 
 @app.command()
 def run(
     name: Annotated[str, typer.Argument(help="preset name or TOML file")],
     set_: SetOpt = None,
+    reading: ReadingOpt = None,
     t_end: Annotated[float | None, typer.Option("--t-end", help="simulated time (s)")] = None,
     n_links: Annotated[int | None, typer.Option("--n-links", help="number of links N")] = None,
     output: Annotated[
@@ -84,7 +106,7 @@ def run(
     """Run a preset (or TOML file) and write a NetCDF result and a snapshot PNG."""
     from .simulate import SimulationError, simulate
 
-    overrides = parse_sets(set_)
+    overrides = {**reading_overrides_for(name, reading), **parse_sets(set_)}
     if t_end is not None:
         overrides["simulation.t_end"] = t_end
     if n_links is not None:
@@ -118,6 +140,16 @@ def presets() -> None:
     for k, v in list_presets().items():
         table.add_row(k, v)
     out.print(table)
+    from .readings import FITTED_LABEL, list_readings
+
+    readings = list_readings()
+    if readings:
+        rt = Table(show_header=True, title=f"readings (--reading NAME): {FITTED_LABEL}")
+        rt.add_column("reading")
+        rt.add_column("description")
+        for k, v in readings.items():
+            rt.add_row(k, v)
+        out.print(rt)
 
 
 @app.command("plot")
@@ -388,15 +420,19 @@ def reproduce_cmd(
     ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="smoke mode: short runs, N = 21")] = False,
     only: Annotated[str | None, typer.Option("--only", help="comma-separated run names")] = None,
+    reading: ReadingOpt = None,
 ) -> None:
     """Rerun every experiment of the source and write report.md, report.html, metrics.json."""
     from .reproduce import reproduce
+
+    if reading is not None:
+        reading_overrides_for("control", reading)  # validates the name
 
     if jobs is not None and not 1 <= jobs <= 1024:
         fail(f"--jobs = {jobs}: must be in [1, 1024]")
     try:
         res = reproduce(output, jobs=jobs, quick=quick, only=only.split(",") if only else None,
-                        progress=sys.stderr.isatty())  # fmt: skip
+                        progress=sys.stderr.isatty(), **({"reading": reading} if reading else {}))  # fmt: skip
     except ValueError as exc:
         fail(str(exc))
     st = res["status"]
@@ -446,8 +482,11 @@ def sweep_cmd(
     keep_runs: Annotated[
         bool, typer.Option("--keep-runs", help="keep every run's NetCDF file")
     ] = False,
+    reading: ReadingOpt = None,
 ) -> None:
     """Run a parameter sweep; resumes where a previous run of the same command stopped."""
+    import dataclasses
+
     from .sweep import load_sweep, run_sweep
 
     if jobs is not None and not 1 <= jobs <= 1024:
@@ -456,6 +495,8 @@ def sweep_cmd(
         sp = load_sweep(spec)
     except ConfigError as exc:
         fail(str(exc))
+    if reading is not None:  # the reading under the sweep's own fixed keys and points
+        sp = dataclasses.replace(sp, fixed={**reading_overrides_for(sp.base, reading), **sp.fixed})
     c = run_sweep(
         sp,
         output,

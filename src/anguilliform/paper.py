@@ -318,7 +318,7 @@ def mechanism_section(
 
 def summary(
     doc: Report, records: list[dict[str, Any]], metrics: dict[str, dict[str, Any]],
-    shift: dict[str, float | None], quick: bool,
+    shift: dict[str, float | None], quick: bool, reading: str | None = None,
 ) -> None:  # fmt: skip
     """The one-screen summary: claims with verdicts, headline numbers, calibration, waves."""
     doc.begin_summary()
@@ -327,8 +327,12 @@ def summary(
     c = metrics.get("control", {})
     g0 = load_config("control").muscle.curvature_gain
     lines = [
-        f"**{n} of {len(records)} published claims reproduced** under the defaults (the spec's "
-        f"reading of the source, nothing tuned per experiment)"
+        f"**{n} of {len(records)} published claims reproduced** "
+        + (
+            f"under the reading `{reading}` (fitted to the published ratios)"
+            if reading
+            else "under the defaults (the spec's reading of the source, nothing tuned per experiment)"
+        )
         + (" — QUICK MODE: smoke-test numbers, not results." if quick else ".")
     ]
     if c:

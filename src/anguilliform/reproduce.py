@@ -99,8 +99,13 @@ def experiment_names() -> list[str]:
     ]
 
 
-def plan(quick: bool = False, only: Sequence[str] | None = None) -> list[RunSpec]:
-    """All runs of a reproduction: experiments, convergence study, interpretations."""
+def plan(
+    quick: bool = False, only: Sequence[str] | None = None, reading: str | None = None
+) -> list[RunSpec]:
+    """All runs of a reproduction: experiments, convergence study, interpretations.
+
+    ``reading``: a reading overlay (``readings/<name>.toml``, fitted to the published ratios)
+    applied to every run."""
     base = dict(QUICK) if quick else {}
     runs = [RunSpec(n, n, dict(base), "experiment", n) for n in experiment_names()]
     control = load_config("control", base)
@@ -159,6 +164,12 @@ def plan(quick: bool = False, only: Sequence[str] | None = None) -> list[RunSpec
                 f"--only {','.join(sorted(unknown))}: unknown run(s); experiments are {', '.join(experiment_names())}"
             )
         runs = [r for r in runs if r.name in set(only)]
+    if reading is not None:
+        from .readings import apply_reading, load_reading
+
+        over = load_reading(reading)
+        runs = [RunSpec(r.name, r.preset, {**apply_reading(r.preset, over), **r.overrides}, r.group,
+                        r.label) for r in runs]  # fmt: skip
     return runs
 
 
@@ -267,7 +278,12 @@ def _metric_rows(
 
 
 def write_report(
-    specs: Sequence[RunSpec], out: Path, status: dict[str, str], quick: bool, wall: float
+    specs: Sequence[RunSpec],
+    out: Path,
+    status: dict[str, str],
+    quick: bool,
+    wall: float,
+    reading: str | None = None,
 ) -> dict[str, Any]:
     """Metrics from the run files, figures, report.md / report.html / metrics.json."""
 
@@ -299,7 +315,12 @@ def write_report(
     doc.p(
         f"anguilliform {__version__}; {_dt.datetime.now().isoformat(timespec='seconds')}; {platform.node()} ({platform.platform()}, {os.cpu_count()} cores, Python {platform.python_version()}); {len(specs)} runs, {sum(v == 'computed' for v in status.values())} computed, {sum(v == 'reused' for v in status.values())} reused, wall time {wall:.0f} s."
     )
-    paper.summary(doc, records, metrics, shift, quick)
+    if reading is not None:
+        from .readings import FITTED_LABEL
+
+        doc.p(f"> **Reading `{reading}` applied to every run: {FITTED_LABEL}**, not the spec's "
+              "defaults (docs/reproduction.md).")  # fmt: skip
+    paper.summary(doc, records, metrics, shift, quick, reading)
     doc.toc()
     failed = {k: v for k, v in status.items() if v.startswith("failed")}
     if failed:
@@ -637,12 +658,13 @@ def reproduce(
     quick: bool = False,
     only: Sequence[str] | None = None,
     progress: bool = True,
+    reading: str | None = None,
 ) -> dict[str, Any]:
     """Plan, run (or reuse) and report. Returns {"status": ..., "metrics": ...}."""
     import time
 
-    specs = plan(quick, only)
+    specs = plan(quick, only, reading)
     t0 = time.perf_counter()
     status = run_all(specs, out, jobs, progress)
-    metrics = write_report(specs, out, status, quick, time.perf_counter() - t0)
+    metrics = write_report(specs, out, status, quick, time.perf_counter() - t0, reading)
     return {"status": status, "metrics": metrics}
