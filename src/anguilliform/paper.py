@@ -24,7 +24,7 @@ from .report import Report
 __all__ = ["extra_runs", "write_paper_json"]
 
 #: Control runs at these multiples of the shipped c_ζ: each variant's own calibration.
-GAIN_FACTORS = (0.75, 0.875, 1.125, 1.25)
+GAIN_FACTORS = (0.75, 0.875, 1.125, 1.25, 1.4)
 #: 1-D mechanism sweeps (spec values; the control's own value is the control run).
 DAMPINGS = (25.0, 100.0, 200.0, 350.0, 500.0)  # N s/m², control 50, no_damping 0
 TAPERS = (0.2, 0.4, 0.6, 0.9)  # control 0.8, no_taper 0
@@ -221,7 +221,7 @@ def uncertainty_section(
 
 def mechanism_section(
     doc: Report, specs: Sequence[Any], metrics: dict[str, dict[str, Any]], figs: Path,
-    save: Any,
+    save: Any, reading: str | None = None,
 ) -> list[str]:  # fmt: skip
     """Ratio vs damping, ratio vs taper, work with and without length/velocity dependence."""
     import matplotlib.pyplot as plt
@@ -230,11 +230,13 @@ def mechanism_section(
     if "control" not in metrics or not mech:
         return []
     doc.h(2, "Mechanism checks")
+    under = (f"the reading `{reading}` (fitted to the published ratios)" if reading
+             else "the defaults (the spec's reading)")  # fmt: skip
     doc.p(
         "The source concludes that passive damping, body taper and the muscles' nonlinear "
         "(length and velocity) dependence together create the difference between the curvature "
-        "and activation waves. Each is tested by a 1-D sweep under the defaults (the spec's "
-        "reading, c_ζ fixed). A conclusion is *supported* when removing the ingredient produces "
+        f"and activation waves. Each is tested by a 1-D sweep under {under} (c_ζ fixed). "
+        "A conclusion is *supported* when removing the ingredient produces "
         "at least half the published effect on the ratio."
     )
     c = metrics["control"]
@@ -273,7 +275,7 @@ def mechanism_section(
         ok = effect >= 0.5
         sentences.append(
             f"**{name.capitalize()} is necessary for the difference: "
-            f"{'supported' if ok else 'not supported'} by the model under the defaults.** Without "
+            f"{'supported' if ok else 'not supported'} by the model under {under}.** Without "
             f"{name} the ratio is {r0:.3f} (control {c['wave_speed_ratio']:.3f}; published "
             f"{pub_zero:g}): {100 * effect:.0f} % of the published rise. Over the sweep the ratio "
             f"spans {np.nanmin(y):.3f}–{np.nanmax(y):.3f}."
@@ -303,7 +305,7 @@ def mechanism_section(
         ok = r_eff >= 0.5
         sentences.append(
             f"**The muscles' nonlinearity is necessary for the difference: "
-            f"{'supported' if ok else 'not supported'} by the model under the defaults.** "
+            f"{'supported' if ok else 'not supported'} by the model under {under}.** "
             f"Without length and velocity dependence the ratio is {lv['wave_speed_ratio']:.3f} "
             f"({100 * r_eff:.0f} % of the published rise to ≈ 1) and the muscles do "
             f"{lv['work_net'] / c['work_net']:.1f}× the control's net work "

@@ -330,7 +330,8 @@ def write_report(
     paper.claims_section(doc, records)
     paper.uncertainty_section(doc, specs, metrics, exp_names)
     paper.mechanism_section(doc, specs, metrics, figs,
-                            lambda fig, name, cap, alt: _save_figure(doc, figs, fig, name, cap, alt))  # fmt: skip
+                            lambda fig, name, cap, alt: _save_figure(doc, figs, fig, name, cap, alt),
+                            reading)  # fmt: skip
 
     exp = [s.name for s in specs if s.group == "experiment"]
     header = ["experiment"] + [h for _, h, _ in TABLE_KEYS]
