@@ -126,10 +126,34 @@ SetOpt = Annotated[
 LARGE_OUTPUT_BYTES = 200e6
 
 
+ReadingOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--reading",
+        help="a reading overlay (anguilliform presets lists them; fitted to the published ratios)",
+    ),
+]
+
+
+def reading_overrides_for(preset: str, reading: str | None) -> dict[str, Any]:
+    """The overrides of a reading overlay applied to a preset ({} without --reading)."""
+    if reading is None:
+        return {}
+    from .readings import FITTED_LABEL, apply_reading, load_reading
+
+    try:
+        over = apply_reading(preset, load_reading(reading))
+    except ConfigError as exc:
+        fail(str(exc))
+    err.print(f"reading {reading!r}: {FITTED_LABEL}, not the spec's defaults", highlight=False)
+    return over
+
+
 @app.command()
 def run(
     name: Annotated[str, typer.Argument(help="preset name or TOML file")],
     set_: SetOpt = None,
+    reading: ReadingOpt = None,
     t_end: Annotated[
         float | None,
         typer.Option(
@@ -174,7 +198,7 @@ def run(
     """
     from .simulate import SimulationError, SimulationInterrupted, open_result, output_size, simulate
 
-    overrides = parse_sets(set_)
+    overrides = {**reading_overrides_for(name, reading), **parse_sets(set_)}
     previous = None
     if restart is not None:
         if not restart.exists():
@@ -267,6 +291,16 @@ def presets() -> None:
     for k, v in list_presets().items():
         table.add_row(k, v)
     out.print(table)
+    from .readings import FITTED_LABEL, list_readings
+
+    readings = list_readings()
+    if readings:
+        rt = Table(show_header=True, title=f"readings (--reading NAME): {FITTED_LABEL}")
+        rt.add_column("reading")
+        rt.add_column("description")
+        for k, v in readings.items():
+            rt.add_row(k, v)
+        out.print(rt)
 
 
 @app.command("plot")
@@ -562,6 +596,7 @@ def reproduce_cmd(
     ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="smoke mode: short runs, N = 21")] = False,
     only: Annotated[str | None, typer.Option("--only", help="comma-separated run names")] = None,
+    reading: ReadingOpt = None,
 ) -> None:
     """Rerun every experiment of the source and write report.md, report.html, metrics.json.
 
@@ -574,12 +609,15 @@ def reproduce_cmd(
     from .reproduce import reproduce
 
     started = _process_start()
+    if reading is not None:
+        reading_overrides_for("control", reading)  # validates the name
     if jobs is not None and not 1 <= jobs <= 1024:
         fail(f"--jobs = {jobs}: must be in [1, 1024]")
     with interrupts():
         try:
             res = reproduce(output, jobs=jobs, quick=quick, only=only.split(",") if only else None,
-                            progress=sys.stderr.isatty(), started=started)  # fmt: skip
+                            progress=sys.stderr.isatty(), started=started,
+                            **({"reading": reading} if reading else {}))  # fmt: skip
         except ValueError as exc:
             fail(_plain(str(exc)))
         except Interrupted as exc:
@@ -681,12 +719,15 @@ def sweep_cmd(
             help="the output directory holds a sweep of another specification: discard it and start over",
         ),
     ] = False,
+    reading: ReadingOpt = None,
 ) -> None:
     """Run a parameter sweep; resumes where a previous run of the same command stopped.
 
     Ctrl-C (exit 130) or SIGTERM (exit 143) stops the workers and keeps every finished run: rerun
     the same command to resume.
     """
+    import dataclasses
+
     from ._workers import Interrupted, interrupts
     from .sweep import load_sweep, run_sweep
 
@@ -696,6 +737,10 @@ def sweep_cmd(
     with interrupts():
         try:
             sp = load_sweep(spec)
+            if reading is not None:  # the reading under the sweep's own fixed keys and points
+                sp = dataclasses.replace(
+                    sp, fixed={**reading_overrides_for(sp.base, reading), **sp.fixed}
+                )
             c = run_sweep(sp, output, jobs=jobs, scheduler=scheduler, keep_runs=keep_runs,
                           progress=sys.stderr.isatty(), overwrite=overwrite)  # fmt: skip
         except ConfigError as exc:
@@ -731,3 +776,38 @@ def sweep_report_cmd(
     except ConfigError as exc:
         fail(_plain(str(exc)))
     out.print(f"wrote {path}")
+
+
+@app.command("readings-search")
+def readings_search_cmd(
+    output: Annotated[Path, typer.Option("-o", "--output", help="output directory")] = Path(
+        "readings"
+    ),
+    quick: Annotated[
+        bool, typer.Option("--quick", help="the §10 readings alone and 4 space-filling points")
+    ] = False,
+    jobs: Annotated[
+        int | None, typer.Option("--jobs", "-j", help="local processes (default: cores)")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="Dask scheduler, tcp://host:port")
+    ] = None,
+    limit: Annotated[
+        int | None, typer.Option("--limit", help="run only the first N readings (resumable)")
+    ] = None,
+    ship: Annotated[
+        Path | None,
+        typer.Option("--ship", help="write the best readings' overlays into this directory"),
+    ] = None,
+) -> None:
+    """Recalibrate every reading of the source and hold it to the claims (fitted, not defaults)."""
+    from .readings import readings_search, search_report
+
+    if jobs is not None and not 1 <= jobs <= 1024:
+        fail(f"--jobs = {jobs}: must be in [1, 1024]")
+    c = readings_search(output, quick=quick, jobs=jobs, scheduler=scheduler, limit=limit,
+                        progress=sys.stderr.isatty())  # fmt: skip
+    if ship is not None:
+        search_report(output, quick=quick, overlay_dir=ship)
+    out.print(f"{c['total']} readings: {c['computed']} computed now, {c['ok']} ok, "
+              f"{c['failed']} failed -> {output / 'readings.md'}")  # fmt: skip

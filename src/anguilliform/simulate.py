@@ -434,7 +434,10 @@ def _store_metrics(result: Result) -> None:
     for k, v in metrics.items():
         if v is None:
             continue
-        attrs[f"metric_{k}"] = int(v) if isinstance(v, bool) else v
+        if isinstance(v, dict):  # e.g. wave_speed_ratio_variants: NetCDF attributes are flat
+            attrs[f"metric_{k}"] = json.dumps(v)
+        else:
+            attrs[f"metric_{k}"] = int(v) if isinstance(v, bool) else v
     units = {k: METRIC_UNITS.get(k, "") for k in metrics if metrics[k] is not None}
     attrs["metric_units"] = json.dumps(units)
 
