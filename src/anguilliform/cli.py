@@ -88,6 +88,8 @@ def read_result(path: Path) -> Any:
 
     if not path.exists():
         fail(f"result file {str(path)!r} does not exist")
+    if path.is_dir():
+        fail(f"result file {str(path)!r} is a directory")
     try:
         return open_result(path)
     except (OSError, ValueError, KeyError) as exc:
