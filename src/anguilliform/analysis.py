@@ -48,6 +48,14 @@ METRIC_UNITS: dict[str, str] = {
     "wall_time_s": "s",
     "n_links": "1",
     "steady_reached": "boolean",
+    "heading_drift_spread": "rad/cycle",
+    "curvature_wave_local_min_position": "BL",
+    "curvature_wave_tail_slowness": "1",
+    "phase_lag_rostral": "cycle",
+    "phase_lag_front_mean": "cycle",
+    "wave_speed_ratio_variants": "1",
+    "wave_speed_ratio_min": "1",
+    "wave_speed_ratio_max": "1",
 }
 __all__ = [
     "METRIC_UNITS",
