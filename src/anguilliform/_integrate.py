@@ -329,3 +329,265 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
         fac = 0.8 * (1.0 / max(err, 1e-10)) ** (1.0 / 3.0)
         h *= min(10.0, max(0.1, fac))
     return Y, y, h_last, nfev, OK, t
+
+
+# ---- linearly implicit Rosenbrock-W method with the O(N) chain solve --------------------------
+# ROS34PW2 (Rang & Angermann 2005, BIT 45:761, Table 4.3): 4 stages, W-order 3 for *any* matrix T
+# in the stage equations, embedded order 2, L-stable, stiffly accurate; coefficients as tabulated
+# for PETSc's TSROSWRA34PW2, with its order-3 dense output.
+_RW_GAMMA = 0.43586652150845900
+_RW_A = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0],
+        [0.87173304301691801, 0.0, 0.0, 0.0],
+        [0.84457060015369423, -0.11299064236484185, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+    ]
+)
+_RW_G = np.array(
+    [
+        [_RW_GAMMA, 0.0, 0.0, 0.0],
+        [-0.87173304301691801, _RW_GAMMA, 0.0, 0.0],
+        [-0.90338057013044082, 0.054180672388095326, _RW_GAMMA, 0.0],
+        [0.24212380706095346, -1.2232505839045147, 0.54526025533510214, _RW_GAMMA],
+    ]
+)
+_RW_B = np.array([0.24212380706095346, -1.2232505839045147, 1.5452602553351020, _RW_GAMMA])
+_RW_BHAT = np.array([0.37810903145819369, -0.096042292212423178, 0.5, 0.21793326075422950])
+_RW_THETA = np.array(
+    [
+        [1.0564298455794094, -1.3864882699759573, 0.5721822314575016],
+        [2.296429974281067, -8.262611700275677, 4.742931142090097],
+        [-1.307599564525376, 7.250979895056055, -4.398120075195578],
+        [-1.045260255335102, 2.398120075195581, -0.9169932983520199],
+    ]
+)
+# Transformed variables u_i = sum_j G_ij k_j (Hairer & Wanner II, §IV.7, (7.25)): no product with T
+#   (I - h g T) u_i = h g f(t + alpha_i h, y + sum_j AT_ij u_j) + sum_{j<i} CT_ij u_j,
+#   y1 = y + sum MT_j u_j, error = sum ET_j u_j, y(t + th h) = y + sum_p th^(p+1) sum_j DT_pj u_j.
+_RW_GI = np.linalg.inv(_RW_G)
+_RW_AT = _RW_A @ _RW_GI
+_RW_CT = -_RW_GAMMA * (_RW_GI - np.diag(np.diag(_RW_GI)))
+_RW_MT = _RW_B @ _RW_GI
+_RW_ET = (_RW_B - _RW_BHAT) @ _RW_GI
+_RW_DT = _RW_THETA.T @ _RW_GI
+_RW_ALPHA = _RW_A.sum(axis=1)
+STEP_LIMIT = 1_000_000  # attempted steps per call of :func:`rosw`, so the loop always ends
+TOO_MANY_STEPS = -3
+_KL = 5  # lower = upper bandwidth of the chain matrix in the interleaved ordering
+
+
+@njit(cache=True)
+def chain_factor(n, h, m, J, EI, delta, damp_abs, delta_link, phi, hg, ab):
+    """Assemble and LU-factor (in place, no pivoting) the matrix of (M(q) + S) w = g, in O(N).
+
+    M(q) is the chain's mass matrix in the reduced coordinates (spec §3), S = hg D + hg² K the
+    joints' damping and stiffness (S 13, S 21) scaled by hg = h γ. The system is written as the
+    Newton-Euler equations (S 10-12) at rest with unknowns ordered link by link,
+    (a_x, a_y, alpha)_i, (lambda_x, lambda_y)_i (joint forces): a band matrix of half-bandwidth 5
+    of the saddle-point form [[A, -C^T], [C, 0]] with A symmetric positive definite, whose leading
+    principal minors are all nonsingular, so elimination without pivoting is well defined.
+    ab (5N - 2, 11): row r, column r + k - 5 stored at ab[r, k].
+    """
+    ab[:, :] = 0.0
+    nj = n - 1
+    for i in range(n):
+        ux = -0.5 * h * np.sin(phi[i])
+        uy = 0.5 * h * np.cos(phi[i])
+        r = 5 * i
+        ab[r, 5] = m[i]
+        ab[r + 1, 5] = m[i]
+        dg = J[i]
+        if damp_abs:
+            dg += hg * delta_link[i] / h
+        if i < nj:
+            ab[r, 8] = -1.0
+            ab[r + 1, 8] = -1.0
+            cj = hg * hg * EI[i] / h if damp_abs else (hg * delta[i] + hg * hg * EI[i]) / h
+            dg += cj
+            ab[r + 2, 10] = -cj
+            ab[r + 2, 6] = -ux
+            ab[r + 2, 7] = -uy
+            # joint i: a_i + alpha_i u_i = a_{i+1} - alpha_{i+1} u_{i+1}
+            ab[r + 3, 2] = 1.0
+            ab[r + 3, 4] = ux
+            ab[r + 3, 7] = -1.0
+            ab[r + 4, 2] = 1.0
+            ab[r + 4, 3] = uy
+            ab[r + 4, 7] = -1.0
+            ux1 = -0.5 * h * np.sin(phi[i + 1])
+            uy1 = 0.5 * h * np.cos(phi[i + 1])
+            ab[r + 3, 9] = ux1
+            ab[r + 4, 8] = uy1
+        if i > 0:
+            ab[r, 3] = 1.0
+            ab[r + 1, 3] = 1.0
+            cj = (
+                hg * hg * EI[i - 1] / h
+                if damp_abs
+                else (hg * delta[i - 1] + hg * hg * EI[i - 1]) / h
+            )
+            dg += cj
+            ab[r + 2, 0] = -cj
+            ab[r + 2, 1] = -ux
+            ab[r + 2, 2] = -uy
+        ab[r + 2, 5] = dg
+    nu = ab.shape[0]
+    for k in range(nu):
+        piv = ab[k, _KL]
+        for i in range(k + 1, min(k + _KL + 1, nu)):
+            lik = ab[i, k - i + _KL]
+            if lik == 0.0:
+                continue
+            lik /= piv
+            ab[i, k - i + _KL] = lik
+            for j in range(k + 1, min(k + _KL + 1, nu)):
+                ab[i, j - i + _KL] -= lik * ab[k, j - k + _KL]
+
+
+@njit(cache=True)
+def chain_solve(n, h, EI, delta, damp_abs, delta_link, hg, ab, x, b, u):
+    """u = (I - hg T)^{-1} b with T = [[0, I], [-M^{-1} K, -M^{-1} D]] on (q, q'), 0 elsewhere.
+
+    Eliminating u_q = b_q + hg u_v leaves (M + S) w = g for w = u_v - b_v, with
+    g = -hg K b_q - S b_v a generalised force on the link angles (torques from joint moments as in
+    (S 12-14)); ab from :func:`chain_factor`, x (5N - 2,) workspace.
+    """
+    nq = n + 2
+    nu = ab.shape[0]
+    x[:] = 0.0
+    for j in range(n - 1):
+        dq = b[3 + j] - b[2 + j]
+        dv = b[nq + 3 + j] - b[nq + 2 + j]
+        if damp_abs:
+            mom = (hg * EI[j] * dq + hg * hg * EI[j] * dv) / h
+        else:
+            mom = (hg * EI[j] * dq + (hg * delta[j] + hg * hg * EI[j]) * dv) / h
+        x[5 * j + 2] += mom
+        x[5 * j + 7] -= mom
+    if damp_abs:
+        for i in range(n):
+            x[5 * i + 2] -= hg * delta_link[i] * b[nq + 2 + i] / h
+    for k in range(nu):
+        xk = x[k]
+        for i in range(k + 1, min(k + _KL + 1, nu)):
+            x[i] -= ab[i, k - i + _KL] * xk
+    for k in range(nu - 1, -1, -1):
+        acc = x[k]
+        for j in range(k + 1, min(k + _KL + 1, nu)):
+            acc -= ab[k, j - k + _KL] * x[j]
+        x[k] = acc / ab[k, _KL]
+    u[:] = b
+    u[nq] += x[0]
+    u[nq + 1] += x[1]
+    for i in range(n):
+        u[nq + 2 + i] += x[5 * i + 2]
+    for i in range(nq):
+        u[i] = b[i] + hg * u[nq + i]
+
+
+@njit(cache=True, error_model="numpy")
+def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
+    """Linearly implicit Rosenbrock-W method ROS34PW2 with the stiff linear part of the chain
+    implicit: T = [[0, I], [-M(q_n)^{-1} K, -M(q_n)^{-1} D]] (joint stiffness and Kelvin-Voigt
+    damping mapped through the mass matrix at the step's start), zero for the muscle and CPG states.
+
+    Being a W-method it keeps order 3 although T is not the exact Jacobian (fluid, centripetal and
+    muscle terms, the variation of M(q) are explicit). Each stage is one rhs call and one O(N)
+    banded solve (:func:`chain_factor`, :func:`chain_solve`), one factorisation per step attempt.
+    Same arguments and returns as :func:`dopri5`; status -3 after ``STEP_LIMIT`` attempted steps.
+    """
+    n_s = y0.shape[0]
+    n, hl, m, J, EI, delta, damp_abs, delta_link = (
+        args[0], args[1], args[2], args[3], args[4], args[5], args[6], args[7],
+    )  # fmt: skip
+    nu = 5 * n - 2
+    ab = np.empty((nu, 2 * _KL + 1))
+    xw = np.empty(nu)
+    U = np.empty((4, n_s))
+    Y = np.empty((n_s, t_eval.shape[0]))
+    y = y0.copy()
+    ys = np.empty(n_s)
+    bs = np.empty(n_s)
+    y_new = np.empty(n_s)
+    err = np.empty(n_s)
+    t = t0
+    h = h0
+    h_last = h
+    nfev = 0
+    i_eval = 0
+    attempts = 0
+    f0 = rhs_kernel(t, y, *args)
+    nfev += 1
+    phi = y[2 : n + 2]
+    while t < t1:
+        h = min(h, max_step)
+        if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
+            h = t1 - t
+        rejected = False
+        while True:
+            attempts += 1
+            if attempts > STEP_LIMIT:
+                return Y, y, h_last, nfev, TOO_MANY_STEPS, t
+            hg = h * _RW_GAMMA
+            chain_factor(n, hl, m, J, EI, delta, damp_abs, delta_link, phi, hg, ab)
+            for s in range(4):
+                if s == 0:
+                    f = f0
+                else:
+                    for i in range(n_s):
+                        acc = y[i]
+                        for j in range(s):
+                            acc += _RW_AT[s, j] * U[j, i]
+                        ys[i] = acc
+                    f = rhs_kernel(t + _RW_ALPHA[s] * h, ys, *args)
+                    nfev += 1
+                for i in range(n_s):
+                    acc = hg * f[i]
+                    for j in range(s):
+                        acc += _RW_CT[s, j] * U[j, i]
+                    bs[i] = acc
+                chain_solve(n, hl, EI, delta, damp_abs, delta_link, hg, ab, xw, bs, U[s])
+            for i in range(n_s):
+                a1 = y[i]
+                a2 = 0.0
+                for j in range(4):
+                    a1 += _RW_MT[j] * U[j, i]
+                    a2 += _RW_ET[j] * U[j, i]
+                y_new[i] = a1
+                err[i] = a2
+            en = _rms(err, y, y_new, rtol, atol)
+            if not np.isfinite(en):
+                if h < 1e-12 * max(1.0, abs(t)):
+                    return Y, y, h_last, nfev, NON_FINITE, t
+                h *= 0.2
+                rejected = True
+                continue
+            if en <= 1.0:
+                break
+            h *= max(0.2, 0.9 * en ** (-1.0 / 3.0))
+            rejected = True
+            if h < 1e-14 * max(1.0, abs(t)):
+                return Y, y, h_last, nfev, STEP_TOO_SMALL, t
+        t_new = t + h if t + h < t1 else t1
+        while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
+            th = (t_eval[i_eval] - t) / h
+            th1, th2, th3 = th, th * th, th * th * th
+            for i in range(n_s):
+                acc = y[i]
+                for j in range(4):
+                    acc += (th1 * _RW_DT[0, j] + th2 * _RW_DT[1, j] + th3 * _RW_DT[2, j]) * U[j, i]
+                Y[i, i_eval] = acc
+            i_eval += 1
+        h_last = h
+        t = t_new
+        y[:] = y_new
+        phi = y[2 : n + 2]
+        if t < t1:
+            f0 = rhs_kernel(t, y, *args)
+            nfev += 1
+        factor = 5.0 if en == 0.0 else min(5.0, 0.9 * en ** (-1.0 / 3.0))
+        if rejected:
+            factor = min(1.0, factor)
+        h *= factor
+    return Y, y, h_last, nfev, OK, t

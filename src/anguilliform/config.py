@@ -49,11 +49,11 @@ class SimulationConfig(_Section):
     t_end: float = Field(
         10.0, gt=0, le=1e5, description="end time (s); the maximum time when stop='steady'"
     )
-    method: Literal["auto", "dopri5", "rkc", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"] = (
-        Field(
-            "auto",
-            description="'dopri5' or 'rkc' (compiled), a solve_ivp method, or 'auto' (by stiffness; docs/solvers.md)",
-        )
+    method: Literal[
+        "auto", "dopri5", "rkc", "rosw", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"
+    ] = Field(
+        "auto",
+        description="'dopri5', 'rkc' or 'rosw' (compiled), a solve_ivp method, or 'auto' (by stiffness; docs/solvers.md)",
     )
     rtol: float = Field(1e-6, gt=0, lt=1, description="relative tolerance")
     atol: float = Field(

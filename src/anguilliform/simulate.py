@@ -27,6 +27,8 @@ from .model import Swimmer, state_labels
 
 __all__ = ["Result", "SimulationError", "open_result", "simulate"]
 
+_COMPILED = ("dopri5", "rkc", "rosw")  # the compiled integrators of ``_integrate``
+
 
 class SimulationError(RuntimeError):
     """The integration failed or a quantity became non-finite.
@@ -161,9 +163,9 @@ def simulate(
     period = 1.0 / config.frequency
     atol = sw.atol_vector()
     method = sw.solver_method()
-    if reference and method in ("dopri5", "rkc"):
+    if reference and method in _COMPILED:
         method = "DOP853"
-    diag_method = "RK45" if method in ("dopri5", "rkc") else method
+    diag_method = "RK45" if method in _COMPILED else method
     np.zeros(2 * sw.n_act)
     h_prev = 0.0
 
@@ -269,23 +271,22 @@ def _segment(
     sw: Swimmer, method: str, fun: Callable | None, stim: np.ndarray, t0: float, t1: float, y0: np.ndarray,
     t_eval: np.ndarray, atol: np.ndarray, h_prev: float,
 ) -> _Segment:  # fmt: skip
-    """Integrate one segment with the compiled DOPRI5 or a solve_ivp method."""
-    from ._integrate import dopri5, fd_jacobian, initial_step, rkc
+    """Integrate one segment with a compiled method (dopri5, rkc, rosw) or a solve_ivp method."""
+    from ._integrate import TOO_MANY_STEPS, dopri5, fd_jacobian, initial_step, rkc, rosw
 
     sim = sw.config.simulation
     args = sw.kernel_args(stim)
-    if method in ("dopri5", "rkc"):
-        stepper = dopri5 if method == "dopri5" else rkc
-        if h_prev <= 0.0 and method == "dopri5":
+    if method in _COMPILED:
+        stepper = {"dopri5": dopri5, "rkc": rkc, "rosw": rosw}[method]
+        if h_prev <= 0.0 and method != "rkc":
             h_prev = initial_step(fun or sw.rhs_segment(stim), t0, y0, sim.rtol, atol)
         Y, _, h_last, nfev, status, t_fail = stepper(
             t0, t1, y0, t_eval, sim.rtol, atol, h_prev, sim.max_step, args
         )
         if status != 0:
             n_ok = int(np.searchsorted(t_eval, t_fail, side="right"))
-            return _Segment(
-                t_eval[:n_ok], Y[:, :n_ok], -1, f"step size underflow at t = {t_fail:.6g} s", nfev
-            )
+            why = "step limit reached" if status == TOO_MANY_STEPS else "step size underflow"
+            return _Segment(t_eval[:n_ok], Y[:, :n_ok], -1, f"{why} at t = {t_fail:.6g} s", nfev)
         return _Segment(t_eval, Y, 0, "ok", nfev, h_last=h_last)
     from scipy.integrate import solve_ivp  # only for the solve_ivp methods (import cost ~0.5 s)
 
