@@ -30,7 +30,18 @@ INVALID = st.one_of(
         st.text(min_size=1, max_size=8).filter(
             lambda s: (
                 s
-                not in ("auto", "dopri5", "rkc", "rosw", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+                not in (
+                    "auto",
+                    "dopri5",
+                    "rkc",
+                    "rosw",
+                    "RK45",
+                    "RK23",
+                    "DOP853",
+                    "Radau",
+                    "BDF",
+                    "LSODA",
+                )
             )
         ),
     ),

@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from ._kernels import rhs_kernel
+from .muscle import _muscle_point
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
 _A = np.array(
@@ -372,138 +373,236 @@ _RW_MT = _RW_B @ _RW_GI
 _RW_ET = (_RW_B - _RW_BHAT) @ _RW_GI
 _RW_DT = _RW_THETA.T @ _RW_GI
 _RW_ALPHA = _RW_A.sum(axis=1)
-STEP_LIMIT = 1_000_000  # attempted steps per call of :func:`rosw`, so the loop always ends
+STEP_LIMIT = 1_000_000  # default cap on attempted steps per call of :func:`rosw`: the loop ends
 TOO_MANY_STEPS = -3
-_KL = 5  # lower = upper bandwidth of the chain matrix in the interleaved ordering
 
 
-@njit(cache=True)
-def chain_factor(n, h, m, J, EI, delta, damp_abs, delta_link, phi, hg, ab):
+@njit(cache=True, error_model="numpy")
+def muscle_partials(t, y, args, coef):
+    """Partial derivatives of each muscle's rates at (t, y), by forward differences, into coef
+    (5, 2 n_act): dCa'/dCa, dCaf'/dCaf, dP'/dP, dP'/dpsi, dP'/dpsi' (psi: its joint's angle).
+
+    They are the muscle rows of the W-matrix T: the series elastic element makes the stress a stiff
+    spring on the joint while the muscle is active ((S 27-35) through (S 36)).
+    """
+    n, h, drive, act, stim, mpar, w, L0, scale = (
+        args[0], args[1], args[15], args[22], args[23], args[24], args[26], args[27], args[28],
+    )  # fmt: skip
+    nact = act.shape[0]
+    nm = 2 * nact
+    base = 2 * n + 4
+    if drive == 3:  # CPG: the stimulus is a function of the oscillator phases (docs/cpg.md)
+        stim = np.empty(nm)
+        d = args[29][6]
+        for k in range(nact):
+            cyc = y[base + 3 * nm + k] / (2.0 * np.pi)
+            stim[k] = 1.0 if (cyc >= 0.0 and cyc - np.floor(cyc) < d) else 0.0
+            cr = cyc - 0.5
+            stim[nact + k] = 1.0 if (cr >= 0.0 and cr - np.floor(cr) < d) else 0.0
+    eps = 1e-7
+    for k in range(nact):
+        j = act[k]
+        psi = y[3 + j] - y[2 + j]
+        dpsi = y[n + 5 + j] - y[n + 4 + j]
+        ch = np.cos(0.5 * psi)
+        sh = np.sin(0.5 * psi)
+        for side in range(2):
+            sg = 1.0 if side == 0 else -1.0  # left: L = h cos + 2 w sin (S 36); right: minus
+            arm = -0.5 * h * sh + sg * w[k] * ch
+            lx = L0 + scale * L0 * ((h * ch + sg * 2.0 * w[k] * sh) / h - 1.0)
+            vx = scale * L0 * arm * dpsi / h
+            dl_dpsi = scale * L0 * arm / h
+            dv_dpsi = scale * L0 * (-0.25 * h * ch - 0.5 * sg * w[k] * sh) * dpsi / h
+            i = side * nact + k
+            ca, caf, pp = y[base + i], y[base + nm + i], y[base + 2 * nm + i]
+            st = stim[i]
+            r0, r1, r2 = _muscle_point(ca, caf, pp, lx, vx, st, mpar)
+            dca = eps * max(1.0, abs(ca))
+            coef[0, i] = (_muscle_point(ca + dca, caf, pp, lx, vx, st, mpar)[0] - r0) / dca
+            dcf = eps * max(1.0, abs(caf))
+            coef[1, i] = (_muscle_point(ca, caf + dcf, pp, lx, vx, st, mpar)[1] - r1) / dcf
+            dp = eps * max(mpar[12], abs(pp))  # P0
+            coef[2, i] = (_muscle_point(ca, caf, pp + dp, lx, vx, st, mpar)[2] - r2) / dp
+            dlx = eps * max(1e-3, abs(lx))
+            p_l = (_muscle_point(ca, caf, pp, lx + dlx, vx, st, mpar)[2] - r2) / dlx
+            dvx = eps * max(1e-3, abs(vx))
+            p_v = (_muscle_point(ca, caf, pp, lx, vx + dvx, st, mpar)[2] - r2) / dvx
+            coef[3, i] = p_l * dl_dpsi + p_v * dv_dpsi
+            coef[4, i] = p_v * dl_dpsi
+
+
+@njit(cache=True, error_model="numpy")
+def _joint_coefficients(args, hg, coef, cj, ej):
+    """Per joint: C_j of (M + A^T diag(C) A) w = g (see :func:`chain_solve`) and, per muscle, its
+    moment per unit stress e (mom_j = EI_j (psi_j/h - kappa_j), kappa from (S 37))."""
+    n, h, EI, delta, damp_abs, act, gain = (
+        args[0], args[1], args[4], args[5], args[6], args[22], args[25],
+    )  # fmt: skip
+    for j in range(n - 1):
+        cj[j] = hg * hg * EI[j] / h
+        if not damp_abs:
+            cj[j] += hg * delta[j] / h
+    nact = act.shape[0]
+    for k in range(nact):
+        j = act[k]
+        for side in range(2):
+            i = side * nact + k
+            e = EI[j] * gain[0, k] if side == 0 else -EI[j] * gain[1, k]
+            ej[i] = e
+            cj[j] += hg * e * hg * (hg * coef[3, i] + coef[4, i]) / (1.0 - hg * coef[2, i])
+
+
+@njit(cache=True, error_model="numpy")
+def chain_factor(args, phi, hg, coef, cj, ej, ab):
     """Assemble and LU-factor (in place, no pivoting) the matrix of (M(q) + S) w = g, in O(N).
 
-    M(q) is the chain's mass matrix in the reduced coordinates (spec §3), S = hg D + hg² K the
-    joints' damping and stiffness (S 13, S 21) scaled by hg = h γ. The system is written as the
-    Newton-Euler equations (S 10-12) at rest with unknowns ordered link by link,
-    (a_x, a_y, alpha)_i, (lambda_x, lambda_y)_i (joint forces): a band matrix of half-bandwidth 5
-    of the saddle-point form [[A, -C^T], [C, 0]] with A symmetric positive definite, whose leading
-    principal minors are all nonsingular, so elimination without pivoting is well defined.
-    ab (5N - 2, 11): row r, column r + k - 5 stored at ab[r, k].
+    M(q) is the chain's mass matrix in the reduced coordinates (spec §3) and S = A^T diag(C) A,
+    A the joint-angle differences, C_j = hg (hg EI_j + delta_j)/h plus the active muscles' share
+    (:func:`_joint_coefficients`), hg = h gamma. Written as the Newton-Euler equations (S 10-12) at
+    rest with the link accelerations a_i = (lambda_i - lambda_{i-1})/m_i eliminated; unknowns
+    ordered link by link, alpha_i, (lambda_x, lambda_y)_i (joint forces): a band matrix of
+    half-bandwidth 3 of the form [[A + S, -B^T], [B, P]] with A + S and P = B_a A_a^{-1} B_a^T
+    positive definite, so its symmetric part is positive definite and elimination without pivoting
+    is well defined. ab (3N - 2, 7): row r, column r + k - 3 at ab[r, k].
     """
+    n, h, m, J, damp_abs, delta_link = args[0], args[1], args[2], args[3], args[6], args[7]
+    _joint_coefficients(args, hg, coef, cj, ej)
     ab[:, :] = 0.0
     nj = n - 1
     for i in range(n):
         ux = -0.5 * h * np.sin(phi[i])
         uy = 0.5 * h * np.cos(phi[i])
-        r = 5 * i
-        ab[r, 5] = m[i]
-        ab[r + 1, 5] = m[i]
+        r = 3 * i
         dg = J[i]
         if damp_abs:
             dg += hg * delta_link[i] / h
         if i < nj:
-            ab[r, 8] = -1.0
-            ab[r + 1, 8] = -1.0
-            cj = hg * hg * EI[i] / h if damp_abs else (hg * delta[i] + hg * hg * EI[i]) / h
-            dg += cj
-            ab[r + 2, 10] = -cj
-            ab[r + 2, 6] = -ux
-            ab[r + 2, 7] = -uy
-            # joint i: a_i + alpha_i u_i = a_{i+1} - alpha_{i+1} u_{i+1}
-            ab[r + 3, 2] = 1.0
-            ab[r + 3, 4] = ux
-            ab[r + 3, 7] = -1.0
-            ab[r + 4, 2] = 1.0
-            ab[r + 4, 3] = uy
-            ab[r + 4, 7] = -1.0
+            dg += cj[i]
+            ab[r, 6] = -cj[i]
+            ab[r, 4] = -ux
+            ab[r, 5] = -uy
+            # joint i: a_i + alpha_i u_i - a_{i+1} + alpha_{i+1} u_{i+1} = 0
+            im = 1.0 / m[i] + 1.0 / m[i + 1]
             ux1 = -0.5 * h * np.sin(phi[i + 1])
             uy1 = 0.5 * h * np.cos(phi[i + 1])
-            ab[r + 3, 9] = ux1
-            ab[r + 4, 8] = uy1
+            ab[r + 1, 2] = ux
+            ab[r + 1, 3] = im
+            ab[r + 1, 5] = ux1
+            ab[r + 2, 1] = uy
+            ab[r + 2, 3] = im
+            ab[r + 2, 4] = uy1
+            if i > 0:
+                ab[r + 1, 0] = -1.0 / m[i]
+                ab[r + 2, 0] = -1.0 / m[i]
+            if i < nj - 1:
+                ab[r + 1, 6] = -1.0 / m[i + 1]
+                ab[r + 2, 6] = -1.0 / m[i + 1]
         if i > 0:
-            ab[r, 3] = 1.0
-            ab[r + 1, 3] = 1.0
-            cj = (
-                hg * hg * EI[i - 1] / h
-                if damp_abs
-                else (hg * delta[i - 1] + hg * hg * EI[i - 1]) / h
-            )
-            dg += cj
-            ab[r + 2, 0] = -cj
-            ab[r + 2, 1] = -ux
-            ab[r + 2, 2] = -uy
-        ab[r + 2, 5] = dg
+            dg += cj[i - 1]
+            ab[r, 0] = -cj[i - 1]
+            ab[r, 1] = -ux
+            ab[r, 2] = -uy
+        ab[r, 3] = dg
     nu = ab.shape[0]
     for k in range(nu):
-        piv = ab[k, _KL]
-        for i in range(k + 1, min(k + _KL + 1, nu)):
-            lik = ab[i, k - i + _KL]
+        piv = ab[k, 3]
+        for i in range(k + 1, min(k + 4, nu)):
+            lik = ab[i, k - i + 3]
             if lik == 0.0:
                 continue
             lik /= piv
-            ab[i, k - i + _KL] = lik
-            for j in range(k + 1, min(k + _KL + 1, nu)):
-                ab[i, j - i + _KL] -= lik * ab[k, j - k + _KL]
-
-
-@njit(cache=True)
-def chain_solve(n, h, EI, delta, damp_abs, delta_link, hg, ab, x, b, u):
-    """u = (I - hg T)^{-1} b with T = [[0, I], [-M^{-1} K, -M^{-1} D]] on (q, q'), 0 elsewhere.
-
-    Eliminating u_q = b_q + hg u_v leaves (M + S) w = g for w = u_v - b_v, with
-    g = -hg K b_q - S b_v a generalised force on the link angles (torques from joint moments as in
-    (S 12-14)); ab from :func:`chain_factor`, x (5N - 2,) workspace.
-    """
-    nq = n + 2
-    nu = ab.shape[0]
-    x[:] = 0.0
-    for j in range(n - 1):
-        dq = b[3 + j] - b[2 + j]
-        dv = b[nq + 3 + j] - b[nq + 2 + j]
-        if damp_abs:
-            mom = (hg * EI[j] * dq + hg * hg * EI[j] * dv) / h
-        else:
-            mom = (hg * EI[j] * dq + (hg * delta[j] + hg * hg * EI[j]) * dv) / h
-        x[5 * j + 2] += mom
-        x[5 * j + 7] -= mom
-    if damp_abs:
-        for i in range(n):
-            x[5 * i + 2] -= hg * delta_link[i] * b[nq + 2 + i] / h
-    for k in range(nu):
-        xk = x[k]
-        for i in range(k + 1, min(k + _KL + 1, nu)):
-            x[i] -= ab[i, k - i + _KL] * xk
-    for k in range(nu - 1, -1, -1):
-        acc = x[k]
-        for j in range(k + 1, min(k + _KL + 1, nu)):
-            acc -= ab[k, j - k + _KL] * x[j]
-        x[k] = acc / ab[k, _KL]
-    u[:] = b
-    u[nq] += x[0]
-    u[nq + 1] += x[1]
-    for i in range(n):
-        u[nq + 2 + i] += x[5 * i + 2]
-    for i in range(nq):
-        u[i] = b[i] + hg * u[nq + i]
+            ab[i, k - i + 3] = lik
+            for jj in range(k + 1, min(k + 4, nu)):
+                ab[i, jj - i + 3] -= lik * ab[k, jj - k + 3]
 
 
 @njit(cache=True, error_model="numpy")
-def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
+def chain_solve(args, hg, coef, cj, ej, ab, x, b, u):
+    """u = (I - hg T)^{-1} b for the W-matrix T of :func:`rosw`, in O(N).
+
+    T: q' = v exactly; v' = -M^{-1}(K q + D v) + M^{-1} A^T (dmom/dP) P (joint stiffness, damping
+    (S 13, S 21) and muscle stress (S 37)); the muscle rows of :func:`muscle_partials`.
+    Eliminating u_q = b_q + hg u_v and each stress u_P = (b_P + hg (P_psi du_q + P_psi' du_v)) /
+    (1 - hg P_P) leaves (M + S) w = g for w = u_v - b_v, with g a generalised force on the link
+    angles (torques of joint moments, (S 12-14)); ab from :func:`chain_factor`, x (3N - 2,) workspace.
+    """
+    n, h, EI, damp_abs, delta_link, act = args[0], args[1], args[4], args[6], args[7], args[22]
+    nq = n + 2
+    nu = ab.shape[0]
+    nact = act.shape[0]
+    nm = 2 * nact
+    base = 2 * n + 4
+    x[:] = 0.0
+    for j in range(n - 1):
+        mom = hg * EI[j] * (b[3 + j] - b[2 + j]) / h + cj[j] * (b[nq + 3 + j] - b[nq + 2 + j])
+        x[3 * j] += mom
+        x[3 * j + 3] -= mom
+    for k in range(nact):
+        j = act[k]
+        dq = b[3 + j] - b[2 + j]
+        mom = 0.0
+        for side in range(2):
+            i = side * nact + k
+            mom += (
+                hg * ej[i] * (b[base + 2 * nm + i] + hg * coef[3, i] * dq) / (1.0 - hg * coef[2, i])
+            )
+        x[3 * j] += mom
+        x[3 * j + 3] -= mom
+    if damp_abs:
+        for i in range(n):
+            x[3 * i] -= hg * delta_link[i] * b[nq + 2 + i] / h
+    for k in range(nu):
+        xk = x[k]
+        for i in range(k + 1, min(k + 4, nu)):
+            x[i] -= ab[i, k - i + 3] * xk
+    for k in range(nu - 1, -1, -1):
+        acc = x[k]
+        for jj in range(k + 1, min(k + 4, nu)):
+            acc -= ab[k, jj - k + 3] * x[jj]
+        x[k] = acc / ab[k, 3]
+    u[:] = b
+    m0 = args[2][0]
+    u[nq] += x[1] / m0  # head link: m_1 a_1 = lambda_1 (S 10-11, S 14)
+    u[nq + 1] += x[2] / m0
+    for i in range(n):
+        u[nq + 2 + i] += x[3 * i]
+    for i in range(nq):
+        u[i] = b[i] + hg * u[nq + i]
+    for k in range(nact):
+        j = act[k]
+        dq = u[3 + j] - u[2 + j]
+        dv = u[nq + 3 + j] - u[nq + 2 + j]
+        for side in range(2):
+            i = side * nact + k
+            ip = base + 2 * nm + i
+            u[ip] = (b[ip] + hg * (coef[3, i] * dq + coef[4, i] * dv)) / (1.0 - hg * coef[2, i])
+            u[base + i] = b[base + i] / (1.0 - hg * coef[0, i])
+            u[base + nm + i] = b[base + nm + i] / (1.0 - hg * coef[1, i])
+
+
+@njit(cache=True, error_model="numpy")
+def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMIT):
     """Linearly implicit Rosenbrock-W method ROS34PW2 with the stiff linear part of the chain
     implicit: T = [[0, I], [-M(q_n)^{-1} K, -M(q_n)^{-1} D]] (joint stiffness and Kelvin-Voigt
-    damping mapped through the mass matrix at the step's start), zero for the muscle and CPG states.
+    damping mapped through the mass matrix at the step's start), zero for the CPG states.
 
     Being a W-method it keeps order 3 although T is not the exact Jacobian (fluid, centripetal and
     muscle terms, the variation of M(q) are explicit). Each stage is one rhs call and one O(N)
     banded solve (:func:`chain_factor`, :func:`chain_solve`), one factorisation per step attempt.
-    Same arguments and returns as :func:`dopri5`; status -3 after ``STEP_LIMIT`` attempted steps.
+    With muscles, T also holds each muscle's own rates and the stress's coupling to its joint
+    (:func:`muscle_partials`), folded into the same banded system.
+    Same arguments and returns as :func:`dopri5`; status -3 after ``max_steps`` attempted steps.
     """
     n_s = y0.shape[0]
-    n, hl, m, J, EI, delta, damp_abs, delta_link = (
-        args[0], args[1], args[2], args[3], args[4], args[5], args[6], args[7],
-    )  # fmt: skip
-    nu = 5 * n - 2
-    ab = np.empty((nu, 2 * _KL + 1))
+    n = args[0]
+    nm = 2 * args[22].shape[0]
+    muscles = nm > 0 and (args[15] == 2 or args[15] == 3)
+    nu = 3 * n - 2
+    ab = np.empty((nu, 7))
     xw = np.empty(nu)
+    coef = np.zeros((5, nm))
+    cj = np.empty(n - 1)
+    ej = np.zeros(nm)
     U = np.empty((4, n_s))
     Y = np.empty((n_s, t_eval.shape[0]))
     y = y0.copy()
@@ -527,10 +626,12 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
         rejected = False
         while True:
             attempts += 1
-            if attempts > STEP_LIMIT:
+            if attempts > max_steps:
                 return Y, y, h_last, nfev, TOO_MANY_STEPS, t
             hg = h * _RW_GAMMA
-            chain_factor(n, hl, m, J, EI, delta, damp_abs, delta_link, phi, hg, ab)
+            if muscles and not rejected:
+                muscle_partials(t, y, args, coef)
+            chain_factor(args, phi, hg, coef, cj, ej, ab)
             for s in range(4):
                 if s == 0:
                     f = f0
@@ -547,7 +648,7 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args):
                     for j in range(s):
                         acc += _RW_CT[s, j] * U[j, i]
                     bs[i] = acc
-                chain_solve(n, hl, EI, delta, damp_abs, delta_link, hg, ab, xw, bs, U[s])
+                chain_solve(args, hg, coef, cj, ej, ab, xw, bs, U[s])
             for i in range(n_s):
                 a1 = y[i]
                 a2 = 0.0

@@ -244,19 +244,24 @@ class Swimmer:
         """The integrator to use: ``simulation.method``, with 'auto' resolved.
 
         'auto' (by measurement, docs/solvers.md and docs/performance.md): the compiled explicit
-        'dopri5', unless the problem is stiff (spectral radius above 3000/s for the prescribed
-        drive, 10000/s for the muscle drive, whose extra non-stiff dynamics and restarts favour
-        dopri5 longer) with its stiff eigenvalues on the negative real axis (largest imaginary part
-        below 5 % of the radius: damped bending modes), where the compiled Runge-Kutta-Chebyshev
-        method 'rkc' is used. Undamped bodies (imaginary stiff eigenvalues) stay with dopri5.
+        'dopri5', unless the problem is stiff with its stiff eigenvalues on the negative real axis
+        (largest imaginary part below 5 % of the radius: damped bending modes). Then the
+        Rosenbrock-W method 'rosw' (stiff part implicit, O(N) per step) above a spectral radius of
+        8000/s for the prescribed drive and 1e5/s for the muscle drives (whose muscle states
+        keep its steps small), and the Runge-Kutta-Chebyshev method 'rkc' in between (above 3000/s
+        prescribed, 10000/s muscle). Undamped bodies (imaginary stiff eigenvalues) stay with dopri5.
         """
         method = self.config.simulation.method
         if method != "auto":
             return method
         ev = self.spectrum()
         rho = float(np.abs(ev).max())
-        limit = 3000.0 if self.config.drive.kind == "prescribed" else 10000.0
-        if rho > limit and float(np.abs(ev.imag).max()) < 0.05 * rho:
+        if float(np.abs(ev.imag).max()) >= 0.05 * rho:
+            return "dopri5"
+        prescribed = self.config.drive.kind == "prescribed"
+        if rho > (8000.0 if prescribed else 1.0e5):
+            return "rosw"
+        if rho > (3000.0 if prescribed else 10000.0):
             return "rkc"
         return "dopri5"
 
