@@ -9,13 +9,14 @@ How the PyElastica model matches ours (anguilliform's `prescribed` preset):
   points), J11 = ρ h π a b³/4, with a = 1 cm and b(s) = 1 cm (1 − 0.8 s/l);
 - prescribed curvature: rest_kappa[0] = K sin(2π(s/λ − f t)) at the Voronoi points (K = 16 1/m,
   λ = l, f = 1 Hz), updated every step;
-- Kelvin–Voigt bending damping δ = a b³ γ̄/2 (γ̄ = 50 N s/m²): the internal couple B(κ − κ_rest)
-  plus δ κ̇ equals B(κ − (κ_rest − (δ/B) κ̇)), so the damping enters through rest_kappa with κ̇ from
-  the previous step (a one-step lag, as an explicit method does anyway);
+- Kelvin–Voigt bending damping δ = a b³ γ̄/2 (γ̄ = 50 N s/m²) as an internal couple δ κ̇ at every
+  Voronoi point, with the *current* curvature rate κ̇ = (ω_{i+1} − ω_i)/ℓ_i (material frame, in-plane
+  bending about d1, whose direction the two elements share), applied as torques ±δκ̇ on the two
+  elements exactly as PyElastica applies its elastic couple B(κ − κ_rest) (spec (S 13));
 - fluid: Taylor's resistive forces of spec §8b (C_N = 1, c_T = 1.35, hydrodynamic radius a) on every
   node, with the node's tangent, as a custom forcing;
-- integration: PyElastica's PositionVerlet with the largest time step that stays stable (found by
-  halving from 1e-4 s).
+- integration: PyElastica's PositionVerlet at the largest time step, on the grid 10⁻⁴ · 0.8^k s,
+  whose swim speed agrees with that of a step 4× smaller within 0.5 % (:func:`converged_dt`).
 
 PyElastica's rod also stretches and shears (shear modulus E/3); ours is inextensible. These modes are
 stiff but not limiting at E = 1 kPa.
@@ -34,22 +35,28 @@ class _Sim(ea.BaseSystemCollection, ea.Forcing, ea.CallBacks):
 
 
 class PrescribedCurvature(ea.NoForces):
-    """rest_kappa = K sin(2π(s/λ − f t)) − (δ/B) κ̇  (prescribed wave + Kelvin–Voigt damping)."""
+    """rest_kappa = K sin(2π(s/λ − f t)) (the prescribed wave, spec §8)."""
 
-    def __init__(self, s_vor, K, lam, f, delta_over_b, dt):
+    def __init__(self, s_vor, K, lam, f):
         super().__init__()
         self.s, self.K, self.lam, self.f = s_vor, K, lam, f
-        self.ratio = delta_over_b
-        self.dt = dt
-        self.prev = None
 
     def apply_torques(self, system, time: float = 0.0):
-        kappa = system.kappa[0].copy()
-        rate = np.zeros_like(kappa) if self.prev is None else (kappa - self.prev) / self.dt
-        self.prev = kappa
-        system.rest_kappa[0, :] = (
-            self.K * np.sin(2 * np.pi * (self.s / self.lam - self.f * time)) - self.ratio * rate
-        )
+        system.rest_kappa[0, :] = self.K * np.sin(2 * np.pi * (self.s / self.lam - self.f * time))
+
+
+class KelvinVoigtDamping(ea.NoForces):
+    """Internal damping couple δ κ̇ from the current curvature rate (spec (S 13), (S 21))."""
+
+    def __init__(self, delta):
+        super().__init__()
+        self.delta = delta
+
+    def apply_torques(self, system, time: float = 0.0):
+        om = system.omega_collection[0]
+        couple = self.delta * (om[1:] - om[:-1]) / system.rest_voronoi_lengths
+        system.external_torques[0, :-1] += couple
+        system.external_torques[0, 1:] -= couple
 
 
 class TaylorForces(ea.NoForces):
@@ -113,7 +120,8 @@ def build(n_elem: int, dt: float):
     rod.inv_mass_second_moment_of_inertia[0, 0, :] = 1 / j11
     sim.append(rod)
     delta = 0.5 * a * b_vor**3 * gamma
-    sim.add_forcing_to(rod).using(PrescribedCurvature, s_vor, 16.0, length, 1.0, delta / ei, dt)
+    sim.add_forcing_to(rod).using(PrescribedCurvature, s_vor, 16.0, length, 1.0)
+    sim.add_forcing_to(rod).using(KelvinVoigtDamping, delta)
     node_len = np.full(n_elem + 1, h)
     node_len[[0, -1]] = h / 2
     sim.add_forcing_to(rod).using(TaylorForces, a, 1000.0, 1e-3, 1.0, 1.35, node_len)
@@ -150,20 +158,24 @@ def run(n_elem: int, t_end: float, dt: float) -> dict:
 
 
 def converged_dt(
-    n_elem: int, start: float = 1e-4, t_end: float = 2.0, tol: float = 0.01
+    n_elem: int, start: float = 1e-4, t_end: float = 2.0, tol: float = 0.005
 ) -> tuple[float, list]:
-    """Largest dt = start / 2^k whose swim speed is within ``tol`` of the run at dt/2.
+    """Largest dt = start · 0.8^k that is stable and whose swim speed is within ``tol`` of the run
+    at dt/4. Returns it and every run made (dt, stability, speed, cost)."""
+    runs: dict[float, dict] = {}
 
-    Stability alone is not enough: at dt = 1e-4 and 5e-5 the run is stable but the lagged
-    Kelvin-Voigt damping makes the swim speed wrong (measured: 0.013 and 0.068 BL/s against 0.0939).
-    """
-    dt, tried = start, []
-    prev = run(n_elem, t_end, dt)
-    tried.append(prev)
-    for _ in range(6):
-        nxt = run(n_elem, t_end, dt / 2)
-        tried.append(nxt)
-        if prev["stable"] and abs(prev["swim_speed"] / nxt["swim_speed"] - 1) < tol:
-            return dt, tried
-        dt, prev = dt / 2, nxt
+    def at(dt: float) -> dict:
+        key = float(f"{dt:.6g}")
+        if key not in runs:
+            runs[key] = run(n_elem, t_end, key)
+        return runs[key]
+
+    dt = start
+    for _ in range(12):
+        r = at(dt)
+        if r["stable"] and np.isfinite(r["swim_speed"]):
+            fine = at(dt / 4)
+            if abs(r["swim_speed"] / fine["swim_speed"] - 1) < tol:
+                return float(f"{dt:.6g}"), sorted(runs.values(), key=lambda x: -x["dt"])
+        dt *= 0.8
     raise RuntimeError("no converged time step found")

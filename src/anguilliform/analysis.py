@@ -301,27 +301,27 @@ def _wave_metrics(m: dict[str, Any], waves: dict[str, Any], config: Config) -> N
 
 def per_joint_arrays(ds: xr.Dataset, config: Config) -> xr.Dataset:
     """The dataset with the per-joint analysis added: ``phase_lag`` (joint), ``work_per_joint`` etc."""
-    out = ds.copy()
     if not config.muscle_driven or "muscle_force" not in ds:
-        return out
+        return ds.copy()
     nj = ds.sizes["joint"]
     lag = np.full(nj, np.nan)
+    new: dict = {}
     try:
         waves = wave_analysis(ds, config)
         lag[waves["region"]] = waves["phase_lag"]
         lag_h = np.full(nj, np.nan)
         lag_h[waves["region"]] = waves["phase_lag_harmonic"]
-        out["phase_lag_harmonic"] = (
+        new["phase_lag_harmonic"] = (
             "joint",
             lag_h,
             {"units": "cycle", "long_name": "onset -> max of the first harmonic of curvature"},
         )
     except ValueError:  # no waves to analyse (fewer than 3 active joints)
         pass
-    out["phase_lag"] = ("joint", lag, {"units": "cycle", "long_name": "onset -> max convex curvature",
+    new["phase_lag"] = ("joint", lag, {"units": "cycle", "long_name": "onset -> max convex curvature",
                                        "note": "NaN at joints without muscles"})  # fmt: skip
     work = muscle_work(ds, config)
     for k, name in (("net", "work_per_joint"), ("positive", "work_positive_per_joint"),
                     ("negative", "work_negative_per_joint")):  # fmt: skip
-        out[name] = (("side", "joint"), work[k], {"units": "J per cycle"})
-    return out
+        new[name] = (("side", "joint"), work[k], {"units": "J per cycle"})
+    return ds.assign(new)  # one merge (per-run overhead in sweeps)
