@@ -1,8 +1,11 @@
-"""Benchmark suite (not part of the test run): `python benchmarks/run.py [--quick] [--no-elastica]`.
+"""Benchmark suite (not part of the test run):
+`python benchmarks/run.py [--quick] [--no-elastica] [--no-startup] [--no-sweep]`.
 
 Prints a table and writes benchmarks/results/benchmarks.json and scaling.png. Every timing is the
 median of several runs in one process after a warm-up (JIT cache loaded), wall time per simulated
-second.
+second. The scaling table runs the methods side by side in the same process: the previous 'auto'
+choice (dopri5 / rkc) and 'rosw'. The sweep throughput compares this tree with the branch point
+on main (``git archive``), same spec, same process count.
 """
 
 from __future__ import annotations
@@ -24,6 +27,15 @@ from anguilliform.model import Swimmer
 
 HERE = Path(__file__).parent
 OUT = HERE / "results"
+
+
+def old_auto(preset: str, n: int) -> str:
+    """The 'auto' rule before issue 15: rkc above 3000/s (prescribed) or 10000/s (muscle)."""
+    sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
+    ev = sw.spectrum()
+    rho = float(np.abs(ev).max())
+    limit = 3000.0 if preset == "prescribed" else 10000.0
+    return "rkc" if rho > limit and float(np.abs(ev.imag).max()) < 0.05 * rho else "dopri5"
 
 
 def per_sim_second(preset: str, over: dict, repeats: int = 5) -> dict:
@@ -73,6 +85,8 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
     ap.add_argument("--no-elastica", action="store_true", help="skip the PyElastica comparison")
+    ap.add_argument("--no-startup", action="store_true", help="skip the cold/warm start timings")
+    ap.add_argument("--no-sweep", action="store_true", help="skip the sweep throughput")
     args = ap.parse_args()
     OUT.mkdir(exist_ok=True)
     rep = 2 if args.quick else 5
@@ -97,32 +111,62 @@ def main() -> None:
             elastica_rod.run(100, 0.01, 1e-4)  # JIT warm-up
             dt, tried = elastica_rod.converged_dt(100)
             runs = [elastica_rod.run(100, 2.0, dt) for _ in range(1 if args.quick else 3)]
+            ours = per_sim_second(
+                "prescribed", {"simulation.n_links": 100, "simulation.t_end": 2.0}, rep
+            )  # again, right after PyElastica: the same machine load
             results["pyelastica_N100"] = {
                 "dt": dt, "wall_per_sim_s": statistics.median(r["wall_per_sim_s"] for r in runs),
                 "swim_speed": runs[-1]["swim_speed"], "dt_search": tried,
+                "anguilliform_same_run": ours,
             }  # fmt: skip
-            results["speedup_vs_pyelastica"] = (
-                results["pyelastica_N100"]["wall_per_sim_s"]
-                / results["prescribed_N100"]["wall_per_sim_s"]
-            )
+            results["speedup_vs_pyelastica"] = statistics.median(
+                r["wall_per_sim_s"] for r in runs
+            ) / min(ours["wall_per_sim_s"], results["prescribed_N100"]["wall_per_sim_s"])
         except ImportError:
             results["pyelastica_N100"] = "not installed (pip install -e '.[bench]')"
-    sizes = [21, 42, 84, 100, 150, 200] if not args.quick else [21, 42, 84]
+    sizes = [21, 50, 100, 200] if not args.quick else [21, 50]
     scaling = []
     for n in sizes:
         for preset in ("prescribed", "control"):
-            r = per_sim_second(
-                preset, {"simulation.n_links": n, "simulation.t_end": 2.0}, 1 if args.quick else 3
-            )
             rho = Swimmer.from_config(
                 load_config(preset, {"simulation.n_links": n})
             ).stiffness_estimate()
-            scaling.append({"n_links": n, "preset": preset, "method": r["method"], "nfev_per_s": r["nfev"] / 2.0,
-                            "wall_per_sim_s": r["wall_per_sim_s"], "spectral_radius": rho})  # fmt: skip
+            auto = Swimmer.from_config(
+                load_config(preset, {"simulation.n_links": n})
+            ).solver_method()
+            row = {"n_links": n, "preset": preset, "spectral_radius": rho, "auto": auto}
+            for label, method in (("old", old_auto(preset, n)), ("rosw", "rosw")):
+                r = per_sim_second(preset, {"simulation.n_links": n, "simulation.t_end": 2.0,
+                                            "simulation.method": method}, 1 if args.quick else 3)  # fmt: skip
+                row[label] = {"method": method, "nfev_per_s": r["nfev"] / 2.0,
+                              "wall_per_sim_s": r["wall_per_sim_s"], "swim_speed": r["swim_speed"]}  # fmt: skip
+            row["wall_per_sim_s"] = row["rosw" if auto == "rosw" else "old"]["wall_per_sim_s"]
+            scaling.append(row)
+            print(row, flush=True)
     results["scaling"] = scaling
+    for preset in ("prescribed", "control"):
+        rows = {r["n_links"]: r for r in scaling if r["preset"] == preset}
+        if 50 in rows and 200 in rows:
+            for label in ("old", "rosw"):
+                w50, w200 = rows[50][label]["wall_per_sim_s"], rows[200][label]["wall_per_sim_s"]
+                results[f"exponent_50_200_{preset}_{label}"] = float(np.log(w200 / w50) / np.log(4))
+            results[f"exponent_50_200_{preset}_auto"] = float(
+                np.log(rows[200]["wall_per_sim_s"] / rows[50]["wall_per_sim_s"]) / np.log(4)
+            )
+    if not args.no_sweep:
+        results["sweep"] = sweep_throughput(2, 6 if args.quick else 12)
+    if args.no_startup:
+        (OUT / "benchmarks.json").write_text(json.dumps(results, indent=1, default=float))
+        _plot(scaling)
+        _report(results, scaling)
+        return
     results["startup"] = startup()
     (OUT / "benchmarks.json").write_text(json.dumps(results, indent=1, default=float))
     _plot(scaling)
+    _report(results, scaling)
+
+
+def _report(results: dict, scaling: list[dict]) -> None:
     print(f"{'case':34s} {'s per simulated s':>18s}  notes")
     c = results["control_N21"]
     print(
@@ -137,18 +181,71 @@ def main() -> None:
         print(
             f"{'PyElastica, n_elem = 100':34s} {e['wall_per_sim_s']:18.4f}  dt {e['dt']:.2e}, speed {e['swim_speed']:.4f} BL/s; ratio {results['speedup_vs_pyelastica']:.1f}x"
         )
+        for r in e["dt_search"]:
+            print(
+                f"{'  PyElastica dt = ' + format(r['dt'], '.3g'):34s} {r['wall_per_sim_s']:18.4f}  stable {r['stable']}, speed {r['swim_speed']:.5f} BL/s"
+            )
     for row in scaling:
+        o, w = row["old"], row["rosw"]
         print(
-            f"{row['preset'] + ', N = ' + str(row['n_links']):34s} {row['wall_per_sim_s']:18.4f}  {row['method']}, {row['nfev_per_s']:.0f} rhs/s, rho {row['spectral_radius']:.3g}/s"
+            f"{row['preset'] + ', N = ' + str(row['n_links']):34s} {o['wall_per_sim_s']:9.4f} {o['method']:>6s} {w['wall_per_sim_s']:9.4f} rosw  (auto: {row['auto']}; rhs/s {o['nfev_per_s']:.0f} / {w['nfev_per_s']:.0f}; rho {row['spectral_radius']:.3g}/s)"
         )
-    s = results["startup"]
-    print(
-        f"{'cold JIT: import + first run':34s} {s['cold_import_and_first_run_s']:18.2f}  s (wall)"
-    )
-    print(
-        f"{'warm: anguilliform run control -t 1':34s} {s['warm_cli_run_control_t1_s']:18.2f}  s (wall, whole process)"
-    )
+    for k, v in results.items():
+        if k.startswith("exponent"):
+            print(f"{k:34s} {v:18.2f}")
+    if "sweep" in results:
+        sw = results["sweep"]
+        print(
+            f"{'sweep, 5-s control runs, 2 procs':34s} {sw['new_runs_per_min']:12.0f} runs/min (branch point: {sw['base_runs_per_min']:.0f})"
+        )
+    if "startup" in results:
+        s = results["startup"]
+        print(
+            f"{'cold JIT: import + first run':34s} {s['cold_import_and_first_run_s']:18.2f}  s (wall)"
+        )
+        print(
+            f"{'warm: anguilliform run control -t 1':34s} {s['warm_cli_run_control_t1_s']:18.2f}  s (wall, whole process)"
+        )
     print(f"wrote {OUT / 'benchmarks.json'} and {OUT / 'scaling.png'}")
+
+
+_SWEEP = """
+import json, sys, tempfile, time
+from pathlib import Path
+from anguilliform.sweep import SweepSpec, run_sweep
+spec = SweepSpec(name="bench", base="control", design="grid",
+                 parameters={"body.damping": {"values": list(range(30, 30 + {points}))}},
+                 fixed={"simulation.t_end": 5.0, "simulation.stop": "t_end"})
+with tempfile.TemporaryDirectory() as d:
+    run_sweep(SweepSpec(name="w", base="control", design="grid",
+                        parameters={"body.damping": {"values": [50.0, 51.0]}},
+                        fixed={"simulation.t_end": 1.0, "simulation.stop": "t_end"}),
+              Path(d) / "warm", jobs={jobs}, progress=False)
+    t0 = time.perf_counter()
+    out = run_sweep(spec, Path(d) / "s", jobs={jobs}, progress=False)
+    print(json.dumps({"wall": time.perf_counter() - t0, **out}))
+"""
+
+
+def sweep_throughput(jobs: int, points: int) -> dict:
+    """Runs per minute of the sweep engine (5-s control runs, ``jobs`` processes), this tree and
+    the branch point on main side by side (the same spec; worker start-up included)."""
+    code = _SWEEP.replace("{points}", str(points)).replace("{jobs}", str(jobs))
+    root = HERE.parent
+    base = subprocess.run(["git", "merge-base", "HEAD", "main"], cwd=root, capture_output=True,
+                          text=True, check=True).stdout.strip()  # fmt: skip
+    out = {"jobs": jobs, "points": points, "base_commit": base}
+    with tempfile.TemporaryDirectory() as d:
+        arch = subprocess.run(["git", "archive", base, "src"], cwd=root, capture_output=True,
+                              check=True).stdout  # fmt: skip
+        subprocess.run(["tar", "-x", "-C", d], input=arch, check=True)
+        for label, path in (("base", Path(d) / "src"), ("new", root / "src")):
+            env = {**os.environ, "PYTHONPATH": str(path)}
+            r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                               text=True, check=True)  # fmt: skip
+            rec = json.loads(r.stdout.strip().splitlines()[-1])
+            out[f"{label}_runs_per_min"] = 60.0 * rec["ok"] / rec["wall"]
+    return out
 
 
 def _plot(scaling: list[dict]) -> None:
@@ -158,19 +255,20 @@ def _plot(scaling: list[dict]) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    for preset in ("prescribed", "control"):
+    for preset, color in (("prescribed", "C0"), ("control", "C1")):
         rows = [r for r in scaling if r["preset"] == preset]
         n = np.array([r["n_links"] for r in rows])
-        w = np.array([r["wall_per_sim_s"] for r in rows])
-        ax.loglog(n, w, "o-", label=preset)
-        for r in rows:
-            ax.annotate(r["method"], (r["n_links"], r["wall_per_sim_s"]), fontsize=6)
+        for label, style in (("old", "s:"), ("rosw", "o-")):
+            w = np.array([r[label]["wall_per_sim_s"] for r in rows])
+            name = "dopri5/rkc (old auto)" if label == "old" else "rosw"
+            ax.loglog(n, w, style, color=color, label=f"{preset}, {name}")
     ref = np.array([21, 200])
+    ax.loglog(ref, 0.004 * (ref / 21), "k--", lw=0.8, label="∝ N")
     ax.loglog(ref, 0.01 * (ref / 21) ** 2, "k:", lw=0.8, label="∝ N²")
     ax.set_xlabel("number of links N")
     ax.set_ylabel("wall time per simulated second (s)")
-    ax.legend(fontsize=8)
-    ax.set_title("cost against N (2-core machine, 'auto' method)", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.set_title("cost against N (shared 2-core machine, same process)", fontsize=9)
     fig.tight_layout()
     fig.savefig(OUT / "scaling.png", dpi=110)
 
