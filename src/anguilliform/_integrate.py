@@ -373,6 +373,7 @@ _RW_MT = _RW_B @ _RW_GI
 _RW_ET = (_RW_B - _RW_BHAT) @ _RW_GI
 _RW_DT = _RW_THETA.T @ _RW_GI
 _RW_ALPHA = _RW_A.sum(axis=1)
+_REFRESH = 4  # muscle rows of T recomputed every 4 steps (a W-method needs no exact Jacobian)
 STEP_LIMIT = 1_000_000  # default cap on attempted steps per call of :func:`rosw`: the loop ends
 TOO_MANY_STEPS = -3
 
@@ -433,8 +434,9 @@ def muscle_partials(t, y, args, coef):
 
 @njit(cache=True, error_model="numpy")
 def _joint_coefficients(args, hg, coef, cj, ej):
-    """Per joint: C_j of (M + A^T diag(C) A) w = g (see :func:`chain_solve`) and, per muscle, its
-    moment per unit stress e (mom_j = EI_j (psi_j/h - kappa_j), kappa from (S 37))."""
+    """Per joint: C_j of (M + A^T diag(C) A) w = g (see :func:`chain_solve`); per muscle, ej (4,
+    2 n_act): its moment per unit stress e (mom_j = EI_j (psi_j/h - kappa_j), kappa from (S 37)) and
+    1/(1 - hg r) for its rates r = dP'/dP, dCa'/dCa, dCaf'/dCaf."""
     n, h, EI, delta, damp_abs, act, gain = (
         args[0], args[1], args[4], args[5], args[6], args[22], args[25],
     )  # fmt: skip
@@ -448,8 +450,11 @@ def _joint_coefficients(args, hg, coef, cj, ej):
         for side in range(2):
             i = side * nact + k
             e = EI[j] * gain[0, k] if side == 0 else -EI[j] * gain[1, k]
-            ej[i] = e
-            cj[j] += hg * e * hg * (hg * coef[3, i] + coef[4, i]) / (1.0 - hg * coef[2, i])
+            ej[0, i] = e
+            ej[1, i] = 1.0 / (1.0 - hg * coef[2, i])
+            ej[2, i] = 1.0 / (1.0 - hg * coef[0, i])
+            ej[3, i] = 1.0 / (1.0 - hg * coef[1, i])
+            cj[j] += hg * e * hg * (hg * coef[3, i] + coef[4, i]) * ej[1, i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -463,15 +468,22 @@ def chain_factor(args, phi, hg, coef, cj, ej, ab):
     ordered link by link, alpha_i, (lambda_x, lambda_y)_i (joint forces): a band matrix of
     half-bandwidth 3 of the form [[A + S, -B^T], [B, P]] with A + S and P = B_a A_a^{-1} B_a^T
     positive definite, so its symmetric part is positive definite and elimination without pivoting
-    is well defined. ab (3N - 2, 7): row r, column r + k - 3 at ab[r, k].
+    is well defined. ab (3N - 2, 7): row r, column r + k - 3 at ab[r, k] (the diagonal of U stored
+    as its reciprocal).
     """
     n, h, m, J, damp_abs, delta_link = args[0], args[1], args[2], args[3], args[6], args[7]
     _joint_coefficients(args, hg, coef, cj, ej)
     ab[:, :] = 0.0
     nj = n - 1
+    uy1 = 0.5 * h * np.cos(phi[0])
+    ux1 = -0.5 * h * np.sin(phi[0])
+    rm1 = 1.0 / m[0]
     for i in range(n):
-        ux = -0.5 * h * np.sin(phi[i])
-        uy = 0.5 * h * np.cos(phi[i])
+        ux, uy, rm = ux1, uy1, rm1
+        if i < nj:
+            ux1 = -0.5 * h * np.sin(phi[i + 1])
+            uy1 = 0.5 * h * np.cos(phi[i + 1])
+            rm1 = 1.0 / m[i + 1]
         r = 3 * i
         dg = J[i]
         if damp_abs:
@@ -482,9 +494,7 @@ def chain_factor(args, phi, hg, coef, cj, ej, ab):
             ab[r, 4] = -ux
             ab[r, 5] = -uy
             # joint i: a_i + alpha_i u_i - a_{i+1} + alpha_{i+1} u_{i+1} = 0
-            im = 1.0 / m[i] + 1.0 / m[i + 1]
-            ux1 = -0.5 * h * np.sin(phi[i + 1])
-            uy1 = 0.5 * h * np.cos(phi[i + 1])
+            im = rm + rm1
             ab[r + 1, 2] = ux
             ab[r + 1, 3] = im
             ab[r + 1, 5] = ux1
@@ -492,11 +502,11 @@ def chain_factor(args, phi, hg, coef, cj, ej, ab):
             ab[r + 2, 3] = im
             ab[r + 2, 4] = uy1
             if i > 0:
-                ab[r + 1, 0] = -1.0 / m[i]
-                ab[r + 2, 0] = -1.0 / m[i]
+                ab[r + 1, 0] = -rm
+                ab[r + 2, 0] = -rm
             if i < nj - 1:
-                ab[r + 1, 6] = -1.0 / m[i + 1]
-                ab[r + 2, 6] = -1.0 / m[i + 1]
+                ab[r + 1, 6] = -rm1
+                ab[r + 2, 6] = -rm1
         if i > 0:
             dg += cj[i - 1]
             ab[r, 0] = -cj[i - 1]
@@ -505,12 +515,10 @@ def chain_factor(args, phi, hg, coef, cj, ej, ab):
         ab[r, 3] = dg
     nu = ab.shape[0]
     for k in range(nu):
-        piv = ab[k, 3]
+        rpiv = 1.0 / ab[k, 3]
+        ab[k, 3] = rpiv  # the reciprocal pivot is kept for the back substitution
         for i in range(k + 1, min(k + 4, nu)):
-            lik = ab[i, k - i + 3]
-            if lik == 0.0:
-                continue
-            lik /= piv
+            lik = ab[i, k - i + 3] * rpiv
             ab[i, k - i + 3] = lik
             for jj in range(k + 1, min(k + 4, nu)):
                 ab[i, jj - i + 3] -= lik * ab[k, jj - k + 3]
@@ -533,8 +541,9 @@ def chain_solve(args, hg, coef, cj, ej, ab, x, b, u):
     nm = 2 * nact
     base = 2 * n + 4
     x[:] = 0.0
+    hgh = hg / h
     for j in range(n - 1):
-        mom = hg * EI[j] * (b[3 + j] - b[2 + j]) / h + cj[j] * (b[nq + 3 + j] - b[nq + 2 + j])
+        mom = hgh * EI[j] * (b[3 + j] - b[2 + j]) + cj[j] * (b[nq + 3 + j] - b[nq + 2 + j])
         x[3 * j] += mom
         x[3 * j + 3] -= mom
     for k in range(nact):
@@ -543,14 +552,12 @@ def chain_solve(args, hg, coef, cj, ej, ab, x, b, u):
         mom = 0.0
         for side in range(2):
             i = side * nact + k
-            mom += (
-                hg * ej[i] * (b[base + 2 * nm + i] + hg * coef[3, i] * dq) / (1.0 - hg * coef[2, i])
-            )
+            mom += hg * ej[0, i] * (b[base + 2 * nm + i] + hg * coef[3, i] * dq) * ej[1, i]
         x[3 * j] += mom
         x[3 * j + 3] -= mom
     if damp_abs:
         for i in range(n):
-            x[3 * i] -= hg * delta_link[i] * b[nq + 2 + i] / h
+            x[3 * i] -= hgh * delta_link[i] * b[nq + 2 + i]
     for k in range(nu):
         xk = x[k]
         for i in range(k + 1, min(k + 4, nu)):
@@ -559,7 +566,7 @@ def chain_solve(args, hg, coef, cj, ej, ab, x, b, u):
         acc = x[k]
         for jj in range(k + 1, min(k + 4, nu)):
             acc -= ab[k, jj - k + 3] * x[jj]
-        x[k] = acc / ab[k, 3]
+        x[k] = acc * ab[k, 3]
     u[:] = b
     m0 = args[2][0]
     u[nq] += x[1] / m0  # head link: m_1 a_1 = lambda_1 (S 10-11, S 14)
@@ -575,9 +582,9 @@ def chain_solve(args, hg, coef, cj, ej, ab, x, b, u):
         for side in range(2):
             i = side * nact + k
             ip = base + 2 * nm + i
-            u[ip] = (b[ip] + hg * (coef[3, i] * dq + coef[4, i] * dv)) / (1.0 - hg * coef[2, i])
-            u[base + i] = b[base + i] / (1.0 - hg * coef[0, i])
-            u[base + nm + i] = b[base + nm + i] / (1.0 - hg * coef[1, i])
+            u[ip] = (b[ip] + hg * (coef[3, i] * dq + coef[4, i] * dv)) * ej[1, i]
+            u[base + i] = b[base + i] * ej[2, i]
+            u[base + nm + i] = b[base + nm + i] * ej[3, i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -602,7 +609,8 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMI
     xw = np.empty(nu)
     coef = np.zeros((5, nm))
     cj = np.empty(n - 1)
-    ej = np.zeros(nm)
+    ej = np.zeros((4, nm))
+    since = 0  # steps since the muscle partials were computed
     U = np.empty((4, n_s))
     Y = np.empty((n_s, t_eval.shape[0]))
     y = y0.copy()
@@ -629,7 +637,7 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMI
             if attempts > max_steps:
                 return Y, y, h_last, nfev, TOO_MANY_STEPS, t
             hg = h * _RW_GAMMA
-            if muscles and not rejected:
+            if muscles and not rejected and since % _REFRESH == 0:
                 muscle_partials(t, y, args, coef)
             chain_factor(args, phi, hg, coef, cj, ej, ab)
             for s in range(4):
@@ -683,7 +691,7 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMI
         h_last = h
         t = t_new
         y[:] = y_new
-        phi = y[2 : n + 2]
+        since += 1
         if t < t1:
             f0 = rhs_kernel(t, y, *args)
             nfev += 1
