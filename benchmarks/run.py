@@ -3,8 +3,8 @@
 
 Prints a table and writes benchmarks/results/benchmarks.json and scaling.png. Every timing is the
 median of several runs in one process after a warm-up (JIT cache loaded), wall time per simulated
-second. The scaling table runs the methods side by side in the same process: the previous 'auto'
-choice (dopri5 / rkc) and 'rosw'. The sweep throughput compares this tree with the branch point
+second. The scaling table runs the methods side by side in the same process, their repeats
+interleaved: the previous 'auto' choice (dopri5 / rkc) and 'rosw'. The sweep throughput compares this tree with the branch point
 on main (``git archive``), same spec, same process count.
 """
 
@@ -135,11 +135,23 @@ def main() -> None:
                 load_config(preset, {"simulation.n_links": n})
             ).solver_method()
             row = {"n_links": n, "preset": preset, "spectral_radius": rho, "auto": auto}
-            for label, method in (("old", old_auto(preset, n)), ("rosw", "rosw")):
-                r = per_sim_second(preset, {"simulation.n_links": n, "simulation.t_end": 2.0,
-                                            "simulation.method": method}, 1 if args.quick else 3)  # fmt: skip
-                row[label] = {"method": method, "nfev_per_s": r["nfev"] / 2.0,
-                              "wall_per_sim_s": r["wall_per_sim_s"], "swim_speed": r["swim_speed"]}  # fmt: skip
+            methods = {"old": old_auto(preset, n), "rosw": "rosw"}
+            over = {"simulation.n_links": n, "simulation.t_end": 2.0}
+            walls: dict[str, list[float]] = {k: [] for k in methods}
+            for method in methods.values():  # warm-up
+                simulate(load_config(preset, {**over, "simulation.t_end": 1.0,
+                                              "simulation.method": method}))  # fmt: skip
+            for _ in range(1 if args.quick else 3):  # interleaved: both see the same load drift
+                for label, method in methods.items():
+                    cfg = load_config(preset, {**over, "simulation.method": method})
+                    t0 = time.perf_counter()
+                    res = simulate(cfg)
+                    walls[label].append((time.perf_counter() - t0) / 2.0)
+                    row[label] = {"method": method, "nfev_per_s": res.nfev / 2.0,
+                                  "swim_speed": res.metrics()["swim_speed"]}  # fmt: skip
+            for label in methods:
+                row[label]["wall_per_sim_s"] = statistics.median(walls[label])
+                row[label]["runs"] = walls[label]
             row["wall_per_sim_s"] = row["rosw" if auto == "rosw" else "old"]["wall_per_sim_s"]
             scaling.append(row)
             print(row, flush=True)
