@@ -162,7 +162,8 @@ def test_rosw_with_cpg_drive_agrees_with_dopri5():
 @pytest.mark.parametrize(("preset", "n", "method"), [("prescribed", 21, "dopri5"),
                                                      ("prescribed", 100, "rosw"),
                                                      ("control", 100, "rkc"),
-                                                     ("control", 200, "rosw")])  # fmt: skip
+                                                     ("control", 200, "rkc"),
+                                                     ("control", 300, "rosw")])  # fmt: skip
 def test_auto_picks_rosw_where_it_is_faster(preset, n, method):
     sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
     assert sw.solver_method() == method

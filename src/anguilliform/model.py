@@ -247,8 +247,8 @@ class Swimmer:
         'dopri5', unless the problem is stiff with its stiff eigenvalues on the negative real axis
         (largest imaginary part below 5 % of the radius: damped bending modes). Then the
         Rosenbrock-W method 'rosw' (stiff part implicit, O(N) per step) above a spectral radius of
-        8000/s for the prescribed drive and 1e5/s for the muscle drives (whose muscle states
-        keep its steps small), and the Runge-Kutta-Chebyshev method 'rkc' in between (above 3000/s
+        2e4/s for the prescribed drive (N > 85) and 2e5/s for the muscle drives (N > 250: their
+        muscle states keep its steps small), and the Runge-Kutta-Chebyshev method 'rkc' in between (above 3000/s
         prescribed, 10000/s muscle). Undamped bodies (imaginary stiff eigenvalues) stay with dopri5.
         """
         method = self.config.simulation.method
@@ -259,7 +259,7 @@ class Swimmer:
         if float(np.abs(ev.imag).max()) >= 0.05 * rho:
             return "dopri5"
         prescribed = self.config.drive.kind == "prescribed"
-        if rho > (8000.0 if prescribed else 1.0e5):
+        if rho > (2.0e4 if prescribed else 2.0e5):
             return "rosw"
         if rho > (3000.0 if prescribed else 10000.0):
             return "rkc"
