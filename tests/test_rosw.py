@@ -96,7 +96,7 @@ def test_order_of_convergence_is_three(n):
     assert 2.7 < slope < 3.5, (slope, errs)
 
 
-@pytest.mark.parametrize("n", [21, 84])
+@pytest.mark.parametrize("n", [21, 84, pytest.param(200, marks=pytest.mark.slow)])
 def test_agrees_with_dopri5_at_tight_tolerance(n):
     base = {"simulation.n_links": n, "simulation.t_end": 1.0, "simulation.rtol": 1e-8,
             "simulation.atol": 1e-11}  # fmt: skip

@@ -593,16 +593,17 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMI
     implicit: T = [[0, I], [-M(q_n)^{-1} K, -M(q_n)^{-1} D]] (joint stiffness and Kelvin-Voigt
     damping mapped through the mass matrix at the step's start), zero for the CPG states.
 
-    Being a W-method it keeps order 3 although T is not the exact Jacobian (fluid, centripetal and
-    muscle terms, the variation of M(q) are explicit). Each stage is one rhs call and one O(N)
-    banded solve (:func:`chain_factor`, :func:`chain_solve`), one factorisation per step attempt.
-    With muscles, T also holds each muscle's own rates and the stress's coupling to its joint
-    (:func:`muscle_partials`), folded into the same banded system.
+    Being a W-method it keeps order 3 although T is not the exact Jacobian (fluid and centripetal
+    terms, the variation of M(q), calcium -> stress coupling are explicit). Each stage is one rhs
+    call and one O(N) banded solve (:func:`chain_factor`, :func:`chain_solve`), one factorisation
+    per step attempt. With muscles, T also holds each muscle's own rates and the stress's coupling
+    to its joint (:func:`muscle_partials`, refreshed every ``_REFRESH`` steps), folded into the
+    same banded system.
     Same arguments and returns as :func:`dopri5`; status -3 after ``max_steps`` attempted steps.
     """
     n_s = y0.shape[0]
     n = args[0]
-    nm = 2 * args[22].shape[0]
+    nm = 2 * args[22].shape[0]  # args[22]: active joints, args[15]: drive (_kernels.DRIVE_*)
     muscles = nm > 0 and (args[15] == 2 or args[15] == 3)
     nu = 3 * n - 2
     ab = np.empty((nu, 7))
