@@ -11,7 +11,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kernels import rhs_kernel
+from ._kernels import KERNEL_ARGS, rhs_kernel
+from .muscle import _muscle_point
+
+# positions of the parameters in ``args`` (``rhs_kernel(t, y, *args)``), by name: module-level ints
+# are compile-time constants for numba, and a new force term's arguments cannot shift them silently
+I_N, I_H, I_M, I_J, I_EI, I_DELTA, I_DAMP_ABS, I_DELTA_LINK = (
+    KERNEL_ARGS.index(k) for k in ("n", "h", "m", "J", "EI", "delta", "damp_abs", "delta_link")
+)
+I_DRIVE, I_ACT, I_STIM, I_MPAR, I_GAIN, I_W, I_L0, I_SCALE, I_CPAR = (
+    KERNEL_ARGS.index(k)
+    for k in ("drive", "act", "stim", "mpar", "gain", "w", "L0", "scale", "cpar")
+)
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
 _A = np.array(
@@ -371,3 +382,391 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, args):
     work[1] = steps_since_rho
     work[2:] = v
     return Y, i_eval, y, t, h_last, h, nfev, n_steps, status
+
+
+# ---- linearly implicit Rosenbrock-W method with the O(N) chain solve --------------------------
+# ROS34PW2 (Rang & Angermann 2005, BIT 45:761, Table 4.3): 4 stages, W-order 3 for *any* matrix T
+# in the stage equations, embedded order 2, L-stable, stiffly accurate; coefficients as tabulated
+# for PETSc's TSROSWRA34PW2, with its order-3 dense output.
+_RW_GAMMA = 0.43586652150845900
+_RW_A = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0],
+        [0.87173304301691801, 0.0, 0.0, 0.0],
+        [0.84457060015369423, -0.11299064236484185, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+    ]
+)
+_RW_G = np.array(
+    [
+        [_RW_GAMMA, 0.0, 0.0, 0.0],
+        [-0.87173304301691801, _RW_GAMMA, 0.0, 0.0],
+        [-0.90338057013044082, 0.054180672388095326, _RW_GAMMA, 0.0],
+        [0.24212380706095346, -1.2232505839045147, 0.54526025533510214, _RW_GAMMA],
+    ]
+)
+_RW_B = np.array([0.24212380706095346, -1.2232505839045147, 1.5452602553351020, _RW_GAMMA])
+_RW_BHAT = np.array([0.37810903145819369, -0.096042292212423178, 0.5, 0.21793326075422950])
+_RW_THETA = np.array(
+    [
+        [1.0564298455794094, -1.3864882699759573, 0.5721822314575016],
+        [2.296429974281067, -8.262611700275677, 4.742931142090097],
+        [-1.307599564525376, 7.250979895056055, -4.398120075195578],
+        [-1.045260255335102, 2.398120075195581, -0.9169932983520199],
+    ]
+)
+# Transformed variables u_i = sum_j G_ij k_j (Hairer & Wanner II, §IV.7, (7.25)): no product with T
+#   (I - h g T) u_i = h g f(t + alpha_i h, y + sum_j AT_ij u_j) + sum_{j<i} CT_ij u_j,
+#   y1 = y + sum MT_j u_j, error = sum ET_j u_j, y(t + th h) = y + sum_p th^(p+1) sum_j DT_pj u_j.
+_RW_GI = np.linalg.inv(_RW_G)
+_RW_AT = _RW_A @ _RW_GI
+_RW_CT = -_RW_GAMMA * (_RW_GI - np.diag(np.diag(_RW_GI)))
+_RW_MT = _RW_B @ _RW_GI
+_RW_ET = (_RW_B - _RW_BHAT) @ _RW_GI
+_RW_DT = _RW_THETA.T @ _RW_GI
+_RW_ALPHA = _RW_A.sum(axis=1)
+_REFRESH = 4  # muscle rows of T recomputed every 4 steps (a W-method needs no exact Jacobian)
+STEP_LIMIT = 1_000_000  # default cap on attempted steps per call of :func:`rosw`: the loop ends
+TOO_MANY_STEPS = -3
+
+
+@njit(cache=True, error_model="numpy")
+def muscle_partials(t, y, args, coef):
+    """Partial derivatives of each muscle's rates at (t, y), by forward differences, into coef
+    (5, 2 n_act): dCa'/dCa, dCaf'/dCaf, dP'/dP, dP'/dpsi, dP'/dpsi' (psi: its joint's angle).
+
+    They are the muscle rows of the W-matrix T: the series elastic element makes the stress a stiff
+    spring on the joint while the muscle is active ((S 27-35) through (S 36)).
+    """
+    n, h, drive, act, stim, mpar, w, L0, scale = (
+        args[I_N], args[I_H], args[I_DRIVE], args[I_ACT], args[I_STIM], args[I_MPAR], args[I_W], args[I_L0], args[I_SCALE],
+    )  # fmt: skip
+    nact = act.shape[0]
+    nm = 2 * nact
+    base = 2 * n + 4
+    if drive == 3:  # CPG: the stimulus is a function of the oscillator phases (docs/cpg.md)
+        stim = np.empty(nm)
+        d = args[I_CPAR][6]
+        for k in range(nact):
+            cyc = y[base + 3 * nm + k] / (2.0 * np.pi)
+            stim[k] = 1.0 if (cyc >= 0.0 and cyc - np.floor(cyc) < d) else 0.0
+            cr = cyc - 0.5
+            stim[nact + k] = 1.0 if (cr >= 0.0 and cr - np.floor(cr) < d) else 0.0
+    eps = 1e-7
+    for k in range(nact):
+        j = act[k]
+        psi = y[3 + j] - y[2 + j]
+        dpsi = y[n + 5 + j] - y[n + 4 + j]
+        ch = np.cos(0.5 * psi)
+        sh = np.sin(0.5 * psi)
+        for side in range(2):
+            sg = 1.0 if side == 0 else -1.0  # left: L = h cos + 2 w sin (S 36); right: minus
+            arm = -0.5 * h * sh + sg * w[k] * ch
+            lx = L0 + scale * L0 * ((h * ch + sg * 2.0 * w[k] * sh) / h - 1.0)
+            vx = scale * L0 * arm * dpsi / h
+            dl_dpsi = scale * L0 * arm / h
+            dv_dpsi = scale * L0 * (-0.25 * h * ch - 0.5 * sg * w[k] * sh) * dpsi / h
+            i = side * nact + k
+            ca, caf, pp = y[base + i], y[base + nm + i], y[base + 2 * nm + i]
+            st = stim[i]
+            r0, r1, r2 = _muscle_point(ca, caf, pp, lx, vx, st, mpar)
+            dca = eps * max(1.0, abs(ca))
+            coef[0, i] = (_muscle_point(ca + dca, caf, pp, lx, vx, st, mpar)[0] - r0) / dca
+            dcf = eps * max(1.0, abs(caf))
+            coef[1, i] = (_muscle_point(ca, caf + dcf, pp, lx, vx, st, mpar)[1] - r1) / dcf
+            dp = eps * max(mpar[12], abs(pp))  # P0
+            coef[2, i] = (_muscle_point(ca, caf, pp + dp, lx, vx, st, mpar)[2] - r2) / dp
+            dlx = eps * max(1e-3, abs(lx))
+            p_l = (_muscle_point(ca, caf, pp, lx + dlx, vx, st, mpar)[2] - r2) / dlx
+            dvx = eps * max(1e-3, abs(vx))
+            p_v = (_muscle_point(ca, caf, pp, lx, vx + dvx, st, mpar)[2] - r2) / dvx
+            coef[3, i] = p_l * dl_dpsi + p_v * dv_dpsi
+            coef[4, i] = p_v * dl_dpsi
+
+
+@njit(cache=True, error_model="numpy")
+def _joint_coefficients(args, hg, coef, cj, ej):
+    """Per joint: C_j of (M + A^T diag(C) A) w = g (see :func:`chain_solve`); per muscle, ej (4,
+    2 n_act): its moment per unit stress e (mom_j = EI_j (psi_j/h - kappa_j), kappa from (S 37)) and
+    1/(1 - hg r) for its rates r = dP'/dP, dCa'/dCa, dCaf'/dCaf."""
+    n, h, EI, delta, damp_abs, act, gain = (
+        args[I_N], args[I_H], args[I_EI], args[I_DELTA], args[I_DAMP_ABS], args[I_ACT], args[I_GAIN],
+    )  # fmt: skip
+    for j in range(n - 1):
+        cj[j] = hg * hg * EI[j] / h
+        if not damp_abs:
+            cj[j] += hg * delta[j] / h
+    nact = act.shape[0]
+    for k in range(nact):
+        j = act[k]
+        for side in range(2):
+            i = side * nact + k
+            e = EI[j] * gain[0, k] if side == 0 else -EI[j] * gain[1, k]
+            ej[0, i] = e
+            ej[1, i] = 1.0 / (1.0 - hg * coef[2, i])
+            ej[2, i] = 1.0 / (1.0 - hg * coef[0, i])
+            ej[3, i] = 1.0 / (1.0 - hg * coef[1, i])
+            cj[j] += hg * e * hg * (hg * coef[3, i] + coef[4, i]) * ej[1, i]
+
+
+@njit(cache=True, error_model="numpy")
+def chain_factor(args, phi, hg, coef, cj, ej, ab):
+    """Assemble and LU-factor (in place, no pivoting) the matrix of (M(q) + S) w = g, in O(N).
+
+    M(q) is the chain's mass matrix in the reduced coordinates (spec §3) and S = A^T diag(C) A,
+    A the joint-angle differences, C_j = hg (hg EI_j + delta_j)/h plus the active muscles' share
+    (:func:`_joint_coefficients`), hg = h gamma. Written as the Newton-Euler equations (S 10-12) at
+    rest with the link accelerations a_i = (lambda_i - lambda_{i-1})/m_i eliminated; unknowns
+    ordered link by link, alpha_i, (lambda_x, lambda_y)_i (joint forces): a band matrix of
+    half-bandwidth 3 of the form [[A + S, -B^T], [B, P]] with A + S and P = B_a A_a^{-1} B_a^T
+    positive definite, so its symmetric part is positive definite and elimination without pivoting
+    is well defined. ab (3N - 2, 7): row r, column r + k - 3 at ab[r, k] (the diagonal of U stored
+    as its reciprocal).
+    """
+    n, h, m, J, damp_abs, delta_link = (
+        args[I_N],
+        args[I_H],
+        args[I_M],
+        args[I_J],
+        args[I_DAMP_ABS],
+        args[I_DELTA_LINK],
+    )
+    _joint_coefficients(args, hg, coef, cj, ej)
+    ab[:, :] = 0.0
+    nj = n - 1
+    uy1 = 0.5 * h * np.cos(phi[0])
+    ux1 = -0.5 * h * np.sin(phi[0])
+    rm1 = 1.0 / m[0]
+    for i in range(n):
+        ux, uy, rm = ux1, uy1, rm1
+        if i < nj:
+            ux1 = -0.5 * h * np.sin(phi[i + 1])
+            uy1 = 0.5 * h * np.cos(phi[i + 1])
+            rm1 = 1.0 / m[i + 1]
+        r = 3 * i
+        dg = J[i]
+        if damp_abs:
+            dg += hg * delta_link[i] / h
+        if i < nj:
+            dg += cj[i]
+            ab[r, 6] = -cj[i]
+            ab[r, 4] = -ux
+            ab[r, 5] = -uy
+            # joint i: a_i + alpha_i u_i - a_{i+1} + alpha_{i+1} u_{i+1} = 0
+            im = rm + rm1
+            ab[r + 1, 2] = ux
+            ab[r + 1, 3] = im
+            ab[r + 1, 5] = ux1
+            ab[r + 2, 1] = uy
+            ab[r + 2, 3] = im
+            ab[r + 2, 4] = uy1
+            if i > 0:
+                ab[r + 1, 0] = -rm
+                ab[r + 2, 0] = -rm
+            if i < nj - 1:
+                ab[r + 1, 6] = -rm1
+                ab[r + 2, 6] = -rm1
+        if i > 0:
+            dg += cj[i - 1]
+            ab[r, 0] = -cj[i - 1]
+            ab[r, 1] = -ux
+            ab[r, 2] = -uy
+        ab[r, 3] = dg
+    nu = ab.shape[0]
+    for k in range(nu):
+        rpiv = 1.0 / ab[k, 3]
+        ab[k, 3] = rpiv  # the reciprocal pivot is kept for the back substitution
+        for i in range(k + 1, min(k + 4, nu)):
+            lik = ab[i, k - i + 3] * rpiv
+            ab[i, k - i + 3] = lik
+            for jj in range(k + 1, min(k + 4, nu)):
+                ab[i, jj - i + 3] -= lik * ab[k, jj - k + 3]
+
+
+@njit(cache=True, error_model="numpy")
+def chain_solve(args, hg, coef, cj, ej, ab, x, b, u):
+    """u = (I - hg T)^{-1} b for the W-matrix T of :func:`rosw`, in O(N).
+
+    T: q' = v exactly; v' = -M^{-1}(K q + D v) + M^{-1} A^T (dmom/dP) P (joint stiffness, damping
+    (S 13, S 21) and muscle stress (S 37)); the muscle rows of :func:`muscle_partials`.
+    Eliminating u_q = b_q + hg u_v and each stress u_P = (b_P + hg (P_psi du_q + P_psi' du_v)) /
+    (1 - hg P_P) leaves (M + S) w = g for w = u_v - b_v, with g a generalised force on the link
+    angles (torques of joint moments, (S 12-14)); ab from :func:`chain_factor`, x (3N - 2,) workspace.
+    """
+    n, h, EI, damp_abs, delta_link, act = (
+        args[I_N],
+        args[I_H],
+        args[I_EI],
+        args[I_DAMP_ABS],
+        args[I_DELTA_LINK],
+        args[I_ACT],
+    )
+    nq = n + 2
+    nu = ab.shape[0]
+    nact = act.shape[0]
+    nm = 2 * nact
+    base = 2 * n + 4
+    x[:] = 0.0
+    hgh = hg / h
+    for j in range(n - 1):
+        mom = hgh * EI[j] * (b[3 + j] - b[2 + j]) + cj[j] * (b[nq + 3 + j] - b[nq + 2 + j])
+        x[3 * j] += mom
+        x[3 * j + 3] -= mom
+    for k in range(nact):
+        j = act[k]
+        dq = b[3 + j] - b[2 + j]
+        mom = 0.0
+        for side in range(2):
+            i = side * nact + k
+            mom += hg * ej[0, i] * (b[base + 2 * nm + i] + hg * coef[3, i] * dq) * ej[1, i]
+        x[3 * j] += mom
+        x[3 * j + 3] -= mom
+    if damp_abs:
+        for i in range(n):
+            x[3 * i] -= hgh * delta_link[i] * b[nq + 2 + i]
+    for k in range(nu):
+        xk = x[k]
+        for i in range(k + 1, min(k + 4, nu)):
+            x[i] -= ab[i, k - i + 3] * xk
+    for k in range(nu - 1, -1, -1):
+        acc = x[k]
+        for jj in range(k + 1, min(k + 4, nu)):
+            acc -= ab[k, jj - k + 3] * x[jj]
+        x[k] = acc * ab[k, 3]
+    u[:] = b
+    m0 = args[I_M][0]
+    u[nq] += x[1] / m0  # head link: m_1 a_1 = lambda_1 (S 10-11, S 14)
+    u[nq + 1] += x[2] / m0
+    for i in range(n):
+        u[nq + 2 + i] += x[3 * i]
+    for i in range(nq):
+        u[i] = b[i] + hg * u[nq + i]
+    for k in range(nact):
+        j = act[k]
+        dq = u[3 + j] - u[2 + j]
+        dv = u[nq + 3 + j] - u[nq + 2 + j]
+        for side in range(2):
+            i = side * nact + k
+            ip = base + 2 * nm + i
+            u[ip] = (b[ip] + hg * (coef[3, i] * dq + coef[4, i] * dv)) * ej[1, i]
+            u[base + i] = b[base + i] * ej[2, i]
+            u[base + nm + i] = b[base + nm + i] * ej[3, i]
+
+
+@njit(cache=True, error_model="numpy")
+def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMIT):
+    """Linearly implicit Rosenbrock-W method ROS34PW2 with the stiff linear part of the chain
+    implicit: T = [[0, I], [-M(q_n)^{-1} K, -M(q_n)^{-1} D]] (joint stiffness and Kelvin-Voigt
+    damping mapped through the mass matrix at the step's start), zero for the CPG states.
+
+    Being a W-method it keeps order 3 although T is not the exact Jacobian (fluid and centripetal
+    terms, the variation of M(q), calcium -> stress coupling are explicit). Each stage is one rhs
+    call and one O(N) banded solve (:func:`chain_factor`, :func:`chain_solve`), one factorisation
+    per step attempt. With muscles, T also holds each muscle's own rates and the stress's coupling
+    to its joint (:func:`muscle_partials`, refreshed every ``_REFRESH`` steps), folded into the
+    same banded system.
+    Returns (Y, y(t1), h_last, nfev, status, t_fail), the form dopri5 had before its chunked
+    resume; status -3 (TOO_MANY_STEPS) after ``max_steps`` attempted steps in one call.
+    """
+    n_s = y0.shape[0]
+    n = args[I_N]
+    nm = (
+        2 * args[I_ACT].shape[0]
+    )  # args[I_ACT]: active joints, args[I_DRIVE]: drive (_kernels.DRIVE_*)
+    muscles = nm > 0 and (args[I_DRIVE] == 2 or args[I_DRIVE] == 3)
+    nu = 3 * n - 2
+    ab = np.empty((nu, 7))
+    xw = np.empty(nu)
+    coef = np.zeros((5, nm))
+    cj = np.empty(n - 1)
+    ej = np.zeros((4, nm))
+    since = 0  # steps since the muscle partials were computed
+    U = np.empty((4, n_s))
+    Y = np.empty((n_s, t_eval.shape[0]))
+    y = y0.copy()
+    ys = np.empty(n_s)
+    bs = np.empty(n_s)
+    y_new = np.empty(n_s)
+    err = np.empty(n_s)
+    t = t0
+    h = h0
+    h_last = h
+    nfev = 0
+    i_eval = 0
+    attempts = 0
+    f0 = rhs_kernel(t, y, *args)
+    nfev += 1
+    phi = y[2 : n + 2]
+    while t < t1:
+        h = min(h, max_step)
+        if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
+            h = t1 - t
+        rejected = False
+        while True:
+            attempts += 1
+            if attempts > max_steps:
+                return Y, y, h_last, nfev, TOO_MANY_STEPS, t
+            hg = h * _RW_GAMMA
+            if muscles and not rejected and since % _REFRESH == 0:
+                muscle_partials(t, y, args, coef)
+            chain_factor(args, phi, hg, coef, cj, ej, ab)
+            for s in range(4):
+                if s == 0:
+                    f = f0
+                else:
+                    for i in range(n_s):
+                        acc = y[i]
+                        for j in range(s):
+                            acc += _RW_AT[s, j] * U[j, i]
+                        ys[i] = acc
+                    f = rhs_kernel(t + _RW_ALPHA[s] * h, ys, *args)
+                    nfev += 1
+                for i in range(n_s):
+                    acc = hg * f[i]
+                    for j in range(s):
+                        acc += _RW_CT[s, j] * U[j, i]
+                    bs[i] = acc
+                chain_solve(args, hg, coef, cj, ej, ab, xw, bs, U[s])
+            for i in range(n_s):
+                a1 = y[i]
+                a2 = 0.0
+                for j in range(4):
+                    a1 += _RW_MT[j] * U[j, i]
+                    a2 += _RW_ET[j] * U[j, i]
+                y_new[i] = a1
+                err[i] = a2
+            en = _rms(err, y, y_new, rtol, atol)
+            if not np.isfinite(en):
+                if h < 1e-12 * max(1.0, abs(t)):
+                    return Y, y, h_last, nfev, NON_FINITE, t
+                h *= 0.2
+                rejected = True
+                continue
+            if en <= 1.0:
+                break
+            h *= max(0.2, 0.9 * en ** (-1.0 / 3.0))
+            rejected = True
+            if h < 1e-14 * max(1.0, abs(t)):
+                return Y, y, h_last, nfev, STEP_TOO_SMALL, t
+        t_new = t + h if t + h < t1 else t1
+        while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
+            th = (t_eval[i_eval] - t) / h
+            th1, th2, th3 = th, th * th, th * th * th
+            for i in range(n_s):
+                acc = y[i]
+                for j in range(4):
+                    acc += (th1 * _RW_DT[0, j] + th2 * _RW_DT[1, j] + th3 * _RW_DT[2, j]) * U[j, i]
+                Y[i, i_eval] = acc
+            i_eval += 1
+        h_last = h
+        t = t_new
+        y[:] = y_new
+        since += 1
+        if t < t1:
+            f0 = rhs_kernel(t, y, *args)
+            nfev += 1
+        factor = 5.0 if en == 0.0 else min(5.0, 0.9 * en ** (-1.0 / 3.0))
+        if rejected:
+            factor = min(1.0, factor)
+        h *= factor
+    return Y, y, h_last, nfev, OK, t

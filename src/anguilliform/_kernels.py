@@ -21,6 +21,8 @@ forces (docs/model.md (R 1-9)): the added mass enters the links' 2x2 masses
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 from numba import njit
 
@@ -380,3 +382,7 @@ def rhs_kernel(
     dy[1] = vy1
     dy[2 : n + 2] = om
     return dy
+
+
+#: Names of ``rhs_kernel``'s parameters after (t, y), in order: the layout of ``Swimmer.kernel_args``.
+KERNEL_ARGS: tuple[str, ...] = tuple(inspect.signature(rhs_kernel.py_func).parameters)[2:]

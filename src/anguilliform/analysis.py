@@ -388,17 +388,17 @@ def _wave_metrics(m: dict[str, Any], waves: dict[str, Any], config: Config) -> N
 
 def per_joint_arrays(ds: xr.Dataset, config: Config) -> xr.Dataset:
     """The dataset with the per-joint analysis added: ``phase_lag`` (joint), ``work_per_joint`` etc."""
-    out = ds.copy()
     if not config.muscle_driven or "muscle_force" not in ds:
-        return out
+        return ds.copy()
     nj = ds.sizes["joint"]
     lag = np.full(nj, np.nan)
+    new: dict = {}
     try:
         waves = wave_analysis(ds, config)
         lag[waves["region"]] = waves["phase_lag"]
         lag_h = np.full(nj, np.nan)
         lag_h[waves["region"]] = waves["phase_lag_harmonic"]
-        out["phase_lag_harmonic"] = (
+        new["phase_lag_harmonic"] = (
             "joint",
             lag_h,
             {
@@ -408,17 +408,17 @@ def per_joint_arrays(ds: xr.Dataset, config: Config) -> xr.Dataset:
         )
     except ValueError:  # no waves to analyse (fewer than 3 active joints)
         pass
-    out["phase_lag"] = ("joint", lag, {"units": "1", "note": "NaN at joints without muscles",
+    new["phase_lag"] = ("joint", lag, {"units": "1", "note": "NaN at joints without muscles",
                                        "long_name": "phase lag, fraction of a cycle: onset -> max convex curvature"})  # fmt: skip
     work = muscle_work(ds, config)
     for k, name in (("net", "work_per_joint"), ("positive", "work_positive_per_joint"),
                     ("negative", "work_negative_per_joint")):  # fmt: skip
-        out[name] = (
+        new[name] = (
             ("side", "joint"),
             work[k],
             {"units": "J", "long_name": f"{k} muscle work over the last cycle"},
         )
-    return out
+    return ds.assign(new)  # one merge (per-run overhead in sweeps)
 
 
 # ---- analysis uncertainty: defensible variants of the source's wave analysis ---------------------

@@ -39,6 +39,8 @@ FINISHED, FAILED, STEP_CAP, INTERRUPTED = 0, -1, -2, -3
 # (a resumed call continues the same step sequence, so chunking does not change results)
 _CHUNK_STEPS = 500
 
+_COMPILED = ("dopri5", "rkc", "rosw")  # the compiled integrators of ``_integrate``
+
 
 class SimulationError(RuntimeError):
     """The integration failed or a quantity became non-finite.
@@ -283,9 +285,9 @@ def _run(
     period = 1.0 / config.frequency
     atol = sw.atol_vector()
     method = _solver_method(sw, t_start)
-    if reference and method in ("dopri5", "rkc"):
+    if reference and method in _COMPILED:
         method = "DOP853"
-    diag_method = "RK45" if method in ("dopri5", "rkc") else method
+    diag_method = "RK45" if method in _COMPILED else method
 
     ts: list[np.ndarray] = [np.array([t_start])]
     ys: list[np.ndarray] = [y[:, None]]
@@ -467,7 +469,7 @@ def _segment(
     sw: Swimmer, method: str, fun: Callable | None, stim: np.ndarray, t0: float, t1: float, y0: np.ndarray,
     t_eval: np.ndarray, atol: np.ndarray, h_prev: float, signals: _Signals,
 ) -> _Segment:  # fmt: skip
-    """Integrate one segment with the compiled DOPRI5/RKC or a solve_ivp method.
+    """Integrate one segment with a compiled method (dopri5, rkc, rosw) or a solve_ivp method.
 
     The compiled integrators run in chunks of at most ``_CHUNK_STEPS`` step attempts, resumed
     exactly; between chunks the interrupt flag and the cap ``simulation.max_steps`` are checked.
@@ -476,6 +478,8 @@ def _segment(
 
     sim = sw.config.simulation
     args = sw.kernel_args(stim)
+    if method == "rosw":
+        return _segment_rosw(sw, fun, stim, t0, t1, y0, t_eval, atol, h_prev, args)
     if method in ("dopri5", "rkc"):
         stepper = dopri5 if method == "dopri5" else rkc
         if h_prev <= 0.0 and method == "dopri5":
@@ -540,6 +544,37 @@ def _segment(
         empty = np.empty((y0.size, 0))
         return _Segment(t_eval[:0], empty, stop.status, stop.message, count[0], t_stop=t0)
     return _Segment(sol.t, sol.y, sol.status, sol.message, sol.nfev, sol.njev, sol.nlu, t_stop=t1)
+
+
+def _segment_rosw(
+    sw: Swimmer, fun: Callable | None, stim: np.ndarray, t0: float, t1: float, y0: np.ndarray,
+    t_eval: np.ndarray, atol: np.ndarray, h_prev: float, args: tuple,
+) -> _Segment:  # fmt: skip
+    """One segment with the compiled Rosenbrock-W method, in one call capped at
+    ``simulation.max_steps`` attempted steps (it has no chunked resume: an interrupt is seen at the
+    next segment, i.e. within one activation cycle)."""
+    from ._integrate import TOO_MANY_STEPS, initial_step, rosw
+
+    sim = sw.config.simulation
+    if h_prev <= 0.0:
+        with np.errstate(all="ignore"):
+            h_prev = initial_step(fun or sw.rhs_segment(stim), t0, y0, sim.rtol, atol)
+    Y, _, h_last, nfev, status, t_fail = rosw(
+        t0, t1, y0, t_eval, sim.rtol, atol, h_prev, sim.max_step, args, sim.max_steps
+    )
+    if status == TOO_MANY_STEPS:
+        msg = (
+            f"simulation.max_steps = {sim.max_steps} solver steps used in the segment "
+            f"{t0:.6g} s -> {t1:.6g} s, stopped at t = {t_fail:.6g} s: the problem is too stiff "
+            "or unstable for these parameters"
+        )
+        n_ok = int(np.searchsorted(t_eval, t_fail, side="right"))
+        return _Segment(t_eval[:n_ok], Y[:, :n_ok], STEP_CAP, msg, nfev, t_stop=t_fail)
+    if status != 0:
+        n_ok = int(np.searchsorted(t_eval, t_fail, side="right"))
+        msg = f"step size underflow at t = {t_fail:.6g} s"
+        return _Segment(t_eval[:n_ok], Y[:, :n_ok], -1, msg, nfev, t_stop=t_fail)
+    return _Segment(t_eval, Y, 0, "ok", nfev, h_last=h_last, t_stop=t1)
 
 
 def _com(sw: Swimmer, y: np.ndarray) -> np.ndarray:
