@@ -159,14 +159,15 @@ def claims_section(doc: Report, records: list[dict[str, Any]]) -> None:
 
 
 def calibration_shift(
-    specs: Sequence[Any], metrics: dict[str, dict[str, Any]], target: float = 0.78
-) -> dict[str, float | None]:
+    specs: Sequence[Any], metrics: dict[str, dict[str, Any]], target: float = 0.78,
+    gain: float | None = None,
+) -> dict[str, float | None]:  # fmt: skip
     """c_ζ that each analysis variant would calibrate to (ratio = target), by interpolating the
     variant's ratio over the control runs at several c_ζ; None when the target is not bracketed."""
     runs = [s for s in specs if s.group == "calibration" and s.name in metrics]
     if "control" not in metrics or not runs:
         return {}
-    g0 = load_config("control").muscle.curvature_gain
+    g0 = gain if gain is not None else load_config("control").muscle.curvature_gain
     pts = sorted([(g0, metrics["control"]), *((s.overrides["muscle.curvature_gain"],
                                                metrics[s.name]) for s in runs)], key=lambda p: p[0])  # fmt: skip
     out: dict[str, float | None] = {}
@@ -186,8 +187,9 @@ def calibration_shift(
 
 
 def uncertainty_section(
-    doc: Report, specs: Sequence[Any], metrics: dict[str, dict[str, Any]], experiments: list[str]
-) -> dict[str, float | None]:
+    doc: Report, specs: Sequence[Any], metrics: dict[str, dict[str, Any]], experiments: list[str],
+    gain: float | None = None,
+) -> dict[str, float | None]:  # fmt: skip
     doc.h(2, "Analysis uncertainty")
     doc.p(
         "The source's analysis (spec §9) leaves choices open. The wave-speed ratio of every run "
@@ -205,9 +207,9 @@ def uncertainty_section(
         rows.append([n, *(_f(v.get(k)) for k in VARIANTS), _f(lo), _f(hi),
                      _f(None if lo is None or hi is None else hi - lo)])  # fmt: skip
     doc.table(header, rows)
-    shift = calibration_shift(specs, metrics)
+    shift = calibration_shift(specs, metrics, gain=gain)
     if shift:
-        g0 = load_config("control").muscle.curvature_gain
+        g0 = gain if gain is not None else load_config("control").muscle.curvature_gain
         doc.p(
             f"**How the calibration moves.** c_ζ = {g0:g} is found with the default variant. "
             "Had the calibration used another variant, c_ζ would be (interpolated over control "
@@ -321,13 +323,14 @@ def mechanism_section(
 def summary(
     doc: Report, records: list[dict[str, Any]], metrics: dict[str, dict[str, Any]],
     shift: dict[str, float | None], quick: bool, reading: str | None = None,
+    gain: float | None = None,
 ) -> None:  # fmt: skip
     """The one-screen summary: claims with verdicts, headline numbers, calibration, waves."""
     doc.begin_summary()
     doc.h(2, "Summary")
     n = count_reproduced(records)
     c = metrics.get("control", {})
-    g0 = load_config("control").muscle.curvature_gain
+    g0 = gain if gain is not None else load_config("control").muscle.curvature_gain
     lines = [
         f"**{n} of {len(records)} published claims reproduced** "
         + (
@@ -347,7 +350,8 @@ def summary(
         )
     known = [v for v in shift.values() if v is not None]
     cal = (f"**Calibration:** one gain, c_ζ = {g0:g}, root-found so that the control ratio is "
-           "0.78 (`anguilliform calibrate`)")  # fmt: skip
+           + ("0.78 under this reading (`readings-search`)" if reading else
+              "0.78 (`anguilliform calibrate`)"))  # fmt: skip
     if known:
         cal += (f"; under the other analysis variants it would be {min(known):.2f}–"
                 f"{max(known):.2f} ({100 * (min(known) / g0 - 1):+.0f} % to "

@@ -168,8 +168,14 @@ def plan(
         from .readings import apply_reading, load_reading
 
         over = load_reading(reading)
+        g0 = load_config("control").muscle.curvature_gain
+        g_r = over.get("muscle.curvature_gain", g0)
         runs = [RunSpec(r.name, r.preset, {**apply_reading(r.preset, over), **r.overrides}, r.group,
                         r.label) for r in runs]  # fmt: skip
+        for r in runs:  # the calibration-sensitivity runs scale the reading's own c_ζ
+            if r.group == "calibration":
+                f = r.overrides["muscle.curvature_gain"] / g0
+                r.overrides["muscle.curvature_gain"] = round(g_r * f, 6)
     return runs
 
 
@@ -304,7 +310,8 @@ def write_report(
 
     exp_names = [s.name for s in specs if s.group == "experiment"]
     records = paper.write_paper_json(out, {n: metrics[n] for n in exp_names if n in metrics})
-    shift = paper.calibration_shift(specs, metrics)
+    gain = results["control"].config.muscle.curvature_gain if "control" in results else None
+    shift = paper.calibration_shift(specs, metrics, gain=gain)
     labels = {s.name: s.label for s in specs}
     doc = _Doc()
     doc.h(1, "anguilliform reproduction report" + (" — QUICK SMOKE MODE" if quick else ""))
@@ -320,7 +327,7 @@ def write_report(
 
         doc.p(f"> **Reading `{reading}` applied to every run: {FITTED_LABEL}**, not the spec's "
               "defaults (docs/reproduction.md).")  # fmt: skip
-    paper.summary(doc, records, metrics, shift, quick, reading)
+    paper.summary(doc, records, metrics, shift, quick, reading, gain)
     doc.toc()
     failed = {k: v for k, v in status.items() if v.startswith("failed")}
     if failed:
@@ -328,7 +335,7 @@ def write_report(
         doc.table(["run", "error"], [[k, v] for k, v in failed.items()])
 
     paper.claims_section(doc, records)
-    paper.uncertainty_section(doc, specs, metrics, exp_names)
+    paper.uncertainty_section(doc, specs, metrics, exp_names, gain)
     paper.mechanism_section(doc, specs, metrics, figs,
                             lambda fig, name, cap, alt: _save_figure(doc, figs, fig, name, cap, alt),
                             reading)  # fmt: skip
