@@ -38,6 +38,7 @@ p:has(> img) + p > em:only-child { display: block; color: var(--muted); font-siz
 blockquote { border-left: 4px solid var(--accent); margin: 1rem 0; padding: .3rem 1rem;
              background: var(--bg-alt); }
 .summary { border: 1px solid var(--rule); padding: .2rem 1.2rem 1rem; border-radius: 6px; }
+.summary img { max-width: 30rem; }
 @media print {
   body { max-width: none; margin: 0; font-size: 10.5pt; }
   a { color: inherit; text-decoration: none; }
