@@ -78,3 +78,20 @@ def test_cli_run_with_a_reading(tmp_path):
     assert m["wave_speed_ratio"] is not None
     r = CliRunner().invoke(app, ["run", "control", "--reading", "nonsense"])
     assert r.exit_code == 2 and "no reading named" in r.stderr
+
+
+def test_search_runs_on_the_sweep_engine_and_resumes(tmp_path):
+    from anguilliform.readings import readings_search
+
+    out = tmp_path / "s"
+    c = readings_search(out, quick=True, jobs=1, limit=1, progress=False)  # the defaults only
+    assert c == {"total": 1, "done": 1, "ok": 1, "failed": 0, "computed": 1}
+    row = json.loads((out / "journal.jsonl").read_text().splitlines()[0])
+    assert row["metrics"]["curvature_gain"] == pytest.approx(16.5046)  # already calibrated
+    assert row["metrics"]["claims_reproduced"] == sum(
+        row["metrics"][f"claim.P{i}"] for i in range(1, 14)
+    )
+    assert "defaults (spec)" in (out / "readings.md").read_text()
+    assert (out / "readings.csv").read_text().count("\n") == 2
+    again = readings_search(out, quick=True, jobs=1, limit=1, progress=False)
+    assert again["computed"] == 0
