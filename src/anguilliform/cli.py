@@ -54,8 +54,16 @@ def print_metrics(metrics: dict[str, Any], title: str) -> None:
     table = Table(title=title, show_header=True)
     table.add_column("metric")
     table.add_column("value", justify="right")
+
+    def cell(v: Any) -> str:
+        return f"{v:.6g}" if isinstance(v, float) else str(v)
+
     for k, v in metrics.items():
-        table.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
+        if isinstance(v, dict):  # e.g. wave_speed_ratio_variants: one row per variant
+            for sub, x in v.items():
+                table.add_row(f"{k}.{sub}", cell(x))
+        else:
+            table.add_row(k, cell(v))
     out.print(table)
 
 
