@@ -95,3 +95,23 @@ def test_search_runs_on_the_sweep_engine_and_resumes(tmp_path):
     assert (out / "readings.csv").read_text().count("\n") == 2
     again = readings_search(out, quick=True, jobs=1, limit=1, progress=False)
     assert again["computed"] == 0
+
+
+def test_sweep_with_a_reading(tmp_path):
+    from typer.testing import CliRunner
+
+    from anguilliform.cli import app
+    from anguilliform.readings import load_reading
+
+    spec = tmp_path / "one.toml"
+    spec.write_text('base = "control"\ndesign = "points"\n[fixed]\n"simulation.t_end" = 1.5\n'
+                    '"simulation.stop" = "t_end"\n[[points]]\n"body.taper" = 0.5\n')  # fmt: skip
+    out = tmp_path / "sw"
+    r = CliRunner().invoke(app, ["sweep", str(spec), "-o", str(out), "--jobs", "1",
+                                 "--reading", "best_fit"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    fixed = json.loads((out / "spec.json").read_text())["fixed"]
+    for k, v in load_reading("best_fit").items():
+        if not k.endswith("damping_factor"):
+            assert fixed[k] == v, k
+    assert fixed["simulation.t_end"] == 1.5
