@@ -58,9 +58,17 @@ def print_metrics(metrics: dict[str, Any], title: str) -> None:
     table.add_column("metric")
     table.add_column("value", justify="right")
     table.add_column("unit")
+
+    def cell(v: Any) -> str:
+        return f"{v:.6g}" if isinstance(v, float) else str(v)
+
     for k, v in metrics.items():
-        value = f"{v:.6g}" if isinstance(v, float) else str(v)
-        table.add_row(k, value, METRIC_UNITS.get(k, ""))
+        unit = METRIC_UNITS.get(k, "")
+        if isinstance(v, dict):  # e.g. wave_speed_ratio_variants: one row per variant
+            for sub, x in v.items():
+                table.add_row(f"{k}.{sub}", cell(x), unit)
+        else:
+            table.add_row(k, cell(v), unit)
     out.print(table)
 
 
