@@ -48,7 +48,7 @@ METRIC_UNITS: dict[str, str] = {
     "wall_time_s": "s",
     "n_links": "1",
     "steady_reached": "boolean",
-    "heading_drift_spread": "rad/cycle",
+    "heading_drift_spread": "1",
     "curvature_wave_local_min_position": "BL",
     "curvature_wave_tail_slowness": "1",
     "phase_lag_rostral": "cycle",

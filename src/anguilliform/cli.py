@@ -174,7 +174,10 @@ def run(
     ] = None,
     n_links: Annotated[int | None, typer.Option("--n-links", help="number of links N")] = None,
     output: Annotated[
-        Path | None, typer.Option("-o", "--output", help="NetCDF file (default: NAME.nc)")
+        Path | None,
+        typer.Option(
+            "-o", "--output", help="NetCDF file (default: NAME.nc; missing directories are created)"
+        ),
     ] = None,
     as_json: Annotated[
         bool,
@@ -756,8 +759,10 @@ def sweep_cmd(
         except ConfigError as exc:
             fail(_plain(str(exc)))
         except Interrupted as exc:
-            if exc.total == 0:  # before the sweep started: nothing to resume
-                fail(f"interrupted ({exc.signal_name}) before the sweep started", exc.exit_code)
+            if exc.total == 0:  # before the points were counted, or while writing the table
+                fail(f"interrupted ({exc.signal_name}); every finished point is kept in "
+                     f"{output / 'journal.jsonl'}: rerun the same command to resume",
+                     exc.exit_code)  # fmt: skip
             fail(_plain(f"interrupted ({exc.signal_name}): {exc.done} of {exc.total} points done, "
                         f"kept in {output / 'journal.jsonl'} and {output / 'results.nc'}; rerun the "
                         "same command to resume"), exc.exit_code)  # fmt: skip

@@ -103,9 +103,6 @@ def answer(table: dict[str, dict[str, dict[str, Any]]]) -> str:
 
 def figure(keep: dict[str, Result], path: Path) -> Path:
     """Phase lag vs position: control under resistive and combined fluid, and the lamprey data."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from .analysis import wave_analysis

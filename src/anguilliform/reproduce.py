@@ -154,6 +154,10 @@ def plan(
                     f"gain {g:g}, {f:g} Hz",
                 )
             )
+    from .fluid_study import EXPERIMENTS as WATER_EXPERIMENTS
+
+    for n in WATER_EXPERIMENTS:  # the water-inertia study (issue 14, docs/fluid.md)
+        runs.append(RunSpec(f"combined_{n}", n, {**base, "fluid.model": "combined"}, "water", n))
     from .paper import extra_runs
 
     runs += extra_runs(base, quick)  # calibration sensitivity, mechanism sweeps (issue 13)
@@ -521,6 +525,7 @@ def write_report(
         "Muscle length and force over a sinusoidal length cycle for stimulus phases 0, 0.1, "
         "0.3 and 0.5.",
     )
+    _water(doc, specs, results, metrics, figs)
     doc.h(2, "Configuration of the control run")
     if "control" in results:
         doc.code(results["control"].config.to_toml(), "toml")
@@ -532,6 +537,44 @@ def write_report(
 
 #: Placeholder for the wall time, filled in just before the report is written.
 _WALL = "@@WALL_TIME@@"
+
+
+def _water(doc: _Doc, specs: Sequence[RunSpec], results: dict, metrics: dict, figs: Path) -> None:
+    """The water-inertia section (issue 14): every experiment under the resistive and the combined
+    (resistive + Lighthill reactive) fluid, the phase-lag figure and the answer (docs/fluid.md)."""
+    from .fluid_study import KEYS, answer, figure, markdown_table
+
+    pairs = [s for s in specs if s.group == "water" and s.name in metrics and s.label in metrics]
+    if not pairs:
+        return
+    table = {
+        s.label: {
+            model: {k: metrics[name].get(k) for k in (*KEYS, "steady_reached")}
+            for model, name in (("resistive", s.label), ("combined", s.name))
+        }
+        for s in pairs
+    }
+    doc.h(2, "Water inertia: resistive vs combined fluid (beyond the source)")
+    doc.p(
+        "The source names Taylor's resistive forces, which leave out the water's inertia, as its "
+        "model's main shortcoming. `fluid.model = \"combined\"` adds Lighthill's reactive "
+        "(added-mass) forces, C_a ρ_f π a² per unit length, as inertia in the equations of motion "
+        "(docs/fluid.md, docs/model.md (R 1)–(R 9)); c_ζ is the control's, not recalibrated."
+    )
+    doc.p(markdown_table(table))
+    doc.p(answer(table))
+    if "control" in results and "combined_control" in results:
+        figure(
+            {"resistive": results["control"], "combined": results["combined_control"]},
+            figs / "water_phase_lag.png",
+        )
+        doc.img(
+            "figures/water_phase_lag.png",
+            "Phase lag (activation onset to maximal convex curvature) along the body, control "
+            "under the resistive and the combined fluid, with the lamprey's values. Look at "
+            "whether the combined curve moves towards the lamprey's points.",
+            "Phase lag against position for the two fluid models and the lamprey data.",
+        )
 
 
 def _save_figure(

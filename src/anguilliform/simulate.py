@@ -38,6 +38,8 @@ FINISHED, FAILED, STEP_CAP, INTERRUPTED = 0, -1, -2, -3
 # step attempts per call of the compiled integrators: the interrupt flag is checked between calls
 # (a resumed call continues the same step sequence, so chunking does not change results)
 _CHUNK_STEPS = 500
+# right-hand-side evaluations allowed to the rerun that locates a failure (about a second)
+_DIAGNOSIS_FEV = 20_000
 
 _COMPILED = ("dopri5", "rkc", "rosw")  # the compiled integrators of ``_integrate``
 
@@ -327,6 +329,8 @@ def _run(
                     status = FAILED
                     fun = fun or sw.rhs_segment(stim)
                     error = _diagnose(sw, fun, diag_method, t0, t1, y, sol, good, signals)
+                    if signals.signum:  # the signal came while diagnosing: it is an interrupt
+                        status = INTERRUPTED
                 n_ok = int(np.argmin(good)) if not good.all() else sol.t.size
                 n_ok = min(n_ok, inside.size)  # the segment end t1 is stored only if on the grid
                 ts.append(sol.t[:n_ok])
@@ -489,8 +493,10 @@ def _segment(
         t, y, h, n_done, nfev, steps = t0, y0, h_prev, 0, 0, 0
         cols: list[np.ndarray] = []
         h_last = h_prev
+        # an rkc step may take up to ~1e4 stages: shorter chunks keep interrupts prompt
+        chunk = _CHUNK_STEPS if method == "dopri5" else _CHUNK_STEPS // 25
         while True:
-            budget = min(_CHUNK_STEPS, sim.max_steps - steps)
+            budget = min(chunk, sim.max_steps - steps)
             Y, n_eval, y, t, h_last, h, nf, ns, status = stepper(
                 t, t1, y, t_eval[n_done:], sim.rtol, atol, h, sim.max_step, budget, work, args
             )  # fmt: skip
@@ -593,7 +599,8 @@ def _diagnose(
     labels = state_labels(sw)
     found: dict[str, Any] = {}
     count = [0]
-    max_fev = 12 * sw.config.simulation.max_steps
+    # a bounded rerun: with absurd (finite) parameters solve_ivp's Python loop could take hours
+    max_fev = min(12 * sw.config.simulation.max_steps, _DIAGNOSIS_FEV)
 
     def watch(t: float, y: np.ndarray) -> np.ndarray:
         count[0] += 1
