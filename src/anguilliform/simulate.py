@@ -494,7 +494,7 @@ def _segment(
         cols: list[np.ndarray] = []
         h_last = h_prev
         # an rkc step may take up to ~1e4 stages: shorter chunks keep interrupts prompt
-        chunk = _CHUNK_STEPS if method == "dopri5" else _CHUNK_STEPS // 25
+        chunk = _CHUNK_STEPS if method == "dopri5" else max(1, _CHUNK_STEPS // 25)
         while True:
             budget = min(chunk, sim.max_steps - steps)
             Y, n_eval, y, t, h_last, h, nf, ns, status = stepper(
