@@ -55,9 +55,12 @@ def test_report_loads_in_headless_chromium(tmp_path):
     html = (out / "report.html").read_text()
     probe = out / "probe.html"
     probe.write_text(html.replace("</body>", PROBE + "</body>"))
-    dom = subprocess.run([CHROMIUM, *FLAGS, "--virtual-time-budget=20000", "--dump-dom",
-                          probe.as_uri()], capture_output=True, text=True, timeout=120).stdout  # fmt: skip
-    body = re.search(r"<body([^>]*)>", dom)
+    for _ in range(3):  # a loaded machine can make a headless start fail: try again, not skip
+        dom = subprocess.run([CHROMIUM, *FLAGS, "--virtual-time-budget=20000", "--dump-dom",
+                              probe.as_uri()], capture_output=True, text=True, timeout=120).stdout  # fmt: skip
+        body = re.search(r"<body([^>]*)>", dom)
+        if body:
+            break
     assert body, dom[:500]
     attrs = dict(re.findall(r'data-([\w-]+)="(\d+)"', body.group(1)))
     n_img = len(re.findall(r"<img ", html))

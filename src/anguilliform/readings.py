@@ -354,7 +354,8 @@ def readings_search(
     if limit is not None:
         points = points[:limit]
     spec = SweepSpec(name="readings-quick" if quick else "readings", base="control",
-                     design="points", parameters={}, points_list=points)  # fmt: skip
+                     design="points", parameters={}, points_list=points,
+                     meta_prefix="reading.")  # fmt: skip
     counts = run_sweep(spec, out, jobs=jobs, scheduler=scheduler, progress=progress,
                        runner=run_reading)  # fmt: skip
     search_report(out, quick=quick, total=len(reading_points(quick)) + 1)

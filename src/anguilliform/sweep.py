@@ -245,6 +245,10 @@ class SweepSpec:
     seed: int = 12345
     max_worker_deaths: int = 2
     description: str = ""
+    # keys with this prefix are coordinates of a design that a custom runner interprets (the
+    # readings search: "reading."), not configuration keys: they are not validated against the
+    # configuration but are part of the point's identity. None for sweeps read from TOML.
+    meta_prefix: str | None = None
 
     def problem(self) -> dict[str, Any]:
         """The SALib problem of the ranged parameters (log-scaled ones in log10 units)."""
@@ -311,13 +315,16 @@ class SweepSpec:
         points = self.points()
         keys: list[str] = []
         seen: dict[str, int] = {}
+        pre = self.meta_prefix
         for i, pt in enumerate(points):
+            meta = {k: v for k, v in pt.items() if pre and k.startswith(pre)}
+            conf = {k: v for k, v in pt.items() if k not in meta}
             try:
-                cfg = load_config(self.base, {**self.fixed, **pt})
+                cfg = load_config(self.base, {**self.fixed, **conf})
             except ConfigError as exc:
                 msg = str(exc).removeprefix("invalid configuration:\n  ").replace("\n  ", "; ")
                 raise ConfigError(f"point {i} {pt}: {msg}") from None
-            k = point_key(cfg.to_toml())
+            k = point_key(cfg.to_toml() + (json.dumps(meta, sort_keys=True) if meta else ""))
             if k in seen:
                 raise ConfigError(
                     f"points {seen[k]} {points[seen[k]]} and {i} {pt} are the "
