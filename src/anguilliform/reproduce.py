@@ -156,8 +156,10 @@ def plan(
             )
     from .fluid_study import EXPERIMENTS as WATER_EXPERIMENTS
 
-    for n in WATER_EXPERIMENTS:  # the water-inertia study (issue 14, docs/fluid.md)
-        runs.append(RunSpec(f"combined_{n}", n, {**base, "fluid.model": "combined"}, "water", n))
+    for exp in WATER_EXPERIMENTS:  # the water-inertia study (issue 14, docs/fluid.md)
+        runs.append(
+            RunSpec(f"combined_{exp}", exp, {**base, "fluid.model": "combined"}, "water", exp)
+        )
     from .paper import extra_runs
 
     runs += extra_runs(base, quick)  # calibration sensitivity, mechanism sweeps (issue 13)
