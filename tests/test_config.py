@@ -9,6 +9,16 @@ from hypothesis import strategies as st
 from anguilliform import Config, ConfigError, list_presets, load_config
 
 NEG = st.floats(max_value=-1e-9, allow_nan=False, allow_infinity=False)
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
 INVALID = st.one_of(
     st.tuples(st.just("simulation.n_links"), st.integers(max_value=1)),
     st.tuples(st.just("body.taper"), st.floats(min_value=1.0, max_value=1e6)),
@@ -42,6 +52,7 @@ INVALID = st.one_of(
                     "BDF",
                     "LSODA",
                 )
+                and not _is_number(s)  # read as a number: the message shows the number
             )
         ),
     ),
@@ -57,7 +68,9 @@ def test_invalid_values_are_rejected_with_key_and_value(case):
         load_config("prescribed", {key: value})
     msg = str(info.value)
     assert key in msg
-    assert repr(value)[:6] in msg or str(value)[:6] in msg
+    # an override string is read as a TOML value first ('true' -> True): compare case-blind
+    low = msg.lower()
+    assert repr(value)[:6].lower() in low or str(value)[:6].lower() in low
 
 
 @settings(max_examples=30, deadline=None)
