@@ -1,6 +1,15 @@
+import os
+
 import pytest
+from hypothesis import settings
 
 from anguilliform import load_config
+
+# the same examples on every run, so that a CI result is reproducible (HYPOTHESIS_PROFILE=explore
+# draws new ones)
+settings.register_profile("ci", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 @pytest.fixture
