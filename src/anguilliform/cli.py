@@ -710,18 +710,22 @@ def _warnings_to_stderr(logger: str) -> None:
         lg.propagate = False
 
 
+LocalJobsOpt = Annotated[
+    int | None, typer.Option("--jobs", "-j", help="local processes (default: cores)")
+]
+SchedulerOpt = Annotated[
+    str | None, typer.Option("--scheduler", help="Dask scheduler, tcp://host:port")
+]
+
+
 @app.command("sweep")
 def sweep_cmd(
     spec: Annotated[str, typer.Argument(help="sweep TOML file, or a shipped sweep name")],
     output: Annotated[Path, typer.Option("-o", "--output", help="output directory")] = Path(
         "sweep"
     ),
-    jobs: Annotated[
-        int | None, typer.Option("--jobs", "-j", help="local processes (default: cores)")
-    ] = None,
-    scheduler: Annotated[
-        str | None, typer.Option("--scheduler", help="Dask scheduler, tcp://host:port")
-    ] = None,
+    jobs: LocalJobsOpt = None,
+    scheduler: SchedulerOpt = None,
     keep_runs: Annotated[
         bool, typer.Option("--keep-runs", help="keep every run's NetCDF file")
     ] = False,
@@ -801,12 +805,8 @@ def readings_search_cmd(
     quick: Annotated[
         bool, typer.Option("--quick", help="the §10 readings alone and 4 space-filling points")
     ] = False,
-    jobs: Annotated[
-        int | None, typer.Option("--jobs", "-j", help="local processes (default: cores)")
-    ] = None,
-    scheduler: Annotated[
-        str | None, typer.Option("--scheduler", help="Dask scheduler, tcp://host:port")
-    ] = None,
+    jobs: LocalJobsOpt = None,
+    scheduler: SchedulerOpt = None,
     limit: Annotated[
         int | None, typer.Option("--limit", help="run only the first N readings (resumable)")
     ] = None,
