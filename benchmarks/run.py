@@ -252,7 +252,7 @@ def _report(results: dict, scaling: list[dict]) -> None:
 _SWEEP = """
 import json, sys, tempfile, time
 from pathlib import Path
-from anguilliform.sweep import SweepSpec, run_sweep
+from anguilliform.experiments.sweep import SweepSpec, run_sweep
 spec = SweepSpec(name="bench", base="control", design="grid",
                  parameters={"body.damping": {"values": list(range(30, 30 + {points}))}},
                  fixed={"simulation.t_end": 5.0, "simulation.stop": "t_end"})

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 import xarray as xr
 
 from anguilliform import open_result
-from anguilliform.plotting import plot_waves
+from anguilliform.viz.plotting import plot_waves
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "reproduction")
 metrics = json.loads((out / "metrics.json").read_text())

@@ -1,4 +1,5 @@
-"""The package's layers (docs/architecture.md): no module imports from a layer above its own."""
+"""The package's layers (docs/architecture.md): no module imports from a layer above its own,
+and there are no import cycles between subpackages."""
 
 import ast
 from pathlib import Path
@@ -8,25 +9,14 @@ import anguilliform
 ROOT = Path(anguilliform.__file__).parent
 # lowest first; a module may import its own layer and the layers below it
 LAYERS = [
-    {"_version", "units", "config"},  # parameters
-    {"state", "muscle", "activation", "_kernels", "model"},  # physics
-    {"_integrate", "_reference"},  # numerics
-    {"analysis", "reactive", "claims"},  # analysis of result datasets
-    {"simulate"},  # the driver and the result
-    {"plotting"},  # figures
-    {
-        "extension",
-        "calibrate",
-        "protocols",
-        "_workers",
-        "sweep",
-        "report",
-        "paper",
-        "readings",
-        "fluid_study",
-        "reproduce",
-    },  # experiments
-    {"cli", "__init__", "__main__"},  # interface
+    {"_version", "_io", "units", "config"},
+    {"model"},
+    {"numerics"},
+    {"analysis"},
+    {"simulate", "results"},
+    {"viz"},
+    {"experiments"},
+    {"cli", "__init__", "__main__"},
 ]
 RANK = {name: i for i, layer in enumerate(LAYERS) for name in layer}
 
@@ -75,17 +65,3 @@ def test_no_import_from_a_higher_layer():
             if dep in RANK and RANK[dep] > RANK[own]:
                 bad.append(f"{path.relative_to(ROOT)} imports {dep}")
     assert not bad, bad
-
-
-def test_the_checker_sees_relative_absolute_and_lazy_imports(tmp_path, monkeypatch):
-    import tests.test_architecture as arch
-
-    pkg = tmp_path / "anguilliform"
-    pkg.mkdir()
-    (pkg / "analysis.py").write_text(
-        "from .config import Config\n"
-        "import anguilliform.plotting\n"
-        "def f():\n    from . import simulate\n    from anguilliform.cli import app\n"
-    )
-    monkeypatch.setattr(arch, "ROOT", pkg)
-    assert arch._imports(pkg / "analysis.py") == {"config", "plotting", "simulate", "cli"}

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from anguilliform.claims import (
+from anguilliform.experiments.claims import (
     CLAIMS,
     RESOLUTION,
     count_reproduced,
@@ -12,7 +12,7 @@ from anguilliform.claims import (
     part_reproduced,
     tolerance,
 )
-from anguilliform.paper import write_paper_json
+from anguilliform.experiments.paper import write_paper_json
 
 
 def fake_metrics(**ratios):

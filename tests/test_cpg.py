@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from anguilliform import Swimmer, load_config, simulate
-from anguilliform.reproduce import cpg_frequency
+from anguilliform.experiments.reproduce import cpg_frequency
 
 SHORT = {"simulation.stop": "t_end"}
 
@@ -70,7 +70,7 @@ def test_feedback_sign_and_tail_phase_lag():
 
 
 def test_perturbation_recovers_and_continuation_is_seamless():
-    from anguilliform.extension import perturbation
+    from anguilliform.experiments.perturbation import perturbation
 
     r = perturbation(0.0, t_push=4.0, t_end=10.0, yaw_kick=3.0)
     ratio = r["tail_amplitude"] / r["tail_amplitude_unpushed"]
@@ -78,7 +78,7 @@ def test_perturbation_recovers_and_continuation_is_seamless():
     assert r["recovered"] and abs(ratio[-1] - 1) < 0.02
     # the unpushed continuation (a restart from the stored state at t_push) reproduces the
     # cycles of an uninterrupted run
-    from anguilliform.extension import cycle_series
+    from anguilliform.experiments.perturbation import cycle_series
 
     whole = cycle_series(simulate(load_config("cpg", {**SHORT, "simulation.t_end": 10.0})))
     after = whole["cycle_end"] > 4.0 + 1e-9

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from anguilliform import Swimmer, load_config, simulate
-from anguilliform.analysis import wave_analysis
+from anguilliform.analysis.metrics import wave_analysis
 
 from .helpers import bent_spinning_state
 

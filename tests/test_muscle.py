@@ -8,8 +8,14 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from anguilliform import muscle_parameters
-from anguilliform.muscle import _muscle_point, solve_pdot
-from anguilliform.protocols import dataset_traces, fit_muscle, isometric, run_muscle, sine
+from anguilliform.experiments.protocols import (
+    dataset_traces,
+    fit_muscle,
+    isometric,
+    run_muscle,
+    sine,
+)
+from anguilliform.model.muscle import _muscle_point, solve_pdot
 from anguilliform.units import MM
 
 PAR = muscle_parameters("sine")

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from anguilliform import Swimmer, load_config
-from anguilliform._integrate import dopri5, rkc
-from anguilliform._reference import reference_rhs
+from anguilliform.numerics.integrate import dopri5, rkc
+from anguilliform.numerics.reference import reference_rhs
 
 
 def _random_state(sw, rng):

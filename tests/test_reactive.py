@@ -5,9 +5,9 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from anguilliform import Swimmer, load_config, simulate
-from anguilliform import _kernels as K
-from anguilliform._reference import reference_rhs
-from anguilliform.reactive import budgets
+from anguilliform.model import kernels as K
+from anguilliform.analysis.reactive import budgets
+from anguilliform.numerics.reference import reference_rhs
 
 L = 0.21
 
@@ -216,7 +216,7 @@ def test_fluid_config_rejects_unknown_model():
 
 
 def test_study_table_and_answer_from_metrics():
-    from anguilliform.fluid_study import KEYS, answer, report_section
+    from anguilliform.experiments.fluid_study import KEYS, answer, report_section
 
     def row(ratio, l24, l76):
         return dict.fromkeys(KEYS, 0.5) | {"wave_speed_ratio": ratio, "phase_lag_24": l24,

@@ -6,7 +6,7 @@ import pytest
 
 from anguilliform import load_config
 from anguilliform.config import ConfigError
-from anguilliform.readings import (
+from anguilliform.experiments.readings import (
     DISCRETE,
     apply_reading,
     list_readings,
@@ -81,7 +81,7 @@ def test_cli_run_with_a_reading(tmp_path):
 
 
 def test_search_runs_on_the_sweep_engine_and_resumes(tmp_path):
-    from anguilliform.readings import readings_search
+    from anguilliform.experiments.readings import readings_search
 
     out = tmp_path / "s"
     c = readings_search(out, quick=True, jobs=1, limit=1, progress=False)  # the defaults only
@@ -101,7 +101,7 @@ def test_sweep_with_a_reading(tmp_path):
     from typer.testing import CliRunner
 
     from anguilliform.cli import app
-    from anguilliform.readings import load_reading
+    from anguilliform.experiments.readings import load_reading
 
     spec = tmp_path / "one.toml"
     spec.write_text('base = "control"\ndesign = "points"\n[fixed]\n"simulation.t_end" = 1.5\n'

@@ -7,8 +7,8 @@ import subprocess
 
 import pytest
 
-from anguilliform.report import Report, slug
-from anguilliform.reproduce import reproduce
+from anguilliform.experiments.report import Report, slug
+from anguilliform.experiments.reproduce import reproduce
 
 CHROMIUM = next(
     (p for p in ("chromium", "chromium-browser", "google-chrome") if shutil.which(p)), None

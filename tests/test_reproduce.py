@@ -7,8 +7,8 @@ import imageio.v3 as iio
 import pytest
 
 from anguilliform import load_config, open_result, simulate
-from anguilliform.plotting import animate
-from anguilliform.reproduce import reproduce
+from anguilliform.experiments.reproduce import reproduce
+from anguilliform.viz.plotting import animate
 
 
 def test_quick_reproduce_writes_report_and_reuses_runs(tmp_path):

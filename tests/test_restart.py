@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from anguilliform import load_config, open_result, simulate
-from anguilliform.state import FINAL_STATE
+from anguilliform.model.state import FINAL_STATE
 
 CASES = {
     "control": {},

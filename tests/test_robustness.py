@@ -143,7 +143,7 @@ def test_unreadable_result_file_is_one_line(tmp_path, result_file, command, kind
 
 def test_animate_mp4_without_ffmpeg_refused_before_rendering(tmp_path, result_file, monkeypatch):
     import anguilliform.cli as cli
-    import anguilliform.plotting as plotting
+    import anguilliform.viz.plotting as plotting
 
     monkeypatch.setattr(cli, "_mp4_writer", lambda: False)
     monkeypatch.setattr(plotting, "animate", lambda *a, **k: pytest.fail("rendered"))
@@ -164,7 +164,7 @@ def test_version_and_flags_in_help():
 
 
 def test_calibrate_prints_the_set_to_use(monkeypatch):
-    import anguilliform.calibrate as cal
+    import anguilliform.experiments.calibrate as cal
 
     fake = cal.CalibrationResult(16.5, {"wave_speed_ratio": 0.78, "swim_speed": 0.4, "slip": 0.5},
                                  [(16.5, 0.78)])  # fmt: skip
@@ -296,7 +296,7 @@ def test_chunked_integration_is_exact(monkeypatch, preset, method):
 
 def test_compiled_integrators_return_on_a_nan_step():
     from anguilliform import Swimmer
-    from anguilliform._integrate import NON_FINITE, dopri5, rkc
+    from anguilliform.numerics.integrate import NON_FINITE, dopri5, rkc
 
     sw = Swimmer.from_config(load_config("prescribed"))
     y0 = sw.initial_state()

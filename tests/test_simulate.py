@@ -7,8 +7,9 @@ import pytest
 import xarray as xr
 from typer.testing import CliRunner
 
-from anguilliform import SimulationError, _kernels, load_config, open_result, simulate
+from anguilliform import SimulationError, load_config, open_result, simulate
 from anguilliform.cli import app
+from anguilliform.model import kernels as _kernels
 
 
 def test_non_finite_state_stops_with_time_and_quantity(tmp_path, monkeypatch):

@@ -14,7 +14,7 @@ import pytest
 import xarray as xr
 
 from anguilliform import ConfigError, load_config
-from anguilliform.sweep import (
+from anguilliform.experiments.sweep import (
     Journal,
     SweepDirectoryError,
     SweepSpec,
@@ -214,7 +214,7 @@ def test_journal_skips_torn_and_keyless_lines_and_appends_on_a_new_line(tmp_path
     (tmp_path / "journal.jsonl").write_text(
         good + "\n" + json.dumps({"index": 1}) + "\n[1, 2]\n" + good.replace('"a"', '"b"')[:30]
     )
-    with caplog.at_level(logging.WARNING, logger="anguilliform.sweep"):
+    with caplog.at_level(logging.WARNING, logger="anguilliform.experiments.sweep"):
         j = Journal(tmp_path)
     assert list(j.rows) == ["a"]
     msgs = [r.getMessage() for r in caplog.records]
@@ -236,7 +236,7 @@ def _interrupter(base, overrides, keep=None):
 
 
 def test_interrupt_stops_workers_keeps_finished_runs_and_resumes(tmp_path):
-    from anguilliform._workers import Interrupted, interrupts
+    from anguilliform.experiments._workers import Interrupted, interrupts
 
     out = tmp_path / "int"
     spec = _spec(tmp_path)

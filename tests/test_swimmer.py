@@ -5,7 +5,7 @@ import pytest
 import xarray as xr
 
 from anguilliform import load_config, simulate
-from anguilliform.analysis import measured_onsets, wave_analysis
+from anguilliform.analysis.metrics import measured_onsets, wave_analysis
 
 SHORT = {"simulation.t_end": 4.0, "simulation.stop": "t_end"}
 

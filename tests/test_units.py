@@ -3,7 +3,7 @@
 import pytest
 
 from anguilliform import load_config, simulate
-from anguilliform.analysis import METRIC_UNITS
+from anguilliform.analysis.metrics import METRIC_UNITS
 
 
 @pytest.mark.parametrize("name", ["control", "prescribed", "cpg_feedback"])

@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 
 from anguilliform import load_config, simulate
-from anguilliform.analysis import VARIANTS, compute_metrics, variant_ratio, wave_analysis
+from anguilliform.analysis.metrics import VARIANTS, compute_metrics, variant_ratio, wave_analysis
 
 
 def travelling_wave(speed_bl: float, n_links: int = 21, cycles: float = 3.0) -> tuple:

@@ -7,8 +7,8 @@ Public API (everything else is private)::
 
 from ._version import __version__
 from .config import Config, ConfigError, list_presets, load_config
-from .model import Swimmer, state_labels
-from .muscle import MuscleParameters, muscle_parameters
+from .model.muscle import MuscleParameters, muscle_parameters
+from .model.swimmer import Swimmer, state_labels
 from .simulate import Result, SimulationError, SimulationInterrupted, open_result, simulate
 
 __all__ = [

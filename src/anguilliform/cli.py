@@ -52,7 +52,7 @@ def _json_default(o: Any) -> Any:
 
 
 def print_metrics(metrics: dict[str, Any], title: str) -> None:
-    from .analysis import METRIC_UNITS
+    from .analysis.metrics import METRIC_UNITS
 
     table = Table(title=title, show_header=True)
     table.add_column("metric")
@@ -149,7 +149,7 @@ def reading_overrides_for(preset: str, reading: str | None) -> dict[str, Any]:
     """The overrides of a reading overlay applied to a preset ({} without --reading)."""
     if reading is None:
         return {}
-    from .readings import FITTED_LABEL, apply_reading, load_reading
+    from .experiments.readings import FITTED_LABEL, apply_reading, load_reading
 
     try:
         over = apply_reading(preset, load_reading(reading))
@@ -273,7 +273,7 @@ def run(
     info(f"wrote {path}", highlight=False, soft_wrap=True)
     metrics = result.metrics()
     if plot:
-        from .plotting import plot_snapshots
+        from .viz.plotting import plot_snapshots
 
         plot_snapshots(result).savefig(path.with_suffix(".png"), dpi=120)
         info(f"wrote {path.with_suffix('.png')}", highlight=False, soft_wrap=True)
@@ -287,7 +287,7 @@ def run(
             soft_wrap=True,
         )
     if as_json:
-        from .analysis import METRIC_UNITS
+        from .analysis.metrics import METRIC_UNITS
 
         units = {k: METRIC_UNITS.get(k, "") for k in metrics}
         sys.stdout.write(json.dumps({**metrics, "units": units}, default=_json_default) + "\n")
@@ -304,7 +304,7 @@ def presets() -> None:
     for k, v in list_presets().items():
         table.add_row(k, v)
     out.print(table)
-    from .readings import FITTED_LABEL, list_readings
+    from .experiments.readings import FITTED_LABEL, list_readings
 
     readings = list_readings()
     if readings:
@@ -331,7 +331,7 @@ def plot_cmd(
     ] = None,
 ) -> None:
     """Draw figures from a result file."""
-    from . import plotting
+    from .viz import plotting
 
     res = read_result(path)
     chosen = [k for k, v in (("snapshots", snapshots), ("waves", waves), ("muscles", muscles),
@@ -374,7 +374,7 @@ CsvOpt = Annotated[bool, typer.Option("--csv", help="write CSV traces instead of
 
 
 def _muscle_params(name: str):
-    from .muscle import muscle_parameters
+    from .model.muscle import muscle_parameters
 
     try:
         return muscle_parameters(name)
@@ -383,7 +383,7 @@ def _muscle_params(name: str):
 
 
 def _save_protocol(ds, output: Path, csv: bool, fig) -> None:
-    from .protocols import dataset_traces, write_traces
+    from .experiments.protocols import dataset_traces, write_traces
 
     output.parent.mkdir(parents=True, exist_ok=True)
     if csv:
@@ -417,8 +417,8 @@ def muscle_isometric(
     csv: CsvOpt = False,
 ) -> None:
     """Isometric tetanus at several lengths (the source's Figure 5 left)."""
-    from .plotting import plot_isometric
-    from .protocols import isometric
+    from .experiments.protocols import isometric
+    from .viz.plotting import plot_isometric
 
     try:
         ls = [float(x) for x in lengths.split(",")]
@@ -450,8 +450,8 @@ def muscle_sine(
     csv: CsvOpt = False,
 ) -> None:
     """Sinusoidal length change with a phased stimulus (Figure 5 right / Figure 7)."""
-    from .plotting import plot_sine
-    from .protocols import sine
+    from .experiments.protocols import sine
+    from .viz.plotting import plot_sine
 
     phases = phase or [0.1]
     for p in phases:
@@ -482,8 +482,8 @@ def muscle_workloop(
     output: OutOpt = None,
 ) -> None:
     """Net work per cycle against stimulus phase, and force-length loops."""
-    from .plotting import plot_workloop
-    from .protocols import work_loop
+    from .experiments.protocols import work_loop
+    from .viz.plotting import plot_workloop
 
     _check_range("--n-phases", n_phases, 2, 1000)
     _check_range("--amplitude", amplitude, 0.0, 1.0)
@@ -511,8 +511,8 @@ def muscle_fit(
     ),
 ) -> None:
     """Fit muscle parameters to recorded force traces (scipy least_squares)."""
-    from .plotting import plot_fit
-    from .protocols import fit_muscle, read_traces, simulate_trace
+    from .experiments.protocols import fit_muscle, read_traces, simulate_trace
+    from .viz.plotting import plot_fit
 
     for p in traces:
         if not p.exists():
@@ -550,8 +550,8 @@ def calibrate_cmd(
     hi: Annotated[float, typer.Option(help="upper end of the c_zeta bracket")] = 60.0,
 ) -> None:
     """Find the curvature gain c_zeta that gives the control ratio (spec §7), by root finding."""
-    from .calibrate import calibrate
     from .config import load_config
+    from .experiments.calibrate import calibrate
 
     _check_range("--target", target, 0.01, 10.0)
     if not 0 < lo < hi:
@@ -618,8 +618,8 @@ def reproduce_cmd(
     """
     import time
 
-    from ._workers import Interrupted, interrupts
-    from .reproduce import reproduce
+    from .experiments._workers import Interrupted, interrupts
+    from .experiments.reproduce import reproduce
 
     started = _process_start()
     if reading is not None:
@@ -660,7 +660,7 @@ def animate_cmd(
     every: Annotated[int, typer.Option(help="use every k-th output sample")] = 5,
 ) -> None:
     """Animate a run: the body in the lab frame, muscles coloured, centre-of-mass trail."""
-    from .plotting import animate
+    from .viz.plotting import animate
 
     _check_range("--fps", fps, 1, 120)
     _check_range("--every", every, 1, 10_000)
@@ -745,12 +745,12 @@ def sweep_cmd(
     """
     import dataclasses
 
-    from ._workers import Interrupted, interrupts
-    from .sweep import load_sweep, run_sweep
+    from .experiments._workers import Interrupted, interrupts
+    from .experiments.sweep import load_sweep, run_sweep
 
     if jobs is not None and not 1 <= jobs <= 1024:
         fail(f"--jobs = {jobs}: must be in [1, 1024]")
-    _warnings_to_stderr("anguilliform.sweep")
+    _warnings_to_stderr("anguilliform.experiments.sweep")
     with interrupts():
         try:
             sp = load_sweep(spec)
@@ -785,7 +785,7 @@ def sweep_report_cmd(
     ] = None,
 ) -> None:
     """Response plots, heat maps and Sobol' indices of a finished sweep."""
-    from .sweep import sweep_report
+    from .experiments.sweep import sweep_report
 
     if not (directory / "results.nc").exists():
         fail(_plain(f"{directory}: no results.nc (run `anguilliform sweep` first)"))
@@ -816,7 +816,7 @@ def readings_search_cmd(
     ] = None,
 ) -> None:
     """Recalibrate every reading of the source and hold it to the claims (fitted, not defaults)."""
-    from .readings import readings_search, search_report
+    from .experiments.readings import readings_search, search_report
 
     if jobs is not None and not 1 <= jobs <= 1024:
         fail(f"--jobs = {jobs}: must be in [1, 1024]")

@@ -25,11 +25,11 @@ import numpy as np
 import xarray as xr
 from scipy.interpolate import CubicSpline
 
-from ._reference import reference_rhs
 from ._version import __version__
 from .config import Config, _build
-from .model import Swimmer, state_labels
-from .state import FINAL_STATE
+from .model.state import FINAL_STATE
+from .model.swimmer import Swimmer, state_labels
+from .numerics.reference import reference_rhs
 
 __all__ = ["Result", "SimulationError", "SimulationInterrupted", "open_result", "simulate"]
 
@@ -149,8 +149,8 @@ class Result:
         return float(self.dataset.attrs["wall_time_s"])
 
     def metrics(self) -> dict[str, Any]:
-        """Scalar metrics of the run (see :func:`anguilliform.analysis.compute_metrics`)."""
-        from .analysis import compute_metrics
+        """Scalar metrics of the run (see :func:`anguilliform.analysis.metrics.compute_metrics`)."""
+        from .analysis.metrics import compute_metrics
 
         return compute_metrics(self.dataset, self.config)
 
@@ -219,12 +219,12 @@ def simulate(
     output
         If given, the result is written there (NetCDF); on failure the partial result is written.
     initial_state
-        State vector, layout of :mod:`anguilliform._kernels` (default: straight, at rest).
+        State vector, layout of :mod:`anguilliform.model.kernels` (default: straight, at rest).
     t_start
         Initial time (s), with ``initial_state`` to continue a run (e.g. after a perturbation);
         the run ends at ``simulation.t_end``.
     reference
-        Use the plain numpy right-hand side of :mod:`anguilliform._reference` (dense Lagrange
+        Use the plain numpy right-hand side of :mod:`anguilliform.numerics.reference` (dense Lagrange
         solve) with a solve_ivp method ('dopri5'/'auto' become DOP853): slow, for verification.
     initial
         Restart: continue from the last state of this result (its full state, the CPG's filtered
@@ -379,7 +379,7 @@ def _run(
     }
     ds = build_dataset(sw, T, Y, attrs)
     if error is None and sw.muscle_driven:
-        from .analysis import per_joint_arrays
+        from .analysis.metrics import per_joint_arrays
 
         ds = per_joint_arrays(ds, config)
     result = Result(ds, config)
@@ -428,7 +428,7 @@ def _store_metrics(result: Result) -> None:
     """The run's scalar metrics as attributes ``metric_<name>`` (None omitted, bools as 0/1)."""
     import json
 
-    from .analysis import METRIC_UNITS
+    from .analysis.metrics import METRIC_UNITS
 
     try:  # a convenience for the file: warnings (e.g. no wave to fit) are the caller's to see
         with warnings.catch_warnings():
@@ -478,7 +478,7 @@ def _segment(
     The compiled integrators run in chunks of at most ``_CHUNK_STEPS`` step attempts, resumed
     exactly; between chunks the interrupt flag and the cap ``simulation.max_steps`` are checked.
     """
-    from ._integrate import BUDGET, dopri5, fd_jacobian, initial_step, rkc
+    from .numerics.integrate import BUDGET, dopri5, fd_jacobian, initial_step, rkc
 
     sim = sw.config.simulation
     args = sw.kernel_args(stim)
@@ -541,7 +541,10 @@ def _segment(
         return inner(t, y)
 
     kw: dict[str, Any] = {}
-    if method in ("Radau", "BDF", "LSODA") and inner.__module__ != "anguilliform._reference":
+    if (
+        method in ("Radau", "BDF", "LSODA")
+        and inner.__module__ != "anguilliform.numerics.reference"
+    ):
         kw["jac"] = lambda t, y: fd_jacobian(t, y, inner(t, y), args)
     try:
         sol = solve_ivp(guarded, (t0, t1), y0, method=method, t_eval=t_eval, rtol=sim.rtol,
@@ -559,7 +562,7 @@ def _segment_rosw(
     """One segment with the compiled Rosenbrock-W method, in one call capped at
     ``simulation.max_steps`` attempted steps (it has no chunked resume: an interrupt is seen at the
     next segment, i.e. within one activation cycle)."""
-    from ._integrate import TOO_MANY_STEPS, initial_step, rosw
+    from .numerics.integrate import TOO_MANY_STEPS, initial_step, rosw
 
     sim = sw.config.simulation
     if h_prev <= 0.0:
@@ -742,7 +745,7 @@ def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, An
             {
                 "units": "1",
                 "long_name": "full state vector at the last sample, SI units per entry "
-                "(restart; anguilliform.state)",
+                "(restart; anguilliform.model.state)",
             },
         ),
     }

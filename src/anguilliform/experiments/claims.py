@@ -4,7 +4,7 @@ Every claim is held to the metrics of the runs (``Result.metrics()``), never to 
 experiment. A claim has one or more *parts*: a published number the model's value is compared
 with, or a measured criterion (for the qualitative claims). The verdict uses the model's analysis
 uncertainty: the wave-speed ratio is not one number but the range of ``wave_speed_ratio_variants``
-(the defensible readings of the source's analysis, :data:`anguilliform.analysis.VARIANTS`).
+(the defensible readings of the source's analysis, :data:`anguilliform.analysis.metrics.VARIANTS`).
 
 Tolerance (defined once, :func:`tolerance`)
     A published value printed with d decimals is held to its rounding half-width, 0.5 · 10⁻ᵈ, plus

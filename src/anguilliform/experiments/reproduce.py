@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
+from .._version import __version__
+from ..config import Config, list_presets, load_config
 from . import _workers
-from ._version import __version__
-from .config import Config, list_presets, load_config
 from .report import Report
 
 __all__ = ["INTERPRETATIONS", "PUBLISHED", "RunSpec", "plan", "reproduce"]
@@ -203,7 +203,7 @@ def _is_current(path: Path, cfg: Config) -> bool:
 
 
 def _execute(spec: RunSpec, path: str) -> tuple[str, str]:
-    from .simulate import SimulationError, simulate
+    from ..simulate import SimulationError, simulate
 
     try:
         simulate(spec.config(), output=path)
@@ -269,7 +269,7 @@ def run_all(
 # ---- report -----------------------------------------------------------------------------------
 
 
-#: The report is markdown, rendered to HTML by markdown-it-py (anguilliform.report).
+#: The report is markdown, rendered to HTML by markdown-it-py (anguilliform.experiments.report).
 _Doc = Report
 
 
@@ -307,8 +307,8 @@ def write_report(
     """
     import time
 
-    from . import plotting
-    from .simulate import open_result
+    from ..simulate import open_result
+    from ..viz import plotting
 
     figs = out / "figures"
     figs.mkdir(exist_ok=True)
@@ -606,7 +606,7 @@ def _extension(
     """Extension section: CPG with edge-cell feedback (docs/cpg.md)."""
     import matplotlib.pyplot as plt
 
-    from . import plotting
+    from ..viz import plotting
 
     gains = [s for s in specs if s.group == "extension" and s.name in results]
     ent = [s for s in specs if s.group == "entrainment" and s.name in results]
@@ -685,7 +685,7 @@ def _extension(
                      "against feedback gain. Look for the range widening with the gain.",
                      "Markers at the forcing frequencies where the CPG locks, one row per gain.")  # fmt: skip
     if gains:
-        from .extension import perturbation
+        from .perturbation import perturbation
 
         doc.h(3, "Perturbation: a lateral push mid-swim")
         doc.p(
@@ -732,7 +732,7 @@ def reproduce(
 
     ``started``: ``time.perf_counter()`` at the start of the command (default: now), for the
     report's wall time. Raises ValueError for an unusable ``out`` or ``only`` before any run, and
-    :class:`anguilliform._workers.Interrupted` on Ctrl-C or SIGTERM (finished runs are kept).
+    :class:`anguilliform.experiments._workers.Interrupted` on Ctrl-C or SIGTERM (finished runs are kept).
     """
     import time
 

@@ -6,10 +6,10 @@ from typing import Any
 
 import numpy as np
 
-from .analysis import swimming_metrics
-from .config import load_config
-from .model import Swimmer
-from .simulate import Result, simulate
+from ..analysis.metrics import swimming_metrics
+from ..config import load_config
+from ..model.swimmer import Swimmer
+from ..simulate import Result, simulate
 
 __all__ = ["cycle_series", "perturbation"]
 

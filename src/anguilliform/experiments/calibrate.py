@@ -12,8 +12,8 @@ from typing import Any
 
 from scipy.optimize import brentq
 
-from .config import load_config
-from .simulate import simulate
+from ..config import load_config
+from ..simulate import simulate
 
 __all__ = ["TARGET_RATIO", "CalibrationResult", "calibrate"]
 

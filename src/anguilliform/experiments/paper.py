@@ -1,9 +1,9 @@
 """The reproduction held to the source: claims, analysis uncertainty, mechanism checks, summary.
 
-Hooks for :mod:`anguilliform.reproduce`: :func:`extra_runs` adds the runs these sections need
+Hooks for :mod:`anguilliform.experiments.reproduce`: :func:`extra_runs` adds the runs these sections need
 (control at other c_ζ, for how the calibration moves under each analysis variant; 1-D damping and
 taper sweeps); :func:`write_paper_json` writes ``paper.json``; the ``*_section`` functions add
-report sections to a :class:`anguilliform.report.Report`.
+report sections to a :class:`anguilliform.experiments.report.Report`.
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from .analysis import VARIANTS
+from ..analysis.metrics import VARIANTS
+from ..config import load_config
 from .claims import CLAIMS, RESOLUTION, count_reproduced, evaluate_claims
-from .config import load_config
 from .report import Report
 
 __all__ = ["extra_runs", "write_paper_json"]

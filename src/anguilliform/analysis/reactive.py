@@ -12,9 +12,9 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from . import _kernels as K
-from .config import Config
-from .model import Swimmer
+from ..config import Config
+from ..model import kernels as K
+from ..model.swimmer import Swimmer
 
 __all__ = ["budgets", "mechanical_states"]
 

@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .model import Swimmer
-from .muscle import (
+from ..model.muscle import (
     _I_ALN,
     _I_ALPC,
     _I_AMAX,
@@ -30,6 +29,7 @@ from .muscle import (
     _I_P0,
     _I_S,
 )
+from ..model.swimmer import Swimmer
 
 __all__ = ["reference_rhs"]
 

@@ -11,7 +11,7 @@ Reduced coordinates q = (x1, y1, phi) (spec §3 "Resolved (method)"): midpoints 
 x_{i+1} = x_i + (h/2)(cos phi_i + cos phi_{i+1}), so inextensibility holds to rounding. The
 accelerations come from the Newton–Euler equations (S 10–14): the joint forces solve a
 block-tridiagonal (2×2) SPD system, in O(N) (:func:`_chain_accelerations`). The dense Lagrange form
-of the same equations is the numpy reference path (``anguilliform._reference``).
+of the same equations is the numpy reference path (``anguilliform.numerics.reference``).
 
 Fluid: Taylor's resistive forces (spec §8b, :func:`taylor_forces`) and/or Lighthill's reactive
 forces (docs/model.md (R 1-9)): the added mass enters the links' 2x2 masses

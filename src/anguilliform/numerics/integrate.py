@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._kernels import KERNEL_ARGS, rhs_kernel
-from .muscle import _muscle_point
+from ..model.kernels import KERNEL_ARGS, rhs_kernel
+from ..model.muscle import _muscle_point
 
 # positions of the parameters in ``args`` (``rhs_kernel(t, y, *args)``), by name: module-level ints
 # are compile-time constants for numba, and a new force term's arguments cannot shift them silently

@@ -1,7 +1,7 @@
 """The water-inertia study of issue 14: control and every experiment under Taylor's resistive fluid and
 under the combined resistive + Lighthill reactive fluid (docs/fluid.md).
 
-Rerun with ``python -m anguilliform.fluid_study [--out docs]``: writes ``fluid_study.json``, the
+Rerun with ``python -m anguilliform.experiments.fluid_study [--out docs]``: writes ``fluid_study.json``, the
 markdown table ``fluid_study.md`` and the figure ``figures/fluid_phase_lag.png`` under ``--out``.
 :func:`report_section` returns the markdown for a report.
 """
@@ -13,8 +13,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from .config import load_config
-from .simulate import Result, simulate
+from ..config import load_config
+from ..simulate import Result, simulate
 
 __all__ = ["EXPERIMENTS", "compare", "main", "report_section"]
 
@@ -105,8 +105,8 @@ def figure(keep: dict[str, Result], path: Path) -> Path:
     """Phase lag vs position: control under resistive and combined fluid, and the lamprey data."""
     import matplotlib.pyplot as plt
 
-    from .analysis import wave_analysis
-    from .plotting import LAMPREY_PHASE_LAG
+    from ..analysis.metrics import wave_analysis
+    from ..viz.plotting import LAMPREY_PHASE_LAG
 
     fig, ax = plt.subplots(figsize=(6.5, 4.6))
     styles = {"resistive": ("C0", "o", "resistive (Taylor)"),
@@ -142,7 +142,7 @@ def report_section(table: dict[str, dict[str, dict[str, Any]]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(prog="python -m anguilliform.fluid_study")
+    ap = argparse.ArgumentParser(prog="python -m anguilliform.experiments.fluid_study")
     ap.add_argument("--out", default="docs", help="directory for the table, json and figure")
     ap.add_argument("--presets", nargs="*", default=list(EXPERIMENTS))
     args = ap.parse_args(argv)

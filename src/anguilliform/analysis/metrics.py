@@ -15,8 +15,8 @@ import numpy as np
 import xarray as xr
 from scipy.interpolate import CubicSpline
 
-from .activation import Activation
-from .config import Config
+from ..config import Config
+from ..model.activation import Activation
 
 #: Unit of every metric of :func:`compute_metrics` (docs/metrics.md); BL = body length. Shown by
 #: the metrics table and ``run --json`` (``"units"``); "1": dimensionless.

@@ -14,7 +14,7 @@ from typing import Literal
 import numpy as np
 from numba import njit
 
-from .units import MM, MN_PER_MM2
+from ..units import MM, MN_PER_MM2
 
 __all__ = [
     "PARAMETER_SETS",

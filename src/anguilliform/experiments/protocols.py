@@ -1,6 +1,6 @@
 """Muscle-only protocols (spec §5): isometric tetanus, sinusoidal length change, work loops, fitting.
 
-Each protocol integrates the muscle model of :mod:`anguilliform.muscle` alone, with the preparation
+Each protocol integrates the muscle model of :mod:`anguilliform.model.muscle` alone, with the preparation
 length L(t) (m) and its rate V(t) (m/s) prescribed and the stimulus a list of on-windows (s). The
 integrator stops and restarts at every stimulus switch. Results are xarray Datasets in SI units;
 the CSV trace format (for ``muscle fit``) uses the source's units: time (s), length (mm),
@@ -20,8 +20,8 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 from scipy.optimize import least_squares
 
-from .muscle import MuscleParameters, _muscle_point, force_length_factor, muscle_parameters
-from .units import MM, MN_PER_MM2
+from ..model.muscle import MuscleParameters, _muscle_point, force_length_factor, muscle_parameters
+from ..units import MM, MN_PER_MM2
 
 __all__ = [
     "FitResult",

@@ -5,9 +5,9 @@ experiment). ``readings-search`` runs the §10 readings alone, every pair of the
 space-filling (Latin hypercube) design over the continuous axes; for each reading it root-finds
 c_ζ so that its own control ratio is 0.78 (a failed calibration is recorded, not fatal), runs
 every experiment the claims need, and scores the reading by the number of claims reproduced
-(:mod:`anguilliform.claims`) and by the RMS distance of its ratios to the published ones.
+(:mod:`anguilliform.experiments.claims`) and by the RMS distance of its ratios to the published ones.
 
-The search runs on the sweep engine (:func:`anguilliform.sweep.run_sweep`: local processes or
+The search runs on the sweep engine (:func:`anguilliform.experiments.sweep.run_sweep`: local processes or
 Dask, resumable from its journal). The best readings ship as overlays ``readings/<name>.toml``
 (the top one ``best_fit``), usable with every experiment (``--reading NAME``). They are **fitted
 to the published ratios**: the defaults stay the spec's reading.
@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import ConfigError, load_config
+from ..config import ConfigError, load_config
 
 __all__ = [
     "FITTED_LABEL",
@@ -166,7 +166,7 @@ def calibrate_reading(
 ) -> tuple[float, dict[str, Any], list[tuple[float, float]]]:
     """c_ζ with the reading's control ratio = target: secant steps from the shipped value, then
     bisection once bracketed. Raises ValueError when it fails (recorded by the search)."""
-    from .simulate import simulate
+    from ..simulate import simulate
 
     evals: list[tuple[float, float]] = []
     cache: dict[float, dict[str, Any]] = {}
@@ -222,8 +222,8 @@ def run_reading(base: str, point: dict[str, Any], keep: str | None = None) -> di
 
     Never raises: a failed calibration or run is the row's status and error.
     """
+    from ..simulate import simulate
     from .claims import count_reproduced, evaluate_claims, ratio_distance
-    from .simulate import simulate
 
     t0 = time.perf_counter()
     row: dict[str, Any] = {"status": "ok", "error": "", "metrics": {}, "wall_time_s": 0.0}

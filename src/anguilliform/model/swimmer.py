@@ -12,12 +12,12 @@ from functools import cached_property
 
 import numpy as np
 
-from . import _kernels as K
+from ..config import Config
+from ..units import STRESS_UNIT, WIDTH_UNIT
+from . import kernels as K
 from .activation import Activation
-from .config import Config
 from .muscle import MuscleParameters, muscle_parameters
 from .state import StateLayout
-from .units import STRESS_UNIT, WIDTH_UNIT
 
 __all__ = ["Swimmer", "state_labels"]
 
@@ -115,7 +115,7 @@ class Swimmer:
 
     @cached_property
     def layout(self) -> StateLayout:
-        """The state-vector layout (:mod:`anguilliform.state`)."""
+        """The state-vector layout (:mod:`anguilliform.model.state`)."""
         return StateLayout(self.n, self.n_act, self.cpg)
 
     @property

@@ -47,9 +47,9 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .._version import __version__
+from ..config import ConfigError, load_config
 from . import _workers
-from ._version import __version__
-from .config import ConfigError, load_config
 
 __all__ = [
     "SweepDirectoryError",
@@ -398,7 +398,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
 
 def run_point(base: str, overrides: dict[str, Any], keep: str | None = None) -> dict[str, Any]:
     """Run one point; never raises for a model failure (the error is the row's message)."""
-    from .simulate import simulate
+    from ..simulate import simulate
 
     t0 = time.perf_counter()
     try:
@@ -600,8 +600,8 @@ def run_sweep(
         Before any work: an invalid point, two equal points, an unreachable scheduler, or (as
         :class:`SweepDirectoryError`) ``out`` holding a sweep of another specification and
         ``overwrite`` false. ``overwrite=True`` removes that sweep's files and starts afresh.
-    anguilliform._workers.Interrupted
-        On Ctrl-C or SIGTERM (under :func:`anguilliform._workers.interrupts`): the workers are
+    anguilliform.experiments._workers.Interrupted
+        On Ctrl-C or SIGTERM (under :func:`anguilliform.experiments._workers.interrupts`): the workers are
         stopped, every finished run is kept, and ``done``/``total`` say how far the sweep got.
     """
     try:

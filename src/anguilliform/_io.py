@@ -1,0 +1,98 @@
+"""Infrastructure shared by every layer: the one atomic file writer and the one progress bar.
+
+Kept at the bottom of the layer map (docs/architecture.md): it imports nothing of the package.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` to write to; it replaces ``path`` when the block succeeds.
+
+    On any error (including KeyboardInterrupt) the temporary file is removed and ``path`` is left
+    as it was, so a crash never leaves a half-written result or a stray ``.tmp`` file.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (see :func:`atomic_path`)."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)
+
+
+class ProgressBar:
+    """A rich progress bar, shown only once the work has lasted ``delay`` seconds of wall time.
+
+    ``total`` is in the caller's unit (simulated seconds, runs); ``fmt`` is a rich format string
+    for the count column, e.g. ``"{task.completed:.2f}/{task.total:.2f} s"``; ``fields`` are extra
+    task fields shown by ``columns`` (rich format strings).
+    """
+
+    def __init__(
+        self,
+        label: str,
+        total: float,
+        *,
+        completed: float = 0.0,
+        fmt: str | None = None,
+        columns: tuple[str, ...] = (),
+        delay: float = 0.0,
+        transient: bool = False,
+        **fields: Any,
+    ) -> None:
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            ProgressColumn,
+            TextColumn,
+            TimeRemainingColumn,
+        )
+
+        count: ProgressColumn = TextColumn(fmt) if fmt else MofNCompleteColumn()
+        self._p = Progress(
+            TextColumn(label), BarColumn(), count, *(TextColumn(c) for c in columns),
+            TimeRemainingColumn(), transient=transient,
+        )  # fmt: skip
+        self._task = self._p.add_task(label, total=total, completed=completed, **fields)
+        self._t0 = time.perf_counter()
+        self._delay = delay
+        self._started = False
+        self._maybe_start()
+
+    def _maybe_start(self) -> None:
+        if not self._started and time.perf_counter() - self._t0 >= self._delay:
+            self._p.start()
+            self._started = True
+
+    def update(self, *, completed: float | None = None, advance: float = 0.0, **fields: Any) -> None:
+        """Set the completed amount or advance it; ``fields`` update the extra columns."""
+        self._maybe_start()
+        self._p.update(self._task, completed=completed, advance=advance, **fields)
+
+    @property
+    def elapsed(self) -> float:
+        """Wall time since the bar was created (s)."""
+        return time.perf_counter() - self._t0
+
+    def close(self) -> None:
+        if self._started:
+            self._p.stop()

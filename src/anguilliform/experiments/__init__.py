@@ -1,0 +1,2 @@
+"""What is run with the model: the reproduction and its report, calibration, sweeps, the
+muscle protocols and the perturbation experiment."""

@@ -1,0 +1,1 @@
+"""Every figure and the animation, drawn from result files."""
