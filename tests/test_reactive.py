@@ -5,8 +5,8 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from anguilliform import Swimmer, load_config, simulate
-from anguilliform.model import kernels as K
 from anguilliform.analysis.reactive import budgets
+from anguilliform.model import kernels as K
 from anguilliform.numerics.reference import reference_rhs
 
 L = 0.21

@@ -9,8 +9,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from anguilliform import Swimmer, load_config, simulate
-from anguilliform.numerics import integrate as I
 from anguilliform.model import kernels as K
+from anguilliform.numerics import integrate as I
 
 from .golden import PATH
 

@@ -83,7 +83,9 @@ class ProgressBar:
             self._p.start()
             self._started = True
 
-    def update(self, *, completed: float | None = None, advance: float = 0.0, **fields: Any) -> None:
+    def update(
+        self, *, completed: float | None = None, advance: float = 0.0, **fields: Any
+    ) -> None:
         """Set the completed amount or advance it; ``fields`` update the extra columns."""
         self._maybe_start()
         self._p.update(self._task, completed=completed, advance=advance, **fields)
