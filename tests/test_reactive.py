@@ -6,7 +6,8 @@ from scipy.interpolate import CubicSpline
 
 from anguilliform import Swimmer, load_config, simulate
 from anguilliform.analysis.reactive import budgets
-from anguilliform.model import kernels as K
+from anguilliform.model import chain
+from anguilliform.model import fluid as K
 from anguilliform.numerics.reference import reference_rhs
 
 L = 0.21
@@ -70,7 +71,7 @@ def test_rigid_body_pushed_sideways_has_added_mass(ca):
         for force, expected in (((-s, c), m_line + ma_line), ((c, s), m_line)):  # normal, tangent
             fx, fy = 1e-3 * h * force[0], 1e-3 * h * force[1]  # 1 mN/m
             dy = np.zeros(2 * n + 4)
-            K._chain_accelerations(n, h, sw.mass, m11, m12, m22, Jt, s, c, np.zeros(n), fx, fy,
+            chain.chain_accelerations(n, h, sw.mass, m11, m12, m22, Jt, s, c, np.zeros(n), fx, fy,
                                    np.zeros(n), dy)  # fmt: skip
             a1 = dy[n + 2 : n + 4] @ np.array([force[0][0], force[1][0]])
             assert a1 == pytest.approx(1e-3 / expected, rel=1e-12)

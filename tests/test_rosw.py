@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from anguilliform import Swimmer, load_config, simulate
-from anguilliform.model import kernels as K
+from anguilliform.model import rhs as K
 from anguilliform.numerics import integrate as I
 
 from .golden import PATH
@@ -41,7 +41,7 @@ def test_banded_solve_is_the_dense_solve_with_the_exact_jacobian(target):
     y = sw.initial_state()
     y[2 : sw.n + 2] = 0.3
     args = sw.kernel_args(np.zeros(0))
-    jac = I.fd_jacobian(0.1, y, K.rhs_kernel(0.1, y, *args), args)
+    jac = I.fd_jacobian(0.1, y, K.rhs_kernel(0.1, y, args), args)
     hg = 1e-3
     inv, _ = _w_matrix(sw, y, hg, np.zeros(0))
     dense = np.linalg.inv(np.eye(y.size) - hg * jac)
@@ -61,7 +61,7 @@ def test_w_matrix_holds_the_muscle_stress_coupling():
     y[base + nm : base + 2 * nm] = 0.6
     stim = np.ones(nm)
     args = sw.kernel_args(stim)
-    jac = I.fd_jacobian(0.1, y, K.rhs_kernel(0.1, y, *args), args)
+    jac = I.fd_jacobian(0.1, y, K.rhs_kernel(0.1, y, args), args)
     _, T = _w_matrix(sw, y, 1e-3, stim)
     mech = np.r_[0 : 2 * n + 4]
     stress = np.r_[base + 2 * nm : base + 3 * nm]
@@ -76,7 +76,7 @@ def _fixed_step_error(n, h, t1=0.1):
     sw = Swimmer.from_config(cfg)
     args = sw.kernel_args(np.zeros(0))
     y0 = sw.initial_state()
-    ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, *args), (0.0, t1), y0, method="DOP853",
+    ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (0.0, t1), y0, method="DOP853",
                     rtol=1e-13, atol=1e-15).y[:, -1]  # fmt: skip
     # huge tolerances: every step is accepted, max_step makes it exactly h
     big = np.full(y0.size, 1e6)

@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from anguilliform import SimulationError, load_config, open_result, simulate
 from anguilliform.cli import app
-from anguilliform.model import kernels as _kernels
+from anguilliform.model import rhs as _kernels
 
 
 def test_non_finite_state_stops_with_time_and_quantity(tmp_path, monkeypatch):

@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from ..config import Config
-from ..model import kernels as K
+from ..model import fluid as K
 from ..model.swimmer import Swimmer
 
 __all__ = ["budgets", "mechanical_states"]

@@ -14,9 +14,10 @@ import numpy as np
 
 from ..config import Config
 from ..units import STRESS_UNIT, WIDTH_UNIT
-from . import kernels as K
+from . import rhs as _rhs
 from .activation import Activation
 from .muscle import MuscleParameters, muscle_parameters
+from .rhs import SwimmerParams, build_params
 from .state import StateLayout
 
 __all__ = ["Swimmer", "state_labels"]
@@ -229,57 +230,17 @@ class Swimmer:
         return vx, vy
 
     # ---- right-hand side ----------------------------------------------------------------------
-    @cached_property
-    def _args(self) -> tuple:
-        c = self.config
-        f, d = c.fluid, c.drive
-        drive = K.DRIVE_NONE
-        if d.kind == "prescribed":
-            drive = K.DRIVE_PRESCRIBED
-        elif self.n_act:
-            drive = K.DRIVE_CPG if self.cpg else K.DRIVE_MUSCLE
-        fluid = (
-            self.resistive, f.density, c.body.semi_height, f.normal_coefficient,
-            f.tangential_coefficient, f.viscosity, 0 if f.tangential_law == "normal_velocity" else 1,
-            self.reactive, self.added_mass,
-        )  # fmt: skip
-        pres = (
-            d.amplitude, 2 * np.pi / (d.wavelength * c.body.length), 2 * np.pi * d.frequency,
-            d.ramp_time, d.offset, self.s_joint,
-        )  # fmt: skip
-        head = (self.n, self.h, self.mass, self.inertia)
-        body = (self.EI, self.delta, c.body.damping_target == "absolute", self.delta_link)
-        cp = c.cpg
-        cpar = np.array([
-            2 * np.pi * c.activation.frequency, cp.coupling_descending, cp.coupling_ascending,
-            self.phase_bias, cp.feedback_gain, cp.feedback_delay, c.activation.duty,
-            cp.forcing_amplitude, 2 * np.pi * cp.forcing_frequency, cp.forcing_region * c.body.length,
-            2 * np.pi / (c.activation.wavelength * c.body.length),
-        ])  # fmt: skip
-        mus = (
-            self.muscle.as_array(),
-            self.gain,
-            self.arm,
-            self.muscle.L0,
-            c.muscle.strain_scale,
-            cpar,
-        )
-        return head + body + fluid + (drive, *pres), mus
-
-    def kernel_args(self, stim: np.ndarray) -> tuple:
-        """Arguments of ``_kernels.rhs_kernel(t, y, *args)`` with the stimulus fixed to ``stim``."""
-        pre, (mpar, gain, arm, L0, scale, cpar) = self._args
-        act = self.active.astype(np.int64) if self.n_act else np.zeros(0, np.int64)
-        stim = np.ascontiguousarray(stim, dtype=float)
-        return (*pre, act, stim, mpar, gain, arm, L0, scale, cpar)
+    def kernel_args(self, stim: np.ndarray) -> SwimmerParams:
+        """Parameters of ``rhs.rhs_kernel(t, y, p)`` with the stimulus fixed to ``stim`` (2 n_act,)."""
+        return build_params(self, stim)
 
     def rhs_segment(self, stim: np.ndarray):
         """``fun(t, y)`` with the muscle stimulus fixed to ``stim`` (2 n_act,), for one segment."""
-        args = self.kernel_args(stim)
-        kern = K.rhs_kernel
+        p = self.kernel_args(stim)
+        kern = _rhs.rhs_kernel
 
         def fun(t: float, y: np.ndarray) -> np.ndarray:
-            return kern(t, y, *args)
+            return kern(t, y, p)
 
         return fun
 

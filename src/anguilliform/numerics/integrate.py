@@ -3,7 +3,7 @@
 ``dopri5``: the Dormand–Prince 5(4) pair with the same tableau, error norm, step-size control and
 4th-order dense output as ``scipy.integrate.RK45`` (Hairer, Nørsett & Wanner, Solving ODEs I, §II.5),
 compiled with numba. ``fd_jacobian``: a forward-difference Jacobian for the implicit methods.
-Both call ``_kernels.rhs_kernel(t, y, *args)``.
+Both call ``_kernels.rhs_kernel(t, y, p)``.
 """
 
 from __future__ import annotations
@@ -11,18 +11,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..model.kernels import KERNEL_ARGS, rhs_kernel
+from ..model.cpg import cpg_stimulus
 from ..model.muscle import _muscle_point
-
-# positions of the parameters in ``args`` (``rhs_kernel(t, y, *args)``), by name: module-level ints
-# are compile-time constants for numba, and a new force term's arguments cannot shift them silently
-I_N, I_H, I_M, I_J, I_EI, I_DELTA, I_DAMP_ABS, I_DELTA_LINK = (
-    KERNEL_ARGS.index(k) for k in ("n", "h", "m", "J", "EI", "delta", "damp_abs", "delta_link")
-)
-I_DRIVE, I_ACT, I_STIM, I_MPAR, I_GAIN, I_W, I_L0, I_SCALE, I_CPAR = (
-    KERNEL_ARGS.index(k)
-    for k in ("drive", "act", "stim", "mpar", "gain", "w", "L0", "scale", "cpar")
-)
+from ..model.rhs import rhs_kernel
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
 _A = np.array(
@@ -65,8 +56,8 @@ def _rms(err, y, y_new, rtol, atol):
 
 
 @njit(cache=True, error_model="numpy")
-def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, args):
-    """Integrate dy/dt = rhs_kernel(t, y, *args) from t0 to t1, starting with step h0 (> 0; see
+def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
+    """Integrate dy/dt = rhs_kernel(t, y, p) from t0 to t1, starting with step h0 (> 0; see
     :func:`initial_step`), making at most ``max_steps`` step attempts (accepted or rejected), so
     that no call can run forever. ``work`` is unused (the same signature as :func:`rkc`).
 
@@ -122,7 +113,7 @@ def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, args):
                         ys[i] = y[i] + h * acc
                     y_new[:] = ys
                     ts = t + h
-                K[s] = rhs_kernel(ts, ys, *args)
+                K[s] = rhs_kernel(ts, ys, p)
                 nfev += 1
             first = 1
             for i in range(n):
@@ -179,7 +170,7 @@ def initial_step(fun, t0: float, y0: np.ndarray, rtol: float, atol: np.ndarray) 
 
 
 @njit(cache=True)
-def fd_jacobian(t, y, f0, args):
+def fd_jacobian(t, y, f0, p):
     """Forward-difference Jacobian of rhs_kernel at (t, y), f0 = rhs(t, y); shape (n, n)."""
     n = y.shape[0]
     jac = np.empty((n, n))
@@ -188,7 +179,7 @@ def fd_jacobian(t, y, f0, args):
     for k in range(n):
         step = eps * max(1.0, abs(y[k]))
         yy[k] = y[k] + step
-        fk = rhs_kernel(t, yy, *args)
+        fk = rhs_kernel(t, yy, p)
         for i in range(n):
             jac[i, k] = (fk[i] - f0[i]) / step
         yy[k] = y[k]
@@ -196,7 +187,7 @@ def fd_jacobian(t, y, f0, args):
 
 
 @njit(cache=True, error_model="numpy")
-def spectral_radius(t, y, f0, args, v0, iters):
+def spectral_radius(t, y, f0, p, v0, iters):
     """Nonlinear power iteration for the spectral radius of the Jacobian at (t, y) (1/s).
 
     As in Sommeijer, Shampine & Verwer's RKC: iterate v <- (F(y + d v) - F(y)) / d on a small
@@ -210,7 +201,7 @@ def spectral_radius(t, y, f0, args, v0, iters):
     sigma = 0.0
     for _ in range(iters):
         v *= dynrm / vnrm
-        fv = rhs_kernel(t, y + v, *args)
+        fv = rhs_kernel(t, y + v, p)
         dfnrm = 0.0
         for i in range(n):
             v[i] = fv[i] - f0[i]
@@ -228,7 +219,7 @@ def spectral_radius(t, y, f0, args, v0, iters):
 
 
 @njit(cache=True, error_model="numpy")
-def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, args):
+def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
     """Second-order Runge–Kutta–Chebyshev method (Sommeijer, Shampine & Verwer 1997, J Comput
     Appl Math 88:315) for problems whose stiff eigenvalues lie near the negative real axis, such
     as the Kelvin–Voigt damping of the bending modes (overdamped above ω = 2 EI/δ).
@@ -244,7 +235,7 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, args):
     Y = np.empty((n, t_eval.shape[0]))
     y = y0.copy()
     t = t0
-    f = rhs_kernel(t, y, *args)
+    f = rhs_kernel(t, y, p)
     nfev = 1
     if work[0] > 0.0:
         rho = work[0]
@@ -252,7 +243,7 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, args):
         steps_since_rho = int(work[1])
     else:
         v = f.copy() + 1e-3
-        rho, v = spectral_radius(t, y, f, args, v, 20)
+        rho, v = spectral_radius(t, y, f, p, v, 20)
         nfev += 20
         steps_since_rho = 0
     h = h0
@@ -270,7 +261,7 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, args):
             status = BUDGET
             break
         if steps_since_rho >= 25:
-            rho, v = spectral_radius(t, y, f, args, v, 10)
+            rho, v = spectral_radius(t, y, f, p, v, 10)
             nfev += 10
             steps_since_rho = 0
         h = min(h, max_step)
@@ -316,7 +307,7 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, args):
                 mu = 2.0 * w0 * bj / bjm1
                 nu = -bj / bjm2
                 mus = mu * w1 / w0
-                fj = rhs_kernel(t + h * thjm1, yjm1, *args)
+                fj = rhs_kernel(t + h * thjm1, yjm1, p)
                 for i in range(n):
                     yj[i] = (
                         (1.0 - mu - nu) * y[i]
@@ -336,7 +327,7 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, args):
                 d2zjm2, d2zjm1 = d2zjm1, d2zj
             nfev += s - 1
             y_new = yjm1.copy()
-            f_new = rhs_kernel(t + h, y_new, *args)
+            f_new = rhs_kernel(t + h, y_new, p)
             nfev += 1
             acc = 0.0
             for i in range(n):
@@ -431,27 +422,24 @@ TOO_MANY_STEPS = -3
 
 
 @njit(cache=True, error_model="numpy")
-def muscle_partials(t, y, args, coef):
+def muscle_partials(t, y, p, coef):
     """Partial derivatives of each muscle's rates at (t, y), by forward differences, into coef
     (5, 2 n_act): dCa'/dCa, dCaf'/dCaf, dP'/dP, dP'/dpsi, dP'/dpsi' (psi: its joint's angle).
 
     They are the muscle rows of the W-matrix T: the series elastic element makes the stress a stiff
     spring on the joint while the muscle is active ((S 27-35) through (S 36)).
     """
-    n, h, drive, act, stim, mpar, w, L0, scale = (
-        args[I_N], args[I_H], args[I_DRIVE], args[I_ACT], args[I_STIM], args[I_MPAR], args[I_W], args[I_L0], args[I_SCALE],
+    ms = p.terms.muscles
+    n, h, act, stim, mpar, w, L0, scale = (
+        p.chain.n, p.chain.h, ms.act, p.stim, ms.mpar, ms.w, ms.L0, ms.scale,
     )  # fmt: skip
     nact = act.shape[0]
     nm = 2 * nact
-    base = 2 * n + 4
-    if drive == 3:  # CPG: the stimulus is a function of the oscillator phases (docs/cpg.md)
+    base = ms.off
+    if p.terms.cpg.on:  # the stimulus is a function of the oscillator phases (docs/cpg.md)
         stim = np.empty(nm)
-        d = args[I_CPAR][6]
-        for k in range(nact):
-            cyc = y[base + 3 * nm + k] / (2.0 * np.pi)
-            stim[k] = 1.0 if (cyc >= 0.0 and cyc - np.floor(cyc) < d) else 0.0
-            cr = cyc - 0.5
-            stim[nact + k] = 1.0 if (cr >= 0.0 and cr - np.floor(cr) < d) else 0.0
+        off = p.terms.cpg.off
+        cpg_stimulus(y[off : off + nact], p.terms.cpg.duty, stim)
     eps = 1e-7
     for k in range(nact):
         j = act[k]
@@ -485,12 +473,12 @@ def muscle_partials(t, y, args, coef):
 
 
 @njit(cache=True, error_model="numpy")
-def _joint_coefficients(args, hg, coef, cj, ej):
+def _joint_coefficients(p, hg, coef, cj, ej):
     """Per joint: C_j of (M + A^T diag(C) A) w = g (see :func:`chain_solve`); per muscle, ej (4,
     2 n_act): its moment per unit stress e (mom_j = EI_j (psi_j/h - kappa_j), kappa from (S 37)) and
     1/(1 - hg r) for its rates r = dP'/dP, dCa'/dCa, dCaf'/dCaf."""
     n, h, EI, delta, damp_abs, act, gain = (
-        args[I_N], args[I_H], args[I_EI], args[I_DELTA], args[I_DAMP_ABS], args[I_ACT], args[I_GAIN],
+        p.chain.n, p.chain.h, p.terms.elasticity.EI, p.terms.elasticity.delta, p.terms.elasticity.damp_abs, p.terms.muscles.act, p.terms.muscles.gain,
     )  # fmt: skip
     for j in range(n - 1):
         cj[j] = hg * hg * EI[j] / h
@@ -510,7 +498,7 @@ def _joint_coefficients(args, hg, coef, cj, ej):
 
 
 @njit(cache=True, error_model="numpy")
-def chain_factor(args, phi, hg, coef, cj, ej, ab):
+def chain_factor(p, phi, hg, coef, cj, ej, ab):
     """Assemble and LU-factor (in place, no pivoting) the matrix of (M(q) + S) w = g, in O(N).
 
     M(q) is the chain's mass matrix in the reduced coordinates (spec §3) and S = A^T diag(C) A,
@@ -524,14 +512,14 @@ def chain_factor(args, phi, hg, coef, cj, ej, ab):
     as its reciprocal).
     """
     n, h, m, J, damp_abs, delta_link = (
-        args[I_N],
-        args[I_H],
-        args[I_M],
-        args[I_J],
-        args[I_DAMP_ABS],
-        args[I_DELTA_LINK],
+        p.chain.n,
+        p.chain.h,
+        p.chain.m,
+        p.chain.J,
+        p.terms.elasticity.damp_abs,
+        p.terms.elasticity.delta_link,
     )
-    _joint_coefficients(args, hg, coef, cj, ej)
+    _joint_coefficients(p, hg, coef, cj, ej)
     ab[:, :] = 0.0
     nj = n - 1
     uy1 = 0.5 * h * np.cos(phi[0])
@@ -584,7 +572,7 @@ def chain_factor(args, phi, hg, coef, cj, ej, ab):
 
 
 @njit(cache=True, error_model="numpy")
-def chain_solve(args, hg, coef, cj, ej, ab, x, b, u):
+def chain_solve(p, hg, coef, cj, ej, ab, x, b, u):
     """u = (I - hg T)^{-1} b for the W-matrix T of :func:`rosw`, in O(N).
 
     T: q' = v exactly; v' = -M^{-1}(K q + D v) + M^{-1} A^T (dmom/dP) P (joint stiffness, damping
@@ -594,18 +582,18 @@ def chain_solve(args, hg, coef, cj, ej, ab, x, b, u):
     angles (torques of joint moments, (S 12-14)); ab from :func:`chain_factor`, x (3N - 2,) workspace.
     """
     n, h, EI, damp_abs, delta_link, act = (
-        args[I_N],
-        args[I_H],
-        args[I_EI],
-        args[I_DAMP_ABS],
-        args[I_DELTA_LINK],
-        args[I_ACT],
+        p.chain.n,
+        p.chain.h,
+        p.terms.elasticity.EI,
+        p.terms.elasticity.damp_abs,
+        p.terms.elasticity.delta_link,
+        p.terms.muscles.act,
     )
     nq = n + 2
     nu = ab.shape[0]
     nact = act.shape[0]
     nm = 2 * nact
-    base = 2 * n + 4
+    base = p.terms.muscles.off
     x[:] = 0.0
     hgh = hg / h
     for j in range(n - 1):
@@ -634,7 +622,7 @@ def chain_solve(args, hg, coef, cj, ej, ab, x, b, u):
             acc -= ab[k, jj - k + 3] * x[jj]
         x[k] = acc * ab[k, 3]
     u[:] = b
-    m0 = args[I_M][0]
+    m0 = p.chain.m[0]
     u[nq] += x[1] / m0  # head link: m_1 a_1 = lambda_1 (S 10-11, S 14)
     u[nq + 1] += x[2] / m0
     for i in range(n):
@@ -654,7 +642,7 @@ def chain_solve(args, hg, coef, cj, ej, ab, x, b, u):
 
 
 @njit(cache=True, error_model="numpy")
-def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMIT):
+def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     """Linearly implicit Rosenbrock-W method ROS34PW2 with the stiff linear part of the chain
     implicit: T = [[0, I], [-M(q_n)^{-1} K, -M(q_n)^{-1} D]] (joint stiffness and Kelvin-Voigt
     damping mapped through the mass matrix at the step's start), zero for the CPG states.
@@ -669,11 +657,9 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMI
     resume; status -3 (TOO_MANY_STEPS) after ``max_steps`` attempted steps in one call.
     """
     n_s = y0.shape[0]
-    n = args[I_N]
-    nm = (
-        2 * args[I_ACT].shape[0]
-    )  # args[I_ACT]: active joints, args[I_DRIVE]: drive (_kernels.DRIVE_*)
-    muscles = nm > 0 and (args[I_DRIVE] == 2 or args[I_DRIVE] == 3)
+    n = p.chain.n
+    nm = 2 * p.terms.muscles.act.shape[0]  # muscles, left and right
+    muscles = p.terms.muscles.on
     nu = 3 * n - 2
     ab = np.empty((nu, 7))
     xw = np.empty(nu)
@@ -694,7 +680,7 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMI
     nfev = 0
     i_eval = 0
     attempts = 0
-    f0 = rhs_kernel(t, y, *args)
+    f0 = rhs_kernel(t, y, p)
     nfev += 1
     phi = y[2 : n + 2]
     while t < t1:
@@ -708,8 +694,8 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMI
                 return Y, y, h_last, nfev, TOO_MANY_STEPS, t
             hg = h * _RW_GAMMA
             if muscles and not rejected and since % _REFRESH == 0:
-                muscle_partials(t, y, args, coef)
-            chain_factor(args, phi, hg, coef, cj, ej, ab)
+                muscle_partials(t, y, p, coef)
+            chain_factor(p, phi, hg, coef, cj, ej, ab)
             for s in range(4):
                 if s == 0:
                     f = f0
@@ -719,14 +705,14 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMI
                         for j in range(s):
                             acc += _RW_AT[s, j] * U[j, i]
                         ys[i] = acc
-                    f = rhs_kernel(t + _RW_ALPHA[s] * h, ys, *args)
+                    f = rhs_kernel(t + _RW_ALPHA[s] * h, ys, p)
                     nfev += 1
                 for i in range(n_s):
                     acc = hg * f[i]
                     for j in range(s):
                         acc += _RW_CT[s, j] * U[j, i]
                     bs[i] = acc
-                chain_solve(args, hg, coef, cj, ej, ab, xw, bs, U[s])
+                chain_solve(p, hg, coef, cj, ej, ab, xw, bs, U[s])
             for i in range(n_s):
                 a1 = y[i]
                 a2 = 0.0
@@ -763,7 +749,7 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, args, max_steps=STEP_LIMI
         y[:] = y_new
         since += 1
         if t < t1:
-            f0 = rhs_kernel(t, y, *args)
+            f0 = rhs_kernel(t, y, p)
             nfev += 1
         factor = 5.0 if en == 0.0 else min(5.0, 0.9 * en ** (-1.0 / 3.0))
         if rejected:

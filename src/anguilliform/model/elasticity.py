@@ -1,0 +1,57 @@
+"""The viscoelastic joints: bending stiffness and Kelvin–Voigt damping (spec §4, (S 12-14), (S 21)).
+
+The moment at joint j is M_j = EI_j (psi_j / h - kappa_j) + delta_j dpsi_j / h, with kappa the
+preferred curvature that the drive terms (prescribed curvature, muscles, CPG forcing) have summed
+before this term runs; M_j turns link j by +M_j and link j+1 by -M_j, and M_0 = M_N = 0 (free
+ends, (S 14)). With ``body.damping_target = "absolute"`` the damping acts on each link's absolute
+angular velocity instead (docs/model.md §4).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .term import DPSI, KAPPA, OM, PSI, TAU, Term, f64
+
+if TYPE_CHECKING:
+    from .swimmer import Swimmer
+
+__all__ = ["ELASTICITY", "ElasticParams"]
+
+
+class ElasticParams(NamedTuple):
+    """Stiffness and damping of the joints."""
+
+    EI: np.ndarray  # (N-1,) bending stiffness at the joints (N m^2)
+    delta: np.ndarray  # (N-1,) damping coefficient at the joints (N m^2 s)
+    damp_abs: bool  # damping on the links' absolute angular velocities (body.damping_target)
+    delta_link: np.ndarray  # (N,) damping coefficients per link, for damp_abs (N m^2 s)
+
+
+def build(sw: Swimmer) -> ElasticParams:
+    absolute = sw.config.body.damping_target == "absolute"
+    return ElasticParams(f64(sw.EI), f64(sw.delta), bool(absolute), f64(sw.delta_link))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def elastic_term(p, t, y, dy, ctx):
+    """Add the joint moments' torques on the link angles into the TAU row, (S 12-13), (S 21)."""
+    # fields bound to locals once: reading an array from a tuple costs a reference-count pair
+    h, kin, load = ctx.h, ctx.kin, ctx.load
+    tau, psi, dpsi, kappa, om = load[TAU], kin[PSI], kin[DPSI], load[KAPPA], kin[OM]
+    EI, delta, delta_link, damp_abs = p.EI, p.delta, p.delta_link, p.damp_abs
+    for j in range(EI.shape[0]):
+        mom = EI[j] * (psi[j] / h - kappa[j])
+        if not damp_abs:
+            mom += delta[j] * dpsi[j] / h  # (S 13), (S 21)
+        tau[j] += mom
+        tau[j + 1] -= mom
+    if damp_abs:
+        for i in range(om.shape[0]):
+            tau[i] -= delta_link[i] * om[i] / h
+
+
+ELASTICITY = Term("elasticity", ElasticParams, elastic_term, build)

@@ -1,0 +1,156 @@
+"""The water: Taylor's resistive forces (spec §8b, (S 6-8)) and Lighthill's reactive (added-mass)
+forces (docs/model.md (R 1-9)), each a force term of the right-hand side (:mod:`.term`).
+
+The reactive term runs last: its added mass enters the links' 2x2 masses (:func:`added_mass_blocks`),
+its velocity, Munk and tail terms the applied forces (:func:`reactive_forces`).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .term import COS, FX, FY, JT, M11, M12, M22, OM, PHI, SIN, TAU, VX, VY, Term, f64
+
+if TYPE_CHECKING:
+    from .swimmer import Swimmer
+
+__all__ = ["REACTIVE", "TAYLOR", "ReactiveParams", "TaylorParams", "added_mass_blocks",
+           "reactive_forces", "taylor_forces"]  # fmt: skip
+
+
+class TaylorParams(NamedTuple):
+    """Taylor's resistive law (spec §8b)."""
+
+    on: bool  # fluid.enabled and fluid.model in ('resistive', 'combined')
+    rho_f: float  # fluid density (kg/m^3)
+    a: float  # semi-height of the section (m)
+    cn: float  # normal drag coefficient C_N (-)
+    ct: float  # tangential drag coefficient C_T (-)
+    mu: float  # dynamic viscosity (Pa s)
+    tlaw: int  # 0: tangential force from the normal velocity (as printed), 1: from the tangential
+
+
+def build_taylor(sw: Swimmer) -> TaylorParams:
+    c = sw.config
+    f = c.fluid
+    return TaylorParams(
+        bool(sw.resistive), float(f.density), float(c.body.semi_height),
+        float(f.normal_coefficient), float(f.tangential_coefficient), float(f.viscosity),
+        0 if f.tangential_law == "normal_velocity" else 1,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def taylor_forces(vx, vy, phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy):
+    """Force on each link, h W (N), from Taylor's law (spec §8b, (S 6–8)); written into fx, fy."""
+    sq8 = np.sqrt(8.0 * rho_f * a * mu)
+    sq2 = ct * np.sqrt(2.0 * rho_f * a * mu)
+    for i in range(phi.shape[0]):
+        c = np.cos(phi[i])
+        s = np.sin(phi[i])
+        vn = -s * vx[i] + c * vy[i]  # v . n, n = (-sin, cos)
+        vt = c * vx[i] + s * vy[i]  # v . t
+        avn = abs(vn)
+        fn = rho_f * a * cn * avn * vn + sq8 * np.sqrt(avn) * vn
+        if tlaw == 0:
+            ft = sq2 * np.sqrt(avn) * vt
+        else:
+            ft = sq2 * np.sqrt(abs(vt)) * vt
+        # W = -F_N n - F_T t, force on link = h W
+        fx[i] = -h * (fn * (-s) + ft * c)
+        fy[i] = -h * (fn * c + ft * s)
+
+
+@njit(cache=True, inline="always")
+def taylor_term(p, t, y, dy, ctx):
+    """Add Taylor's forces on the links into the context's FX, FY rows."""
+    if p.on:
+        kin, load = ctx.kin, ctx.load
+        taylor_forces(kin[VX], kin[VY], kin[PHI], ctx.h, p.rho_f, p.a, p.cn, p.ct, p.mu, p.tlaw,
+                      load[FX], load[FY])  # fmt: skip
+
+
+TAYLOR = Term("taylor", TaylorParams, taylor_term, build_taylor)
+
+
+class ReactiveParams(NamedTuple):
+    """Lighthill's reactive fluid (docs/model.md (R 1-7))."""
+
+    on: bool  # fluid.enabled and fluid.model in ('reactive', 'combined')
+    ma: np.ndarray  # (N,) lateral added mass per unit length m_a (kg/m), (R 1)
+
+
+def build_reactive(sw: Swimmer) -> ReactiveParams:
+    return ReactiveParams(bool(sw.reactive), f64(sw.added_mass))
+
+
+@njit(cache=True)
+def reactive_forces(vx, vy, om, s, c, h, ma, fx, fy, tau):
+    """Lighthill's reactive forces on the links (docs/model.md (R 4)-(R 7)), added into fx, fy, tau.
+
+    ma (N,) is the lateral added mass per unit length m_a (kg/m). Per link, with u = v.t, w = v.n and
+    mu = m_a h, the velocity part of -d/dt(mu w n) (the acceleration part, -mu n n^T a, is inertia
+    and sits in the mass matrix) and the Munk moment of the convected slice momentum:
+        F_i += mu omega (u n + w t),   tau_i += -mu u w                        (R 5)
+    and at the tail end s = l, where the slice momentum is shed into the wake (Lighthill 1971):
+        F_tail = m_a (u w n - w^2 t / 2),  w = w_N + (h/2) omega_N, arm (h/2) t_N   (R 7)
+    """
+    n = om.shape[0]
+    for i in range(n):
+        u = c[i] * vx[i] + s[i] * vy[i]
+        w = -s[i] * vx[i] + c[i] * vy[i]
+        mu = ma[i] * h
+        fx[i] += mu * om[i] * (-u * s[i] + w * c[i])
+        fy[i] += mu * om[i] * (u * c[i] + w * s[i])
+        tau[i] -= mu * u * w
+    k = n - 1
+    ut = c[k] * vx[k] + s[k] * vy[k]
+    wt = -s[k] * vx[k] + c[k] * vy[k] + 0.5 * h * om[k]
+    fn = ma[k] * ut * wt
+    ft = -0.5 * ma[k] * wt * wt
+    fx[k] += -fn * s[k] + ft * c[k]
+    fy[k] += fn * c[k] + ft * s[k]
+    tau[k] += 0.5 * h * fn  # (h/2) t x F_tail
+
+
+@njit(cache=True)
+def added_mass_blocks(m, J, s, c, h, ma):
+    """Inverse translational masses (m11, m12, m22) and rotary inertias of the links, (R 6).
+
+    (m I + mu n n^T)^-1 = I/m - beta n n^T with beta = mu / (m (m + mu)), mu = m_a h;
+    J + m_a h^3 / 12 (the slice's lateral velocity varies linearly along the rigid link).
+    """
+    n = m.shape[0]
+    m11 = np.empty(n)
+    m12 = np.empty(n)
+    m22 = np.empty(n)
+    Jt = np.empty(n)
+    for i in range(n):
+        mu = ma[i] * h
+        beta = mu / (m[i] * (m[i] + mu))
+        m11[i] = 1.0 / m[i] - beta * s[i] * s[i]
+        m12[i] = beta * s[i] * c[i]
+        m22[i] = 1.0 / m[i] - beta * c[i] * c[i]
+        Jt[i] = J[i] + mu * h * h / 12.0
+    return m11, m12, m22, Jt
+
+
+@njit(cache=True, inline="always")
+def reactive_term(p, t, y, dy, ctx):
+    """Add the reactive forces and torques, and the added mass into the links' inertia (R 5-7)."""
+    if p.on:
+        kin, load, inertia, h = ctx.kin, ctx.load, ctx.inertia, ctx.h
+        reactive_forces(kin[VX], kin[VY], kin[OM], kin[SIN], kin[COS], h, p.ma, load[FX], load[FY],
+                        load[TAU])  # fmt: skip
+        m11, m12, m22, Jt = added_mass_blocks(ctx.mass, inertia[JT], kin[SIN], kin[COS], h, p.ma)
+        for i in range(ctx.n):
+            inertia[M11, i] = m11[i]
+            inertia[M12, i] = m12[i]
+            inertia[M22, i] = m22[i]
+            inertia[JT, i] = Jt[i]
+
+
+REACTIVE = Term("reactive", ReactiveParams, reactive_term, build_reactive)

@@ -1,0 +1,108 @@
+"""The compiled right-hand side of the swimmer, assembled from its force terms (spec §3-§8b).
+
+State layout: :mod:`anguilliform.model.state`. ``rhs_kernel(t, y, p)`` computes the kinematics of
+the state, lets every registered term add its forces, torques, curvature and state rates
+(:mod:`anguilliform.model.term`, in the order of :data:`REGISTRY`), and solves the chain's
+Newton–Euler equations for the accelerations in O(N) (:func:`.chain.chain_accelerations`).
+
+Adding a force term: a module with its parameter NamedTuple, its kernel and its builder, one
+``Term`` in :data:`REGISTRY`, and its configuration section (docs/architecture.md).
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
+from numba import njit
+
+from . import chain
+from .chain import ChainParams, chain_accelerations, midpoint_velocities
+from .cpg import CPG
+from .elasticity import ELASTICITY
+from .fluid import REACTIVE, TAYLOR
+from .muscle_drive import MUSCLES
+from .prescribed import PRESCRIBED
+from .term import (
+    COS,
+    DPSI,
+    FX,
+    FY,
+    JT,
+    M11,
+    M12,
+    M22,
+    OM,
+    PHI,
+    PSI,
+    SIN,
+    TAU,
+    VX,
+    VY,
+    Context,
+    Term,
+    apply_terms,
+)
+
+if TYPE_CHECKING:
+    from .swimmer import Swimmer
+
+__all__ = ["REGISTRY", "SwimmerParams", "Terms", "build_params", "rhs_kernel"]
+
+#: The force terms, in the order they run: link forces, then the sources of preferred curvature
+#: (the CPG before the muscles it stimulates), then the joints that turn curvature into moments,
+#: then the reactive fluid, whose added mass changes the links' inertia.
+REGISTRY: tuple[Term, ...] = (TAYLOR, PRESCRIBED, CPG, MUSCLES, ELASTICITY, REACTIVE)
+
+#: The parameters of every registered term, by name (``p.terms.elasticity``, ...).
+Terms = namedtuple("Terms", [term.name for term in REGISTRY], module=__name__)  # type: ignore[misc]
+
+
+class SwimmerParams(NamedTuple):
+    """Everything ``rhs_kernel`` needs besides (t, y)."""
+
+    chain: ChainParams
+    stim: np.ndarray  # (2 n_act,) muscle stimulus of the segment (0 or 1), left then right
+    terms: Any  # Terms: one parameter NamedTuple per registered term
+
+
+def build_params(sw: Swimmer, stim: np.ndarray) -> SwimmerParams:
+    """The kernel's parameters for a swimmer, with the segment's stimulus ``stim`` (2 n_act,)."""
+    terms = Terms(*(term.build(sw) for term in REGISTRY))
+    return SwimmerParams(chain.build(sw), np.array(stim, dtype=np.float64, order="C"), terms)
+
+
+@njit(cache=True, error_model="numpy")
+def rhs_kernel(t, y, p):
+    """dy/dt (same shape as y) for the whole swimmer at time t (s), parameters p (SwimmerParams)."""
+    ch = p.chain
+    n, h = ch.n, ch.h
+    dy = np.empty_like(y)
+    phi = y[2 : 2 + n]
+    om = y[n + 4 : 2 * n + 4]
+    kin = np.empty((8, n))
+    kin[PHI] = phi
+    kin[OM] = om
+    kin[SIN] = np.sin(phi)
+    kin[COS] = np.cos(phi)
+    midpoint_velocities(y[n + 2], y[n + 3], kin[SIN], kin[COS], om, h, kin[VX], kin[VY])
+    kin[PSI, : n - 1] = phi[1:] - phi[:-1]
+    kin[DPSI, : n - 1] = om[1:] - om[:-1]
+    kin[PSI, n - 1] = 0.0
+    kin[DPSI, n - 1] = 0.0
+    load = np.zeros((4, n))
+    inertia = np.empty((4, n))
+    inertia[M11] = 1.0 / ch.m
+    inertia[M12] = 0.0
+    inertia[M22] = inertia[M11]
+    inertia[JT] = ch.J
+    ctx = Context(n, h, kin, load, inertia, p.stim.copy(), ch.m)
+    apply_terms(p.terms, t, y, dy, ctx)  # one inlined call per registered term, in order
+    # O(N) Newton-Euler solve (S 10-14) for the accelerations; writes dy[n+2 : 2n+4]
+    chain_accelerations(n, h, ch.m, inertia[M11], inertia[M12], inertia[M22], inertia[JT],
+                        kin[SIN], kin[COS], om, load[FX], load[FY], load[TAU], dy)  # fmt: skip
+    dy[0] = y[n + 2]
+    dy[1] = y[n + 3]
+    dy[2 : n + 2] = om
+    return dy

@@ -1,0 +1,124 @@
+"""The contract of a force term of the compiled right-hand side (docs/architecture.md).
+
+A term is a compiled function ``kernel(params, t, y, dy, ctx)`` with its own parameter container
+``params`` (a ``typing.NamedTuple`` of scalars and arrays: numba passes it by value, each field a
+typed argument), and a ``build(swimmer)`` that fills that container from a :class:`Swimmer`.
+:func:`anguilliform.model.rhs.rhs_kernel` calls :func:`apply_terms` on the tuple of the registered
+terms' parameters: at compile time it becomes a straight sequence of :func:`contribute` calls, one
+per term, each resolved by numba to the term's kernel from the parameter's type and inlined (as
+fast as the hand-fused kernel it replaced; ``numba.literal_unroll`` over the same tuple measured
+twice as slow).
+
+What a kernel may do, through :class:`Context` (shapes: N links, N-1 joints, n_act muscles; rows
+named by this module's constants):
+
+- read the kinematics of the state ``kin``: ``PHI, OM, SIN, COS`` (N), midpoint velocities
+  ``VX, VY`` (N) from (S 9), joint angles ``PSI`` and their rates ``DPSI`` (N-1);
+- add forces on the links (``load[FX], load[FY]``, N) and torques on the link angles
+  (``load[TAU]``, N; a joint moment M_j adds +M_j to link j and -M_j to link j+1, (S 12));
+- add to the preferred curvature ``load[KAPPA]`` (N-1, 1/m), which the joint term reads;
+- write the muscle stimulus ``stim`` (2 n_act; left then right) for the terms after it;
+- replace the links' inverse translational masses ``inertia[M11, M12, M22]`` and rotary inertias
+  ``inertia[JT]`` (N; added mass of the reactive fluid; the bare masses are ``mass``);
+- write the time derivatives of its own state block into ``dy`` (offsets from ``StateLayout``).
+
+Terms run in the order of ``rhs.REGISTRY``: sources of curvature before the joint term that turns
+curvature into moments.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+import numpy as np
+from numba.extending import overload
+
+if TYPE_CHECKING:
+    from .swimmer import Swimmer
+
+__all__ = ["Context", "Term", "apply_terms", "contribute", "f64"]
+
+
+def f64(a: Any) -> np.ndarray:
+    """A C-contiguous float64 copy: one array type per parameter field, so that the right-hand
+    side compiles once for every configuration."""
+    return np.array(a, dtype=np.float64, order="C")
+
+
+# rows of Context.kin (read-only kinematics of the state; PSI and DPSI use the first N-1 entries)
+PHI, OM, SIN, COS, VX, VY, PSI, DPSI = range(8)
+# rows of Context.load (what the terms add up; KAPPA uses the first N-1 entries)
+FX, FY, TAU, KAPPA = range(4)
+# rows of Context.inertia (the links' inverse translational mass blocks and rotary inertias)
+M11, M12, M22, JT = range(4)
+
+
+class Context(NamedTuple):
+    """Per-evaluation workspace shared by the terms (see the module docstring).
+
+    Few arrays, in named rows: every array of a tuple passed to a kernel costs a reference-count
+    pair per call, which for a per-quantity layout (19 arrays) cost 0.4 us per term and call.
+    """
+
+    n: int  # number of links N
+    h: float  # link length (m)
+    kin: np.ndarray  # (8, N): phi (rad), omega (rad/s), sin phi, cos phi, midpoint velocities
+    #                  vx, vy (m/s, (S 9)), joint angles psi = phi_{j+1} - phi_j (rad), dpsi (rad/s)
+    load: np.ndarray  # (4, N): link forces fx, fy (N), torques on the link angles tau (N m),
+    #                   preferred curvature kappa (1/m, joints)
+    inertia: np.ndarray  # (4, N): inverse mass blocks m11, m12, m22 (1/kg), rotary inertia (kg m^2)
+    stim: np.ndarray  # (2 n_act,) muscle stimulus (0 or 1), left then right
+    mass: np.ndarray  # (N,) bare link masses (kg), read-only
+
+
+_KERNELS: dict[type, Any] = {}
+
+
+@dataclass(frozen=True)
+class Term:
+    """A registered force term: its name (the field of ``rhs.Terms``), its parameter type, its
+    compiled kernel and the builder of its parameters from a swimmer."""
+
+    name: str
+    params: type
+    kernel: Any  # numba dispatcher: kernel(params, t, y, dy, ctx) -> None
+    build: Callable[[Swimmer], Any]
+
+    def __post_init__(self) -> None:
+        _KERNELS[self.params] = self.kernel
+
+
+def contribute(params: Any, t: float, y: np.ndarray, dy: np.ndarray, ctx: Context) -> None:
+    """Apply one term (compiled code only: resolved to the term's kernel by ``params``' type)."""
+    raise NotImplementedError("contribute is resolved by numba inside rhs_kernel")
+
+
+@overload(contribute, inline="always")
+def _contribute(params, t, y, dy, ctx):
+    kernel = _KERNELS.get(getattr(params, "instance_class", None))
+    if kernel is None:
+        return None
+
+    def impl(params, t, y, dy, ctx):
+        kernel(params, t, y, dy, ctx)
+
+    return impl
+
+
+def apply_terms(terms: Any, t: float, y: np.ndarray, dy: np.ndarray, ctx: Context) -> None:
+    """Apply every term of the tuple ``terms`` in order (compiled code only)."""
+    raise NotImplementedError("apply_terms is resolved by numba inside rhs_kernel")
+
+
+@overload(apply_terms, inline="always")
+def _apply_terms(terms, t, y, dy, ctx):
+    # a straight sequence of calls, one per term, generated for the tuple's length at compile time
+    lines = ["def impl(terms, t, y, dy, ctx):"]
+    lines += [f"    contribute(terms[{i}], t, y, dy, ctx)" for i in range(len(terms))] or [
+        "    pass"
+    ]
+    scope = {"contribute": contribute}
+    exec("\n".join(lines), scope)
+    return scope["impl"]
