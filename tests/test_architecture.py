@@ -13,7 +13,7 @@ LAYERS = [
     {"model"},
     {"numerics"},
     {"analysis"},
-    {"simulate", "results"},
+    {"simulate", "results", "_guards", "_segments"},
     {"viz"},
     {"experiments"},
     {"cli", "__init__", "__main__"},
