@@ -90,3 +90,56 @@ def test_cli_rejects_bad_input_with_status_2(tmp_path, args, words):
         assert w in r.stderr
     assert "Traceback" not in r.stderr
     assert not (tmp_path / "x.nc").exists()
+
+
+def test_a_run_analyses_its_waves_and_work_once(monkeypatch):
+    """The per-joint arrays and the metrics share one analysis (issue 12: every sweep point did
+    the wave analysis and the muscle work twice, and Result.metrics() a third time)."""
+    import anguilliform.analysis.metrics as am
+
+    calls = {"waves": 0, "work": 0}
+    waves, work = am.wave_analysis, am.muscle_work
+
+    def counted(key, fn):
+        def wrapper(*a, **k):
+            calls[key] += 1
+            return fn(*a, **k)
+
+        return wrapper
+
+    monkeypatch.setattr(am, "wave_analysis", counted("waves", waves))
+    monkeypatch.setattr(am, "muscle_work", counted("work", work))
+    res = simulate(load_config("control", {"simulation.t_end": 2.0, "simulation.n_links": 21}))
+    first = res.metrics()
+    assert res.metrics() == first
+    assert calls == {"waves": 1, "work": 1}
+    first["swim_speed"] = -1.0  # the caller's copy: the result's metrics are not changed
+    assert res.metrics()["swim_speed"] > 0
+    assert "work_per_joint" in res.dataset and "phase_lag" in res.dataset
+    again = am.compute_metrics(res.dataset, res.config)  # from the dataset alone: the same
+    assert {k: v for k, v in again.items() if k != "wall_time_s"} == {
+        k: v for k, v in res.metrics().items() if k != "wall_time_s"
+    }
+
+
+def test_the_reference_oracle_is_not_imported_on_the_production_path():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, anguilliform, anguilliform.cli, anguilliform.experiments.sweep; "
+        "sys.exit('anguilliform.numerics.reference' in sys.modules)"
+    )
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+def test_moved_names_stay_importable_from_simulate():
+    import sys
+
+    import anguilliform.results as results
+
+    sim = sys.modules["anguilliform.simulate"]  # the package's `simulate` is the function
+
+    for name in ("Result", "SimulationError", "SimulationInterrupted", "open_result",
+                 "build_dataset", "output_size", "cf_global_attributes", "STEP_CAP"):  # fmt: skip
+        assert getattr(sim, name) is getattr(results, name)
