@@ -1,0 +1,106 @@
+"""The journal of a sweep: one JSON line per finished run (appended, flushed, fsynced), and the
+results table ``results.nc`` derived from it."""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..._io import atomic_path
+
+__all__ = ["Journal"]
+
+log = logging.getLogger(__name__)
+
+
+#: The fields every journal line has, and their types.
+_ROW: dict[str, type | tuple[type, ...]] = {"key": str, "index": int, "point": dict, "status": str, "error": str, "metrics": dict,
+        "wall_time_s": (int, float)}  # fmt: skip
+
+
+class Journal:
+    """Append-only record of finished runs; the results table is derived from it.
+
+    A line that is not JSON (a torn write) or lacks a field is skipped with a warning: its run is
+    simply redone. Appending after a torn last line starts on a new line.
+    """
+
+    def __init__(self, out: Path):
+        self.path = out / "journal.jsonl"
+        self.out = out
+        self.rows: dict[str, dict[str, Any]] = {}
+        self._torn = False
+        if not self.path.exists():
+            return
+        data = self.path.read_bytes()
+        self._torn = bool(data) and not data.endswith(b"\n")
+        for n, line in enumerate(data.decode("utf-8", errors="replace").splitlines(), 1):
+            if not line.strip():
+                continue
+            try:
+                r = json.loads(line)
+            except json.JSONDecodeError:
+                log.warning("%s line %d: not valid JSON (a torn write?), skipped; that run is redone",
+                            self.path, n)  # fmt: skip
+                continue
+            bad = [
+                k for k, t in _ROW.items() if not isinstance(r, dict) or not isinstance(r.get(k), t)
+            ]
+            if bad:
+                log.warning("%s line %d: no valid %s, skipped; that run is redone",
+                            self.path, n, ", ".join(bad))  # fmt: skip
+                continue
+            self.rows[r["key"]] = r
+
+    def add(self, row: dict[str, Any]) -> None:
+        self.rows[row["key"]] = row
+        with self.path.open("a") as f:
+            if self._torn:
+                f.write("\n")
+                self._torn = False
+            f.write(json.dumps(row, default=float) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+
+    def write_table(self, keys: Sequence[str]) -> Path:
+        """Rewrite results.nc atomically: one row per finished run, in design order."""
+        import xarray as xr
+
+        rows = [self.rows[k] for k in keys if k in self.rows]
+        pnames = sorted({p for r in rows for p in r["point"]})
+        mnames = sorted(
+            {
+                m
+                for r in rows
+                for m, v in r["metrics"].items()
+                if isinstance(v, (int, float, bool)) or v is None
+            }
+        )
+        data = {}
+        for p in pnames:
+            vals = [r["point"].get(p, np.nan) for r in rows]
+            numeric = all(isinstance(v, (int, float)) for v in vals)
+            data[p] = ("run", np.array(vals, dtype=float if numeric else object))
+            if not numeric:
+                data[p] = ("run", np.array([str(v) for v in vals], dtype=object))
+        for m in mnames:
+            vals = [r["metrics"].get(m) for r in rows]
+            data[f"metric.{m}"] = (
+                "run",
+                np.array([np.nan if v is None else float(v) for v in vals]),
+            )
+        data["status"] = ("run", np.array([r["status"] for r in rows], dtype=object))
+        data["error"] = ("run", np.array([r["error"] for r in rows], dtype=object))
+        data["wall_time_s"] = ("run", np.array([r["wall_time_s"] for r in rows], dtype=float))
+        data["index"] = ("run", np.array([r["index"] for r in rows], dtype=int))
+        ds = xr.Dataset(data, coords={"run": np.array([r["key"] for r in rows], dtype=object)})
+        target = self.out / "results.nc"
+        with atomic_path(target) as tmp:
+            ds.to_netcdf(tmp, engine="h5netcdf")
+        return target

@@ -1,0 +1,310 @@
+"""The sweep engine: check the directory, run every point not yet in the journal on local
+processes (a pool rebuilt when a worker dies) or a Dask cluster, record each finished run."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, wait
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import Any
+
+from ..._io import ProgressBar, write_text_atomic
+from ...config import ConfigError, load_config
+from .. import _workers
+from .journal import Journal
+from .spec import RANGED, SweepDirectoryError, SweepSpec
+
+__all__ = ["CONNECT_TIMEOUT_S", "GRACE_S", "run_point", "run_sweep"]
+
+#: Seconds to wait for a Dask scheduler before giving up (a wrong address fails fast).
+CONNECT_TIMEOUT_S = 5.0
+#: Files a sweep writes into its directory (``--overwrite`` removes exactly these).
+_OUTPUTS = ("journal.jsonl", "results.nc", "spec.json", "report.md", "sobol_indices.png")
+
+
+def run_point(base: str, overrides: dict[str, Any], keep: str | None = None) -> dict[str, Any]:
+    """Run one point; never raises for a model failure (the error is the row's message)."""
+    from ...simulate import simulate
+
+    t0 = time.perf_counter()
+    try:
+        cfg = load_config(base, overrides)
+        res = simulate(cfg, output=keep)
+        metrics = res.metrics()
+        return {
+            "status": "ok",
+            "error": "",
+            "metrics": metrics,
+            "wall_time_s": time.perf_counter() - t0,
+        }
+    except Exception as exc:
+        return {"status": "failed", "error": f"{type(exc).__name__}: {exc}", "metrics": {},
+                "wall_time_s": time.perf_counter() - t0}  # fmt: skip
+
+
+def _spec_diff(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
+    """Human-readable differences between two ``spec.json`` records (the keys that matter)."""
+
+    def flat(d: dict[str, Any]) -> dict[str, Any]:
+        out = {k: d.get(k) for k in ("base", "design", "anguilliform_version")}
+        if d.get("design") in RANGED:
+            out.update(seed=d.get("seed"), samples=d.get("samples"))
+        for section in ("fixed", "parameters"):
+            for k, v in (d.get(section) or {}).items():
+                out[f"{section}.{json.dumps(k)}"] = v
+        if d.get("points_list"):
+            out["points"] = d.get("points_list")
+        return out
+
+    a, b = flat(old), flat(new)
+    return [
+        f"{k}: {a.get(k)!r} -> {b.get(k)!r}"
+        for k in dict.fromkeys([*a, *b])
+        if a.get(k) != b.get(k)
+    ]
+
+
+def _check_directory(out: Path, record: dict[str, Any], overwrite: bool) -> None:
+    """Refuse a directory made by another specification (unless overwriting it)."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"output directory {str(out)!r}: exists and is not a directory")
+    f = out / "spec.json"
+    if overwrite or not f.exists():
+        return
+    try:
+        old = json.loads(f.read_text())
+    except (OSError, ValueError) as exc:
+        raise SweepDirectoryError(
+            f"sweep directory {str(out)!r}: spec.json is unreadable ({exc}); use --overwrite to start over"
+        ) from None
+    if isinstance(old, dict) and old.get("points_sha256") == record["points_sha256"]:
+        return
+    diffs = _spec_diff(old, record) if isinstance(old, dict) else []
+    if not isinstance(old, dict) or "points_sha256" not in old:
+        what = "a sweep written without point identities (an older anguilliform)"
+    elif diffs:
+        shown = "; ".join(diffs[:4]) + ("; ..." if len(diffs) > 4 else "")
+        what = f"a sweep of another specification ({shown})"
+    else:
+        what = f"a sweep whose resolved configurations differ (the base {record['base']!r} changed)"
+    raise SweepDirectoryError(
+        f"sweep directory {str(out)!r} holds {what}; rerun with --overwrite to discard it and start over, "
+        "or choose another output directory"
+    )
+
+
+def _clear(out: Path) -> None:
+    """Remove what an earlier sweep wrote into ``out`` (and nothing else)."""
+    for name in _OUTPUTS:
+        (out / name).unlink(missing_ok=True)
+    for png in out.glob("response_*.png"):
+        png.unlink()
+    runs = out / "runs"
+    if runs.is_dir():
+        for nc in runs.glob("[0-9][0-9][0-9][0-9][0-9]_*.nc"):
+            nc.unlink()
+        if not any(runs.iterdir()):
+            runs.rmdir()
+
+
+def _connect(address: str) -> Any:
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=CONNECT_TIMEOUT_S)
+    except Exception as exc:  # OSError (timeout, refused), ValueError (malformed address), ...
+        raise ConfigError(
+            f"scheduler {address!r}: cannot connect ({exc}); start one with `dask scheduler`, "
+            "or leave out --scheduler to run on local processes"
+        ) from None
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out: Path,
+    *,
+    jobs: int | None = None,
+    scheduler: str | Any | None = None,
+    keep_runs: bool = False,
+    progress: bool = True,
+    runner: Callable[..., dict[str, Any]] = run_point,
+    overwrite: bool = False,
+) -> dict[str, int]:
+    """Run every point not yet in the journal; returns counts {total, done, ok, failed, computed}.
+
+    Raises
+    ------
+    ConfigError
+        Before any work: an invalid point, two equal points, an unreachable scheduler, or (as
+        :class:`SweepDirectoryError`) ``out`` holding a sweep of another specification and
+        ``overwrite`` false. ``overwrite=True`` removes that sweep's files and starts afresh.
+    anguilliform.experiments._workers.Interrupted
+        On Ctrl-C or SIGTERM (under :func:`anguilliform.experiments._workers.interrupts`): the workers are
+        stopped, every finished run is kept, and ``done``/``total`` say how far the sweep got.
+    """
+    try:
+        points, keys = spec.resolve()
+    except ConfigError as exc:
+        raise ConfigError(f"sweep {spec.name!r}: {exc}") from None
+    record_ = spec.record(keys)
+    _check_directory(out, record_, overwrite)
+    client = _connect(scheduler) if isinstance(scheduler, str) else scheduler
+    try:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"output directory {str(out)!r}: {exc.strerror or exc}") from None
+        if overwrite:
+            _clear(out)
+        write_text_atomic(out / "spec.json", json.dumps(record_, indent=1, default=str))
+        return _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner)
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
+
+
+def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> dict[str, int]:
+    journal = Journal(out)
+    todo = [
+        (i, k, p)
+        for i, (k, p) in enumerate(zip(keys, points, strict=True))
+        if k not in journal.rows
+    ]
+    runs_dir = out / "runs"
+    if keep_runs:
+        runs_dir.mkdir(exist_ok=True)
+    bar = _SweepProgress(len(points), len(points) - len(todo)) if progress else None
+
+    def record(i: int, k: str, p: dict[str, Any], res: dict[str, Any]) -> None:
+        journal.add({"key": k, "index": i, "point": p, **res})
+        if bar:
+            bar.update(res["status"] == "ok")
+
+    def args_of(i: int, k: str, p: dict[str, Any]) -> tuple:
+        keep = str(runs_dir / f"{i:05d}_{k}.nc") if keep_runs else None
+        return spec.base, {**spec.fixed, **p}, keep
+
+    interrupted: KeyboardInterrupt | None = None
+    try:
+        if client is not None:
+            _run_dask(client, todo, args_of, record, runner)
+        else:
+            _run_local(max(1, jobs or os.cpu_count() or 1), todo, args_of, record, runner,
+                       spec.max_worker_deaths)  # fmt: skip
+    except KeyboardInterrupt as exc:
+        interrupted = exc
+    finally:
+        if bar:
+            bar.close()
+        journal.write_table(keys)
+    rows = [journal.rows[k] for k in keys if k in journal.rows]
+    if interrupted is not None:
+        raise _workers.as_interrupted(interrupted, len(rows), len(points)) from None
+    return {"total": len(points), "done": len(rows), "ok": sum(r["status"] == "ok" for r in rows),
+            "failed": sum(r["status"] != "ok" for r in rows), "computed": len(todo)}  # fmt: skip
+
+
+GRACE_S = 0.5  # on an interrupt, how long finished runs in transit from the workers are awaited
+
+
+def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
+    """Local processes. When a worker dies, the pool is rebuilt; the runs that were in flight are
+    retried one at a time, and a run that kills its worker ``max_deaths`` times is marked failed."""
+    deaths: dict[str, int] = {}
+    queue = list(todo)
+    while queue:
+        suspects: list[tuple[int, str, dict[str, Any]]] = []
+        with _workers.pool(jobs) as pool:
+            futs = dict(
+                zip(
+                    _workers.submit_all(pool, runner, [args_of(*it) for it in queue]),
+                    queue,
+                    strict=True,
+                )
+            )
+            queue = []
+            pending = set(futs)
+
+            def harvest(done: set, futs: dict = futs, suspects: list = suspects) -> None:
+                for f in done:
+                    item = futs[f]
+                    try:
+                        record(*item, f.result())
+                    except BrokenProcessPool:
+                        suspects.append(item)
+                    except Exception as exc:
+                        record(*item, {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
+                                       "metrics": {}, "wall_time_s": 0.0})  # fmt: skip
+
+            try:
+                while pending:
+                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    harvest(done)
+            except KeyboardInterrupt:
+                # keep the runs that finished: also those whose results are still in transit
+                # from the workers (a short grace), then stop the pool
+                done, _ = wait(pending, timeout=GRACE_S)
+                harvest({f for f in done if not f.cancelled() and f.exception() is None})
+                raise
+        # isolate the suspects: each alone in a fresh single-worker pool
+        for item in suspects:
+            k = item[1]
+            while True:
+                with _workers.pool(1) as solo:
+                    (fut,) = _workers.submit_all(solo, runner, [args_of(*item)])
+                    try:
+                        record(*item, fut.result())
+                        break
+                    except BrokenProcessPool:
+                        deaths[k] = deaths.get(k, 0) + 1
+                        if deaths[k] >= max_deaths:
+                            record(*item, {"status": "failed", "metrics": {}, "wall_time_s": 0.0,
+                                           "error": f"worker process died {deaths[k]} times running this point"})  # fmt: skip
+                            break
+
+
+def _run_dask(client, todo, args_of, record, runner) -> None:
+    """A Dask cluster (a Client). Dask reschedules a task whose worker died and marks it
+    KilledWorker after the cluster's allowed failures; that is recorded as the run's failure.
+    On an interrupt the outstanding tasks are cancelled."""
+    from distributed import as_completed
+
+    futs = {}
+    try:
+        for item in todo:
+            f = client.submit(runner, *args_of(*item), pure=False, key=f"point-{item[1]}")
+            futs[f] = item
+        for f in as_completed(list(futs)):
+            item = futs[f]
+            try:
+                record(*item, f.result())
+            except Exception as exc:
+                record(*item, {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
+                               "metrics": {}, "wall_time_s": 0.0})  # fmt: skip
+    except BaseException:
+        client.cancel(list(futs))
+        raise
+
+
+class _SweepProgress:
+    """The sweep's bar: runs done of the total, with the failed count and the rate beside it."""
+
+    def __init__(self, total: int, already: int):
+        self.failed = 0
+        self.n = 0
+        self.bar = ProgressBar("sweep", total, completed=already,
+                               columns=("{task.fields[failed]} failed, {task.fields[rate]}",),
+                               failed=0, rate="")  # fmt: skip
+
+    def update(self, ok: bool) -> None:
+        self.n += 1
+        self.failed += not ok
+        rate = 60 * self.n / max(self.bar.elapsed, 1e-9)
+        self.bar.update(advance=1, failed=self.failed, rate=f"{rate:.0f} runs/min")
+
+    def close(self) -> None:
+        self.bar.close()

@@ -1,0 +1,78 @@
+"""Figures of a sweep's results table (``results.nc``): responses and Sobol' indices."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+__all__ = ["plot_response", "plot_sobol"]
+
+
+def _tick(v: Any) -> str:
+    return f"{v:g}" if isinstance(v, (int, float, np.number)) else str(v)
+
+
+def plot_response(
+    ds: Any, params: Sequence[str], metric: str, *, design: str, log_params: Sequence[str] = (),
+    title: str = "",
+) -> Figure:  # fmt: skip
+    """One metric against the varied keys, successful runs only: for a 2-D grid a heat map and
+    one line per value of the second key; otherwise one scatter (or line) panel per key."""
+    ok = ds.status.values == "ok"
+    y = ds[f"metric.{metric}"].values
+    if design == "grid" and len(params) == 2:
+        fig = _grid_2d(ds, params[0], params[1], metric, ok, y)
+    else:
+        fig = Figure(figsize=(3.2 * len(params), 3))
+        axes = fig.subplots(1, len(params), squeeze=False)
+        for ax, p in zip(axes[0], params, strict=True):
+            ax.plot(ds[p].values[ok], y[ok], "o" if design != "grid" else "-o", ms=2)
+            ax.set_xlabel(p, fontsize=8)
+            ax.set_ylabel(metric, fontsize=8)
+            if p in log_params:
+                ax.set_xscale("log")
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def _grid_2d(ds: Any, a: str, b: str, metric: str, ok: np.ndarray, y: np.ndarray) -> Figure:
+    va = sorted(set(ds[a].values[ok]))
+    vb = sorted(set(ds[b].values[ok]))
+    grid = np.full((len(vb), len(va)), np.nan)  # (n_b, n_a): rows are values of b
+    for xa, xb, v in zip(ds[a].values[ok], ds[b].values[ok], y[ok], strict=True):
+        grid[vb.index(xb), va.index(xa)] = v
+    fig = Figure(figsize=(10, 4))
+    ax1, ax2 = fig.subplots(1, 2)
+    im = ax1.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+    ax1.set_xticks(range(len(va)), [_tick(v) for v in va])
+    ax1.set_yticks(range(len(vb)), [_tick(v) for v in vb])
+    ax1.set_xlabel(a)
+    ax1.set_ylabel(b)
+    fig.colorbar(im, ax=ax1, label=metric)
+    for j, xb in enumerate(vb):
+        ax2.plot(va, grid[j], "-o", ms=3, label=f"{b} = {_tick(xb)}")
+    ax2.set_xlabel(a)
+    ax2.set_ylabel(metric)
+    ax2.legend(fontsize=7)
+    return fig
+
+
+def plot_sobol(names: Sequence[str], indices: dict[str, dict[str, np.ndarray]]) -> Figure:
+    """Bars of S1 and ST (95 % confidence) per parameter, one panel per metric.
+
+    ``indices``: {metric: {"S1", "S1_conf", "ST", "ST_conf": arrays (n_params,)}}."""
+    fig = Figure(figsize=(4 * len(indices), 3.5))
+    axes = fig.subplots(1, len(indices), squeeze=False)
+    xs = np.arange(len(names))
+    for ax, (m, idx) in zip(axes[0], indices.items(), strict=True):
+        ax.bar(xs - 0.2, idx["S1"], 0.4, yerr=idx["S1_conf"], label="S1", capsize=2)
+        ax.bar(xs + 0.2, idx["ST"], 0.4, yerr=idx["ST_conf"], label="ST", capsize=2)
+        ax.set_xticks(xs, [n.split(".")[-1] for n in names], rotation=30, fontsize=7)
+        ax.set_title(m, fontsize=9)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
