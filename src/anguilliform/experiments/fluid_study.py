@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from .._io import write_text_atomic
 from ..config import load_config
 from ..simulate import Result, simulate
 
@@ -102,32 +103,12 @@ def answer(table: dict[str, dict[str, dict[str, Any]]]) -> str:
 
 
 def figure(keep: dict[str, Result], path: Path) -> Path:
-    """Phase lag vs position: control under resistive and combined fluid, and the lamprey data."""
-    import matplotlib.pyplot as plt
+    """Phase lag vs position: control under resistive and combined fluid, and the lamprey data
+    (drawn by :func:`anguilliform.viz.fluid.plot_water_phase_lag`), written to ``path``."""
+    from ..viz._save import save_png
+    from ..viz.fluid import plot_water_phase_lag
 
-    from ..analysis.metrics import wave_analysis
-    from ..viz.plotting import LAMPREY_PHASE_LAG
-
-    fig, ax = plt.subplots(figsize=(6.5, 4.6))
-    styles = {"resistive": ("C0", "o", "resistive (Taylor)"),
-              "combined": ("C3", "^", "combined (Taylor + Lighthill added mass)")}  # fmt: skip
-    for model, res in keep.items():
-        col, mk, lab = styles[model]
-        w = wave_analysis(res.dataset, res.config)
-        ax.plot(w["s"] / res.config.body.length, w["phase_lag"], "-", marker=mk, ms=4, color=col,
-                label=f"control, {lab}")  # fmt: skip
-    lx, ly = zip(*LAMPREY_PHASE_LAG, strict=True)
-    ax.plot(lx, ly, "ks", ms=8, label="lamprey (0.10 → 0.23)")
-    ax.set_xlabel("position s/l")
-    ax.set_ylabel("phase lag, activation onset → max convex curvature (cycle)")
-    ax.set_title("Phase lag along the body: does water inertia move it towards the lamprey's?",
-                 fontsize=9)  # fmt: skip
-    ax.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_png(plot_water_phase_lag(keep), path, dpi=110)
 
 
 def report_section(table: dict[str, dict[str, dict[str, Any]]]) -> str:
@@ -148,8 +129,8 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     out = Path(args.out)
     table, keep = compare(tuple(args.presets))
-    (out / "fluid_study.json").write_text(json.dumps(table, indent=1) + "\n")
-    (out / "fluid_study.md").write_text(report_section(table))
+    write_text_atomic(out / "fluid_study.json", json.dumps(table, indent=1) + "\n")
+    write_text_atomic(out / "fluid_study.md", report_section(table))
     if keep:
         figure(keep, out / "figures" / "fluid_phase_lag.png")
     print(report_section(table))

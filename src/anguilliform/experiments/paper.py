@@ -16,10 +16,12 @@ from typing import Any
 
 import numpy as np
 
+from .._io import write_text_atomic
 from ..analysis.metrics import VARIANTS
 from ..config import load_config
 from .claims import CLAIMS, RESOLUTION, count_reproduced, evaluate_claims
 from .report import Report
+from .runs import RunSpec
 
 __all__ = ["extra_runs", "write_paper_json"]
 
@@ -34,10 +36,8 @@ MARK = {"reproduced": "✓ **reproduced**", "not reproduced": "✗ not reproduce
         "not run": "– not run"}  # fmt: skip
 
 
-def extra_runs(base: dict[str, Any], quick: bool = False) -> list[Any]:
+def extra_runs(base: dict[str, Any], quick: bool = False) -> list[RunSpec]:
     """RunSpecs for the calibration-sensitivity and mechanism groups."""
-    from .reproduce import RunSpec
-
     g0 = load_config("control").muscle.curvature_gain
     runs = []
     for f in GAIN_FACTORS if not quick else (0.875, 1.125):
@@ -71,7 +71,9 @@ def write_paper_json(out: Path, metrics: dict[str, dict[str, Any]]) -> list[dict
         "claims_reproduced": count_reproduced(records),
         "claims": records,
     }
-    (out / "paper.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False, default=float))
+    write_text_atomic(
+        out / "paper.json", json.dumps(doc, indent=1, ensure_ascii=False, default=float)
+    )
     return records
 
 
@@ -226,7 +228,7 @@ def mechanism_section(
     save: Any, reading: str | None = None,
 ) -> list[str]:  # fmt: skip
     """Ratio vs damping, ratio vs taper, work with and without length/velocity dependence."""
-    import matplotlib.pyplot as plt
+    from ..viz.reproduce import plot_mechanism
 
     mech = {s.name: s for s in specs if s.group == "mechanism" and s.name in metrics}
     if "control" not in metrics or not mech:
@@ -241,59 +243,19 @@ def mechanism_section(
         "A conclusion is *supported* when removing the ingredient produces "
         "at least half the published effect on the ratio."
     )
-    c = metrics["control"]
     cfg = load_config("control")
-    sentences = []
-
-    def series(key: str, base_val: float, zero_run: str) -> tuple[np.ndarray, np.ndarray, list]:
-        pts = [(base_val, c)] + [(s.overrides[key], metrics[n]) for n, s in mech.items()
-                                 if key in s.overrides]  # fmt: skip
-        if zero_run in metrics:
-            pts.append((0.0, metrics[zero_run]))
-        pts.sort(key=lambda p: p[0])
-        x = np.array([p[0] for p in pts])
-        y = np.array([p[1]["wave_speed_ratio"] for p in pts])
-        return x, y, [p[1] for p in pts]
-
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-    for ax, key, base_val, zero, xlabel, pub_zero, name in (
-        (axes[0], "body.damping", cfg.body.damping, "no_damping", "damping γ̄ (N s/m²)", 0.96,
-         "damping"),
-        (axes[1], "body.taper", cfg.body.taper, "no_taper", "taper (b(l) = b₀(1 − taper))", 1.0,
-         "taper"),
-    ):  # fmt: skip
-        x, y, ms = series(key, base_val, zero)
-        lo = [m.get("wave_speed_ratio_min") for m in ms]
-        hi = [m.get("wave_speed_ratio_max") for m in ms]
-        ax.fill_between(x, lo, hi, color="0.85", label="analysis range")
-        ax.plot(x, y, "o-", label="model (default analysis)")
-        ax.plot([0.0], [pub_zero], "ks", label=f"published without {name}")
-        ax.plot([base_val], [0.78], "k^", label="published control")
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("wave-speed ratio")
-        ax.legend(fontsize=7)
-        r0 = float(y[x == 0.0][0]) if (x == 0.0).any() else math.nan
-        effect = (r0 - c["wave_speed_ratio"]) / (pub_zero - 0.78)
-        ok = effect >= 0.5
-        sentences.append(
-            f"**{name.capitalize()} is necessary for the difference: "
-            f"{'supported' if ok else 'not supported'} by the model under {under}.** Without "
-            f"{name} the ratio is {r0:.3f} (control {c['wave_speed_ratio']:.3f}; published "
-            f"{pub_zero:g}): {100 * effect:.0f} % of the published rise. Over the sweep the ratio "
-            f"spans {np.nanmin(y):.3f}–{np.nanmax(y):.3f}."
-        )
-    wk = [n for n in ("control", "no_length", "no_velocity", "no_lv", "no_lv_half") if n in metrics]
-    ax = axes[2]
-    xs = np.arange(len(wk))
-    ax.bar(xs - 0.2, [1e3 * metrics[n]["work_positive"] for n in wk], 0.4, label="positive")
-    ax.bar(xs - 0.2, [1e3 * metrics[n]["work_negative"] for n in wk], 0.4, label="negative")
-    ax.bar(xs + 0.2, [1e3 * metrics[n]["work_net"] for n in wk], 0.4, label="net")
-    ax.set_xticks(xs, wk, rotation=20, fontsize=8)
-    ax.set_ylabel("muscle work per cycle, all muscles (mJ)")
-    ax.axhline(0, color="k", lw=0.5)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    save(fig, "mechanism_sweeps",
+    sweeps = [
+        _sweep(mech, metrics, "body.damping", cfg.body.damping, "no_damping",
+               "damping γ̄ (N s/m²)", 0.96, "damping"),
+        _sweep(mech, metrics, "body.taper", cfg.body.taper, "no_taper",
+               "taper (b(l) = b₀(1 − taper))", 1.0, "taper"),
+    ]  # fmt: skip
+    sentences = [_sweep_sentence(s, metrics["control"], under) for s in sweeps]
+    wk: list[str] = [
+        n for n in ("control", "no_length", "no_velocity", "no_lv", "no_lv_half") if n in metrics
+    ]
+    work = {n: {k: metrics[n][f"work_{k}"] for k in ("positive", "negative", "net")} for n in wk}
+    save(plot_mechanism(sweeps, work), "mechanism_sweeps",
          "Mechanism checks. Left: ratio against damping γ̄ (look for the rise towards the "
          "published 0.96 as γ̄ → 0). Middle: ratio against taper (look for the approach to 1 "
          "without taper). Right: total muscle work per cycle with and without length/velocity "
@@ -302,22 +264,64 @@ def mechanism_section(
          "taper from 0 to 0.9, and bars of positive, negative and net muscle work for control, "
          "no_length, no_velocity, no_lv and no_lv_half.")  # fmt: skip
     if {"no_lv", "no_lv_half"} <= set(metrics):
-        lv, half = metrics["no_lv"], metrics["no_lv_half"]
-        r_eff = (lv["wave_speed_ratio"] - c["wave_speed_ratio"]) / (1.0 - 0.78)
-        ok = r_eff >= 0.5
-        sentences.append(
-            f"**The muscles' nonlinearity is necessary for the difference: "
-            f"{'supported' if ok else 'not supported'} by the model under {under}.** "
-            f"Without length and velocity dependence the ratio is {lv['wave_speed_ratio']:.3f} "
-            f"({100 * r_eff:.0f} % of the published rise to ≈ 1) and the muscles do "
-            f"{lv['work_net'] / c['work_net']:.1f}× the control's net work "
-            f"({1e3 * lv['work_net']:.3f} vs {1e3 * c['work_net']:.3f} mJ per cycle); at half the "
-            f"force density (`no_lv_half`) the ratio is {half['wave_speed_ratio']:.3f}, the net "
-            f"work {half['work_net'] / c['work_net']:.2f}× and the speed "
-            f"{half['swim_speed'] / c['swim_speed']:.2f}× the control's."
-        )
+        sentences.append(_lv_sentence(metrics, under))
     doc.p("\n\n".join(sentences))
     return sentences
+
+
+def _sweep(
+    mech: dict[str, Any], metrics: dict[str, dict[str, Any]], key: str, base_val: float,
+    zero_run: str, xlabel: str, published_zero: float, name: str,
+) -> dict[str, Any]:  # fmt: skip
+    """A 1-D sweep of ``key``: the control, the sweep runs and the run without the ingredient
+    (at 0), sorted by the value; ratio and its analysis range at each."""
+    c = metrics["control"]
+    pts = [(base_val, c)] + [(s.overrides[key], metrics[n]) for n, s in mech.items()
+                             if key in s.overrides]  # fmt: skip
+    if zero_run in metrics:
+        pts.append((0.0, metrics[zero_run]))
+    pts.sort(key=lambda p: p[0])
+    return {
+        "x": np.array([p[0] for p in pts]),
+        "ratio": np.array([p[1]["wave_speed_ratio"] for p in pts]),
+        "lo": [p[1].get("wave_speed_ratio_min") for p in pts],
+        "hi": [p[1].get("wave_speed_ratio_max") for p in pts],
+        "base": base_val, "published_zero": published_zero, "name": name, "xlabel": xlabel,
+    }  # fmt: skip
+
+
+def _sweep_sentence(s: dict[str, Any], c: dict[str, Any], under: str) -> str:
+    """Supported when removing the ingredient gives at least half the published rise of the
+    ratio (from the control's 0.78 to the published value without it)."""
+    x, y, name, pub_zero = s["x"], s["ratio"], s["name"], s["published_zero"]
+    r0 = float(y[x == 0.0][0]) if (x == 0.0).any() else math.nan
+    effect = (r0 - c["wave_speed_ratio"]) / (pub_zero - 0.78)
+    ok = effect >= 0.5
+    return (
+        f"**{name.capitalize()} is necessary for the difference: "
+        f"{'supported' if ok else 'not supported'} by the model under {under}.** Without "
+        f"{name} the ratio is {r0:.3f} (control {c['wave_speed_ratio']:.3f}; published "
+        f"{pub_zero:g}): {100 * effect:.0f} % of the published rise. Over the sweep the ratio "
+        f"spans {np.nanmin(y):.3f}–{np.nanmax(y):.3f}."
+    )
+
+
+def _lv_sentence(metrics: dict[str, dict[str, Any]], under: str) -> str:
+    """The muscles' nonlinearity: the ratio (published ≈ 1) and work without it."""
+    c, lv, half = metrics["control"], metrics["no_lv"], metrics["no_lv_half"]
+    r_eff = (lv["wave_speed_ratio"] - c["wave_speed_ratio"]) / (1.0 - 0.78)
+    ok = r_eff >= 0.5
+    return (
+        f"**The muscles' nonlinearity is necessary for the difference: "
+        f"{'supported' if ok else 'not supported'} by the model under {under}.** "
+        f"Without length and velocity dependence the ratio is {lv['wave_speed_ratio']:.3f} "
+        f"({100 * r_eff:.0f} % of the published rise to ≈ 1) and the muscles do "
+        f"{lv['work_net'] / c['work_net']:.1f}× the control's net work "
+        f"({1e3 * lv['work_net']:.3f} vs {1e3 * c['work_net']:.3f} mJ per cycle); at half the "
+        f"force density (`no_lv_half`) the ratio is {half['wave_speed_ratio']:.3f}, the net "
+        f"work {half['work_net'] / c['work_net']:.2f}× and the speed "
+        f"{half['swim_speed'] / c['swim_speed']:.2f}× the control's."
+    )
 
 
 def summary(

@@ -20,6 +20,7 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 from scipy.optimize import least_squares
 
+from .._io import atomic_path
 from ..model.muscle import MuscleParameters, _muscle_point, force_length_factor, muscle_parameters
 from ..units import MM, MN_PER_MM2
 
@@ -97,7 +98,7 @@ def run_muscle(
         y = sol.y[:, -1]
     L = np.array([Lf(x) for x in t])
     V = np.array([Vf(x) for x in t])
-    stim = np.array([_stim_at(x, windows) for x in t])
+    stim_t = np.array([_stim_at(x, windows) for x in t])  # (n_times,)
     lam = force_length_factor(L, out[2], par)
     return xr.Dataset(
         {
@@ -110,7 +111,7 @@ def run_muscle(
             "stress": ("time", out[2], {"units": "Pa", "long_name": "muscle stress P"}),
             "length": ("time", L, {"units": "m", "long_name": "muscle length"}),
             "velocity": ("time", V, {"units": "m/s", "long_name": "lengthening rate"}),
-            "stimulus": ("time", stim, {"units": "1", "long_name": "stimulus on (1) / off (0)"}),
+            "stimulus": ("time", stim_t, {"units": "1", "long_name": "stimulus on (1) / off (0)"}),
             "force_length_factor": ("time", lam, {"units": "1", "long_name": "lambda(l_c)"}),
         },
         coords={"time": ("time", t, {"units": "s", "long_name": "time", "standard_name": "time"})},
@@ -222,15 +223,16 @@ class Trace:
         """Stimulus on-windows: from the first sample that is on to the first that is off."""
         on = self.stimulus > 0.5
         edges = np.flatnonzero(np.diff(on.astype(int))) + 1
-        wins, start = [], self.time[0] if on[0] else None
+        wins: list[tuple[float, float]] = []
+        start = float(self.time[0]) if on[0] else None
         for i in edges:
             if on[i]:
-                start = self.time[i]
-            else:
-                wins.append((start, self.time[i]))
+                start = float(self.time[i])
+            elif start is not None:  # always: on and off edges alternate
+                wins.append((start, float(self.time[i])))
                 start = None
         if start is not None:
-            wins.append((start, self.time[-1] + 1.0))
+            wins.append((start, float(self.time[-1]) + 1.0))
         return wins
 
 
@@ -251,8 +253,9 @@ def write_traces(traces: Sequence[Trace], stem: Path) -> list[Path]:
     for i, tr in enumerate(traces):
         p = Path(f"{stem}_{i}.csv")
         data = np.column_stack([tr.time, tr.length / MM, tr.stimulus, tr.stress / MN_PER_MM2])
-        np.savetxt(p, data, delimiter=",", header="time_s,length_mm,stimulus,force_mN_per_mm2",
-                   comments="", fmt="%.10g")  # fmt: skip
+        with atomic_path(p) as tmp:
+            np.savetxt(tmp, data, delimiter=",", header="time_s,length_mm,stimulus,force_mN_per_mm2",
+                       comments="", fmt="%.10g")  # fmt: skip
         paths.append(p)
     return paths
 

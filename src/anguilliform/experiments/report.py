@@ -11,8 +11,11 @@ from __future__ import annotations
 import html
 import re
 from pathlib import Path
+from typing import Any
 
-__all__ = ["Report", "slug"]
+from .._io import write_text_atomic
+
+__all__ = ["Report", "save_figure", "slug"]
 
 STYLE = """
 :root { --fg: #1b1b1b; --muted: #555; --rule: #d0d0d0; --accent: #0b5394; --bg-alt: #f6f7f9; }
@@ -140,8 +143,18 @@ class Report:
         )
 
     def write(self, out: Path, title: str) -> None:
-        (out / "report.md").write_text(self.markdown())
-        (out / "report.html").write_text(self.html(title))
+        write_text_atomic(out / "report.md", self.markdown())
+        write_text_atomic(out / "report.html", self.html(title))
+
+
+def save_figure(
+    doc: Report, figs: Path, fig: Any, name: str, caption: str, alt: str | None = None
+) -> None:
+    """Write ``figs/name.png``, close the figure, and link it in the report (caption, alt text)."""
+    from ..viz._save import save_png
+
+    save_png(fig, figs / f"{name}.png", dpi=110)
+    doc.img(f"figures/{name}.png", caption, alt)
 
 
 def _with_ids(rendered: str) -> str:

@@ -6,6 +6,7 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..analysis.metrics import last_cycle, unwrap_times, wave_analysis
@@ -323,8 +324,11 @@ def animate(res: Result, path: Any, *, fps: int = 20, every: int = 1, trail: flo
     cx, cy = ds["com_x"].values, ds["com_y"].values
     half_w, half_h = 1.25 * length, 0.75 * length  # camera follows the centre of mass
     frames = []
-    fig, ax = plt.subplots(figsize=(6, 4), dpi=90)
-    for i in idx:
+    # an Agg canvas of its own: the frames are read from its pixel buffer whatever the backend
+    fig = Figure(figsize=(6, 4), dpi=90)
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    for i in idx.tolist():
         ax.clear()
         pts = centreline(ds, i, h)
         ax.plot(pts[:, 0], pts[:, 1], color="0.2", lw=2)
@@ -348,9 +352,8 @@ def animate(res: Result, path: Any, *, fps: int = 20, every: int = 1, trail: flo
             fontsize=8,
         )
         ax.set_xlabel("x (m)")
-        fig.canvas.draw()
-        frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
-    plt.close(fig)
+        canvas.draw()
+        frames.append(np.asarray(canvas.buffer_rgba())[..., :3].copy())
     path = str(path)
     if path.endswith(".mp4"):
         iio.imwrite(path, np.stack(frames), fps=fps, codec="libx264")
