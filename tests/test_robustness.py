@@ -142,7 +142,7 @@ def test_unreadable_result_file_is_one_line(tmp_path, result_file, command, kind
 
 
 def test_animate_mp4_without_ffmpeg_refused_before_rendering(tmp_path, result_file, monkeypatch):
-    import anguilliform.cli as cli
+    import anguilliform.cli.figures as cli
     import anguilliform.viz.plotting as plotting
 
     monkeypatch.setattr(cli, "_mp4_writer", lambda: False)

@@ -1,0 +1,214 @@
+"""The commands that run many simulations: ``calibrate``, ``reproduce``, ``sweep``,
+``sweep-report`` and ``readings-search`` (each a thin call of an ``experiments`` function)."""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..config import ConfigError, load_config
+from ._common import (
+    LocalJobsOpt,
+    ReadingOpt,
+    SchedulerOpt,
+    _plain,
+    fail,
+    flag,
+    out,
+    ranged,
+    reading_overrides_for,
+    warnings_to_stderr,
+)
+
+OutDirOpt = Annotated[Path, typer.Option("-o", "--output", help="output directory")]
+
+
+def calibrate_cmd(
+    target: Annotated[
+        float, ranged("--target", lo=0.01, hi=10.0, help="control wave-speed ratio to reach")
+    ] = 0.78,
+    lo: Annotated[float, typer.Option(help="lower end of the c_zeta bracket")] = 5.0,
+    hi: Annotated[float, typer.Option(help="upper end of the c_zeta bracket")] = 60.0,
+) -> None:
+    """Find the curvature gain c_zeta that gives the control ratio (spec §7), by root finding."""
+    from ..experiments.calibrate import calibrate
+
+    if not 0 < lo < hi:
+        fail(f"--lo = {lo}, --hi = {hi}: need 0 < lo < hi")
+    try:
+        res = calibrate(target=target, bracket=(lo, hi))
+    except ValueError as exc:
+        fail(str(exc))
+    m = res.metrics
+    shipped = load_config("control").muscle.curvature_gain
+    out.print(f"c_zeta = {res.curvature_gain:.6g}  (shipped default: {shipped:.6g})")
+    out.print(
+        f"control: ratio {m['wave_speed_ratio']:.4f}, swim speed {m['swim_speed']:.4f} BL/s "
+        f"(published 0.40), slip {m['slip']:.4f} (published 0.51), {len(res.evaluations)} runs"
+    )
+    out.print(
+        f"To use it: anguilliform run control --set muscle.curvature_gain={res.curvature_gain:.6g}",
+        markup=False,
+        highlight=False,
+    )
+    out.print(
+        f"To ship it, set `curvature_gain = {res.curvature_gain:.6g}` in the [muscle] section of "
+        "src/anguilliform/presets/control.toml (every experiment preset extends control).",
+        markup=False,
+        highlight=False,
+    )
+
+
+def _process_start() -> float:
+    """``time.perf_counter()`` at this process's start (interpreter start-up and imports included)."""
+    try:
+        import psutil  # a dependency of distributed
+
+        return time.perf_counter() - max(0.0, time.time() - psutil.Process().create_time())
+    except Exception:  # no psutil, or no process table: count from now
+        return time.perf_counter()
+
+
+def reproduce_cmd(
+    output: OutDirOpt = Path("reproduction"),
+    jobs: Annotated[
+        int | None,
+        ranged("--jobs", "-j", lo=1, hi=1024, kind=int, help="parallel processes (default: cores)"),
+    ] = None,
+    quick: Annotated[bool, flag("--quick", help="smoke mode: short runs, N = 21")] = False,
+    only: Annotated[str | None, typer.Option("--only", help="comma-separated run names")] = None,
+    reading: ReadingOpt = None,
+) -> None:
+    """Rerun every experiment of the source and write report.md, report.html, metrics.json.
+
+    Ctrl-C (exit 130) or SIGTERM (exit 143) stops the runs in flight; finished runs are kept and a
+    rerun of the same command reuses them.
+    """
+    from ..experiments._workers import Interrupted, interrupts
+    from ..experiments.reproduce import reproduce
+
+    started = _process_start()
+    if reading is not None:
+        reading_overrides_for("control", reading)  # validates the name
+    with interrupts():
+        try:
+            res = reproduce(output, jobs=jobs, quick=quick, only=only.split(",") if only else None,
+                            progress=sys.stderr.isatty(), started=started,
+                            **({"reading": reading} if reading else {}))  # fmt: skip
+        except ValueError as exc:
+            fail(_plain(str(exc)))
+        except Interrupted as exc:
+            if exc.total == 0:
+                fail(f"interrupted ({exc.signal_name}) before any run started", exc.exit_code)
+            where = "while writing the report" if exc.done == exc.total else ""
+            fail(_plain(f"interrupted ({exc.signal_name}){' ' + where if where else ''}: "
+                        f"{exc.done} of {exc.total} runs done, kept in {output / 'runs'}; rerun the "
+                        "same command to resume"), exc.exit_code)  # fmt: skip
+    st = res["status"]
+    failed = [k for k, v in st.items() if v.startswith("failed")]
+    out.print(f"{len(st)} runs: {sum(v == 'computed' for v in st.values())} computed, "
+              f"{sum(v == 'reused' for v in st.values())} reused, {len(failed)} failed "
+              f"in {time.perf_counter() - started:.0f} s")  # fmt: skip
+    out.print(f"wrote {output / 'report.md'}, {output / 'report.html'}, {output / 'metrics.json'}")
+    if failed:
+        raise typer.Exit(1)
+
+
+def sweep_cmd(
+    spec: Annotated[str, typer.Argument(help="sweep TOML file, or a shipped sweep name")],
+    output: OutDirOpt = Path("sweep"),
+    jobs: LocalJobsOpt = None,
+    scheduler: SchedulerOpt = None,
+    keep_runs: Annotated[bool, flag("--keep-runs", help="keep every run's NetCDF file")] = False,
+    overwrite: Annotated[
+        bool,
+        flag(
+            "--overwrite",
+            help="the output directory holds a sweep of another specification: discard it and start over",
+        ),
+    ] = False,
+    reading: ReadingOpt = None,
+) -> None:
+    """Run a parameter sweep; resumes where a previous run of the same command stopped.
+
+    Ctrl-C (exit 130) or SIGTERM (exit 143) stops the workers and keeps every finished run: rerun
+    the same command to resume.
+    """
+    from ..experiments._workers import Interrupted, interrupts
+    from ..experiments.sweep import load_sweep, run_sweep
+
+    warnings_to_stderr("anguilliform.experiments.sweep")
+    with interrupts():
+        try:
+            sp = load_sweep(spec)
+            if reading is not None:  # the reading under the sweep's own fixed keys and points
+                sp = dataclasses.replace(
+                    sp, fixed={**reading_overrides_for(sp.base, reading), **sp.fixed}
+                )
+            c = run_sweep(sp, output, jobs=jobs, scheduler=scheduler, keep_runs=keep_runs,
+                          progress=sys.stderr.isatty(), overwrite=overwrite)  # fmt: skip
+        except ConfigError as exc:
+            fail(_plain(str(exc)))
+        except Interrupted as exc:
+            if exc.total == 0:  # before the points were counted, or while writing the table
+                fail(f"interrupted ({exc.signal_name}); every finished point is kept in "
+                     f"{output / 'journal.jsonl'}: rerun the same command to resume",
+                     exc.exit_code)  # fmt: skip
+            fail(_plain(f"interrupted ({exc.signal_name}): {exc.done} of {exc.total} points done, "
+                        f"kept in {output / 'journal.jsonl'} and {output / 'results.nc'}; rerun the "
+                        "same command to resume"), exc.exit_code)  # fmt: skip
+    out.print(f"{c['total']} points: {c['computed']} computed now, {c['ok']} ok, {c['failed']} failed "
+              f"-> {output / 'results.nc'}")  # fmt: skip
+
+
+def sweep_report_cmd(
+    directory: Annotated[Path, typer.Argument(help="sweep output directory")],
+    metrics: Annotated[
+        str | None,
+        typer.Option(
+            help="comma-separated metric names [default: wave_speed_ratio,swim_speed,slip,work_net]"
+        ),
+    ] = None,
+) -> None:
+    """Response plots, heat maps and Sobol' indices of a finished sweep."""
+    from ..experiments.sweep import sweep_report
+
+    if not (directory / "results.nc").exists():
+        fail(_plain(f"{directory}: no results.nc (run `anguilliform sweep` first)"))
+    names = None if metrics is None else [m.strip() for m in metrics.split(",") if m.strip()]
+    try:
+        path = sweep_report(directory, names)
+    except ConfigError as exc:
+        fail(_plain(str(exc)))
+    out.print(f"wrote {path}")
+
+
+def readings_search_cmd(
+    output: OutDirOpt = Path("readings"),
+    quick: Annotated[
+        bool, flag("--quick", help="the §10 readings alone and 4 space-filling points")
+    ] = False,
+    jobs: LocalJobsOpt = None,
+    scheduler: SchedulerOpt = None,
+    limit: Annotated[
+        int | None, typer.Option("--limit", help="run only the first N readings (resumable)")
+    ] = None,
+    ship: Annotated[
+        Path | None,
+        typer.Option("--ship", help="write the best readings' overlays into this directory"),
+    ] = None,
+) -> None:
+    """Recalibrate every reading of the source and hold it to the claims (fitted, not defaults)."""
+    from ..experiments.readings import readings_search, search_report
+
+    c = readings_search(output, quick=quick, jobs=jobs, scheduler=scheduler, limit=limit,
+                        progress=sys.stderr.isatty())  # fmt: skip
+    if ship is not None:
+        search_report(output, quick=quick, overlay_dir=ship)
+    out.print(f"{c['total']} readings: {c['computed']} computed now, {c['ok']} ok, "
+              f"{c['failed']} failed -> {output / 'readings.md'}")  # fmt: skip
