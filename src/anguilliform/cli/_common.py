@@ -117,7 +117,9 @@ def floats_in(lo: float, hi: float, unit: str = "") -> Callable[[str], str]:
                 f"{text!r}: expected comma-separated numbers{f' ({unit})' if unit else ''}"
             ) from None
         for v in values:
-            if not lo <= v <= hi:  # NaN included
+            if v != v:
+                raise typer.BadParameter(f"nan is not a number (allowed: {_describe(lo, hi)})")
+            if not lo <= v <= hi:
                 raise typer.BadParameter(f"{v} is not in the range {_describe(lo, hi)}")
         return text
 
