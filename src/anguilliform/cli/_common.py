@@ -28,7 +28,7 @@ def fail(message: str, code: int = 2) -> NoReturn:
     raise typer.Exit(code)
 
 
-def _plain(message: str) -> str:
+def plain(message: str) -> str:
     """``message`` printed as is: ``[fixed]``, ``[parameters]`` are not rich markup."""
     return escape(message)
 
@@ -233,7 +233,7 @@ class _StderrWarnings(logging.Handler):
 
     def emit(self, record: logging.LogRecord) -> None:
         err.print(
-            f"[yellow]warning:[/] {_plain(record.getMessage())}", highlight=False, soft_wrap=True
+            f"[yellow]warning:[/] {plain(record.getMessage())}", highlight=False, soft_wrap=True
         )
 
 

@@ -16,10 +16,10 @@ from ._common import (
     LocalJobsOpt,
     ReadingOpt,
     SchedulerOpt,
-    _plain,
     fail,
     flag,
     out,
+    plain,
     ranged,
     reading_overrides_for,
     warnings_to_stderr,
@@ -101,12 +101,12 @@ def reproduce_cmd(
                             progress=sys.stderr.isatty(), started=started,
                             **({"reading": reading} if reading else {}))  # fmt: skip
         except ValueError as exc:
-            fail(_plain(str(exc)))
+            fail(plain(str(exc)))
         except Interrupted as exc:
             if exc.total == 0:
                 fail(f"interrupted ({exc.signal_name}) before any run started", exc.exit_code)
             where = "while writing the report" if exc.done == exc.total else ""
-            fail(_plain(f"interrupted ({exc.signal_name}){' ' + where if where else ''}: "
+            fail(plain(f"interrupted ({exc.signal_name}){' ' + where if where else ''}: "
                         f"{exc.done} of {exc.total} runs done, kept in {output / 'runs'}; rerun the "
                         "same command to resume"), exc.exit_code)  # fmt: skip
     st = res["status"]
@@ -153,13 +153,13 @@ def sweep_cmd(
             c = run_sweep(sp, output, jobs=jobs, scheduler=scheduler, keep_runs=keep_runs,
                           progress=sys.stderr.isatty(), overwrite=overwrite)  # fmt: skip
         except ConfigError as exc:
-            fail(_plain(str(exc)))
+            fail(plain(str(exc)))
         except Interrupted as exc:
             if exc.total == 0:  # before the points were counted, or while writing the table
                 fail(f"interrupted ({exc.signal_name}); every finished point is kept in "
                      f"{output / 'journal.jsonl'}: rerun the same command to resume",
                      exc.exit_code)  # fmt: skip
-            fail(_plain(f"interrupted ({exc.signal_name}): {exc.done} of {exc.total} points done, "
+            fail(plain(f"interrupted ({exc.signal_name}): {exc.done} of {exc.total} points done, "
                         f"kept in {output / 'journal.jsonl'} and {output / 'results.nc'}; rerun the "
                         "same command to resume"), exc.exit_code)  # fmt: skip
     out.print(f"{c['total']} points: {c['computed']} computed now, {c['ok']} ok, {c['failed']} failed "
@@ -179,12 +179,12 @@ def sweep_report_cmd(
     from ..experiments.sweep import sweep_report
 
     if not (directory / "results.nc").exists():
-        fail(_plain(f"{directory}: no results.nc (run `anguilliform sweep` first)"))
+        fail(plain(f"{directory}: no results.nc (run `anguilliform sweep` first)"))
     names = None if metrics is None else [m.strip() for m in metrics.split(",") if m.strip()]
     try:
         path = sweep_report(directory, names)
     except ConfigError as exc:
-        fail(_plain(str(exc)))
+        fail(plain(str(exc)))
     out.print(f"wrote {path}")
 
 
