@@ -72,7 +72,7 @@ class ProgressBar:
             TextColumn(label), BarColumn(), count, *(TextColumn(c) for c in columns),
             TimeRemainingColumn(), transient=transient,
         )  # fmt: skip
-        self._task = self._p.add_task(label, total=total, completed=completed, **fields)
+        self._task = self._p.add_task(label, total=total, completed=completed, **fields)  # type: ignore[arg-type]
         self._t0 = time.perf_counter()
         self._delay = delay
         self._started = False

@@ -215,7 +215,8 @@ class Swimmer:
     def _midpoint_velocities(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Midpoint velocities vx, vy, (N,) or (N, n_t), of one state or of states (n_state, n_t)."""
         if np.ndim(y) == 1:
-            return self.kinematics(y)[2:]
+            _x, _y, vx1, vy1 = self.kinematics(y)
+            return vx1, vy1
         st = self.unpack(y)
         phi, om = st["phi"], st["omega"]
         c, s = np.cos(phi), np.sin(phi)
