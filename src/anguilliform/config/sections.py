@@ -1,0 +1,214 @@
+"""The sections of a configuration: one pydantic model per TOML table, every field with its unit,
+range and description (spec: model.md). Invalid values raise :class:`ConfigError`."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class ConfigError(ValueError):
+    """A configuration key has a value outside its allowed range (message names key, value, range)."""
+
+
+class _Section(BaseModel):
+    # allow_inf_nan=False: NaN and ±inf are refused for every float (issue 11: a NaN gain made the
+    # integrator spin forever); the one exception, simulation.max_step, opts back in to inf.
+    model_config = ConfigDict(
+        frozen=True, extra="forbid", strict=False, validate_default=True, allow_inf_nan=False
+    )
+
+
+class SimulationConfig(_Section):
+    """Integration settings."""
+
+    n_links: int = Field(21, ge=2, le=2000, description="number of rigid links N")
+    t_end: float = Field(
+        10.0, gt=0, le=1e5, description="end time (s); the maximum time when stop='steady'"
+    )
+    method: Literal[
+        "auto", "dopri5", "rkc", "rosw", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"
+    ] = Field(
+        "auto",
+        description="'dopri5', 'rkc' or 'rosw' (compiled), a solve_ivp method, or 'auto' (by stiffness; docs/solvers.md)",
+    )
+    rtol: float = Field(1e-6, gt=0, lt=1, description="relative tolerance")
+    atol: float = Field(
+        1e-9, gt=0, lt=1, description="absolute tolerance (m, rad, m/s; stress scaled by P0)"
+    )
+    output_interval: float = Field(0.01, gt=0, description="spacing of output samples (s)")
+    max_step: float = Field(
+        float("inf"), gt=0, allow_inf_nan=True, description="largest solver step (s); inf: none"
+    )
+    max_steps: int = Field(
+        1_000_000,
+        ge=1,
+        le=10**9,
+        description="cap on solver steps (accepted + rejected) per segment (at most one cycle)",
+    )
+    stop: Literal["t_end", "steady"] = Field(
+        "t_end", description="'t_end': run to t_end; 'steady': stop when the cycle speed settles"
+    )
+    steady_tolerance: float = Field(
+        0.01,
+        gt=0,
+        lt=1,
+        description="relative change of cycle-mean swim speed that counts as steady",
+    )
+
+
+class BodyConfig(_Section):
+    """Tapered elliptical body (spec §2, §4). Defaults: the control body of experiments.md."""
+
+    length: float = Field(0.21, gt=0, le=100, description="body length l (m)")
+    semi_height: float = Field(0.01, gt=0, description="constant semi-axis a (m)")
+    head_half_width: float = Field(0.01, gt=0, description="half-width at the head b0 (m)")
+    taper: float = Field(0.8, ge=0, lt=1, description="b(s) = b0 (1 - taper s/l) (dimensionless)")
+    density: float = Field(1000.0, gt=0, description="body density rho (kg/m^3)")
+    young_modulus: float = Field(1000.0, ge=0, description="Young's modulus E (Pa)")
+    damping: float = Field(50.0, ge=0, description="viscous coefficient gamma-bar (N s/m^2)")
+    stiffness_scaling: Literal["auto", "ab2", "ab3"] = Field(
+        "auto",
+        description="EI ~ a b0 b^2 ('ab2') or a b^3 ('ab3'); 'auto': ab2 muscle, ab3 prescribed",
+    )
+    damping_scaling: Literal["ab3", "ab2"] = Field(
+        "ab3", description="delta = a b^3 g/2 or a b0 b^2 g/2"
+    )
+    link_inertia: Literal["rigid_link", "printed"] = Field(
+        "rigid_link",
+        description="J = rho h (I + A h^2/12) or rho h (I + a b h^2/12) (spec §2, §10)",
+    )
+    damping_target: Literal["joint", "absolute"] = Field(
+        "joint",
+        description="damping on the joint strain rate (S 13) or on each link's phi-dot (§10)",
+    )
+
+
+class FluidConfig(_Section):
+    """Hydrodynamic forces: Taylor's resistive law (spec §8b) and Lighthill's reactive (added-mass)
+    forces (docs/fluid.md, docs/model.md "Reactive forces")."""
+
+    enabled: bool = Field(True, description="hydrodynamic forces on (False: no fluid at all)")
+    model: Literal["resistive", "reactive", "combined"] = Field(
+        "resistive",
+        description="'resistive' (Taylor), 'reactive' (Lighthill added mass alone) or 'combined'",
+    )
+    added_mass_coefficient: float = Field(
+        1.0,
+        ge=0,
+        le=100,
+        description="C_a: lateral added mass per unit length m_a = C_a rho_f pi a^2 (dimensionless)",
+    )
+    density: float = Field(1000.0, ge=0, description="fluid density rho_f (kg/m^3)")
+    viscosity: float = Field(1e-3, ge=0, description="dynamic viscosity mu (Pa s)")
+    normal_coefficient: float = Field(1.0, ge=0, description="C_N (dimensionless)")
+    tangential_coefficient: float = Field(
+        1.35, ge=0, description="c_T (dimensionless; 2.7 as printed)"
+    )
+    tangential_law: Literal["normal_velocity", "tangential_velocity"] = Field(
+        "normal_velocity", description="F_T ~ |v_perp|^1/2 v_par (Taylor) or |v_par|^1/2 v_par"
+    )
+
+
+class DriveConfig(_Section):
+    """What bends the body: a prescribed curvature wave (spec §8) or the muscles (§4-§6)."""
+
+    kind: Literal["prescribed", "muscle", "cpg"] = Field(
+        "muscle", description="'prescribed', 'muscle' (square wave) or 'cpg' (oscillator chain)"
+    )
+    amplitude: float = Field(16.0, description="prescribed curvature amplitude K (1/m)")
+    wavelength: float = Field(1.0, gt=0, description="prescribed wavelength (body lengths)")
+    frequency: float = Field(1.0, gt=0, le=1e3, description="prescribed frequency (Hz)")
+    ramp_time: float = Field(
+        0.0, ge=0, description="smooth start: amplitude ramps up over this time (s)"
+    )
+    offset: float = Field(0.0, description="constant preferred curvature added to the wave (1/m)")
+
+
+class ActivationConfig(_Section):
+    """Travelling square wave of muscle stimulus (spec §6)."""
+
+    frequency: float = Field(1.0, gt=0, le=1e3, description="activation frequency f (Hz)")
+    duty: float = Field(0.36, gt=0, lt=1, description="fraction of the cycle a side is on")
+    wavelength: float = Field(1.0, gt=0, description="activation wavelength (body lengths)")
+    head_fraction: float = Field(
+        0.1, ge=0, lt=1, description="joints with s < head_fraction l carry no muscle"
+    )
+    leading_side: Literal["left", "right"] = Field(
+        "left",
+        description="side whose first onset is at s/lambda_a (the other follows half a cycle later)",
+    )
+
+
+class MuscleConfig(_Section):
+    """Muscles of the swimmer (spec §5, §7, §10)."""
+
+    parameter_set: Literal["sine", "isometric"] = Field("sine", description="Table M1 column")
+    force_density: float = Field(0.05, ge=0, description="zeta of (S 37) (dimensionless, spec §7)")
+    curvature_gain: float = Field(
+        1.0, ge=0, description="c_zeta, the one calibration (dimensionless)"
+    )
+    length_dependence: bool = Field(
+        True, description="lambda(l_c) on; off: lambda = constant_lambda"
+    )
+    velocity_dependence: bool = Field(
+        True, description="alpha(v_c) on; off: alpha = constant_alpha"
+    )
+    constant_lambda: float = Field(
+        0.86, ge=0, le=1, description="lambda when length dependence is off"
+    )
+    constant_alpha: float = Field(1.0, ge=0, description="alpha when velocity dependence is off")
+    left_force_factor: float = Field(
+        1.0, ge=0, description="scales the left muscles' force density"
+    )
+    right_force_factor: float = Field(
+        1.0, ge=0, description="scales the right muscles' force density"
+    )
+    alpha_labels: Literal["S30", "S35"] = Field(
+        "S30", description="alpha slopes as (S 30) or with the (S 35) labels as printed (§10)"
+    )
+    strain_scale: float = Field(
+        1.0, gt=0, le=100, description="body strain -> preparation strain (§10)"
+    )
+    arm: Literal["half_width", "full_width"] = Field(
+        "half_width", description="muscle arm w = b/2 or b"
+    )
+    stress_scaling: Literal["uniform", "area"] = Field(
+        "uniform",
+        description="same P0 everywhere, or P0 scaled with a b relative to the head (§10)",
+    )
+
+
+class CpgConfig(_Section):
+    """Central pattern generator: a chain of phase oscillators, one per active joint (docs/cpg.md).
+
+    Intrinsic frequency and duty are those of ``activation``.
+    """
+
+    coupling_descending: float = Field(
+        6.0, ge=0, description="a_d, coupling from the head neighbour (rad/s)"
+    )
+    coupling_ascending: float = Field(
+        6.0, ge=0, description="a_a, coupling from the tail neighbour (rad/s)"
+    )
+    phase_bias: float | None = Field(
+        None,
+        description="phi per joint (rad); None: 2 pi h / lambda_a, the control activation's lag",
+    )
+    feedback_gain: float = Field(
+        0.0,
+        description="g = ipsilateral excitation + contralateral inhibition (rad/s per unit strain)",
+    )
+    feedback_delay: float = Field(0.0, ge=0, description="sensory delay, as a first-order lag (s)")
+    initial_phase: Literal["locked", "random"] = Field(
+        "locked", description="start in the travelling-wave state, or from random phases"
+    )
+    seed: int = Field(0, description="seed for random initial phases")
+    forcing_amplitude: float = Field(
+        0.0, description="tail bending: preferred curvature amplitude (1/m)"
+    )
+    forcing_frequency: float = Field(1.0, gt=0, description="tail bending frequency (Hz)")
+    forcing_region: float = Field(
+        0.8, ge=0, le=1, description="tail bending applies for s >= this x l"
+    )

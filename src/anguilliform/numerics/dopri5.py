@@ -1,0 +1,163 @@
+"""The Dormand–Prince 5(4) pair, compiled: the same tableau, error norm, step-size control and
+4th-order dense output as ``scipy.integrate.RK45`` (Hairer, Nørsett & Wanner, Solving ODEs I, §II.5),
+with no Python in the time-stepping loop; it calls ``model.rhs.rhs_kernel(t, y, p)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..model.rhs import rhs_kernel
+
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
+_A = np.array(
+    [
+        [0, 0, 0, 0, 0],
+        [1 / 5, 0, 0, 0, 0],
+        [3 / 40, 9 / 40, 0, 0, 0],
+        [44 / 45, -56 / 15, 32 / 9, 0, 0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+    ]
+)
+_B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+_E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+_P = np.array(
+    [
+        [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+        [0, 0, 0, 0],
+        [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+        [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+        [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+        [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+        [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+    ]
+)
+
+# Status of a call of dopri5/rkc. BUDGET: max_steps attempts made before t1; the caller may resume
+# from (t, y) with h_next (and the same ``work`` array), which continues the same step sequence.
+OK, BUDGET, NON_FINITE, STEP_TOO_SMALL = 0, 1, -1, -2
+
+
+@njit(cache=True)
+def _rms(err, y, y_new, rtol, atol):
+    acc = 0.0
+    for i in range(err.shape[0]):
+        sc = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
+        acc += (err[i] / sc) ** 2
+    return np.sqrt(acc / err.shape[0])
+
+
+@njit(cache=True, error_model="numpy")
+def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
+    """Integrate dy/dt = rhs_kernel(t, y, p) from t0 to t1, starting with step h0 (> 0; see
+    :func:`initial_step`), making at most ``max_steps`` step attempts (accepted or rejected), so
+    that no call can run forever. ``work`` is unused (the same signature as :func:`rkc`).
+
+    Returns (Y (n, len(t_eval)), n_eval, y, t, h_last, h_next, nfev, n_steps, status): the first
+    n_eval columns of Y hold y at t_eval[:n_eval] ⊂ (t0, t], y the state at t (t1 unless stopped),
+    h_last the last accepted step, h_next the proposed next step. status: 0 ok, 1 step budget
+    used up (resume from (t, y) with h_next: the same steps follow), -1 non-finite error estimate
+    at the smallest step (or a non-finite step), -2 step too small.
+    The right-hand side is called from one place only (stage loop, FSAL), which keeps the compiled
+    code, and the compile time, small.
+    """
+    n = y0.shape[0]
+    K = np.empty((7, n))
+    Y = np.empty((n, t_eval.shape[0]))
+    y = y0.copy()
+    t = t0
+    nfev = 0
+    h = h0
+    h_last = h
+    i_eval = 0
+    y_new = np.empty(n)
+    ys = np.empty(n)
+    err = np.empty(n)
+    first = 0  # stage 0 (f at the start) is evaluated once, then carried over (FSAL)
+    n_steps = 0
+    while t < t1:
+        if n_steps >= max_steps:
+            return Y, i_eval, y, t, h_last, h, nfev, n_steps, BUDGET
+        h = min(h, max_step)
+        if not (h > 0.0 and h < np.inf):  # a NaN step would never shrink below the limits
+            return Y, i_eval, y, t, h_last, h, nfev, n_steps, NON_FINITE
+        if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
+            h = t1 - t
+        rejected = False
+        while True:
+            n_steps += 1
+            for s in range(first, 7):
+                if s == 0:
+                    ys[:] = y
+                    ts = t
+                elif s < 6:
+                    for i in range(n):
+                        acc = 0.0
+                        for j in range(s):
+                            acc += _A[s, j] * K[j, i]
+                        ys[i] = y[i] + h * acc
+                    ts = t + _C[s] * h
+                else:
+                    for i in range(n):
+                        acc = 0.0
+                        for j in range(6):
+                            acc += _B[j] * K[j, i]
+                        ys[i] = y[i] + h * acc
+                    y_new[:] = ys
+                    ts = t + h
+                K[s] = rhs_kernel(ts, ys, p)
+                nfev += 1
+            first = 1
+            for i in range(n):
+                acc = 0.0
+                for j in range(7):
+                    acc += _E[j] * K[j, i]
+                err[i] = h * acc
+            en = _rms(err, y, y_new, rtol, atol)
+            if not np.isfinite(en):
+                if h < 1e-12 * max(1.0, abs(t)):
+                    return Y, i_eval, y, t, h_last, h, nfev, n_steps, NON_FINITE
+                h *= 0.2
+                rejected = True
+                continue
+            if en < 1.0:
+                break
+            h *= max(0.2, 0.9 * en ** (-0.2))
+            rejected = True
+            if h < 1e-14 * max(1.0, abs(t)):
+                return Y, i_eval, y, t, h_last, h, nfev, n_steps, STEP_TOO_SMALL
+        # dense output for the requested times in (t, t + h]
+        t_new = t + h if t + h < t1 else t1
+        while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
+            th = (t_eval[i_eval] - t) / h
+            out = y.copy()
+            for j in range(7):
+                cj = th * (_P[j, 0] + th * (_P[j, 1] + th * (_P[j, 2] + th * _P[j, 3])))
+                if cj != 0.0:
+                    out += h * cj * K[j]
+            Y[:, i_eval] = out
+            i_eval += 1
+        h_last = h
+        t = t_new
+        y[:] = y_new
+        K[0] = K[6]
+        factor = 10.0 if en == 0.0 else min(10.0, 0.9 * en ** (-0.2))
+        if rejected:
+            factor = min(1.0, factor)
+        h *= factor
+    return Y, i_eval, y, t, h_last, h, nfev, n_steps, OK
+
+
+def initial_step(fun, t0: float, y0: np.ndarray, rtol: float, atol: np.ndarray) -> float:
+    """Hairer's starting step for an order-4 method (as scipy's ``select_initial_step``)."""
+    f0 = fun(t0, y0)
+    sc = atol + np.abs(y0) * rtol
+    d0 = np.sqrt(np.mean((y0 / sc) ** 2))
+    d1 = np.sqrt(np.mean((f0 / sc) ** 2))
+    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    f1 = fun(t0 + h0, y0 + h0 * f0)
+    d2 = np.sqrt(np.mean(((f1 - f0) / sc) ** 2)) / h0
+    h1 = max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15 else (0.01 / max(d1, d2)) ** (1 / 5)
+    return float(min(100 * h0, h1))

@@ -1,0 +1,173 @@
+"""The linearly implicit Rosenbrock-W method ROS34PW2, compiled, with the stiff linear part of the
+chain implicit through the O(N) banded solve of :mod:`.wsolve` (docs/solvers.md)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..model.rhs import rhs_kernel
+from .dopri5 import NON_FINITE, OK, STEP_TOO_SMALL, _rms
+from .wsolve import chain_factor, chain_solve, muscle_partials
+
+# ---- linearly implicit Rosenbrock-W method with the O(N) chain solve --------------------------
+# ROS34PW2 (Rang & Angermann 2005, BIT 45:761, Table 4.3): 4 stages, W-order 3 for *any* matrix T
+# in the stage equations, embedded order 2, L-stable, stiffly accurate; coefficients as tabulated
+# for PETSc's TSROSWRA34PW2, with its order-3 dense output.
+_RW_GAMMA = 0.43586652150845900
+_RW_A = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0],
+        [0.87173304301691801, 0.0, 0.0, 0.0],
+        [0.84457060015369423, -0.11299064236484185, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+    ]
+)
+_RW_G = np.array(
+    [
+        [_RW_GAMMA, 0.0, 0.0, 0.0],
+        [-0.87173304301691801, _RW_GAMMA, 0.0, 0.0],
+        [-0.90338057013044082, 0.054180672388095326, _RW_GAMMA, 0.0],
+        [0.24212380706095346, -1.2232505839045147, 0.54526025533510214, _RW_GAMMA],
+    ]
+)
+_RW_B = np.array([0.24212380706095346, -1.2232505839045147, 1.5452602553351020, _RW_GAMMA])
+_RW_BHAT = np.array([0.37810903145819369, -0.096042292212423178, 0.5, 0.21793326075422950])
+_RW_THETA = np.array(
+    [
+        [1.0564298455794094, -1.3864882699759573, 0.5721822314575016],
+        [2.296429974281067, -8.262611700275677, 4.742931142090097],
+        [-1.307599564525376, 7.250979895056055, -4.398120075195578],
+        [-1.045260255335102, 2.398120075195581, -0.9169932983520199],
+    ]
+)
+# Transformed variables u_i = sum_j G_ij k_j (Hairer & Wanner II, §IV.7, (7.25)): no product with T
+#   (I - h g T) u_i = h g f(t + alpha_i h, y + sum_j AT_ij u_j) + sum_{j<i} CT_ij u_j,
+#   y1 = y + sum MT_j u_j, error = sum ET_j u_j, y(t + th h) = y + sum_p th^(p+1) sum_j DT_pj u_j.
+_RW_GI = np.linalg.inv(_RW_G)
+_RW_AT = _RW_A @ _RW_GI
+_RW_CT = -_RW_GAMMA * (_RW_GI - np.diag(np.diag(_RW_GI)))
+_RW_MT = _RW_B @ _RW_GI
+_RW_ET = (_RW_B - _RW_BHAT) @ _RW_GI
+_RW_DT = _RW_THETA.T @ _RW_GI
+_RW_ALPHA = _RW_A.sum(axis=1)
+_REFRESH = 4  # muscle rows of T recomputed every 4 steps (a W-method needs no exact Jacobian)
+STEP_LIMIT = 1_000_000  # default cap on attempted steps per call of :func:`rosw`: the loop ends
+TOO_MANY_STEPS = -3
+
+
+@njit(cache=True, error_model="numpy")
+def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
+    """Linearly implicit Rosenbrock-W method ROS34PW2 with the stiff linear part of the chain
+    implicit: T = [[0, I], [-M(q_n)^{-1} K, -M(q_n)^{-1} D]] (joint stiffness and Kelvin-Voigt
+    damping mapped through the mass matrix at the step's start), zero for the CPG states.
+
+    Being a W-method it keeps order 3 although T is not the exact Jacobian (fluid and centripetal
+    terms, the variation of M(q), calcium -> stress coupling are explicit). Each stage is one rhs
+    call and one O(N) banded solve (:func:`chain_factor`, :func:`chain_solve`), one factorisation
+    per step attempt. With muscles, T also holds each muscle's own rates and the stress's coupling
+    to its joint (:func:`muscle_partials`, refreshed every ``_REFRESH`` steps), folded into the
+    same banded system.
+    Returns (Y, y(t1), h_last, nfev, status, t_fail), the form dopri5 had before its chunked
+    resume; status -3 (TOO_MANY_STEPS) after ``max_steps`` attempted steps in one call.
+    """
+    n_s = y0.shape[0]
+    n = p.chain.n
+    nm = 2 * p.terms.muscles.act.shape[0]  # muscles, left and right
+    muscles = p.terms.muscles.on
+    nu = 3 * n - 2
+    ab = np.empty((nu, 7))
+    xw = np.empty(nu)
+    coef = np.zeros((5, nm))
+    cj = np.empty(n - 1)
+    ej = np.zeros((4, nm))
+    since = 0  # steps since the muscle partials were computed
+    U = np.empty((4, n_s))
+    Y = np.empty((n_s, t_eval.shape[0]))
+    y = y0.copy()
+    ys = np.empty(n_s)
+    bs = np.empty(n_s)
+    y_new = np.empty(n_s)
+    err = np.empty(n_s)
+    t = t0
+    h = h0
+    h_last = h
+    nfev = 0
+    i_eval = 0
+    attempts = 0
+    f0 = rhs_kernel(t, y, p)
+    nfev += 1
+    phi = y[2 : n + 2]
+    while t < t1:
+        h = min(h, max_step)
+        if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
+            h = t1 - t
+        rejected = False
+        while True:
+            attempts += 1
+            if attempts > max_steps:
+                return Y, y, h_last, nfev, TOO_MANY_STEPS, t
+            hg = h * _RW_GAMMA
+            if muscles and not rejected and since % _REFRESH == 0:
+                muscle_partials(t, y, p, coef)
+            chain_factor(p, phi, hg, coef, cj, ej, ab)
+            for s in range(4):
+                if s == 0:
+                    f = f0
+                else:
+                    for i in range(n_s):
+                        acc = y[i]
+                        for j in range(s):
+                            acc += _RW_AT[s, j] * U[j, i]
+                        ys[i] = acc
+                    f = rhs_kernel(t + _RW_ALPHA[s] * h, ys, p)
+                    nfev += 1
+                for i in range(n_s):
+                    acc = hg * f[i]
+                    for j in range(s):
+                        acc += _RW_CT[s, j] * U[j, i]
+                    bs[i] = acc
+                chain_solve(p, hg, coef, cj, ej, ab, xw, bs, U[s])
+            for i in range(n_s):
+                a1 = y[i]
+                a2 = 0.0
+                for j in range(4):
+                    a1 += _RW_MT[j] * U[j, i]
+                    a2 += _RW_ET[j] * U[j, i]
+                y_new[i] = a1
+                err[i] = a2
+            en = _rms(err, y, y_new, rtol, atol)
+            if not np.isfinite(en):
+                if h < 1e-12 * max(1.0, abs(t)):
+                    return Y, y, h_last, nfev, NON_FINITE, t
+                h *= 0.2
+                rejected = True
+                continue
+            if en <= 1.0:
+                break
+            h *= max(0.2, 0.9 * en ** (-1.0 / 3.0))
+            rejected = True
+            if h < 1e-14 * max(1.0, abs(t)):
+                return Y, y, h_last, nfev, STEP_TOO_SMALL, t
+        t_new = t + h if t + h < t1 else t1
+        while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
+            th = (t_eval[i_eval] - t) / h
+            th1, th2, th3 = th, th * th, th * th * th
+            for i in range(n_s):
+                acc = y[i]
+                for j in range(4):
+                    acc += (th1 * _RW_DT[0, j] + th2 * _RW_DT[1, j] + th3 * _RW_DT[2, j]) * U[j, i]
+                Y[i, i_eval] = acc
+            i_eval += 1
+        h_last = h
+        t = t_new
+        y[:] = y_new
+        since += 1
+        if t < t1:
+            f0 = rhs_kernel(t, y, p)
+            nfev += 1
+        factor = 5.0 if en == 0.0 else min(5.0, 0.9 * en ** (-1.0 / 3.0))
+        if rejected:
+            factor = min(1.0, factor)
+        h *= factor
+    return Y, y, h_last, nfev, OK, t
