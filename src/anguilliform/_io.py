@@ -98,3 +98,36 @@ class ProgressBar:
     def close(self) -> None:
         if self._started:
             self._p.stop()
+
+
+def drop_stale_kernel_cache(*packages: Path) -> bool:
+    """Delete numba's cached machine code of ``packages`` when any of their sources changed.
+
+    numba keys a cached function by its own file only, so after an edit of a force term the cached
+    right-hand side (compiled with the old term inlined) would be loaded as it is. A digest of every
+    source file of the compiled layers, kept beside the cache, detects the edit; the stale cache is
+    then removed and numba recompiles. Returns True when it removed a cache. Only numba's default
+    cache location (``__pycache__`` next to the sources) is handled; a read-only install never
+    changes, and errors (a concurrent process, a read-only tree) leave the cache as it is.
+    """
+    import hashlib
+
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return False
+    digest = hashlib.sha256()
+    for pkg in packages:
+        for src in sorted(pkg.glob("*.py")):
+            digest.update(src.name.encode() + src.read_bytes())
+    stamp = packages[0] / "__pycache__" / "kernel-sources.sha256"
+    new = digest.hexdigest()
+    try:
+        if stamp.exists() and stamp.read_text() == new:
+            return False
+        for pkg in packages:
+            for cached in (pkg / "__pycache__").glob("*.nb[ic]"):
+                cached.unlink(missing_ok=True)
+        stamp.parent.mkdir(exist_ok=True)
+        write_text_atomic(stamp, new)
+    except OSError:
+        return False
+    return True

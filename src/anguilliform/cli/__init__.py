@@ -54,7 +54,6 @@ __all__ = [
     "check_writable",
     "err",
     "fail",
-    "main",
     "muscle_app",
     "muscle_fit",
     "muscle_isometric",
@@ -111,7 +110,3 @@ app.command("animate", cls=Command)(animate_cmd)
 app.command("sweep", cls=Command)(sweep_cmd)
 app.command("sweep-report", cls=Command)(sweep_report_cmd)
 app.command("readings-search", cls=Command)(readings_search_cmd)
-
-
-def main() -> None:  # pragma: no cover
-    app()

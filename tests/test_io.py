@@ -1,0 +1,41 @@
+"""The shared infrastructure of _io: the atomic writer and the numba cache guard."""
+
+import pytest
+
+from anguilliform._io import atomic_path, drop_stale_kernel_cache, write_text_atomic
+
+
+def test_atomic_path_replaces_on_success_and_leaves_nothing_on_error(tmp_path):
+    target = tmp_path / "sub" / "out.txt"
+    write_text_atomic(target, "first")
+    with pytest.raises(RuntimeError), atomic_path(target) as tmp:
+        tmp.write_text("half written")
+        raise RuntimeError("crash while writing")
+    assert target.read_text() == "first"  # the old file is untouched
+    assert sorted(p.name for p in target.parent.iterdir()) == ["out.txt"]  # no stray .tmp
+
+
+def test_kernel_cache_is_dropped_when_a_source_changes(tmp_path, monkeypatch):
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    model, numerics = tmp_path / "model", tmp_path / "numerics"
+    for pkg in (model, numerics):
+        (pkg / "__pycache__").mkdir(parents=True)
+        (pkg / "term.py").write_text("x = 1\n")
+
+    def cache():
+        for pkg in (model, numerics):
+            (pkg / "__pycache__" / "rhs.rhs_kernel-1.py311.nbi").write_text("index")
+            (pkg / "__pycache__" / "rhs.rhs_kernel-1.py311.1.nbc").write_text("code")
+
+    def cached():
+        return sorted(p.name for pkg in (model, numerics) for p in pkg.glob("__pycache__/*.nb?"))
+
+    cache()
+    assert drop_stale_kernel_cache(model, numerics)  # no stamp yet: unknown sources
+    assert cached() == []
+    cache()
+    assert not drop_stale_kernel_cache(model, numerics)  # unchanged sources: the cache stays
+    assert len(cached()) == 4
+    (numerics / "term.py").write_text("x = 2\n")  # an edited term
+    assert drop_stale_kernel_cache(model, numerics)
+    assert cached() == []
