@@ -9,6 +9,7 @@ from anguilliform.experiments.reproduce import cpg_frequency
 SHORT = {"simulation.stop": "t_end"}
 
 
+@pytest.mark.slow  # 35 s; the locked control case runs by default (test_cpg_without_feedback_reproduces_control)
 def test_random_phases_lock_to_uniform_lag_equal_to_bias():
     cfg = load_config("cpg", {**SHORT, "simulation.t_end": 8.0, "cpg.initial_phase": "random",
                               "cpg.seed": 4, "cpg.coupling_descending": 40.0,

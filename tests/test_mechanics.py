@@ -156,6 +156,7 @@ def test_mirrored_drive_mirrors_trajectory():
     np.testing.assert_allclose(b.y.values, -a.y.values, atol=1e-10)
 
 
+@pytest.mark.slow  # 14 s: four resolutions
 def test_prescribed_speed_converges_with_n():
     speeds = []
     for n in (21, 42, 84):

@@ -113,6 +113,7 @@ def test_relaxation_rate_with_caf_held_fixed(velocity_dependence):
     np.testing.assert_allclose(sol.sol(t)[0], p_inf * (1 - np.exp(-rate * t)), rtol=1e-7)
 
 
+@pytest.mark.slow  # 40 s; a one-rate fit of synthetic traces runs by default (test_cli_muscle)
 def test_fit_recovers_rate_constants():
     true = PAR
     rng = np.random.default_rng(42)

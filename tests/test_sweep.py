@@ -85,6 +85,7 @@ def test_invalid_sweep_rejected_before_work(tmp_path):
         _spec(tmp_path, GRID.replace('design = "grid"', 'design = "cube"'))
 
 
+@pytest.mark.slow  # 18 s: a dask cluster is started
 def test_local_and_dask_give_the_same_table(tmp_path):
     from distributed import Client, LocalCluster
 

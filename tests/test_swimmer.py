@@ -162,7 +162,9 @@ def test_per_joint_arrays_roundtrip(tmp_path, control_short):
     ds.close()
 
 
-@pytest.mark.parametrize("preset", ["control", "prescribed"])
+# control: 26 s of numpy integration, slow; the compiled and numpy rhs are compared at random
+# states of every drive by default (tests/test_numerics.py)
+@pytest.mark.parametrize("preset", [pytest.param("control", marks=pytest.mark.slow), "prescribed"])
 def test_fast_path_agrees_with_numpy_reference(preset):
     """Compiled O(N) kernel + compiled DOPRI5 vs plain numpy dense-Lagrange rhs with DOP853."""
     over = {"simulation.t_end": 2.0, "simulation.stop": "t_end", "simulation.rtol": 1e-11,

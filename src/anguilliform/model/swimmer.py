@@ -319,10 +319,6 @@ class Swimmer:
         )
         return x, yy, vx, vy
 
-    def preferred_curvature(self, t: float, y: np.ndarray) -> np.ndarray:
-        """kappa_j (1/m) at every joint, (N-1,), for state y at time t."""
-        return self.preferred_curvature_series(np.array([float(t)]), y[:, None])[0]
-
     def preferred_curvature_series(self, T: np.ndarray, Y: np.ndarray) -> np.ndarray:
         """kappa (n_t, N-1) in 1/m for states Y (n_state, n_t) at times T (n_t,)."""
         d = self.config.drive
@@ -348,26 +344,6 @@ class Swimmer:
             p = self.unpack(Y)["stress"]  # (2, n_act, n_t)
             kappa[:, self.active] = (self.gain[1][:, None] * p[1] - self.gain[0][:, None] * p[0]).T
         return kappa
-
-    def energy(self, t: float, y: np.ndarray) -> dict[str, float]:
-        """Kinetic and elastic energy (J) of a state; elastic = sum EI/(2h) (psi - h kappa)^2."""
-        _x, _yy, vx, vy = self.kinematics(y)
-        om = self.unpack(y)["omega"]
-        kinetic = 0.5 * float(np.sum(self.mass * (vx**2 + vy**2)) + np.sum(self.inertia * om**2))
-        phi = self.unpack(y)["phi"]
-        psi = np.diff(phi)
-        kappa = self.preferred_curvature(t, y)
-        elastic = float(np.sum(self.EI / (2 * self.h) * (psi - self.h * kappa) ** 2))
-        return {"kinetic": kinetic, "elastic": elastic, "total": kinetic + elastic}
-
-    def momentum(self, y: np.ndarray) -> dict[str, float]:
-        """Linear momentum (kg m/s) and angular momentum about the origin (kg m^2/s) of a state."""
-        x, yy, vx, vy = self.kinematics(y)
-        om = self.unpack(y)["omega"]
-        px = float(np.sum(self.mass * vx))
-        py = float(np.sum(self.mass * vy))
-        lz = float(np.sum(self.mass * (x * vy - yy * vx)) + np.sum(self.inertia * om))
-        return {"px": px, "py": py, "lz": lz}
 
 
 def state_labels(swimmer: Swimmer) -> list[str]:
