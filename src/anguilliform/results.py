@@ -25,6 +25,7 @@ from ._io import atomic_path
 from ._version import __version__
 from .analysis.metrics import METRIC_UNITS, RunAnalysis, compute_metrics, per_joint_arrays
 from .config import Config, _build
+from .model.muscle_drive import muscle_geometry
 from .model.state import FINAL_STATE
 from .model.swimmer import Swimmer
 
@@ -336,11 +337,8 @@ def _muscle_variables(sw: Swimmer, T: np.ndarray, Y: np.ndarray) -> dict[str, An
     # (S 36) mapped onto the preparation (spec §5), vectorised over time
     w = sw.b_joint / 2.0 if sw.config.muscle.arm == "half_width" else sw.b_joint.copy()
     L0, scale, h = sw.muscle.L0, sw.config.muscle.strain_scale, sw.h
-    ch, sh = np.cos(psi / 2), np.sin(psi / 2)
-    lm[:, 0] = L0 + scale * L0 * ((h * ch + 2 * w * sh) / h - 1)
-    lm[:, 1] = L0 + scale * L0 * ((h * ch - 2 * w * sh) / h - 1)
-    vm[:, 0] = scale * L0 * (-0.5 * h * sh + w * ch) * dpsi / h
-    vm[:, 1] = scale * L0 * (-0.5 * h * sh - w * ch) * dpsi / h
+    for side in (0, 1):  # the compiled term's own formula, evaluated by numpy over (n_t, N-1)
+        lm[:, side], vm[:, side] = muscle_geometry.py_func(h, w, psi, dpsi, side, L0, scale)
     dims = ("time", "side", "joint")
     flags = {
         "long_name": "joint carries muscles",
