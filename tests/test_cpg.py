@@ -87,3 +87,22 @@ def test_perturbation_recovers_and_continuation_is_seamless():
     np.testing.assert_allclose(
         r["tail_amplitude_unpushed"], whole["tail_amplitude"][after], rtol=1e-8
     )
+
+
+def test_report_perturbations_are_computed_once_and_reused(tmp_path, monkeypatch):
+    from anguilliform.experiments import perturbation as P
+
+    path = tmp_path / "runs" / "perturbation.json"
+    opts = {"t_push": 2.0, "t_end": 4.0}
+    first = P.cached_perturbations(path, (0.0,), **opts)
+    assert path.exists() and first[0]["gain"] == 0.0
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("a cached perturbation was recomputed")
+
+    monkeypatch.setattr(P, "perturbation", must_not_run)
+    again = P.cached_perturbations(path, (0.0,), **opts)
+    np.testing.assert_array_equal(again[0]["tail_amplitude"], first[0]["tail_amplitude"])
+    assert again[0]["recovered"] == first[0]["recovered"]
+    with pytest.raises(AssertionError, match="recomputed"):  # other options: not the cached run
+        P.cached_perturbations(path, (0.0,), t_push=2.0, t_end=5.0)

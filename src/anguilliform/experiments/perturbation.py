@@ -2,16 +2,22 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
+from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .._io import write_text_atomic
+from .._version import __version__
 from ..analysis.metrics import swimming_metrics
 from ..config import load_config
 from ..model.swimmer import Swimmer
 from ..simulate import Result, simulate
 
-__all__ = ["cycle_series", "perturbation"]
+__all__ = ["REPORT_GAINS", "cached_perturbations", "cycle_series", "perturbation"]
 
 
 def cycle_series(res: Result) -> dict[str, np.ndarray]:
@@ -63,3 +69,39 @@ def perturbation(
     return {"gain": gain, "recovery_time_s": t_rec if recovered else None, "recovered": bool(recovered),
             "tail_amplitude_unpushed": ref, "cycle_end": cs["cycle_end"],
             "tail_amplitude": cs["tail_amplitude"], "swim_speed": cs["swim_speed"]}  # fmt: skip
+
+
+#: Feedback gains (rad/s per unit strain) of the report's perturbation experiment.
+REPORT_GAINS = (0.0, 20.0, -20.0)
+
+
+def cached_perturbations(
+    path: Path, gains: Sequence[float] = REPORT_GAINS, **options: Any
+) -> list[dict[str, Any]]:
+    """:func:`perturbation` at each gain (with ``options``), read from ``path`` (JSON) when it was
+    computed by this version for the same configuration, else computed and written there atomically.
+
+    The reproduction runs this with its other runs, so that writing the report starts no
+    simulation and a rerun reuses the result like any run file.
+    """
+    key = hashlib.sha256(
+        json.dumps([__version__, load_config("cpg").to_toml(), list(gains), options]).encode()
+    ).hexdigest()
+    if path.exists():
+        try:
+            stored = json.loads(path.read_text())
+            if stored.get("key") == key:
+                return [_from_json(r) for r in stored["runs"]]
+        except (OSError, ValueError, KeyError):
+            pass  # unreadable or of another version: recompute
+    runs = [perturbation(g, **options) for g in gains]
+    write_text_atomic(path, json.dumps({"key": key, "runs": [_to_json(r) for r in runs]}))
+    return runs
+
+
+def _to_json(run: dict[str, Any]) -> dict[str, Any]:
+    return {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in run.items()}
+
+
+def _from_json(run: dict[str, Any]) -> dict[str, Any]:
+    return {k: np.asarray(v, float) if isinstance(v, list) else v for k, v in run.items()}

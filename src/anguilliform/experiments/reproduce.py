@@ -246,6 +246,10 @@ def reproduce(
         raise ValueError(f"--output {str(out)!r}: {exc.strerror or exc}") from None
     status = run_all(specs, out, jobs, progress)
     try:
+        if any(s.group == "extension" for s in specs):  # the report's perturbation experiment
+            from .perturbation import cached_perturbations
+
+            cached_perturbations(out / "runs" / "perturbation.json")
         metrics = write_report(specs, out, status, quick, t0, reading)
     except KeyboardInterrupt as exc:
         raise _workers.as_interrupted(exc, len(status), len(specs)) from None

@@ -105,17 +105,18 @@ def _entrainment(doc: Report, ent: list[RunSpec], results: dict, figs: Path) -> 
 
 
 def _perturbation(doc: Report, figs: Path) -> None:
-    """A lateral push at three gains, run fresh at report time."""
+    """A lateral push at three gains (run with the other runs: runs/perturbation.json)."""
     from ..viz.reproduce import plot_perturbation
-    from .perturbation import perturbation
+    from .perturbation import cached_perturbations
 
     doc.h(3, "Perturbation: a lateral push mid-swim")
     doc.p(
         "At t = 8 s the front quarter of the body gets an extra yaw rate of 3 rad/s. Recovery time: "
         "until every later cycle's tail amplitude is within 2 % of the unpushed continuation "
-        "(computed at report time from fresh runs, not cached)."
+        "(runs/perturbation.json, computed with the other runs and reused while the "
+        "configuration and the version are unchanged)."
     )
-    runs = [perturbation(g) for g in (0.0, 20.0, -20.0)]
+    runs = cached_perturbations(figs.parent / "runs" / "perturbation.json")
     rows = [[f"{r['gain']:+g}", f"{r['recovery_time_s']:.0f} s" if r["recovered"]
              else "not recovered"] for r in runs]  # fmt: skip
     doc.table(["feedback gain", "recovery time"], rows)
