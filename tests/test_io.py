@@ -20,7 +20,9 @@ def test_kernel_cache_is_dropped_when_a_source_changes(tmp_path, monkeypatch):
     model, numerics = tmp_path / "model", tmp_path / "numerics"
     for pkg in (model, numerics):
         (pkg / "__pycache__").mkdir(parents=True)
-        (pkg / "term.py").write_text("x = 1\n")
+        (pkg / "term.py").write_text("from numba import njit\nx = 1\n")
+        (pkg / "__pycache__" / "term.cpython-311.pyc").write_text("bytecode")  # not numba's
+        (pkg / ".#term.py").symlink_to(pkg / "gone.py")  # an editor's lock file: a dead link
 
     def cache():
         for pkg in (model, numerics):
@@ -36,6 +38,14 @@ def test_kernel_cache_is_dropped_when_a_source_changes(tmp_path, monkeypatch):
     cache()
     assert not drop_stale_kernel_cache(model, numerics)  # unchanged sources: the cache stays
     assert len(cached()) == 4
-    (numerics / "term.py").write_text("x = 2\n")  # an edited term
+    (model / "swimmer.py").write_text("x = 3\n")  # no compiled code: the cache stays
+    assert not drop_stale_kernel_cache(model, numerics)
+    (numerics / "term.py").write_text("from numba import njit\nx = 2\n")  # an edited kernel
     assert drop_stale_kernel_cache(model, numerics)
     assert cached() == []
+    assert all((pkg / "__pycache__" / "term.cpython-311.pyc").exists() for pkg in (model, numerics))
+    cache()
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "elsewhere"))  # not ours to manage
+    (numerics / "term.py").write_text("from numba import njit\nx = 4\n")
+    assert not drop_stale_kernel_cache(model, numerics)
+    assert len(cached()) == 4

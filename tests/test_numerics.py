@@ -28,11 +28,18 @@ def _random_state(sw, rng):
 
 
 SWIMMERS = {
-    name: Swimmer.from_config(load_config(name, over))
-    for name, over in {
-        "prescribed": {"simulation.n_links": 13},
-        "control": {"simulation.n_links": 17},
-        "no_damping": {"simulation.n_links": 9, "body.damping_target": "absolute"},
+    name: Swimmer.from_config(load_config(preset, over))
+    for name, (preset, over) in {
+        "prescribed": ("prescribed", {"simulation.n_links": 13}),
+        "control": ("control", {"simulation.n_links": 17}),
+        "no_damping": ("no_damping", {"simulation.n_links": 9, "body.damping_target": "absolute"}),
+        # damping on the links' absolute rates, with damping
+        "control_absolute": (
+            "control",
+            {"simulation.n_links": 11, "body.damping_target": "absolute"},
+        ),
+        # reactive and resistive fluid with muscles
+        "control_combined": ("control_combined", {"simulation.n_links": 11}),
     }.items()
 }
 
@@ -99,3 +106,11 @@ def test_rkc_is_second_order():
         errs.append(np.abs(y1 - ref).max())
     slope = np.polyfit(np.log(steps), np.log(errs), 1)[0]
     assert 1.8 < slope < 2.3, (slope, errs)
+
+
+def test_kernel_parameters_refuse_a_stimulus_of_the_wrong_length():
+    """The CPG term writes 2 n_act stimulus entries: a shorter array would be written past."""
+    sw = SWIMMERS["control"]
+    with pytest.raises(ValueError, match=rf"stim has shape \(0,\): expected \({2 * sw.n_act},\)"):
+        sw.kernel_args(np.zeros(0))
+    assert sw.kernel_args(np.zeros(2 * sw.n_act)).stim.shape == (2 * sw.n_act,)

@@ -107,20 +107,25 @@ def drop_stale_kernel_cache(*packages: Path) -> bool:
     right-hand side (compiled with the old term inlined) would be loaded as it is. A digest of every
     source file of the compiled layers, kept beside the cache, detects the edit; the stale cache is
     then removed and numba recompiles. Returns True when it removed a cache. Only numba's default
-    cache location (``__pycache__`` next to the sources) is handled; a read-only install never
-    changes, and errors (a concurrent process, a read-only tree) leave the cache as it is.
+    cache location (``__pycache__`` next to the sources) is handled: with ``NUMBA_CACHE_DIR`` set,
+    or a read-only tree (numba then caches in the user's directory), clear that cache yourself after
+    editing a kernel. Errors (an unreadable file, a concurrent process) leave the cache as it is.
     """
     import hashlib
 
     if os.environ.get("NUMBA_CACHE_DIR"):
         return False
-    digest = hashlib.sha256()
-    for pkg in packages:
-        for src in sorted(pkg.glob("*.py")):
-            digest.update(src.name.encode() + src.read_bytes())
     stamp = packages[0] / "__pycache__" / "kernel-sources.sha256"
-    new = digest.hexdigest()
     try:
+        digest = hashlib.sha256()
+        for pkg in packages:
+            for src in sorted(pkg.glob("*.py")):
+                if src.name.startswith(".") or not src.is_file():  # editor lock files, dead links
+                    continue
+                text = src.read_bytes()
+                if b"njit" in text or b"overload" in text:  # only sources of compiled code count
+                    digest.update(src.name.encode() + text)
+        new = digest.hexdigest()
         if stamp.exists() and stamp.read_text() == new:
             return False
         for pkg in packages:

@@ -22,7 +22,8 @@ from ._guards import Signals, check_initial, diagnose, solver_method
 from ._io import ProgressBar
 from ._segments import Segment, segment_chunked, segment_rosw, segment_scipy
 from .config import Config
-from .model.swimmer import Swimmer
+from .model.state import FINAL_STATE
+from .model.swimmer import Swimmer, state_labels
 from .results import (
     FAILED,
     FINISHED,
@@ -40,6 +41,7 @@ from .results import (
 
 __all__ = [
     "FAILED",
+    "FINAL_STATE",
     "FINISHED",
     "INTERRUPTED",
     "STEP_CAP",
@@ -51,6 +53,7 @@ __all__ = [
     "open_result",
     "output_size",
     "simulate",
+    "state_labels",
 ]
 
 # step attempts per call of the compiled integrators: the interrupt flag is checked between calls
@@ -82,7 +85,7 @@ def simulate(
     output
         If given, the result is written there (NetCDF); on failure the partial result is written.
     initial_state
-        State vector, layout of :mod:`anguilliform.model.kernels` (default: straight, at rest).
+        State vector, layout of :class:`anguilliform.model.state.StateLayout` (default: straight, at rest).
     t_start
         Initial time (s), with ``initial_state`` to continue a run (e.g. after a perturbation);
         the run ends at ``simulation.t_end``.

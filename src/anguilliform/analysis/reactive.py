@@ -75,6 +75,8 @@ def budgets(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         tl = 0 if f.tangential_law == "normal_velocity" else 1
         fx, fy = np.empty(n), np.empty(n)
         for k in range(nt):
+            fx[:] = 0.0  # taylor_forces adds into them
+            fy[:] = 0.0
             K.taylor_forces(vx[k], vy[k], phi[k], h, f.density, config.body.semi_height,
                             f.normal_coefficient, f.tangential_coefficient, f.viscosity, tl, fx, fy)  # fmt: skip
             fres[:, k] = fx.sum(), fy.sum()

@@ -2,7 +2,9 @@
 forces (docs/model.md (R 1-9)), each a force term of the right-hand side (:mod:`.term`).
 
 The reactive term runs last: its added mass enters the links' 2x2 masses (:func:`added_mass_blocks`),
-its velocity, Munk and tail terms the applied forces (:func:`reactive_forces`).
+its velocity, Munk and tail terms the applied forces (:func:`reactive_forces`). It sets the inertia
+rows from the bare masses: it is the one term that changes the inertia (a second one would have to
+add its added mass before the 2x2 blocks are inverted).
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ def build_taylor(sw: Swimmer) -> TaylorParams:
 
 @njit(cache=True)
 def taylor_forces(vx, vy, phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy):
-    """Force on each link, h W (N), from Taylor's law (spec §8b, (S 6–8)); written into fx, fy."""
+    """Force on each link, h W (N), from Taylor's law (spec §8b, (S 6–8)); added into fx, fy."""
     sq8 = np.sqrt(8.0 * rho_f * a * mu)
     sq2 = ct * np.sqrt(2.0 * rho_f * a * mu)
     for i in range(phi.shape[0]):
@@ -60,8 +62,8 @@ def taylor_forces(vx, vy, phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy):
         else:
             ft = sq2 * np.sqrt(abs(vt)) * vt
         # W = -F_N n - F_T t, force on link = h W
-        fx[i] = -h * (fn * (-s) + ft * c)
-        fy[i] = -h * (fn * c + ft * s)
+        fx[i] += -h * (fn * (-s) + ft * c)
+        fy[i] += -h * (fn * c + ft * s)
 
 
 @njit(cache=True, inline="always")

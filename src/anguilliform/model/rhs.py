@@ -69,8 +69,11 @@ class SwimmerParams(NamedTuple):
 
 def build_params(sw: Swimmer, stim: np.ndarray) -> SwimmerParams:
     """The kernel's parameters for a swimmer, with the segment's stimulus ``stim`` (2 n_act,)."""
+    stim = np.array(stim, dtype=np.float64, order="C")
+    if stim.shape != (2 * sw.n_act,):  # the CPG term writes 2 n_act entries into its copy
+        raise ValueError(f"stim has shape {stim.shape}: expected ({2 * sw.n_act},) (2 n_act)")
     terms = Terms(*(term.build(sw) for term in REGISTRY))
-    return SwimmerParams(chain.build(sw), np.array(stim, dtype=np.float64, order="C"), terms)
+    return SwimmerParams(chain.build(sw), stim, terms)
 
 
 @njit(cache=True, error_model="numpy")

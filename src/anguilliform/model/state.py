@@ -7,7 +7,8 @@ Layout (length ``2 N + 4 + 6 n_act``, plus ``2 n_act`` for the CPG drive)::
          theta (n_act), sigma (n_act)]                              # CPG phases, filtered strains
 
 Units: m, rad, m/s, rad/s; calcium dimensionless; stress Pa; phase rad; strain dimensionless.
-The compiled kernels (``_kernels.rhs_kernel``) index the same blocks by the same offsets.
+The compiled terms (``model.rhs``) get their blocks' offsets from it (``MuscleDriveParams.off``,
+``CpgParams.off``); the chain's block is fixed at the front.
 """
 
 from __future__ import annotations

@@ -319,6 +319,10 @@ class Swimmer:
         )
         return x, yy, vx, vy
 
+    def preferred_curvature(self, t: float, y: np.ndarray) -> np.ndarray:
+        """kappa_j (1/m) at every joint, (N-1,), for state y at time t."""
+        return self.preferred_curvature_series(np.array([float(t)]), y[:, None])[0]
+
     def preferred_curvature_series(self, T: np.ndarray, Y: np.ndarray) -> np.ndarray:
         """kappa (n_t, N-1) in 1/m for states Y (n_state, n_t) at times T (n_t,)."""
         d = self.config.drive

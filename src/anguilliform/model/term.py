@@ -19,11 +19,13 @@ named by this module's constants):
 - add to the preferred curvature ``load[KAPPA]`` (N-1, 1/m), which the joint term reads;
 - write the muscle stimulus ``stim`` (2 n_act; left then right) for the terms after it;
 - replace the links' inverse translational masses ``inertia[M11, M12, M22]`` and rotary inertias
-  ``inertia[JT]`` (N; added mass of the reactive fluid; the bare masses are ``mass``);
+  ``inertia[JT]`` (N; added mass of the reactive fluid, the one term that does so; the bare masses
+  are ``mass``);
 - write the time derivatives of its own state block into ``dy`` (offsets from ``StateLayout``).
 
 Terms run in the order of ``rhs.REGISTRY``: sources of curvature before the joint term that turns
-curvature into moments.
+curvature into moments. Every term adds into the load rows (never overwrites), so terms that only
+add forces may run in any order.
 """
 
 from __future__ import annotations

@@ -55,8 +55,8 @@ def reference_rhs(sw: Swimmer, stim: np.ndarray) -> _Reference:
 
 
 class _Reference:
-    """The dense Lagrange right-hand side, one method per physical term (the same terms as
-    ``model.rhs.REGISTRY``, written independently)."""
+    """The dense Lagrange right-hand side, one method per physical term (the terms of
+    ``model.rhs.REGISTRY`` except the CPG, written independently)."""
 
     def __init__(self, sw: Swimmer, stim: np.ndarray) -> None:
         self.sw = sw

@@ -1,0 +1,66 @@
+"""Cost of one evaluation of the compiled right-hand side, called from compiled code (no Python
+unboxing in the loop): `python benchmarks/rhs_call.py [--calls 20000] [--repeats 7]`.
+
+Prints the best of ``repeats`` timings of ``calls`` evaluations per case (us per call). To compare
+two versions, run it on each checkout with its sources first on the path, e.g. for the flat layout
+before issue 12:
+
+    git worktree add /tmp/before b58eefd
+    PYTHONPATH=/tmp/before/src python benchmarks/rhs_call.py
+    python benchmarks/rhs_call.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from numba import njit
+
+from anguilliform import Swimmer, load_config
+
+try:  # force-term layout (issue 12): rhs_kernel(t, y, p)
+    from anguilliform.model.rhs import rhs_kernel
+
+    @njit
+    def _loop(y, p, calls):
+        acc = 0.0
+        for i in range(calls):
+            acc += rhs_kernel(0.1 + 1e-9 * i, y, p)[-1]
+        return acc
+
+except ImportError:  # before: rhs_kernel(t, y, *args) in anguilliform.model.kernels
+    from anguilliform.model.kernels import rhs_kernel  # type: ignore[no-redef]
+
+    @njit
+    def _loop(y, p, calls):
+        acc = 0.0
+        for i in range(calls):
+            acc += rhs_kernel(0.1 + 1e-9 * i, y, *p)[-1]
+        return acc
+
+
+CASES = [("control", 21), ("prescribed", 100), ("cpg_feedback", 21), ("control", 100)]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--calls", type=int, default=20000)
+    ap.add_argument("--repeats", type=int, default=7)
+    a = ap.parse_args()
+    for preset, n in CASES:
+        sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
+        p = sw.kernel_args(np.ones(2 * sw.n_act))
+        y = sw.initial_state() + 0.01  # a bent, moving state: every term does work
+        _loop(y, p, 10)
+        best = []
+        for _ in range(a.repeats):
+            t0 = time.perf_counter()
+            _loop(y, p, a.calls)
+            best.append((time.perf_counter() - t0) / a.calls)
+        print(f"{preset:13s} N = {n:3d}: {min(best) * 1e6:6.2f} us per call")
+
+
+if __name__ == "__main__":
+    main()
