@@ -72,7 +72,7 @@ def cpg_stimulus(theta, duty, stim):
         stim[nact + k] = 1.0 if (cr >= 0.0 and cr - np.floor(cr) < duty) else 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def cpg_term(p, t, y, dy, ctx):
     """d(theta)/dt and d(sigma)/dt into dy; the stimulus into ctx.stim; the tail forcing into KAPPA."""
     if not p.on:

@@ -36,7 +36,7 @@ def build(sw: Swimmer) -> ElasticParams:
     return ElasticParams(f64(sw.EI), f64(sw.delta), bool(absolute), f64(sw.delta_link))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def elastic_term(p, t, y, dy, ctx):
     """Add the joint moments' torques on the link angles into the TAU row, (S 12-13), (S 21)."""
     # fields bound to locals once: reading an array from a tuple costs a reference-count pair

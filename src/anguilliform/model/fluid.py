@@ -66,7 +66,7 @@ def taylor_forces(vx, vy, phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy):
         fy[i] += -h * (fn * c + ft * s)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def taylor_term(p, t, y, dy, ctx):
     """Add Taylor's forces on the links into the context's FX, FY rows."""
     if p.on:
@@ -140,7 +140,7 @@ def added_mass_blocks(m, J, s, c, h, ma):
     return m11, m12, m22, Jt
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def reactive_term(p, t, y, dy, ctx):
     """Add the reactive forces and torques, and the added mass into the links' inertia (R 5-7)."""
     if p.on:

@@ -58,7 +58,7 @@ def muscle_geometry(h, w, psi, dpsi, side, L0, scale):
     return L0 + scale * L0 * (length / h - 1.0), scale * L0 * vel / h
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def muscle_term(p, t, y, dy, ctx):
     """Muscle rates into dy; their curvature (S 37) into the KAPPA row."""
     if not p.on:

@@ -49,7 +49,7 @@ def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def prescribed_term(p, t, y, dy, ctx):
     """Add the prescribed curvature into the KAPPA row."""
     if p.on:

@@ -101,7 +101,7 @@ def rhs_kernel(t, y, p):
     inertia[M22] = inertia[M11]
     inertia[JT] = ch.J
     ctx = Context(n, h, kin, load, inertia, p.stim.copy(), ch.m)
-    apply_terms(p.terms, t, y, dy, ctx)  # one call per registered term, in order
+    apply_terms(p.terms, t, y, dy, ctx)  # one inlined call per registered term, in order
     # O(N) Newton-Euler solve (S 10-14) for the accelerations; writes dy[n+2 : 2n+4]
     chain_accelerations(n, h, ch.m, inertia[M11], inertia[M12], inertia[M22], inertia[JT],
                         kin[SIN], kin[COS], om, load[FX], load[FY], load[TAU], dy)  # fmt: skip

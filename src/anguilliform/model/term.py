@@ -5,10 +5,10 @@ A term is a compiled function ``kernel(params, t, y, dy, ctx)`` with its own par
 typed argument), and a ``build(swimmer)`` that fills that container from a :class:`Swimmer`.
 :func:`anguilliform.model.rhs.rhs_kernel` calls :func:`apply_terms` on the tuple of the registered
 terms' parameters: at compile time it becomes a straight sequence of :func:`contribute` calls, one
-per term, each resolved by numba to the term's kernel from the parameter's type. (Measured:
-``numba.literal_unroll`` over the same tuple cost twice the time per call; inlining the term kernels
-into the sequence (``inline="always"``) made no measurable difference per call and doubled the
-compile time, so they are plain compiled calls.)
+per term, each resolved by numba to the term's kernel from the parameter's type and inlined. Measured
+per call against the hand-fused kernel it replaced (``benchmarks/rhs_call.py``, interleaved on one
+core): inlined +10-15 %, plain compiled calls +20-25 % (for 28 % less compile time),
+``numba.literal_unroll`` over the same tuple about twice the time.
 
 What a kernel may do, through :class:`Context` (shapes: N links, N-1 joints, n_act muscles; rows
 named by this module's constants):
