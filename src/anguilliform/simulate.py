@@ -9,7 +9,6 @@ and its file are :mod:`anguilliform.results` (re-exported here).
 
 from __future__ import annotations
 
-import math
 import signal
 import time as _time
 from collections.abc import Callable
@@ -18,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ._guards import Signals, check_initial, diagnose, solver_method
+from ._guards import Signals, diagnose
 from ._io import ProgressBar
-from ._segments import Segment, segment_chunked, segment_rosw, segment_scipy
+from ._segments import EvalLayout, Plan, Segment, eval_layout, integrate_segment, make_plan
 from .config import Config
 from .model.swimmer import Swimmer
 from .results import (
@@ -56,8 +55,6 @@ __all__ = [
 # step attempts per call of the compiled integrators: the interrupt flag is checked between calls
 # (a resumed call continues the same step sequence, so chunking does not change results)
 _CHUNK_STEPS = 500
-
-_COMPILED = ("dopri5", "rkc", "rosw")  # the compiled integrators of ``numerics.integrate``
 
 
 def simulate(
@@ -115,24 +112,6 @@ def simulate(
 
 
 @dataclass
-class _Plan:
-    """What a run integrates: the segments [starts[i], breaks[i]] (s) and their stimuli
-    (n_segments, n_act), the output grid t_out (s), the start and the solver."""
-
-    t_start: float
-    y0: np.ndarray  # (n_state,) initial state
-    h_prev: float  # the last step (s) of the run restarted from; 0: choose one
-    prior_speeds: list[float]  # cycle speeds (m/s) of the run restarted from
-    t_out: np.ndarray
-    starts: np.ndarray
-    breaks: np.ndarray
-    stims: np.ndarray
-    atol: np.ndarray  # (n_state,)
-    method: str
-    diag_method: str  # the solve_ivp method of a failure's diagnosis
-
-
-@dataclass
 class _RunState:
     """The integration so far: samples, solver statistics, cycle speeds and how it ended."""
 
@@ -151,26 +130,13 @@ class _RunState:
     error: SimulationError | None = None
 
 
-def _segment_breaks(sw: Swimmer, t_end: float, t_start: float = 0.0) -> np.ndarray:
-    """Segment ends (s) in (t_start, t_end]: cycle boundaries and prescribed switching times."""
-    period = 1.0 / sw.config.frequency
-    cycles = period * np.arange(1, int(math.floor(t_end / period + 1e-9)) + 1)
-    pts = [cycles]
-    if sw.n_act and not sw.cpg:  # the CPG's switches are state-dependent: found by step control
-        pts.append(sw.activation.switch_times(t_end))
-    t = np.unique(np.concatenate([*pts, [t_end]]))
-    t = t[(t > t_start + 1e-12) & (t <= t_end)]
-    keep = np.concatenate([np.diff(t) > 1e-9, [True]])  # drop near-duplicates, keep t_end
-    return t[keep]
-
-
 def _run(
     config: Config, progress: bool, output: str | Path | None, initial_state: np.ndarray | None,
     reference: bool, t_start: float, signals: Signals, initial: Result | None = None,
 ) -> Result:  # fmt: skip
     """:func:`simulate` with its signal flag: plan, integrate, assemble the result."""
     sw = Swimmer.from_config(config)
-    plan = _plan(sw, initial_state, reference, t_start, initial)
+    plan = make_plan(sw, initial_state, reference, t_start, initial)
     run = _RunState(
         plan.t_start, plan.y0, plan.h_prev, list(plan.prior_speeds), [_com(sw, plan.y0)]
     )
@@ -189,54 +155,15 @@ def _run(
     return _finish(sw, config, plan, run, _time.perf_counter() - wall0, output, signals)
 
 
-def _plan(
-    sw: Swimmer, initial_state: np.ndarray | None, reference: bool, t_start: float,
-    initial: Result | None,
-) -> _Plan:  # fmt: skip
-    """The segments, output grid and solver of a run from ``initial_state`` or ``initial``."""
-    sim = sw.config.simulation
-    t_end = sim.t_end
-    h_prev = 0.0
-    prior_speeds: list[float] = []
-    if initial is not None:
-        if initial_state is not None:
-            raise ValueError("give initial_state or initial (a result to restart from), not both")
-        initial_state = sw.layout.from_dataset(initial.dataset)
-        t_start = float(initial.dataset["time"].values[-1])
-        h_prev = float(initial.dataset.attrs.get("last_step_s", 0.0))
-        prior = initial.dataset.attrs.get("cycle_speeds_m_per_s", [])
-        prior_speeds = [float(v) for v in np.atleast_1d(prior)]
-    y = sw.initial_state() if initial_state is None else np.array(initial_state, dtype=float)
-    if y.shape != (sw.n_state,):
-        raise ValueError(f"initial_state has shape {y.shape}: expected ({sw.n_state},)")
-    if not 0.0 <= t_start < t_end:
-        raise ValueError(f"t_start = {t_start}: must be in [0, simulation.t_end = {t_end})")
-    n_out = int(math.floor((t_end - t_start) / sim.output_interval + 1e-9))
-    t_out = t_start + sim.output_interval * np.arange(n_out + 1)
-    if t_end - t_out[-1] > 1e-9:
-        t_out = np.append(t_out, t_end)
-    breaks = _segment_breaks(sw, t_end, t_start)
-    starts = np.concatenate([[t_start], breaks[:-1]])
-    if sw.n_act:
-        stims = sw.activation.stimulus(0.5 * (starts + breaks)).reshape(breaks.size, -1)
-    else:
-        stims = np.zeros((breaks.size, 0))
-    check_initial(sw, t_start, y, sw.rhs_segment(stims[0]))
-    atol = sw.atol_vector()
-    method = solver_method(sw, t_start)
-    if reference and method in _COMPILED:
-        method = "DOP853"
-    diag_method = "RK45" if method in _COMPILED else method
-    return _Plan(t_start, y, h_prev, prior_speeds, t_out, starts, breaks, stims, atol, method,
-                 diag_method)  # fmt: skip
-
-
 def _integrate(
-    sw: Swimmer, plan: _Plan, run: _RunState, reference: bool, signals: Signals,
+    sw: Swimmer, plan: Plan, run: _RunState, reference: bool, signals: Signals,
     bar: ProgressBar | None,
 ) -> None:  # fmt: skip
     """Integrate the segments in order into ``run`` until the end, a failure, an interrupt or
     the steady state."""
+    if plan.method == "dopri5" and not reference:
+        _integrate_batched(sw, plan, run, signals, bar)
+        return
     if reference:  # the numpy oracle: imported only for verification runs
         from .numerics.reference import reference_rhs
     t_out = plan.t_out
@@ -250,8 +177,8 @@ def _integrate(
         fun = reference_rhs(sw, stim) if reference else None
         inside = t_out[lo[i_seg] : hi[i_seg]]
         t_eval = np.append(inside, t1)
-        sol = _segment(sw, plan.method, fun, stim, run.t0, t1, run.y, t_eval, plan.atol,
-                       run.h_prev, signals)  # fmt: skip
+        sol = integrate_segment(sw, plan.method, fun, stim, run.t0, t1, run.y, t_eval, plan.atol,
+                                run.h_prev, signals, _CHUNK_STEPS)  # fmt: skip
         run.h_prev = sol.h_last
         for k, n in (("nfev", sol.nfev), ("njev", sol.njev), ("nlu", sol.nlu), ("segments", 1)):
             run.stats[k] += n
@@ -271,8 +198,105 @@ def _integrate(
             return
 
 
+def _integrate_batched(
+    sw: Swimmer, plan: Plan, run: _RunState, signals: Signals, bar: ProgressBar | None
+) -> None:
+    """:func:`_integrate` for dopri5: the segments up to each cycle boundary in compiled calls
+    (``numerics.drive.dopri5_segments``: the same dopri5 calls as the per-segment loop, so the
+    same results), back in Python every ``_CHUNK_STEPS`` step attempts for the interrupt flag
+    and the step cap, and at every cycle boundary for its speed (stop='steady')."""
+    from .numerics.drive import dopri5_segments
+    from .numerics.integrate import BUDGET, OK, initial_step
+
+    sim = sw.config.simulation
+    lay = eval_layout(plan.t_out, plan.starts, plan.breaks, 1.0 / sw.config.frequency)
+    p = sw.kernel_args(plan.stims[0])  # its stimulus is overwritten segment by segment
+    h = run.h_prev
+    if h <= 0.0:
+        with np.errstate(all="ignore"):
+            h = initial_step(sw.rhs_segment(plan.stims[0]), run.t0, run.y, sim.rtol, plan.atol)
+    i, t, y, steps, n_done = 0, run.t0, run.y, 0, 0
+    while i < plan.breaks.size:
+        i_stop, base = int(lay.stop[i]), int(lay.off[i])
+        Y_out = np.empty((run.y.size, int(lay.off[i_stop]) - base))
+        while i < i_stop:
+            if steps == 0 and signals.signum:  # between segments (and before the first)
+                run.status = INTERRUPTED
+                return
+            i_new, t, y, h, steps, n_done, nfev, status = dopri5_segments(
+                i, i_stop, plan.breaks, plan.stims, lay.t, lay.off, base, t, y, h, steps, n_done,
+                sim.rtol, plan.atol, sim.max_step, sim.max_steps, _CHUNK_STEPS, Y_out, p,
+            )  # fmt: skip
+            run.stats["nfev"] += nfev
+            _record_batch(run, plan, lay, Y_out, base, i, i_new, bar)
+            i = i_new
+            if status == OK:
+                run.h_prev = h
+            elif status != BUDGET or steps >= sim.max_steps or signals.signum:
+                _batch_failed(sw, plan, run, lay, Y_out[:, int(lay.off[i]) - base :], i, t, h,
+                              steps, n_done, status, signals)  # fmt: skip
+                return
+        if _cycle_end(sw, run, float(plan.breaks[i - 1])):
+            return
+
+
+def _record_batch(
+    run: _RunState, plan: Plan, lay: EvalLayout, Y_out: np.ndarray, base: int, i0: int, i1: int,
+    bar: ProgressBar | None,
+) -> None:  # fmt: skip
+    """Store the finished segments i0 .. i1-1 of a compiled batch (their samples on the output
+    grid, their count, the state and time at the end of the last)."""
+    if i1 == i0:
+        return
+    a, b = int(lay.off[i0]), int(lay.off[i1])
+    keep = lay.keep[a:b]
+    run.ts.append(lay.t[a:b][keep])
+    # C order, as the per-segment loop's samples: the dataset's sums over links (centre of mass,
+    # energies) then add in the same order, bit for bit (a boolean column index gives F order)
+    run.ys.append(np.ascontiguousarray(Y_out[:, a - base : b - base][:, keep]))
+    run.stats["segments"] += i1 - i0
+    run.y = Y_out[:, b - 1 - base].copy()
+    run.t0 = float(plan.breaks[i1 - 1])
+    if bar:
+        bar.update(completed=run.t0)
+
+
+def _batch_failed(
+    sw: Swimmer, plan: Plan, run: _RunState, lay: EvalLayout, Y: np.ndarray, i: int, t: float,
+    h: float, steps: int, n_done: int, status: int, signals: Signals,
+) -> None:  # fmt: skip
+    """Record segment i of a compiled batch, stopped at t (s) with step h (s) after ``steps``
+    attempts and ``n_done`` samples (the first columns of Y): the step cap or an interrupt
+    (status BUDGET), a step-size underflow or a non-finite sample (BAD_SAMPLE); the same
+    records as the per-segment loop's."""
+    from .numerics.drive import BAD_SAMPLE
+    from .numerics.integrate import BUDGET
+
+    sim = sw.config.simulation
+    t_eval = lay.t[int(lay.off[i]) : int(lay.off[i + 1])]
+    t0, t1 = float(plan.starts[i]), float(plan.breaks[i])
+    Y = Y[:, :n_done]
+    if status == BAD_SAMPLE:
+        seg = Segment(t_eval, Y, 0, "ok", 0, h_last=h, t_stop=t1)
+    elif status == BUDGET and steps >= sim.max_steps:
+        msg = (
+            f"simulation.max_steps = {sim.max_steps} solver steps used in the segment "
+            f"{t0:.6g} s -> {t1:.6g} s, stopped at t = {t:.6g} s (step {h:.3g} s): "
+            "the problem is too stiff or unstable for these parameters"
+        )
+        seg = Segment(t_eval[:n_done], Y, STEP_CAP, msg, 0, t_stop=t)
+    elif status == BUDGET:
+        seg = Segment(t_eval[:n_done], Y, INTERRUPTED, f"interrupted at t = {t:.6g} s", 0, t_stop=t)
+    else:
+        seg = Segment(t_eval[:n_done], Y, -1, f"step size underflow at t = {t:.6g} s", 0, t_stop=t)
+    run.h_prev = seg.h_last
+    run.stats["segments"] += 1
+    good = np.isfinite(seg.y).all(axis=0)
+    _failed(sw, plan, run, seg, good, sw.rhs_segment(plan.stims[i]), t1, t_eval.size - 1, signals)
+
+
 def _failed(
-    sw: Swimmer, plan: _Plan, run: _RunState, sol: Segment, good: np.ndarray, fun: Callable,
+    sw: Swimmer, plan: Plan, run: _RunState, sol: Segment, good: np.ndarray, fun: Callable,
     t1: float, n_inside: int, signals: Signals,
 ) -> None:  # fmt: skip
     """Record a failed segment run.t0 -> t1: its error (diagnosed when not a step cap or an
@@ -309,7 +333,7 @@ def _cycle_end(sw: Swimmer, run: _RunState, t: float) -> bool:
 
 
 def _finish(
-    sw: Swimmer, config: Config, plan: _Plan, run: _RunState, wall: float,
+    sw: Swimmer, config: Config, plan: Plan, run: _RunState, wall: float,
     output: str | Path | None, signals: Signals,
 ) -> Result:  # fmt: skip
     """The result of the run (written to ``output`` if given); raises its error or interrupt."""
@@ -351,17 +375,3 @@ def _com(sw: Swimmer, y: np.ndarray) -> np.ndarray:
     x, yy, _, _ = sw.kinematics(y)
     m = sw.mass
     return np.array([np.sum(m * x), np.sum(m * yy)]) / m.sum()
-
-
-def _segment(
-    sw: Swimmer, method: str, fun: Callable | None, stim: np.ndarray, t0: float, t1: float, y0: np.ndarray,
-    t_eval: np.ndarray, atol: np.ndarray, h_prev: float, signals: Signals,
-) -> Segment:  # fmt: skip
-    """Integrate one segment with a compiled method (dopri5, rkc, rosw) or a solve_ivp method."""
-    args = sw.kernel_args(stim)
-    if method == "rosw":
-        return segment_rosw(sw, fun, stim, t0, t1, y0, t_eval, atol, h_prev, args)
-    if method in ("dopri5", "rkc"):
-        return segment_chunked(sw, method, fun, stim, t0, t1, y0, t_eval, atol, h_prev, signals,
-                               args, _CHUNK_STEPS)  # fmt: skip
-    return segment_scipy(sw, method, fun, stim, t0, t1, y0, t_eval, atol, signals, args)

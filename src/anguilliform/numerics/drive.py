@@ -1,0 +1,88 @@
+"""Consecutive segments of a run in one compiled call: the driver's per-segment loop moved out of
+Python for dopri5, the method of every preset.
+
+A run is cut into segments at every cycle boundary and stimulus switch (hundreds per simulated
+second under the muscle drive). Calling the compiled integrator once per segment from Python
+unboxes the nested parameter tuple and builds the segment's arrays every time, which cost as much
+as the integration of a short segment. :func:`dopri5_segments` instead makes, segment after
+segment, the same calls of :func:`.dopri5.dopri5` that the Python loop made (the same t0, t1,
+initial step, output times and step budgets), so its results are bit-identical to it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .dopri5 import BUDGET, OK, dopri5
+
+# Status of :func:`dopri5_segments` besides dopri5's own (OK, BUDGET, NON_FINITE, STEP_TOO_SMALL):
+# a segment finished but one of its output samples is not finite (the driver stops after it)
+BAD_SAMPLE = -3
+
+
+@njit(cache=True)
+def _all_finite(Y, a, b):
+    """Whether every entry of the columns a..b-1 of Y is finite."""
+    for j in range(a, b):
+        for i in range(Y.shape[0]):
+            if not np.isfinite(Y[i, j]):
+                return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def dopri5_segments(
+    i_seg, i_stop, breaks, stims, eval_t, eval_off, base, t, y, h, steps, n_done, rtol, atol,
+    max_step, max_steps, chunk, Y_out, p,
+):  # fmt: skip
+    """Integrate the segments i_seg .. i_stop-1 of a run with :func:`.dopri5.dopri5`.
+
+    Segment i runs from the end of segment i-1 (its state: the dense output at its end) to
+    ``breaks[i]`` (s) with the stimulus ``stims[i]`` (written into ``p.stim``), its output times
+    ``eval_t[eval_off[i] : eval_off[i + 1]]`` (the last one is breaks[i]) and first step the last
+    accepted step of segment i-1; its samples go into the columns ``eval_off[i] - base ..`` of
+    ``Y_out`` (n_state, ...). Each call of dopri5 gets at most min(chunk, max_steps - steps)
+    step attempts, as the Python loop gave it.
+
+    ``t, y, h, steps, n_done`` are where segment i_seg stands: at its start (steps = n_done = 0,
+    h the first step) or where a previous call stopped with BUDGET (h the proposed next step,
+    ``steps`` attempts and ``n_done`` samples made in the segment).
+
+    Returns ``(i_seg, t, y, h, steps, n_done, nfev, status)``. OK: segments up to i_seg - 1
+    finished, i_seg is the next one (``i_seg == i_stop``, or ``chunk`` attempts were used by this
+    call: the caller checks its interrupt flag between calls), (t, y) its start and h the last
+    accepted step. BUDGET: segment i_seg stopped inside after a dopri5 call used its budget
+    (resume with the returned values unless ``steps >= max_steps``, the step cap). BAD_SAMPLE:
+    segment i_seg finished with a non-finite sample. Otherwise dopri5's failure status inside
+    segment i_seg. ``nfev`` counts this call's right-hand-side evaluations.
+    """
+    work = np.zeros(1)  # dopri5 carries no state between calls
+    nfev = 0
+    attempts = 0
+    while i_seg < i_stop:
+        t1 = breaks[i_seg]
+        p.stim[:] = stims[i_seg]
+        a = eval_off[i_seg] + n_done
+        b = eval_off[i_seg + 1]
+        budget = min(chunk, max_steps - steps)
+        Y, n_eval, y_end, t_end, h_last, h_next, nf, ns, status = dopri5(
+            t, t1, y, eval_t[a:b], rtol, atol, h, max_step, budget, work, p
+        )  # fmt: skip
+        Y_out[:, a - base : a - base + n_eval] = Y[:, :n_eval]
+        n_done += n_eval
+        nfev += nf
+        steps += ns
+        attempts += ns
+        if status == BUDGET:
+            return i_seg, t_end, y_end, h_next, steps, n_done, nfev, BUDGET
+        if status != OK:
+            return i_seg, t_end, y_end, h_next, steps, n_done, nfev, status
+        if not _all_finite(Y_out, eval_off[i_seg] - base, b - base):
+            return i_seg, t_end, y_end, h_last, steps, n_done, nfev, BAD_SAMPLE
+        y = Y_out[:, b - 1 - base].copy()  # the next segment starts from the dense output at t1
+        t, h, steps, n_done = t1, h_last, 0, 0
+        i_seg += 1
+        if attempts >= chunk:
+            break
+    return i_seg, t, y, h, steps, n_done, nfev, OK
