@@ -110,11 +110,17 @@ def main() -> None:
     )
     ap.add_argument("--no-startup", action="store_true", help="skip the cold/warm start timings")
     ap.add_argument("--no-sweep", action="store_true", help="skip the sweep throughput")
+    ap.add_argument("--sweep-only", action="store_true", help="only the sweep throughput")
+    ap.add_argument("--sweep-base", action="append", help="commit(s) to compare the sweep with")
+    ap.add_argument("--sweep-points", type=int, default=12, help="points of the timed sweep")
     args = ap.parse_args()
     OUT.mkdir(exist_ok=True)
     rep = 2 if args.quick else 5
     if args.fluid_only:
         print(fluid_cost_line(fluid_cost(rep)))
+        return
+    if args.sweep_only:
+        print(json.dumps(sweep_throughput(2, args.sweep_points, args.sweep_base), indent=1))
         return
     results: dict = {"machine": os.uname().nodename, "cores": os.cpu_count()}
     results["control_N21"] = per_sim_second("control", {"simulation.t_end": 5.0}, rep)
@@ -193,7 +199,8 @@ def main() -> None:
                 np.log(rows[200]["wall_per_sim_s"] / rows[50]["wall_per_sim_s"]) / np.log(4)
             )
     if not args.no_sweep:
-        results["sweep"] = sweep_throughput(2, 6 if args.quick else 12)
+        results["sweep"] = sweep_throughput(2, 6 if args.quick else args.sweep_points,
+                                            args.sweep_base)  # fmt: skip
     if args.no_startup:
         (OUT / "benchmarks.json").write_text(json.dumps(results, indent=1, default=float))
         _plot(scaling)
@@ -267,24 +274,34 @@ with tempfile.TemporaryDirectory() as d:
 """
 
 
-def sweep_throughput(jobs: int, points: int) -> dict:
+def sweep_throughput(jobs: int, points: int, bases: list[str] | None = None) -> dict:
     """Runs per minute of the sweep engine (5-s control runs, ``jobs`` processes), this tree and
-    the branch point on main side by side (the same spec; worker start-up included)."""
+    earlier commits (default: the branch point on main) one after the other (the same spec;
+    worker start-up included; each earlier tree compiles into its own JIT cache during the
+    warm-up sweep, which is not timed). ``base_runs_per_min`` is the first of ``bases``."""
     code = _SWEEP.replace("{points}", str(points)).replace("{jobs}", str(jobs))
     root = HERE.parent
-    base = subprocess.run(["git", "merge-base", "HEAD", "main"], cwd=root, capture_output=True,
-                          text=True, check=True).stdout.strip()  # fmt: skip
-    out = {"jobs": jobs, "points": points, "base_commit": base}
+    if not bases:
+        bases = [subprocess.run(["git", "merge-base", "HEAD", "main"], cwd=root,
+                                capture_output=True, text=True, check=True).stdout.strip()]  # fmt: skip
+    out: dict = {"jobs": jobs, "points": points, "base_commit": bases[0], "commits": {}}
     with tempfile.TemporaryDirectory() as d:
-        arch = subprocess.run(["git", "archive", base, "src"], cwd=root, capture_output=True,
-                              check=True).stdout  # fmt: skip
-        subprocess.run(["tar", "-x", "-C", d], input=arch, check=True)
-        for label, path in (("base", Path(d) / "src"), ("new", root / "src")):
+        trees = []
+        for k, base in enumerate(bases):
+            arch = subprocess.run(["git", "archive", base, "src"], cwd=root, capture_output=True,
+                                  check=True).stdout  # fmt: skip
+            (Path(d) / str(k)).mkdir()
+            subprocess.run(["tar", "-x", "-C", str(Path(d) / str(k))], input=arch, check=True)
+            trees.append((base, Path(d) / str(k) / "src"))
+        for label, path in [*trees, ("new", root / "src")]:
             env = {**os.environ, "PYTHONPATH": str(path)}
             r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                                text=True, check=True)  # fmt: skip
             rec = json.loads(r.stdout.strip().splitlines()[-1])
-            out[f"{label}_runs_per_min"] = 60.0 * rec["ok"] / rec["wall"]
+            out["commits"][label] = 60.0 * rec["ok"] / rec["wall"]
+            print(f"sweep throughput {label}: {out['commits'][label]:.1f} runs/min", flush=True)
+    out["base_runs_per_min"] = out["commits"][bases[0]]
+    out["new_runs_per_min"] = out["commits"]["new"]
     return out
 
 

@@ -56,6 +56,10 @@ __all__ = [
 # (a resumed call continues the same step sequence, so chunking does not change results)
 _CHUNK_STEPS = 500
 
+# the methods whose segments run in compiled batches (numerics/drive.py); the others (and the numpy
+# reference) one segment per call: a test empties it to compare the two paths bit for bit
+_BATCHED = ("dopri5",)
+
 
 def simulate(
     config: Config,
@@ -161,7 +165,7 @@ def _integrate(
 ) -> None:  # fmt: skip
     """Integrate the segments in order into ``run`` until the end, a failure, an interrupt or
     the steady state."""
-    if plan.method == "dopri5" and not reference:
+    if plan.method in _BATCHED and not reference:
         _integrate_batched(sw, plan, run, signals, bar)
         return
     if reference:  # the numpy oracle: imported only for verification runs
