@@ -1,0 +1,102 @@
+"""dopri5's segments in compiled batches (numerics/drive.py, issue 15) give bit for bit the run of
+the per-segment loop: samples, final state, solver statistics, the step cap's partial result, and
+an interrupt stops at a segment boundary with the uninterrupted run's samples."""
+
+import os
+import signal
+import sys
+
+import numpy as np
+import pytest
+
+from anguilliform import load_config, simulate
+from anguilliform.numerics import drive
+from anguilliform.simulate import SimulationError, SimulationInterrupted
+
+SIM = sys.modules["anguilliform.simulate"]  # the module (the package's `simulate` is the function)
+
+
+def _both(monkeypatch, cfg, **kw):
+    """The run batched (the default) and with the per-segment loop."""
+    batched = simulate(cfg, **kw)
+    monkeypatch.setattr(SIM, "_BATCHED", ())
+    looped = simulate(cfg, **kw)
+    monkeypatch.undo()
+    return batched, looped
+
+
+def _same(a, b):
+    for name in a.dataset.data_vars:
+        np.testing.assert_array_equal(a.dataset[name].values, b.dataset[name].values, name)
+    np.testing.assert_array_equal(a.dataset["time"].values, b.dataset["time"].values)
+    for key in ("nfev", "n_segments", "last_step_s", "status", "method"):
+        assert a.dataset.attrs[key] == b.dataset.attrs[key], key
+    np.testing.assert_array_equal(
+        a.dataset.attrs["cycle_speeds_m_per_s"], b.dataset.attrs["cycle_speeds_m_per_s"]
+    )
+
+
+@pytest.mark.parametrize(
+    "preset, over",
+    [
+        ("control", {"simulation.t_end": 3.0}),  # stop='steady' checked at every cycle
+        ("cpg", {"simulation.t_end": 1.5}),
+        ("freq_2hz", {"simulation.t_end": 1.0, "simulation.output_interval": 0.0123}),
+    ],
+)
+def test_batched_run_is_the_per_segment_run(monkeypatch, preset, over):
+    batched, looped = _both(monkeypatch, load_config(preset, over))
+    assert batched.dataset.attrs["method"] == "dopri5"
+    _same(batched, looped)
+
+
+def test_batched_run_resumed_every_three_attempts(monkeypatch):
+    cfg = load_config("control", {"simulation.t_end": 1.0, "simulation.stop": "t_end"})
+    monkeypatch.setattr(SIM, "_CHUNK_STEPS", 3)
+    batched = simulate(cfg)
+    monkeypatch.setattr(SIM, "_BATCHED", ())
+    looped = simulate(cfg)
+    _same(batched, looped)
+
+
+def test_batched_restart_is_the_per_segment_restart(monkeypatch):
+    first = simulate(load_config("control", {"simulation.t_end": 1.0}))
+    cfg = load_config("control", {"simulation.t_end": 2.0, "simulation.stop": "t_end"})
+    batched, looped = _both(monkeypatch, cfg, initial=first)
+    _same(batched, looped)
+
+
+def test_batched_step_cap_gives_the_same_partial_result(monkeypatch):
+    cfg = load_config("control", {"simulation.t_end": 2.0, "simulation.max_steps": 40,
+                                  "simulation.method": "dopri5"})  # fmt: skip
+    errors = []
+    for batched in (True, False):
+        if not batched:
+            monkeypatch.setattr(SIM, "_BATCHED", ())
+        with pytest.raises(SimulationError, match=r"simulation\.max_steps = 40") as info:
+            simulate(cfg)
+        errors.append(info.value)
+    assert str(errors[0]) == str(errors[1]) and errors[0].time == errors[1].time
+    _same(errors[0].partial, errors[1].partial)
+
+
+def test_interrupt_inside_a_batch_stops_at_a_segment_boundary(monkeypatch):
+    cfg = load_config("control", {"simulation.t_end": 2.0, "simulation.stop": "t_end"})
+    full = simulate(cfg)
+    real = drive.dopri5_segments
+    calls = [0]
+
+    def interrupted_after_two(*args):
+        out = real(*args)
+        calls[0] += 1
+        if calls[0] == 2:  # SIGINT while the compiled code runs: seen when it returns
+            os.kill(os.getpid(), signal.SIGINT)
+        return out
+
+    monkeypatch.setattr(drive, "dopri5_segments", interrupted_after_two)
+    with pytest.raises(SimulationInterrupted) as info:
+        simulate(cfg)
+    part = info.value.partial.dataset
+    n = part["time"].size
+    assert 0 < info.value.time < 2.0 and 1 < n < full.dataset["time"].size
+    np.testing.assert_array_equal(part["phi"].values, full.dataset["phi"].values[:n])
