@@ -69,11 +69,16 @@ def main() -> None:
     ap.add_argument("n_links", nargs="?", type=int, default=21)
     ap.add_argument("t_end", nargs="?", type=float, default=5.0)
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--ab", action="store_true",
+                    help="time only: the batched dopri5 against the per-segment loop, interleaved")  # fmt: skip
     args = ap.parse_args()
     over = {"simulation.n_links": args.n_links, "simulation.t_end": args.t_end,
             "simulation.stop": "t_end"}  # fmt: skip
     cfg = load_config(args.preset, over)
     simulate(cfg)  # warm-up: JIT cache loaded
+    if args.ab:
+        _ab(cfg, args.repeats)
+        return
     for mod, attr, label in PHASES:
         setattr(mod, attr, _timed(label, getattr(mod, attr)))
     per_run: dict[str, list[float]] = defaultdict(list)
@@ -92,6 +97,24 @@ def main() -> None:
     for k, v in per_run.items():
         calls = CALLS[k] // args.repeats
         print(f"  {k:46s} {statistics.median(v) * 1e3:8.1f} ms  ({calls} calls per run)")
+
+
+def _ab(cfg: Any, repeats: int) -> None:
+    """Whole-run wall times (s), the batched dopri5 and the per-segment loop (``_BATCHED`` empty)
+    alternating in one process, so that both see the same machine load."""
+    batched = _simulate._BATCHED
+    walls: dict[str, list[float]] = {"batched": [], "per-segment": []}
+    for _ in range(repeats):
+        for label, methods in (("batched", batched), ("per-segment", ())):
+            _simulate._BATCHED = methods
+            t0 = time.perf_counter()
+            simulate(cfg)
+            walls[label].append(time.perf_counter() - t0)
+    _simulate._BATCHED = batched
+    for label, w in walls.items():
+        print(
+            f"{label:12s} median {statistics.median(w) * 1e3:7.1f} ms  min {min(w) * 1e3:7.1f} ms"
+        )
 
 
 if __name__ == "__main__":
