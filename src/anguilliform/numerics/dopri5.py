@@ -63,6 +63,16 @@ def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
     The right-hand side is called from one place only (stage loop, FSAL), which keeps the compiled
     code, and the compile time, small.
     """
+    return dopri5_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, p)
+
+
+# Inlined (numba IR) into each caller: dopri5 above and the multi-segment driver (numerics/drive.py)
+# get the same step loop, and a run that uses only the driver compiles the loop and the rhs once
+# (a call of a separately compiled dopri5 from the driver made LLVM optimise both again: +8-12 s
+# of cold start).
+@njit(inline="always", error_model="numpy")
+def dopri5_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, p):
+    """:func:`dopri5` without its unused ``work`` argument (the same returns)."""
     n = y0.shape[0]
     K = np.empty((7, n))
     Y = np.empty((n, t_eval.shape[0]))

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .dopri5 import BUDGET, OK, dopri5
+from .dopri5 import BUDGET, OK, dopri5_steps
 
 # Status of :func:`dopri5_segments` besides dopri5's own (OK, BUDGET, NON_FINITE, STEP_TOO_SMALL):
 # a segment finished but one of its output samples is not finite (the driver stops after it)
@@ -57,7 +57,6 @@ def dopri5_segments(
     segment i_seg finished with a non-finite sample. Otherwise dopri5's failure status inside
     segment i_seg. ``nfev`` counts this call's right-hand-side evaluations.
     """
-    work = np.zeros(1)  # dopri5 carries no state between calls
     nfev = 0
     attempts = 0
     while i_seg < i_stop:
@@ -66,8 +65,8 @@ def dopri5_segments(
         a = eval_off[i_seg] + n_done
         b = eval_off[i_seg + 1]
         budget = min(chunk, max_steps - steps)
-        Y, n_eval, y_end, t_end, h_last, h_next, nf, ns, status = dopri5(
-            t, t1, y, eval_t[a:b], rtol, atol, h, max_step, budget, work, p
+        Y, n_eval, y_end, t_end, h_last, h_next, nf, ns, status = dopri5_steps(
+            t, t1, y, eval_t[a:b], rtol, atol, h, max_step, budget, p
         )  # fmt: skip
         Y_out[:, a - base : a - base + n_eval] = Y[:, :n_eval]
         n_done += n_eval
