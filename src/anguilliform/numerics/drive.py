@@ -4,9 +4,10 @@ Python for dopri5, the method of every preset.
 A run is cut into segments at every cycle boundary and stimulus switch (hundreds per simulated
 second under the muscle drive). Calling the compiled integrator once per segment from Python
 unboxes the nested parameter tuple and builds the segment's arrays every time, which cost as much
-as the integration of a short segment. :func:`dopri5_segments` instead makes, segment after
-segment, the same calls of :func:`.dopri5.dopri5` that the Python loop made (the same t0, t1,
-initial step, output times and step budgets), so its results are bit-identical to it.
+as the integration of a short segment. :func:`dopri5_segments` instead runs, segment after
+segment, the step loop of :func:`.dopri5.dopri5` (``dopri5_steps``, inlined) with the arguments
+the Python loop gave dopri5 (the same t0, t1, initial step, output times and step budgets), so its
+results are bit-identical to it.
 """
 
 from __future__ import annotations
@@ -36,13 +37,13 @@ def dopri5_segments(
     i_seg, i_stop, breaks, stims, eval_t, eval_off, base, t, y, h, steps, n_done, rtol, atol,
     max_step, max_steps, chunk, Y_out, p,
 ):  # fmt: skip
-    """Integrate the segments i_seg .. i_stop-1 of a run with :func:`.dopri5.dopri5`.
+    """Integrate the segments i_seg .. i_stop-1 of a run with dopri5's step loop.
 
     Segment i runs from the end of segment i-1 (its state: the dense output at its end) to
     ``breaks[i]`` (s) with the stimulus ``stims[i]`` (written into ``p.stim``), its output times
     ``eval_t[eval_off[i] : eval_off[i + 1]]`` (the last one is breaks[i]) and first step the last
     accepted step of segment i-1; its samples go into the columns ``eval_off[i] - base ..`` of
-    ``Y_out`` (n_state, ...). Each call of dopri5 gets at most min(chunk, max_steps - steps)
+    ``Y_out`` (n_state, ...). Each run of the step loop gets at most min(chunk, max_steps - steps)
     step attempts, as the Python loop gave it.
 
     ``t, y, h, steps, n_done`` are where segment i_seg stands: at its start (steps = n_done = 0,
