@@ -49,6 +49,7 @@ def _entrain(gain, freq):
     return cpg_frequency(simulate(cfg))
 
 
+@pytest.mark.slow  # 7 s: eight forced runs
 def test_entrainment_inside_and_outside_the_locking_range():
     assert _entrain(60.0, 1.2) == pytest.approx(1.2, rel=0.01)  # locked
     assert _entrain(0.0, 1.2) == pytest.approx(1.0, rel=1e-6)  # no feedback: own frequency

@@ -107,6 +107,7 @@ def _free_free_mode_frequency(n_links, width=0.002):
     return abs(popt[1]), omega
 
 
+@pytest.mark.slow  # 11 s: a long free vibration
 def test_euler_bernoulli_first_free_free_mode():
     m21, om = _free_free_mode_frequency(21)
     m84, _ = _free_free_mode_frequency(84)

@@ -80,6 +80,7 @@ def test_cli_run_with_a_reading(tmp_path):
     assert r.exit_code == 2 and "no reading named" in r.stderr
 
 
+@pytest.mark.slow  # 10 s; a sweep with a reading runs by default
 def test_search_runs_on_the_sweep_engine_and_resumes(tmp_path):
     from anguilliform.experiments.readings import readings_search
 

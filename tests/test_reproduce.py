@@ -33,6 +33,7 @@ def test_quick_reproduce_writes_report_and_reuses_runs(tmp_path):
                 assert saved[name][k] == pytest.approx(v, rel=1e-12), (name, k)
 
 
+@pytest.mark.slow  # 9 s; run reuse is checked by default by the quick reproduction
 def test_changed_configuration_is_recomputed(tmp_path):
     out = tmp_path / "rep"
     reproduce(out, jobs=1, quick=True, only=["control"], progress=False)

@@ -107,6 +107,7 @@ def test_local_and_dask_give_the_same_table(tmp_path):
     assert float(a["metric.swim_speed"].min()) > 0
 
 
+@pytest.mark.slow  # 17 s: two process pools
 def test_failures_are_recorded_and_the_sweep_goes_on(tmp_path):
     spec = _spec(tmp_path)
     out = tmp_path / "kill"
@@ -123,6 +124,7 @@ def test_run_that_raises_is_recorded(tmp_path):
     assert res["status"] == "failed" and "simulation.n_links" in res["error"]
 
 
+@pytest.mark.slow  # 10 s: two sweeps; the interrupted sweep resumes by default
 def test_resume_computes_only_missing_points(tmp_path):
     out = tmp_path / "res"
     spec = _spec(tmp_path)
@@ -136,6 +138,7 @@ def test_resume_computes_only_missing_points(tmp_path):
     assert len(_table(out).run) == 4
 
 
+@pytest.mark.slow  # 10 s: three sweeps
 def test_edited_spec_is_refused_and_overwrite_starts_over(tmp_path):
     out = tmp_path / "ed"
     run_sweep(_spec(tmp_path), out, jobs=2, progress=False)

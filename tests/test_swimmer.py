@@ -162,10 +162,11 @@ def test_per_joint_arrays_roundtrip(tmp_path, control_short):
     ds.close()
 
 
-# control: 26 s of numpy integration, slow; the compiled and numpy rhs are compared at random
-# states of the prescribed and muscle drives, both fluids and both dampings by default
+# slow: 9-26 s of numpy integration each; the compiled and numpy rhs are compared at random states
+# of the prescribed and muscle drives, both fluids and both dampings by default
 # (tests/test_numerics.py; the CPG has no numpy reference)
-@pytest.mark.parametrize("preset", [pytest.param("control", marks=pytest.mark.slow), "prescribed"])
+@pytest.mark.slow
+@pytest.mark.parametrize("preset", ["control", "prescribed"])
 def test_fast_path_agrees_with_numpy_reference(preset):
     """Compiled O(N) kernel + compiled DOPRI5 vs plain numpy dense-Lagrange rhs with DOP853."""
     over = {"simulation.t_end": 2.0, "simulation.stop": "t_end", "simulation.rtol": 1e-11,
