@@ -41,24 +41,22 @@ def flag(*decls: str, help: str) -> Any:
     return typer.Option(*decls, metavar="", help=help)
 
 
-class Command(TyperCommand):
-    """A command whose --help line reads as a flag too (typer shows ``--help <bool>``)."""
+class _FlagHelp:
+    """Mixin: the --help option reads as a flag (typer shows ``--help <bool>``)."""
 
     def get_help_option(self, ctx: Any) -> Any:
-        option = super().get_help_option(ctx)
+        option = super().get_help_option(ctx)  # type: ignore[misc]
         if option is not None:
             option.metavar = ""
         return option
 
 
-class Group(TyperGroup):
-    """A command group whose --help line reads as a flag (see :class:`Command`)."""
+class Command(_FlagHelp, TyperCommand):
+    """A command whose --help line reads as a flag too."""
 
-    def get_help_option(self, ctx: Any) -> Any:
-        option = super().get_help_option(ctx)
-        if option is not None:
-            option.metavar = ""
-        return option
+
+class Group(_FlagHelp, TyperGroup):
+    """A command group whose --help line reads as a flag too."""
 
 
 def _describe(lo: float, hi: float) -> str:
