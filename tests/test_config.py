@@ -45,6 +45,7 @@ INVALID = st.one_of(
                     "dopri5",
                     "rkc",
                     "rosw",
+                    "ark4",
                     "RK45",
                     "RK23",
                     "DOP853",

@@ -1,8 +1,8 @@
 """The plan of a run and its segments (no stimulus switch inside one): the segments, their
 stimuli, output times and solver (:func:`make_plan`), and one segment integrated by each family
 of methods: the compiled dopri5 and rkc in resumable chunks,
-the compiled Rosenbrock-W in one capped call, and the solve_ivp methods with a guarded right-hand
-side. Every path stops at ``simulation.max_steps`` and (except rosw) at the interrupt flag,
+the compiled Rosenbrock-W and IMEX methods in one capped call, and the solve_ivp methods with a guarded right-hand
+side. Every path stops at ``simulation.max_steps`` and (except rosw and ark4) at the interrupt flag,
 returning the samples reached. (dopri5 without the numpy reference runs many segments per compiled
 call: ``simulate._integrate_batched``, with the layout of :class:`EvalLayout`.)
 """
@@ -20,7 +20,7 @@ from ._guards import Abort, Signals, check_initial, solver_method
 from .model.swimmer import Swimmer
 from .results import INTERRUPTED, STEP_CAP, Result
 
-_COMPILED = ("dopri5", "rkc", "rosw")  # the compiled integrators of ``numerics.integrate``
+_COMPILED = ("dopri5", "rkc", "rosw", "ark4")  # the compiled integrators of ``numerics.integrate``
 
 
 @dataclass
@@ -241,20 +241,21 @@ def segment_scipy(
     return Segment(sol.t, sol.y, sol.status, sol.message, sol.nfev, sol.njev, sol.nlu, t_stop=t1)
 
 
-def segment_rosw(
-    sw: Swimmer, fun: Callable | None, stim: np.ndarray, t0: float, t1: float, y0: np.ndarray,
-    t_eval: np.ndarray, atol: np.ndarray, h_prev: float, args: tuple,
+def segment_implicit(
+    sw: Swimmer, method: str, fun: Callable | None, stim: np.ndarray, t0: float, t1: float,
+    y0: np.ndarray, t_eval: np.ndarray, atol: np.ndarray, h_prev: float, args: tuple,
 ) -> Segment:  # fmt: skip
-    """One segment with the compiled Rosenbrock-W method, in one call capped at
-    ``simulation.max_steps`` attempted steps (it has no chunked resume: an interrupt is seen at the
-    next segment, i.e. within one activation cycle)."""
-    from .numerics.integrate import TOO_MANY_STEPS, initial_step, rosw
+    """One segment with a compiled linearly implicit method (the Rosenbrock-W 'rosw' or the IMEX
+    'ark4'), in one call capped at ``simulation.max_steps`` attempted steps (no chunked resume: an
+    interrupt is seen at the next segment, i.e. within one activation cycle)."""
+    from .numerics.integrate import TOO_MANY_STEPS, ark4, initial_step, rosw
 
     sim = sw.config.simulation
     if h_prev <= 0.0:
         with np.errstate(all="ignore"):
             h_prev = initial_step(fun or sw.rhs_segment(stim), t0, y0, sim.rtol, atol)
-    Y, _, h_last, nfev, status, t_fail = rosw(
+    stepper = ark4 if method == "ark4" else rosw
+    Y, _, h_last, nfev, status, t_fail = stepper(
         t0, t1, y0, t_eval, sim.rtol, atol, h_prev, sim.max_step, args, sim.max_steps
     )
     if status == TOO_MANY_STEPS:
@@ -277,10 +278,10 @@ def integrate_segment(
     y0: np.ndarray, t_eval: np.ndarray, atol: np.ndarray, h_prev: float, signals: Signals,
     chunk_steps: int,
 ) -> Segment:  # fmt: skip
-    """Integrate one segment with a compiled method (dopri5, rkc, rosw) or a solve_ivp method."""
+    """Integrate one segment with a compiled method (dopri5, rkc, rosw, ark4) or a solve_ivp method."""
     args = sw.kernel_args(stim)
-    if method == "rosw":
-        return segment_rosw(sw, fun, stim, t0, t1, y0, t_eval, atol, h_prev, args)
+    if method in ("rosw", "ark4"):
+        return segment_implicit(sw, method, fun, stim, t0, t1, y0, t_eval, atol, h_prev, args)
     if method in ("dopri5", "rkc"):
         return segment_chunked(sw, method, fun, stim, t0, t1, y0, t_eval, atol, h_prev, signals,
                                args, chunk_steps)  # fmt: skip

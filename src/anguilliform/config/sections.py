@@ -28,10 +28,10 @@ class SimulationConfig(_Section):
         10.0, gt=0, le=1e5, description="end time (s); the maximum time when stop='steady'"
     )
     method: Literal[
-        "auto", "dopri5", "rkc", "rosw", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"
+        "auto", "dopri5", "rkc", "rosw", "ark4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"
     ] = Field(
         "auto",
-        description="'dopri5', 'rkc' or 'rosw' (compiled), a solve_ivp method, or 'auto' (by stiffness; docs/solvers.md)",
+        description="'dopri5', 'rkc', 'rosw' or 'ark4' (compiled), a solve_ivp method, or 'auto' (by stiffness; docs/solvers.md)",
     )
     rtol: float = Field(1e-6, gt=0, lt=1, description="relative tolerance")
     atol: float = Field(

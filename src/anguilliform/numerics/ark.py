@@ -1,0 +1,184 @@
+"""The additive (IMEX) Runge-Kutta pair ARK4(3)6L[2]SA, compiled, with the stiff linear part of the
+chain implicit through the O(N) banded solve of :mod:`.wsolve` (docs/solvers.md).
+
+Kennedy & Carpenter (2003), Appl. Numer. Math. 44:139-181, Tables 4-6 ("ARK4(3)6L[2]SA"): an
+explicit 6-stage Runge-Kutta method and an L-stable, stiffly accurate ESDIRK (diagonal 1/4) that share
+the abscissae and the weights b (order 4) and b_hat (embedded order 3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..model.rhs import rhs_kernel
+from .dopri5 import NON_FINITE, OK, STEP_TOO_SMALL, _rms
+from .rosw import STEP_LIMIT, TOO_MANY_STEPS
+from .wsolve import chain_factor, chain_solve, muscle_partials
+
+_GAMMA = 0.25
+_C = np.array([0.0, 0.5, 83.0 / 250.0, 31.0 / 50.0, 17.0 / 20.0, 1.0])
+_AE = np.zeros((6, 6))  # explicit table (Kennedy & Carpenter 2003, Table 5)
+_AE[1, 0] = 0.5
+_AE[2, :2] = [13861.0 / 62500.0, 6889.0 / 62500.0]
+_AE[3, :3] = [
+    -116923316275.0 / 2393684061468.0,
+    -2731218467317.0 / 15368042101831.0,
+    9408046702089.0 / 11113171139209.0,
+]
+_AE[4, :4] = [
+    -451086348788.0 / 2902428689909.0,
+    -2682348792572.0 / 7519795681897.0,
+    12662868775082.0 / 11960479115383.0,
+    3355817975965.0 / 11060851509271.0,
+]
+_AE[5, :5] = [
+    647845179188.0 / 3216320057751.0,
+    73281519250.0 / 8382639484533.0,
+    552539513391.0 / 3454668386233.0,
+    3354512671639.0 / 8306763924573.0,
+    4040.0 / 17871.0,
+]
+_AI = np.zeros((6, 6))  # implicit ESDIRK table, strictly lower part (the diagonal is _GAMMA)
+_AI[1, 0] = 0.25
+_AI[2, :2] = [8611.0 / 62500.0, -1743.0 / 31250.0]
+_AI[3, :3] = [5012029.0 / 34652500.0, -654441.0 / 2922500.0, 174375.0 / 388108.0]
+_AI[4, :4] = [
+    15267082809.0 / 155376265600.0,
+    -71443401.0 / 120774400.0,
+    730878875.0 / 902184768.0,
+    2285395.0 / 8070912.0,
+]
+_AI[5, :5] = [82889.0 / 524892.0, 0.0, 15625.0 / 83664.0, 69875.0 / 102672.0, -2260.0 / 8211.0]
+_B = np.array([82889.0 / 524892.0, 0.0, 15625.0 / 83664.0, 69875.0 / 102672.0, -2260.0 / 8211.0,
+               0.25])  # fmt: skip
+_BHAT = np.array([4586570599.0 / 29645900160.0, 0.0, 178811875.0 / 945068544.0,
+                  814220225.0 / 1159782912.0, -3700637.0 / 11593932.0, 61727.0 / 225920.0])  # fmt: skip
+_E = _B - _BHAT
+_REFRESH = 4  # muscle rows of T recomputed every 4 steps, as in rosw (T need not be the Jacobian)
+
+
+@njit(cache=True, error_model="numpy")
+def _hermite(th, h, y0, f0, y1, f1, out):
+    """Cubic Hermite interpolant at t0 + th h from the values and slopes at both ends (order 3)."""
+    h00 = (1.0 + 2.0 * th) * (1.0 - th) ** 2
+    h10 = th * (1.0 - th) ** 2
+    h01 = th * th * (3.0 - 2.0 * th)
+    h11 = th * th * (th - 1.0)
+    for i in range(y0.shape[0]):
+        out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i]
+
+
+@njit(cache=True, error_model="numpy")
+def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
+    """ARK4(3)6L[2]SA with the split f(y) = [f(y) - T (y - y_n)] + T (y - y_n) in each step.
+
+    T is the W-matrix of :func:`.rosw.rosw` frozen at the step's start y_n: q' = v, the joint
+    stiffness and Kelvin-Voigt damping mapped through M(q_n)^{-1} (S 13, S 21), the muscles' own rates
+    and the stress's coupling to its joint (S 27-37). The implicit part T (y - y_n) is linear and
+    constant within a step, so the pair keeps its order 4 for any T; the explicit remainder has the
+    Jacobian J - T, non-stiff (docs/solvers.md). Each implicit stage is one O(N) banded solve with
+    I - h T / 4 (:func:`.wsolve.chain_solve`), one factorisation per step attempt, and the implicit
+    stage derivative T z_i comes from the solve itself, (z_i - r_i) / (h / 4): no product with T.
+    Since both tables share b, y_{n+1} = y_n + h sum_i b_i f(Y_i); the first stage reuses f(y_n)
+    (FSAL). Dense output: cubic Hermite on (y_n, f(y_n), y_{n+1}, f(y_{n+1})).
+    Returns (Y, y(t1), h_last, nfev, status, t_fail) as :func:`.rosw.rosw`; status -3
+    (TOO_MANY_STEPS) after ``max_steps`` attempted steps in one call.
+    """
+    n_s = y0.shape[0]
+    n = p.chain.n
+    nm = 2 * p.terms.muscles.act.shape[0]
+    muscles = p.terms.muscles.on
+    nu = 3 * n - 2
+    ab = np.empty((nu, 7))
+    xw = np.empty(nu)
+    coef = np.zeros((5, nm))
+    cj = np.empty(n - 1)
+    ej = np.zeros((4, nm))
+    since = 0
+    F = np.empty((6, n_s))  # f(Y_i), the full right-hand side at the stages
+    FI = np.zeros((6, n_s))  # T (Y_i - y_n), the implicit part
+    Y = np.empty((n_s, t_eval.shape[0]))
+    y = y0.copy()
+    r = np.empty(n_s)
+    z = np.empty(n_s)
+    ys = np.empty(n_s)
+    y_new = np.empty(n_s)
+    err = np.empty(n_s)
+    f_new = np.empty(n_s)
+    t = t0
+    h = h0
+    h_last = h
+    nfev = 0
+    i_eval = 0
+    attempts = 0
+    F[0] = rhs_kernel(t, y, p)
+    nfev += 1
+    phi = y[2 : n + 2]
+    while t < t1:
+        h = min(h, max_step)
+        if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
+            h = t1 - t
+        rejected = False
+        while True:
+            attempts += 1
+            if attempts > max_steps:
+                return Y, y, h_last, nfev, TOO_MANY_STEPS, t
+            hg = h * _GAMMA
+            if muscles and not rejected and since % _REFRESH == 0:
+                muscle_partials(t, y, p, coef)
+            chain_factor(p, phi, hg, coef, cj, ej, ab)
+            for s in range(1, 6):
+                for i in range(n_s):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += _AE[s, j] * (F[j, i] - FI[j, i]) + _AI[s, j] * FI[j, i]
+                    r[i] = h * acc
+                chain_solve(p, hg, coef, cj, ej, ab, xw, r, z)
+                for i in range(n_s):
+                    FI[s, i] = (z[i] - r[i]) / hg
+                    ys[i] = y[i] + z[i]
+                F[s] = rhs_kernel(t + _C[s] * h, ys, p)
+                nfev += 1
+            for i in range(n_s):
+                a1 = 0.0
+                a2 = 0.0
+                for j in range(6):
+                    a1 += _B[j] * F[j, i]
+                    a2 += _E[j] * F[j, i]
+                y_new[i] = y[i] + h * a1
+                err[i] = h * a2
+            en = _rms(err, y, y_new, rtol, atol)
+            if not np.isfinite(en):
+                if h < 1e-12 * max(1.0, abs(t)):
+                    return Y, y, h_last, nfev, NON_FINITE, t
+                h *= 0.2
+                rejected = True
+                continue
+            if en <= 1.0:
+                break
+            h *= max(0.2, 0.9 * en ** (-0.25))
+            rejected = True
+            if h < 1e-14 * max(1.0, abs(t)):
+                return Y, y, h_last, nfev, STEP_TOO_SMALL, t
+        t_new = t + h if t + h < t1 else t1
+        inside = i_eval < t_eval.shape[0] and t_eval[i_eval] < t_new - 1e-14
+        if t_new < t1 or inside:
+            f_new[:] = rhs_kernel(t_new, y_new, p)
+            nfev += 1
+        while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
+            if t_eval[i_eval] >= t_new - 1e-14:
+                Y[:, i_eval] = y_new
+            else:
+                _hermite((t_eval[i_eval] - t) / h, h, y, F[0], y_new, f_new, Y[:, i_eval])
+            i_eval += 1
+        h_last = h
+        t = t_new
+        y[:] = y_new
+        F[0] = f_new
+        since += 1
+        factor = 5.0 if en == 0.0 else min(5.0, 0.9 * en ** (-0.25))
+        if rejected:
+            factor = min(1.0, factor)
+        h *= factor
+    return Y, y, h_last, nfev, OK, t

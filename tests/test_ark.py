@@ -1,0 +1,165 @@
+"""The compiled IMEX integrator 'ark4' (ARK4(3)6L[2]SA, issue 15): its tables' order conditions,
+order of convergence on the stiff swimmer, agreement with dopri5 at tight tolerance for both drives,
+error control, the step cap."""
+
+import itertools
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from anguilliform import Swimmer, load_config, simulate
+from anguilliform.model import rhs as K
+from anguilliform.numerics import ark
+from anguilliform.numerics import integrate as I
+
+from .golden import PATH
+
+
+def _tables():
+    ae = ark._AE
+    ai = ark._AI + np.diag(np.r_[0.0, np.full(5, ark._GAMMA)])  # ESDIRK: explicit first stage
+    return ae, ai
+
+
+def test_tables_satisfy_the_additive_order_conditions():
+    # order 4 of the pair (Kennedy & Carpenter 2003, §2: with shared b and c the coupling conditions
+    # are the classical ones with either table at each node), order 3 of the embedding
+    ae, ai = _tables()
+    b, bh, c = ark._B, ark._BHAT, ark._C
+    for a in (ae, ai):
+        assert np.allclose(a.sum(axis=1), c, atol=1e-14)
+    assert np.allclose(ai[-1], b, atol=1e-15)  # stiffly accurate
+    for w, order in ((b, 4), (bh, 3)):
+        assert math.isclose(w.sum(), 1.0, abs_tol=1e-14)
+        assert math.isclose(w @ c, 1 / 2, abs_tol=1e-14)
+        assert math.isclose(w @ c**2, 1 / 3, abs_tol=1e-14)
+        for a in (ae, ai):
+            assert math.isclose(w @ a @ c, 1 / 6, abs_tol=1e-13)
+        if order == 4:
+            assert math.isclose(w @ c**3, 1 / 4, abs_tol=1e-14)
+            for a in (ae, ai):
+                assert math.isclose((w * c) @ a @ c, 1 / 8, abs_tol=1e-13)
+                assert math.isclose(w @ a @ c**2, 1 / 12, abs_tol=1e-13)
+            for a1, a2 in itertools.product((ae, ai), repeat=2):
+                assert math.isclose(w @ a1 @ a2 @ c, 1 / 24, abs_tol=1e-13)
+    # a real embedding, not the method itself
+    assert np.max(abs(b - bh)) > 1e-3
+
+
+def _fixed_step_error(preset, n, h, t1=0.1):
+    cfg = load_config(preset, {"simulation.n_links": n})
+    sw = Swimmer.from_config(cfg)
+    stim = np.zeros(2 * sw.n_act)
+    y0 = sw.initial_state()
+    if sw.n_act:  # a swimming state, half the muscles stimulated: calcium, stress and strain move
+        warm = simulate(load_config(preset, {"simulation.n_links": n, "simulation.t_end": 1.3,
+                                             "simulation.stop": "t_end"}))  # fmt: skip
+        y0 = warm.dataset["state_final"].values.copy()
+        stim[: sw.n_act] = 1.0
+    args = sw.kernel_args(stim)
+    ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (0.0, t1), y0, method="DOP853",
+                    rtol=1e-13, atol=1e-15).y[:, -1]  # fmt: skip
+    # huge tolerances: every step is accepted, max_step makes it exactly h
+    big = np.full(y0.size, 1e6)
+    _, y1, _, _, status, _ = I.ark4(0.0, t1, y0, np.array([t1]), 1e3, big, h, h, args)
+    assert status == 0
+    n2 = sw.n + 2  # the positions x1, y1 (m) and link angles (rad)
+    return np.max(abs(y1[:n2] - ref[:n2]))
+
+
+@pytest.mark.parametrize(("preset", "n", "lo"), [("prescribed", 21, 3.5), ("prescribed", 60, 2.7)])
+def test_order_of_convergence(preset, n, lo):
+    # order 4 once h rho < 1 (N = 21: rho ~ 800 /s; h rho = 4 -> 0.5 here, local slopes 3.4 -> 3.8). N = 60: rho ~ 1e4 /s, h rho = 6..100, far
+    # beyond the explicit stability bound: the stiff part is implicit and stable, and the order drops
+    # toward 3, the stage order 2 + 1 of the ESDIRK (order reduction on stiff problems, Kennedy &
+    # Carpenter 2003, §2.4; measured local slopes 2.6 -> 3.3). Not for the muscle drive: its rhs has
+    # kinks (the clamps and the two branches of alpha(v_c), S 29-31), so fixed-step errors of every
+    # method fall irregularly there (rosw too); it is held to dopri5 at tight tolerance below
+    hs = 0.1 / (np.array([10, 20, 40, 80, 160]) if n > 21 else np.array([20, 40, 80, 160]))
+    errs = [_fixed_step_error(preset, n, h) for h in hs]
+    slope = np.polyfit(np.log(hs), np.log(errs), 1)[0]
+    assert lo < slope < 4.6, (slope, errs)
+
+
+@pytest.mark.parametrize(("preset", "n"), [("prescribed", 21), ("prescribed", 84),
+                                           ("control", 21), ("control", 84),
+                                           pytest.param("prescribed", 200, marks=pytest.mark.slow),
+                                           pytest.param("control", 200, marks=pytest.mark.slow)])  # fmt: skip
+def test_agrees_with_dopri5_at_tight_tolerance(preset, n):
+    base = {"simulation.n_links": n, "simulation.t_end": 1.0, "simulation.rtol": 1e-8,
+            "simulation.atol": 1e-11, "simulation.stop": "t_end"}  # fmt: skip
+    a = simulate(load_config(preset, {**base, "simulation.method": "ark4"}))
+    b = simulate(load_config(preset, {**base, "simulation.method": "dopri5"}))
+    pa, pb = a.dataset.phi.values, b.dataset.phi.values
+    assert np.max(abs(pa - pb)) < 1e-5 * np.max(abs(pb))
+    ma, mb = a.metrics(), b.metrics()
+    assert math.isclose(ma["swim_speed"], mb["swim_speed"], rel_tol=1e-5)
+
+
+def test_error_control_follows_rtol():
+    base = {"simulation.n_links": 21, "simulation.t_end": 1.0}
+    ref = simulate(load_config("prescribed", {**base, "simulation.method": "DOP853",
+                                              "simulation.rtol": 1e-11, "simulation.atol": 1e-14}))  # fmt: skip
+    errs, nfev = [], []
+    for rtol in (1e-4, 1e-6):
+        r = simulate(load_config("prescribed", {**base, "simulation.method": "ark4",
+                                                "simulation.rtol": rtol}))  # fmt: skip
+        errs.append(np.max(abs(r.dataset.phi.values - ref.dataset.phi.values)))
+        nfev.append(r.nfev)
+    assert errs[1] < errs[0] / 20
+    assert errs[1] < 100 * 1e-6
+    assert nfev[1] > nfev[0]
+
+
+def test_dense_output_between_steps_is_third_order_accurate():
+    # output every 1 ms with steps of ~10 ms: the Hermite samples agree with the reference
+    base = {"simulation.t_end": 1.0, "simulation.rtol": 1e-9, "simulation.atol": 1e-12,
+            "simulation.output_interval": 0.001}  # fmt: skip
+    a = simulate(load_config("prescribed", {**base, "simulation.method": "ark4"}))
+    b = simulate(load_config("prescribed", {**base, "simulation.method": "DOP853",
+                                            "simulation.rtol": 1e-12, "simulation.atol": 1e-14}))  # fmt: skip
+    pa, pb = a.dataset.phi.values, b.dataset.phi.values
+    assert pa.shape == pb.shape
+    assert np.max(abs(pa - pb)) < 1e-6 * np.max(abs(pb))
+
+
+def test_step_cap_ends_the_loop():
+    sw = Swimmer.from_config(load_config("prescribed"))
+    y0 = sw.initial_state()
+    out = I.ark4(0.0, 1.0, y0, np.array([1.0]), 1e-6, sw.atol_vector(), 1e-3, 1e-4,
+                 sw.kernel_args(np.zeros(0)), 10)  # fmt: skip
+    assert out[4] == I.TOO_MANY_STEPS
+    assert 0.0 < out[5] < 1.0
+
+
+@pytest.mark.parametrize("name", ["prescribed", "control"])
+def test_ark4_reproduces_golden_metrics_within_tolerance(name):
+    # golden: dopri5 at rtol 1e-6; tolerances as for rosw (tests/test_rosw.py)
+    want = json.loads(PATH.read_text())[name]
+    got = simulate(load_config(name, {"simulation.method": "ark4"})).metrics()
+    drift = {"heading_drift", "turning_radius"}
+    bad = {k: (got[k], v) for k, v in want.items() if k not in drift
+           and not math.isclose(got[k], v, rel_tol=1e-4, abs_tol=1e-7)}  # fmt: skip
+    assert not bad
+    assert abs(got["heading_drift"] - want["heading_drift"]) < 1e-5
+    per_rad = 1 / (want["turning_radius"] * want["heading_drift"])
+    assert abs(1 / got["turning_radius"] - 1 / want["turning_radius"]) < 1e-5 * abs(per_rad)
+
+
+def test_ark4_with_cpg_drive_converges_to_dopri5():
+    # the CPG's stimulus switches with the oscillator phases, inside steps (docs/cpg.md): at such a
+    # jump an embedded estimate underestimates the error, more so for this pair's weights than for
+    # dopri5's (measured against DOP853 at rtol 1e-10: 1.3e-4 rad at rtol 1e-6, dopri5 3e-5; at
+    # 1e-8: 1.2e-6 and 4.9e-7). It converges with rtol to the same trajectory
+    base = {"simulation.t_end": 2.0, "simulation.stop": "t_end", "simulation.rtol": 1e-8}
+    ref = simulate(load_config("cpg_feedback", {**base, "simulation.method": "dopri5"}))
+    errs = []
+    for rtol in (1e-6, 1e-8):
+        r = simulate(load_config("cpg_feedback", {**base, "simulation.method": "ark4",
+                                                  "simulation.rtol": rtol}))  # fmt: skip
+        errs.append(np.max(abs(r.dataset.phi.values - ref.dataset.phi.values)))
+    assert errs[1] < 1e-5
+    assert errs[1] < errs[0] / 20
