@@ -160,10 +160,14 @@ def test_rosw_with_cpg_drive_agrees_with_dopri5():
 
 
 @pytest.mark.parametrize(("preset", "n", "method"), [("prescribed", 21, "dopri5"),
+                                                     ("prescribed", 60, "rkc"),
                                                      ("prescribed", 100, "rosw"),
-                                                     ("control", 100, "rkc"),
-                                                     ("control", 200, "rkc"),
-                                                     ("control", 300, "rosw")])  # fmt: skip
-def test_auto_picks_rosw_where_it_is_faster(preset, n, method):
+                                                     ("control", 21, "dopri5"),
+                                                     ("control", 50, "ark4"),
+                                                     ("control", 200, "ark4"),
+                                                     ("cpg_feedback", 100, "rkc"),
+                                                     ("cpg_feedback", 300, "rosw")])  # fmt: skip
+def test_auto_picks_the_method_measured_fastest(preset, n, method):
+    # docs/performance.md: the scaling table, both drives, methods interleaved
     sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
     assert sw.solver_method() == method

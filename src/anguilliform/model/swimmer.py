@@ -278,11 +278,13 @@ class Swimmer:
 
         'auto' (by measurement, docs/solvers.md and docs/performance.md): the compiled explicit
         'dopri5', unless the problem is stiff with its stiff eigenvalues on the negative real axis
-        (largest imaginary part below 5 % of the radius: damped bending modes). Then the
-        Rosenbrock-W method 'rosw' (stiff part implicit, O(N) per step) above a spectral radius of
-        2e4/s for the prescribed drive (N > 85) and 2e5/s for the muscle drives (N > 250: their
-        muscle states keep its steps small), and the Runge-Kutta-Chebyshev method 'rkc' in between (above 3000/s
-        prescribed, 10000/s muscle). Undamped bodies (imaginary stiff eigenvalues) stay with dopri5.
+        (largest imaginary part below 5 % of the radius: damped bending modes). Then, above a
+        spectral radius of 5000/s (N > 45), the IMEX pair 'ark4' for the square-wave muscle drive
+        (its step is set by the muscle states, which the order-4 pair resolves in 3-4x fewer steps
+        than 'rosw' and 'rkc'); for the prescribed drive the Rosenbrock-W method 'rosw' above 2e4/s
+        (N > 85; 'ark4' loses order in the velocities there) and 'rkc' above 3000/s; for the CPG
+        drive 'rkc' above 10000/s and 'rosw' above 2e5/s (its switches, inside steps, cost the
+        IMEX pair accuracy). Undamped bodies (imaginary stiff eigenvalues) stay with dopri5.
         """
         method = self.config.simulation.method
         if method != "auto":
@@ -291,7 +293,10 @@ class Swimmer:
         rho = float(np.abs(ev).max())
         if float(np.abs(ev.imag).max()) >= 0.05 * rho:
             return "dopri5"
-        prescribed = self.config.drive.kind == "prescribed"
+        kind = self.config.drive.kind
+        if kind == "muscle":
+            return "ark4" if rho > 5000.0 else "dopri5"
+        prescribed = kind == "prescribed"
         if rho > (2.0e4 if prescribed else 2.0e5):
             return "rosw"
         if rho > (3000.0 if prescribed else 10000.0):

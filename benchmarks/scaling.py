@@ -1,0 +1,147 @@
+"""Cost against N for both drives and every compiled method (not part of the test run):
+`python benchmarks/scaling.py [--sizes 21 50 100 200] [--repeats 3] [--t-end 2]`.
+
+For each (N, drive) the methods run in one process, their repeats interleaved so that they see the
+same load drift, after an untimed warm-up (JIT cache loaded): the 'auto' rule before issue 15
+(dopri5 / rkc), 'rosw', 'ark4', and today's 'auto'. Wall time of the whole ``simulate`` per
+simulated second (plan, integration, dataset, metrics), medians; right-hand-side evaluations per
+simulated second; the swim speed of each method (they must agree). Writes
+benchmarks/results/scaling.json (with the commit and the load before and after) and scaling.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+from anguilliform import load_config, simulate
+from anguilliform.model import Swimmer
+
+OUT = Path(__file__).parent / "results"
+PRESETS = ("prescribed", "control")
+
+
+def old_auto(preset: str, n: int) -> str:
+    """The 'auto' rule before issue 15: rkc above 3000/s (prescribed) or 10000/s (muscle)."""
+    sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
+    ev = sw.spectrum()
+    rho = float(np.abs(ev).max())
+    limit = 3000.0 if preset == "prescribed" else 10000.0
+    return "rkc" if rho > limit and float(np.abs(ev.imag).max()) < 0.05 * rho else "dopri5"
+
+
+def _commit() -> str:
+    out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                         cwd=Path(__file__).parent, check=False)  # fmt: skip
+    return out.stdout.strip()
+
+
+def row(preset: str, n: int, repeats: int, t_end: float) -> dict:
+    """One (drive, N): every method, interleaved."""
+    sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
+    auto = sw.solver_method()
+    methods = {"old auto": old_auto(preset, n), "rosw": "rosw", "ark4": "ark4"}
+    over = {"simulation.n_links": n, "simulation.t_end": t_end, "simulation.stop": "t_end"}
+    out: dict = {"preset": preset, "n_links": n, "spectral_radius": sw.stiffness_estimate(),
+                 "auto": auto, "methods": {}}  # fmt: skip
+    walls: dict[str, list[float]] = {k: [] for k in methods}
+    for method in methods.values():  # warm-up: compiled code loaded
+        simulate(
+            load_config(preset, {**over, "simulation.t_end": 1.0, "simulation.method": method})
+        )
+    for _ in range(repeats):
+        for label, method in methods.items():
+            cfg = load_config(preset, {**over, "simulation.method": method})
+            t0 = time.perf_counter()
+            res = simulate(cfg)
+            walls[label].append((time.perf_counter() - t0) / t_end)
+            out["methods"][label] = {"method": method, "nfev_per_s": res.nfev / t_end,
+                                     "swim_speed": res.metrics()["swim_speed"]}  # fmt: skip
+    for label in methods:
+        out["methods"][label]["wall_per_sim_s"] = statistics.median(walls[label])
+        out["methods"][label]["runs"] = walls[label]
+    out["auto_wall_per_sim_s"] = next(
+        v["wall_per_sim_s"] for v in out["methods"].values() if v["method"] == auto
+    )
+    return out
+
+
+def exponents(rows: list[dict], lo: int, hi: int) -> dict:
+    """d log(cost) / d log N between N = lo and hi, per drive and method."""
+    res: dict = {}
+    for preset in PRESETS:
+        by_n = {r["n_links"]: r for r in rows if r["preset"] == preset}
+        if lo not in by_n or hi not in by_n:
+            continue
+        for label in by_n[lo]["methods"]:
+            a = by_n[lo]["methods"][label]["wall_per_sim_s"]
+            b = by_n[hi]["methods"][label]["wall_per_sim_s"]
+            res[f"{preset}, {label}"] = float(np.log(b / a) / np.log(hi / lo))
+        a, b = by_n[lo]["auto_wall_per_sim_s"], by_n[hi]["auto_wall_per_sim_s"]
+        res[f"{preset}, auto"] = float(np.log(b / a) / np.log(hi / lo))
+    return res
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    styles = {"old auto": "s:", "rosw": "^--", "ark4": "o-"}
+    for preset, color in (("prescribed", "C0"), ("control", "C1")):
+        sel = [r for r in rows if r["preset"] == preset]
+        n = np.array([r["n_links"] for r in sel])
+        for label, style in styles.items():
+            w = np.array([r["methods"][label]["wall_per_sim_s"] for r in sel])
+            name = "dopri5/rkc (auto before)" if label == "old auto" else label
+            ax.loglog(n, w, style, color=color, label=f"{preset}, {name}")
+    ref = np.array([21.0, 200.0])
+    ax.loglog(ref, 0.01 * ref / 21, "k--", lw=0.8, label="∝ N")
+    ax.loglog(ref, 0.03 * (ref / 21) ** 2, "k:", lw=0.8, label="∝ N²")
+    ax.set_xlabel("number of links N")
+    ax.set_ylabel("wall time per simulated second (s)")
+    ax.legend(fontsize=7)
+    ax.set_title("whole run, per simulated second (2-core VM, methods interleaved)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sizes", type=int, nargs="+", default=[21, 50, 100, 200])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--t-end", type=float, default=2.0)
+    args = ap.parse_args()
+    load0 = os.getloadavg()[0]
+    rows = []
+    for n in args.sizes:
+        for preset in PRESETS:
+            r = row(preset, n, args.repeats, args.t_end)
+            rows.append(r)
+            cells = "  ".join(
+                f"{k} {v['wall_per_sim_s']:.4f} s/s ({v['method']}, {v['nfev_per_s']:.0f} rhs/s)"
+                for k, v in r["methods"].items()
+            )
+            print(f"{preset:10s} N = {n:3d}  {cells}  auto: {r['auto']}", flush=True)
+    lo, hi = (50, 200) if {50, 200} <= set(args.sizes) else (min(args.sizes), max(args.sizes))
+    exp = exponents(rows, lo, hi)
+    for k, v in exp.items():
+        print(f"exponent N = {lo} -> {hi}, {k}: {v:.2f}")
+    record = {"command": "python benchmarks/scaling.py " + " ".join(
+        f"--{k.replace('_', '-')} {' '.join(map(str, v)) if isinstance(v, list) else v}"
+        for k, v in vars(args).items()), "commit": _commit(), "load_before": load0,
+        "load_after": os.getloadavg()[0], "rows": rows, f"exponents_{lo}_{hi}": exp}  # fmt: skip
+    OUT.mkdir(exist_ok=True)
+    (OUT / "scaling.json").write_text(json.dumps(record, indent=1))
+    plot(rows, OUT / "scaling.png")
+
+
+if __name__ == "__main__":
+    main()
