@@ -82,7 +82,8 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     stage derivative T z_i comes from the solve itself, (z_i - r_i) / (h / 4): no product with T.
     Since both tables share b, y_{n+1} = y_n + h sum_i b_i f(Y_i); the first stage reuses f(y_n)
     (FSAL). Dense output: cubic Hermite on (y_n, f(y_n), y_{n+1}, f(y_{n+1})).
-    Returns (Y, y(t1), h_last, nfev, status, t_fail) as :func:`.rosw.rosw`; status -3
+    Returns (Y, y(t1), h_last, nfev, status, t_fail) as :func:`.rosw.rosw`, h_last the step to start
+    the next call with (the last accepted one, or the uncut one if it was cut to end on t1); status -3
     (TOO_MANY_STEPS) after ``max_steps`` attempted steps in one call.
     """
     n_s = y0.shape[0]
@@ -115,8 +116,10 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     F[0] = rhs_kernel(t, y, p)
     nfev += 1
     phi = y[2 : n + 2]
+    h_want = h
     while t < t1:
         h = min(h, max_step)
+        h_want = h  # the controller's step, before it is cut to end on t1
         if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
             h = t1 - t
         rejected = False
@@ -172,7 +175,9 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
             else:
                 _hermite((t_eval[i_eval] - t) / h, h, y, F[0], y_new, f_new, Y[:, i_eval])
             i_eval += 1
-        h_last = h
+        # the next call (segment) starts from the step the controller wanted, not from the
+        # remainder this one was cut to at t1
+        h_last = max(h, h_want) if not rejected else h
         t = t_new
         y[:] = y_new
         F[0] = f_new
