@@ -2,6 +2,7 @@
 order of convergence on the stiff swimmer, agreement with dopri5 at tight tolerance for both drives,
 error control, the step cap."""
 
+import functools
 import itertools
 import json
 import math
@@ -49,39 +50,46 @@ def test_tables_satisfy_the_additive_order_conditions():
     assert np.max(abs(b - bh)) > 1e-3
 
 
-def _fixed_step_error(preset, n, h, t1=0.1):
-    cfg = load_config(preset, {"simulation.n_links": n})
-    sw = Swimmer.from_config(cfg)
-    stim = np.zeros(2 * sw.n_act)
-    y0 = sw.initial_state()
-    if sw.n_act:  # a swimming state, half the muscles stimulated: calcium, stress and strain move
-        warm = simulate(load_config(preset, {"simulation.n_links": n, "simulation.t_end": 1.3,
-                                             "simulation.stop": "t_end"}))  # fmt: skip
-        y0 = warm.dataset["state_final"].values.copy()
-        stim[: sw.n_act] = 1.0
-    args = sw.kernel_args(stim)
-    ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (0.0, t1), y0, method="DOP853",
-                    rtol=1e-13, atol=1e-15).y[:, -1]  # fmt: skip
+@functools.cache
+def _swimming_start(n, t0=1.3, t1=0.1):
+    """A swimming state at t0 and the reference state at t0 + t1 (DOP853, rtol 1e-13)."""
+    # fluid off: Taylor's drag has kinks (|v| terms, spec §8b) that cap any method's fixed-step
+    # order whenever a link's normal velocity changes sign; started from a swimming state, so the
+    # stiff modes sit on their slow manifold (no initial layer)
+    over = {"simulation.n_links": n, "fluid.enabled": False}
+    warm = simulate(load_config("prescribed", {**over, "simulation.t_end": t0,
+                                               "simulation.stop": "t_end"}))  # fmt: skip
+    sw = Swimmer.from_config(load_config("prescribed", over))
+    y0 = warm.dataset["state_final"].values.copy()
+    args = sw.kernel_args(np.zeros(0))
+    ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (t0, t0 + t1), y0, method="DOP853",
+                    rtol=1e-13, atol=1e-16).y[:, -1]  # fmt: skip
+    return sw, args, y0, ref
+
+
+def _fixed_step_error(n, h, t0=1.3, t1=0.1):
+    sw, args, y0, ref = _swimming_start(n, t0, t1)
     # huge tolerances: every step is accepted, max_step makes it exactly h
     big = np.full(y0.size, 1e6)
-    _, y1, _, _, status, _ = I.ark4(0.0, t1, y0, np.array([t1]), 1e3, big, h, h, args)
+    end = np.array([t0 + t1])
+    _, y1, _, _, status, _ = I.ark4(t0, t0 + t1, y0, end, 1e3, big, h, h, args)
     assert status == 0
     n2 = sw.n + 2  # the positions x1, y1 (m) and link angles (rad)
     return np.max(abs(y1[:n2] - ref[:n2]))
 
 
-@pytest.mark.parametrize(("preset", "n", "lo"), [("prescribed", 21, 3.5), ("prescribed", 60, 2.7)])
-def test_order_of_convergence(preset, n, lo):
-    # order 4 once h rho < 1 (N = 21: rho ~ 800 /s; h rho = 4 -> 0.5 here, local slopes 3.4 -> 3.8). N = 60: rho ~ 1e4 /s, h rho = 6..100, far
-    # beyond the explicit stability bound: the stiff part is implicit and stable, and the order drops
-    # toward 3, the stage order 2 + 1 of the ESDIRK (order reduction on stiff problems, Kennedy &
-    # Carpenter 2003, §2.4; measured local slopes 2.6 -> 3.3). Not for the muscle drive: its rhs has
-    # kinks (the clamps and the two branches of alpha(v_c), S 29-31), so fixed-step errors of every
-    # method fall irregularly there (rosw too); it is held to dopri5 at tight tolerance below
-    hs = 0.1 / (np.array([10, 20, 40, 80, 160]) if n > 21 else np.array([20, 40, 80, 160]))
-    errs = [_fixed_step_error(preset, n, h) for h in hs]
+@pytest.mark.parametrize("n", [21, 100])
+def test_order_of_convergence_is_four(n):
+    # N = 100: rho ~ 3e4 /s, h rho = 20..300, far beyond the explicit stability bound: the stiff
+    # part is implicit, and the prescribed curvature's change joins it, so the order stays ~4
+    # (measured local slopes 3.95/3.88/3.94/3.98 at N = 21, 3.72-3.81 at N = 100; with that forcing
+    # explicit the order fell towards 3, the ESDIRK's stage order + 1). Not for the muscle drive:
+    # its rhs has kinks too (the clamps and two branches of alpha(v_c), S 29-31); it is held to
+    # dopri5 at tight tolerance below
+    hs = 0.1 / np.array([10, 20, 40, 80, 160])
+    errs = [_fixed_step_error(n, h) for h in hs]
     slope = np.polyfit(np.log(hs), np.log(errs), 1)[0]
-    assert lo < slope < 4.6, (slope, errs)
+    assert 3.6 < slope < 4.4, (slope, errs)
 
 
 @pytest.mark.parametrize(("preset", "n"), [("prescribed", 21), ("prescribed", 84),

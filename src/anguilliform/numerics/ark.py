@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..model.prescribed import prescribed_curvature
 from ..model.rhs import rhs_kernel
 from .dopri5 import NON_FINITE, OK, STEP_TOO_SMALL, _rms
 from .rosw import STEP_LIMIT, TOO_MANY_STEPS
@@ -107,6 +108,10 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     y_new = np.empty(n_s)
     err = np.empty(n_s)
     f_new = np.empty(n_s)
+    d = np.zeros(n_s)  # link-angle offset carrying the prescribed curvature's change (below)
+    pr = p.terms.prescribed
+    forced = pr.on
+    hl = p.chain.h
     t = t0
     h = h0
     h_last = h
@@ -131,13 +136,31 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
             if muscles and not rejected and since % _REFRESH == 0:
                 muscle_partials(t, y, p, coef)
             chain_factor(p, phi, hg, coef, cj, ej, ab)
+            if forced:
+                kap0 = prescribed_curvature(t, pr.K, pr.kwave, pr.omega, pr.ramp, pr.offset,
+                                            pr.s_joint)  # fmt: skip
             for s in range(1, 6):
                 for i in range(n_s):
                     acc = 0.0
                     for j in range(s):
                         acc += _AE[s, j] * (F[j, i] - FI[j, i]) + _AI[s, j] * FI[j, i]
                     r[i] = h * acc
+                if forced:
+                    # the prescribed curvature's change since t_n is stiff forcing (EI kappa through
+                    # M^-1, spec §8): it joins the implicit part, f_I = T (y - y_n + d_s), d_s the
+                    # link angles whose joint angles are -h_link dkappa (moment EI (psi/h - kappa));
+                    # (I - hg T) z = r + hg T d  <=>  z = (I - hg T)^-1 (r + d) - d
+                    kap = prescribed_curvature(t + _C[s] * h, pr.K, pr.kwave, pr.omega, pr.ramp,
+                                               pr.offset, pr.s_joint)  # fmt: skip
+                    for j in range(n - 1):
+                        d[3 + j] = d[2 + j] - hl * (kap[j] - kap0[j])
+                    for i in range(n_s):
+                        r[i] += d[i]
                 chain_solve(p, hg, coef, cj, ej, ab, xw, r, z)
+                if forced:
+                    for i in range(n_s):
+                        r[i] -= d[i]
+                        z[i] -= d[i]
                 for i in range(n_s):
                     FI[s, i] = (z[i] - r[i]) / hg
                     ys[i] = y[i] + z[i]
