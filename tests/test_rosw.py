@@ -11,6 +11,7 @@ from scipy.integrate import solve_ivp
 from anguilliform import Swimmer, load_config, simulate
 from anguilliform.model import rhs as K
 from anguilliform.numerics import integrate as I
+from anguilliform.numerics import wsolve as W
 
 from .golden import PATH
 
@@ -19,7 +20,7 @@ def _w_matrix(sw, y, hg, stim):
     """(I - hg T)^{-1} column by column through the banded solve, and the T it implies."""
     args = sw.kernel_args(stim)
     n, nm, ns = sw.n, stim.size, y.size
-    coef, cj, ej = np.zeros((5, nm)), np.empty(n - 1), np.zeros((4, nm))
+    coef, cj, ej = np.zeros((W.N_COEF, nm)), np.empty(n - 1), np.zeros((W.N_EJ, nm))
     if nm:
         I.muscle_partials(0.1, y, args, coef)
     ab, x = np.empty((3 * n - 2, 7)), np.empty(3 * n - 2)

@@ -15,7 +15,7 @@ from ..model.prescribed import prescribed_curvature
 from ..model.rhs import rhs_kernel
 from .dopri5 import NON_FINITE, OK, STEP_TOO_SMALL, _rms
 from .rosw import STEP_LIMIT, TOO_MANY_STEPS
-from .wsolve import chain_factor, chain_solve, muscle_partials
+from .wsolve import N_COEF, N_EJ, chain_factor, chain_solve, muscle_partials
 
 _GAMMA = 0.25
 _C = np.array([0.0, 0.5, 83.0 / 250.0, 31.0 / 50.0, 17.0 / 20.0, 1.0])
@@ -94,9 +94,9 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     nu = 3 * n - 2
     ab = np.empty((nu, 7))
     xw = np.empty(nu)
-    coef = np.zeros((5, nm))
+    coef = np.zeros((N_COEF, nm))
     cj = np.empty(n - 1)
-    ej = np.zeros((4, nm))
+    ej = np.zeros((N_EJ, nm))
     since = 0
     F = np.empty((6, n_s))  # f(Y_i), the full right-hand side at the stages
     FI = np.zeros((6, n_s))  # T (Y_i - y_n), the implicit part

@@ -8,7 +8,7 @@ from numba import njit
 
 from ..model.rhs import rhs_kernel
 from .dopri5 import NON_FINITE, OK, STEP_TOO_SMALL, _rms
-from .wsolve import chain_factor, chain_solve, muscle_partials
+from .wsolve import N_COEF, N_EJ, chain_factor, chain_solve, muscle_partials
 
 # ---- linearly implicit Rosenbrock-W method with the O(N) chain solve --------------------------
 # ROS34PW2 (Rang & Angermann 2005, BIT 45:761, Table 4.3): 4 stages, W-order 3 for *any* matrix T
@@ -78,9 +78,9 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     nu = 3 * n - 2
     ab = np.empty((nu, 7))
     xw = np.empty(nu)
-    coef = np.zeros((5, nm))
+    coef = np.zeros((N_COEF, nm))
     cj = np.empty(n - 1)
-    ej = np.zeros((4, nm))
+    ej = np.zeros((N_EJ, nm))
     since = 0  # steps since the muscle partials were computed
     U = np.empty((4, n_s))
     Y = np.empty((n_s, t_eval.shape[0]))

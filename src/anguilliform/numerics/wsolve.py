@@ -9,14 +9,20 @@ from numba import njit
 from ..model.cpg import cpg_stimulus
 from ..model.muscle import _muscle_point
 
+N_COEF = 8  # rows of the muscle partials (muscle_partials)
+N_EJ = 6  # rows of the per-muscle elimination coefficients (_joint_coefficients)
+
 
 @njit(cache=True, error_model="numpy")
 def muscle_partials(t, y, p, coef):
     """Partial derivatives of each muscle's rates at (t, y), by forward differences, into coef
-    (5, 2 n_act): dCa'/dCa, dCaf'/dCaf, dP'/dP, dP'/dpsi, dP'/dpsi' (psi: its joint's angle).
+    (N_COEF, 2 n_act): dCa'/dCa, dCaf'/dCaf, dP'/dP, dP'/dpsi, dP'/dpsi' (psi: its joint's angle),
+    dCa'/dCaf, dCaf'/dCa, dP'/dCaf.
 
     They are the muscle rows of the W-matrix T: the series elastic element makes the stress a stiff
-    spring on the joint while the muscle is active ((S 27-35) through (S 36)).
+    spring on the joint while the muscle is active ((S 27-35) through (S 36)); the calcium pair
+    (S 33-34) and its drive of the stress (S 29-32) complete the chain calcium -> stress -> joint
+    moment (S 37), so that the stress reaching the stiff joints is implicit in every stage.
     """
     ms = p.terms.muscles
     n, h, act, stim, mpar, w, L0, scale = (
@@ -48,9 +54,14 @@ def muscle_partials(t, y, p, coef):
             st = stim[i]
             r0, r1, r2 = _muscle_point(ca, caf, pp, lx, vx, st, mpar)
             dca = eps * max(1.0, abs(ca))
-            coef[0, i] = (_muscle_point(ca + dca, caf, pp, lx, vx, st, mpar)[0] - r0) / dca
+            q0, q1, _ = _muscle_point(ca + dca, caf, pp, lx, vx, st, mpar)
+            coef[0, i] = (q0 - r0) / dca
+            coef[6, i] = (q1 - r1) / dca
             dcf = eps * max(1.0, abs(caf))
-            coef[1, i] = (_muscle_point(ca, caf + dcf, pp, lx, vx, st, mpar)[1] - r1) / dcf
+            q0, q1, q2 = _muscle_point(ca, caf + dcf, pp, lx, vx, st, mpar)
+            coef[1, i] = (q1 - r1) / dcf
+            coef[5, i] = (q0 - r0) / dcf
+            coef[7, i] = (q2 - r2) / dcf
             dp = eps * max(mpar[12], abs(pp))  # P0
             coef[2, i] = (_muscle_point(ca, caf, pp + dp, lx, vx, st, mpar)[2] - r2) / dp
             dlx = eps * max(1e-3, abs(lx))
@@ -63,9 +74,10 @@ def muscle_partials(t, y, p, coef):
 
 @njit(cache=True, error_model="numpy")
 def _joint_coefficients(p, hg, coef, cj, ej):
-    """Per joint: C_j of (M + A^T diag(C) A) w = g (see :func:`chain_solve`); per muscle, ej (4,
-    2 n_act): its moment per unit stress e (mom_j = EI_j (psi_j/h - kappa_j), kappa from (S 37)) and
-    1/(1 - hg r) for its rates r = dP'/dP, dCa'/dCa, dCaf'/dCaf."""
+    """Per joint: C_j of (M + A^T diag(C) A) w = g (see :func:`chain_solve`); per muscle, ej (N_EJ,
+    2 n_act): its moment per unit stress e (mom_j = EI_j (psi_j/h - kappa_j), kappa from (S 37)),
+    1/(1 - hg dP'/dP), and the inverse of the calcium pair's 2 x 2 block I - hg [[dCa'/dCa,
+    dCa'/dCaf], [dCaf'/dCa, dCaf'/dCaf]] (rows 2-5: i00, i01, i10, i11)."""
     n, h, EI, delta, damp_abs, act, gain = (
         p.chain.n, p.chain.h, p.terms.elasticity.EI, p.terms.elasticity.delta, p.terms.elasticity.damp_abs, p.terms.muscles.act, p.terms.muscles.gain,
     )  # fmt: skip
@@ -81,8 +93,15 @@ def _joint_coefficients(p, hg, coef, cj, ej):
             e = EI[j] * gain[0, k] if side == 0 else -EI[j] * gain[1, k]
             ej[0, i] = e
             ej[1, i] = 1.0 / (1.0 - hg * coef[2, i])
-            ej[2, i] = 1.0 / (1.0 - hg * coef[0, i])
-            ej[3, i] = 1.0 / (1.0 - hg * coef[1, i])
+            a00 = 1.0 - hg * coef[0, i]
+            a01 = -hg * coef[5, i]
+            a10 = -hg * coef[6, i]
+            a11 = 1.0 - hg * coef[1, i]
+            rdet = 1.0 / (a00 * a11 - a01 * a10)
+            ej[2, i] = a11 * rdet
+            ej[3, i] = -a01 * rdet
+            ej[4, i] = -a10 * rdet
+            ej[5, i] = a00 * rdet
             cj[j] += hg * e * hg * (hg * coef[3, i] + coef[4, i]) * ej[1, i]
 
 
@@ -166,8 +185,9 @@ def chain_solve(p, hg, coef, cj, ej, ab, x, b, u):
 
     T: q' = v exactly; v' = -M^{-1}(K q + D v) + M^{-1} A^T (dmom/dP) P (joint stiffness, damping
     (S 13, S 21) and muscle stress (S 37)); the muscle rows of :func:`muscle_partials`.
-    Eliminating u_q = b_q + hg u_v and each stress u_P = (b_P + hg (P_psi du_q + P_psi' du_v)) /
-    (1 - hg P_P) leaves (M + S) w = g for w = u_v - b_v, with g a generalised force on the link
+    The calcium pair of each muscle is solved first (2 x 2, independent of the mechanics); then
+    eliminating u_q = b_q + hg u_v and each stress u_P = (b_P + hg (P_Caf u_Caf + P_psi du_q +
+    P_psi' du_v)) / (1 - hg P_P) leaves (M + S) w = g for w = u_v - b_v, with g a generalised force on the link
     angles (torques of joint moments, (S 12-14)); ab from :func:`chain_factor`, x (3N - 2,) workspace.
     """
     n, h, EI, damp_abs, delta_link, act = (
@@ -195,7 +215,9 @@ def chain_solve(p, hg, coef, cj, ej, ab, x, b, u):
         mom = 0.0
         for side in range(2):
             i = side * nact + k
-            mom += hg * ej[0, i] * (b[base + 2 * nm + i] + hg * coef[3, i] * dq) * ej[1, i]
+            ucf = ej[4, i] * b[base + i] + ej[5, i] * b[base + nm + i]  # calcium pair first
+            bp = b[base + 2 * nm + i] + hg * coef[7, i] * ucf
+            mom += hg * ej[0, i] * (bp + hg * coef[3, i] * dq) * ej[1, i]
         x[3 * j] += mom
         x[3 * j + 3] -= mom
     if damp_abs:
@@ -225,6 +247,9 @@ def chain_solve(p, hg, coef, cj, ej, ab, x, b, u):
         for side in range(2):
             i = side * nact + k
             ip = base + 2 * nm + i
-            u[ip] = (b[ip] + hg * (coef[3, i] * dq + coef[4, i] * dv)) * ej[1, i]
-            u[base + i] = b[base + i] * ej[2, i]
-            u[base + nm + i] = b[base + nm + i] * ej[3, i]
+            bca, bcf = b[base + i], b[base + nm + i]
+            u[base + i] = ej[2, i] * bca + ej[3, i] * bcf
+            ucf = ej[4, i] * bca + ej[5, i] * bcf
+            u[base + nm + i] = ucf
+            bp = b[ip] + hg * coef[7, i] * ucf
+            u[ip] = (bp + hg * (coef[3, i] * dq + coef[4, i] * dv)) * ej[1, i]
