@@ -1,5 +1,7 @@
 """Benchmark suite (not part of the test run):
-`python benchmarks/run.py [--quick] [--no-elastica] [--no-startup] [--no-sweep]`.
+`python benchmarks/run.py [--quick] [--no-elastica] [--no-startup] [--no-sweep]`;
+`python benchmarks/run.py --elastica-only [--methods auto,rosw,rkc] [--repeats 3]` runs only the
+PyElastica comparison (benchmarks/elastica_rod.py) and writes benchmarks/results/elastica.json.
 
 Prints a table and writes benchmarks/results/benchmarks.json and scaling.png. Every timing is the
 median of several runs in one process after a warm-up (JIT cache loaded), wall time per simulated
@@ -26,6 +28,7 @@ from anguilliform import load_config, simulate
 from anguilliform.model import Swimmer
 
 HERE = Path(__file__).parent
+sys.path.insert(0, str(HERE))  # elastica_rod (imported only when the comparison runs)
 OUT = HERE / "results"
 
 
@@ -113,11 +116,25 @@ def main() -> None:
     ap.add_argument("--sweep-only", action="store_true", help="only the sweep throughput")
     ap.add_argument("--sweep-base", action="append", help="commit(s) to compare the sweep with")
     ap.add_argument("--sweep-points", type=int, default=12, help="points of the timed sweep")
+    ap.add_argument(
+        "--elastica-only", action="store_true",
+        help="only the PyElastica comparison (writes results/elastica.json)",
+    )  # fmt: skip
+    ap.add_argument(
+        "--methods", type=lambda v: v.split(","), default=["auto", "rosw", "rkc"],
+        help="comma-separated simulation.method values timed against PyElastica",
+    )  # fmt: skip
+    ap.add_argument("--repeats", type=int, default=3, help="repeats of the PyElastica comparison")
     args = ap.parse_args()
     OUT.mkdir(exist_ok=True)
     rep = 2 if args.quick else 5
     if args.fluid_only:
         print(fluid_cost_line(fluid_cost(rep)))
+        return
+    if args.elastica_only:
+        import elastica_rod
+
+        elastica_rod.report(elastica_rod.compare(args.methods, args.repeats))
         return
     if args.sweep_only:
         print(json.dumps(sweep_throughput(2, args.sweep_points, args.sweep_base), indent=1))
@@ -138,23 +155,11 @@ def main() -> None:
     )
     if not args.no_elastica:
         try:
-            sys.path.insert(0, str(HERE))
             import elastica_rod
 
-            elastica_rod.run(100, 0.01, 1e-4)  # JIT warm-up
-            dt, tried = elastica_rod.converged_dt(100)
-            runs = [elastica_rod.run(100, 2.0, dt) for _ in range(1 if args.quick else 3)]
-            ours = per_sim_second(
-                "prescribed", {"simulation.n_links": 100, "simulation.t_end": 2.0}, rep
-            )  # again, right after PyElastica: the same machine load
-            results["pyelastica_N100"] = {
-                "dt": dt, "wall_per_sim_s": statistics.median(r["wall_per_sim_s"] for r in runs),
-                "swim_speed": runs[-1]["swim_speed"], "dt_search": tried,
-                "anguilliform_same_run": ours,
-            }  # fmt: skip
-            results["speedup_vs_pyelastica"] = statistics.median(
-                r["wall_per_sim_s"] for r in runs
-            ) / min(ours["wall_per_sim_s"], results["prescribed_N100"]["wall_per_sim_s"])
+            e = elastica_rod.compare(args.methods, 1 if args.quick else 3)
+            results["pyelastica_N100"] = e
+            results["speedup_vs_pyelastica"] = e["ratio"].get("auto", min(e["ratio"].values()))
         except ImportError:
             results["pyelastica_N100"] = "not installed (pip install -e '.[bench]')"
     sizes = [21, 50, 100, 200] if not args.quick else [21, 50]
@@ -224,14 +229,9 @@ def _report(results: dict, scaling: list[dict]) -> None:
         f"{'prescribed, N = 100':34s} {p['wall_per_sim_s']:18.4f}  {p['method']}, speed error vs converged {p['swim_speed_rel_error']:+.1e}"
     )
     if isinstance(results.get("pyelastica_N100"), dict):
-        e = results["pyelastica_N100"]
-        print(
-            f"{'PyElastica, n_elem = 100':34s} {e['wall_per_sim_s']:18.4f}  dt {e['dt']:.2e}, speed {e['swim_speed']:.4f} BL/s; ratio {results['speedup_vs_pyelastica']:.1f}x"
-        )
-        for r in e["dt_search"]:
-            print(
-                f"{'  PyElastica dt = ' + format(r['dt'], '.3g'):34s} {r['wall_per_sim_s']:18.4f}  stable {r['stable']}, speed {r['swim_speed']:.5f} BL/s"
-            )
+        import elastica_rod
+
+        elastica_rod.report(results["pyelastica_N100"])
     for row in scaling:
         o, w = row["old"], row["rosw"]
         print(
