@@ -47,6 +47,7 @@ from pathlib import Path
 
 import elastica as ea
 import numpy as np
+from numba import njit
 
 from anguilliform import ConfigError, load_config, simulate
 from anguilliform.config import Config
@@ -60,6 +61,52 @@ class _Sim(ea.BaseSystemCollection, ea.Forcing, ea.CallBacks):
     pass
 
 
+# The three forcings run once per step; compiled like PyElastica's own forcings (in numpy they took
+# 105 of a step's ≈ 380 µs at N = 100), so that PyElastica's cost is that of its best set-up.
+
+
+@njit(cache=True)
+def _prescribed(rest_kappa, s, K, lam, f, t):
+    for j in range(s.shape[0]):
+        rest_kappa[0, j] = K * np.sin(2 * np.pi * (s[j] / lam - f * t))
+
+
+@njit(cache=True)
+def _kelvin_voigt(torques, omega, delta, rest_voronoi_lengths):
+    for j in range(delta.shape[0]):
+        couple = delta[j] * (omega[0, j + 1] - omega[0, j]) / rest_voronoi_lengths[j]
+        torques[0, j] += couple
+        torques[0, j + 1] -= couple
+
+
+@njit(cache=True)
+def _taylor(forces, velocity, tangents, a, rho, mu, cn, ct, node_len):
+    n_node = velocity.shape[1]
+    c_lin = np.sqrt(8 * rho * a * mu)
+    c_tan = ct * np.sqrt(2 * rho * a * mu)
+    tn = np.empty(3)
+    vperp = np.empty(3)
+    for i in range(n_node):
+        # the node's tangent: the mean of its elements' (the end element's at the ends)
+        lo, hi = max(i - 1, 0), min(i, n_node - 2)
+        for k in range(3):
+            tn[k] = 0.5 * (tangents[k, lo] + tangents[k, hi])
+        norm = np.sqrt(tn[0] ** 2 + tn[1] ** 2 + tn[2] ** 2)
+        vt = 0.0
+        for k in range(3):
+            tn[k] /= norm
+            vt += velocity[k, i] * tn[k]
+        vn = 0.0
+        for k in range(3):
+            vperp[k] = velocity[k, i] - vt * tn[k]
+            vn += vperp[k] ** 2
+        vn = np.sqrt(vn)
+        fn = rho * a * cn * vn + c_lin * np.sqrt(vn)
+        ft = c_tan * np.sqrt(vn) * vt
+        for k in range(3):
+            forces[k, i] -= (fn * vperp[k] + ft * tn[k]) * node_len[i]
+
+
 class PrescribedCurvature(ea.NoForces):
     """rest_kappa = K sin(2π(s/λ − f t)) (1/m; the prescribed wave, spec §8)."""
 
@@ -68,7 +115,7 @@ class PrescribedCurvature(ea.NoForces):
         self.s, self.K, self.lam, self.f = s_vor, K, lam, f
 
     def apply_torques(self, system, time: float = 0.0):
-        system.rest_kappa[0, :] = self.K * np.sin(2 * np.pi * (self.s / self.lam - self.f * time))
+        _prescribed(system.rest_kappa, self.s, self.K, self.lam, self.f, float(time))
 
 
 class KelvinVoigtDamping(ea.NoForces):
@@ -79,35 +126,25 @@ class KelvinVoigtDamping(ea.NoForces):
         self.delta = delta
 
     def apply_torques(self, system, time: float = 0.0):
-        om = system.omega_collection[0]
-        couple = self.delta * (om[1:] - om[:-1]) / system.rest_voronoi_lengths
-        system.external_torques[0, :-1] += couple
-        system.external_torques[0, 1:] -= couple
+        _kelvin_voigt(
+            system.external_torques, system.omega_collection, self.delta,
+            system.rest_voronoi_lengths,
+        )  # fmt: skip
 
 
 class TaylorForces(ea.NoForces):
-    """Taylor's resistive force (spec §8b) on each node (per unit length × nodal length, N)."""
+    """Taylor's resistive force (spec §8b) on each node (per unit length × nodal length, N):
+    F_N = ρ_f a C_N |v⊥| v⊥ + √(8 ρ_f a μ) |v⊥|^½ v⊥, F_T = c_T √(2 ρ_f a μ) |v⊥|^½ v∥."""
 
     def __init__(self, a, rho_f, mu, cn, ct, node_len):
         super().__init__()
         self.a, self.rho, self.mu, self.cn, self.ct, self.dl = a, rho_f, mu, cn, ct, node_len
 
     def apply_forces(self, system, time: float = 0.0):
-        t = system.tangents  # (3, n_elem)
-        tn = np.empty_like(system.velocity_collection)
-        tn[:, 1:-1] = 0.5 * (t[:, 1:] + t[:, :-1])
-        tn[:, 0], tn[:, -1] = t[:, 0], t[:, -1]
-        tn /= np.linalg.norm(tn, axis=0)
-        v = system.velocity_collection
-        vt = np.sum(v * tn, axis=0)
-        vperp = v - vt * tn
-        vn = np.linalg.norm(vperp, axis=0)
-        fn = (
-            self.rho * self.a * self.cn * vn
-            + np.sqrt(8 * self.rho * self.a * self.mu) * np.sqrt(vn)
-        ) * vperp
-        ft = self.ct * np.sqrt(2 * self.rho * self.a * self.mu) * np.sqrt(vn) * vt * tn
-        system.external_forces -= (fn + ft) * self.dl
+        _taylor(
+            system.external_forces, system.velocity_collection, system.tangents, self.a,
+            self.rho, self.mu, self.cn, self.ct, self.dl,
+        )  # fmt: skip
 
 
 class COMCallback(ea.CallBackBaseClass):
@@ -294,11 +331,11 @@ def compare(methods: list[str], repeats: int = 3, n: int = 100, t_end: float = 2
 
 
 def _commit() -> str:
-    """HEAD of this tree, with '+dirty' when it has uncommitted changes."""
-    git = ["git", "-C", str(RESULTS.parent)]
+    """HEAD of this tree, with '+dirty' when its sources (src/, benchmarks/*.py) are modified."""
+    git = ["git", "-C", str(RESULTS.parent.parent)]
     head = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
-    dirty = subprocess.run([*git, "status", "--porcelain", "--", "."], capture_output=True,
-                           text=True).stdout.strip()  # fmt: skip
+    dirty = subprocess.run([*git, "status", "--porcelain", "--untracked-files=no", "--", "src",
+                            "benchmarks/*.py"], capture_output=True, text=True).stdout.strip()  # fmt: skip
     return head.stdout.strip() + ("+dirty" if dirty else "")
 
 
