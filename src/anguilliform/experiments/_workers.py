@@ -15,6 +15,10 @@
 * On SIGINT or SIGTERM the parent raises :class:`Interrupted`, kills its workers (their runs are
   lost, every finished run is already on disk), and the command exits ``128 + signal``: 130 for
   SIGINT, 143 for SIGTERM (the shell's convention, so a caller can tell the two apart).
+
+Each worker also limits BLAS to one thread: the pool runs one worker per core, and a second BLAS
+thread per worker would only compete for a busy core (OpenBLAS's threads spin-wait: one 204 × 204
+eigenvalue problem took 0.45–1.6 s instead of 0.03 s; docs/performance.md).
 """
 
 from __future__ import annotations
@@ -31,9 +35,21 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing import get_context
 from typing import Any
 
-__all__ = ["Interrupted", "as_interrupted", "interrupts", "pool", "stop_pool", "submit_all"]
+from threadpoolctl import threadpool_limits
+
+__all__ = [
+    "Interrupted",
+    "as_interrupted",
+    "interrupts",
+    "limit_blas_threads",
+    "pool",
+    "stop_pool",
+    "submit_all",
+]
 
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
+# read by each BLAS library when it is loaded: covers the libraries a worker loads after start-up
+_BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
 
 
 class Interrupted(KeyboardInterrupt):
@@ -95,6 +111,16 @@ def _worker_init(parent: int) -> None:
     if os.getppid() != parent:  # the parent died before prctl took effect
         os._exit(1)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    limit_blas_threads()
+
+
+def limit_blas_threads() -> None:
+    """One BLAS thread in this process from now on: the libraries already loaded (numpy's and
+    scipy's OpenBLAS, loaded by the imports that unpickled the initializer) through threadpoolctl,
+    the ones loaded later through their environment variables."""
+    for var in _BLAS_THREAD_VARIABLES:
+        os.environ[var] = "1"
+    threadpool_limits(limits=1, user_api="blas")
 
 
 @contextlib.contextmanager

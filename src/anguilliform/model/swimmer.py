@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..config import Config
 from ..units import STRESS_UNIT, WIDTH_UNIT
@@ -267,7 +268,11 @@ class Swimmer:
             e = y.copy()
             e[k] += 1e-7
             jac[:, k] = (f(0.0, e)[:n] - f0) / 1e-7
-        return np.linalg.eigvals(jac)
+        # one BLAS thread: LAPACK's dgeev on a (2N+4)^2 matrix gains nothing from a second thread,
+        # and when the other core is busy its spin-waiting threads made one call 15-50x slower
+        # (0.45-1.6 s instead of 0.03 s at N = 100; docs/performance.md)
+        with threadpool_limits(limits=1, user_api="blas"):
+            return np.linalg.eigvals(jac)
 
     def stiffness_estimate(self) -> float:
         """Spectral radius (1/s) of :meth:`spectrum`."""
