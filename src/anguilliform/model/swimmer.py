@@ -8,10 +8,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cache, cached_property
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from ..config import Config
 from ..units import STRESS_UNIT, WIDTH_UNIT
@@ -22,6 +22,14 @@ from .rhs import SwimmerParams, build_params
 from .state import StateLayout
 
 __all__ = ["Swimmer", "state_labels"]
+
+
+@cache
+def _blas_controller() -> ThreadpoolController:
+    """threadpoolctl's handle on the loaded BLAS libraries, searched for once (≈ 3 ms a search,
+    as much as the whole eigenvalue problem at N = 21); numpy's, the one eigvals calls, is loaded
+    with numpy."""
+    return ThreadpoolController()
 
 
 @dataclass(frozen=True, eq=False)
@@ -271,7 +279,7 @@ class Swimmer:
         # one BLAS thread: LAPACK's dgeev on a (2N+4)^2 matrix gains nothing from a second thread,
         # and when the other core is busy its spin-waiting threads made one call 15-50x slower
         # (0.45-1.6 s instead of 0.03 s at N = 100; docs/performance.md)
-        with threadpool_limits(limits=1, user_api="blas"):
+        with _blas_controller().limit(limits=1, user_api="blas"):
             return np.linalg.eigvals(jac)
 
     def stiffness_estimate(self) -> float:
