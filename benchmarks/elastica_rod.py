@@ -241,7 +241,7 @@ def run(n_elem: int, t_end: float, dt: float, stiff_factor: float = STIFF_FACTOR
     ts = np.array([s[0] for s in m.store])
     com = np.array([s[1] for s in m.store])
     ok = bool(np.isfinite(com).all() and np.isfinite(m.rod.position_collection).all())
-    speed = float("nan")
+    speed = None  # unstable, or shorter than a cycle
     if ok and ts[-1] >= m.period:
         k = int(np.argmin(abs(ts - (ts[-1] - m.period))))
         dist = float(np.hypot(*(com[-1][:2] - com[k][:2])))
@@ -269,9 +269,9 @@ def converged_dt(
     dt = start
     for _ in range(12):
         r = at(dt)
-        if r["stable"] and np.isfinite(r["swim_speed"]):
+        if r["stable"] and r["swim_speed"] is not None:
             fine = at(dt / 4)
-            if abs(r["swim_speed"] / fine["swim_speed"] - 1) < tol:
+            if fine["swim_speed"] and abs(r["swim_speed"] / fine["swim_speed"] - 1) < tol:
                 return float(f"{dt:.6g}"), sorted(runs.values(), key=lambda x: -x["dt"])
         dt *= 0.8
     raise RuntimeError("no converged time step found")
@@ -313,7 +313,7 @@ def compare(methods: list[str], repeats: int = 3, n: int = 100, t_end: float = 2
     load.append(os.getloadavg())
     med = {k: statistics.median(v) for k, v in walls.items()}
     out = {
-        "command": "python benchmarks/run.py --elastica-only " + " ".join(sys.argv[1:]),
+        "command": " ".join(["python", "benchmarks/run.py", *sys.argv[1:]]),
         "commit": _commit(), "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
         "loadavg_before_after": load, "n": n, "t_end": t_end, "repeats": repeats,
         "dt": dt, "stiff_factor": STIFF_FACTOR, "dt_search": tried,
@@ -345,9 +345,8 @@ def report(e: dict) -> None:
                        ("dt_search_material_stretch", "material shear/stretch")):  # fmt: skip
         print(f"PyElastica dt search ({label}): dt, stable, swim speed (BL/s), cost (s/s)")
         for r in e[key]:
-            print(
-                f"  {r['dt']:.3g}  {r['stable']!s:5s}  {r['swim_speed']:.5f}  {r['wall_per_sim_s']:.3f}"
-            )
+            v = "–" if r["swim_speed"] is None else f"{r['swim_speed']:.5f}"
+            print(f"  {r['dt']:.3g}  {r['stable']!s:5s}  {v:7s}  {r['wall_per_sim_s']:.3f}")
     p = e["pyelastica"]
     print(f"PyElastica, n_elem = {e['n']}, dt {e['dt']:.3g}: {p['wall_per_sim_s']:.4f} s/s, "
           f"speed {p['swim_speed']:.5f} BL/s (runs {', '.join(f'{w:.3f}' for w in p['runs'])})")  # fmt: skip
