@@ -159,7 +159,7 @@ def main() -> None:
 
             e = elastica_rod.compare(args.methods, 1 if args.quick else 3)
             results["pyelastica_N100"] = e
-            results["speedup_vs_pyelastica"] = e["ratio"].get("auto", min(e["ratio"].values()))
+            results["speedup_vs_pyelastica"] = e["ratio"].get("auto")
         except ImportError:
             results["pyelastica_N100"] = "not installed (pip install -e '.[bench]')"
     sizes = [21, 50, 100, 200] if not args.quick else [21, 50]
