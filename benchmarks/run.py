@@ -157,7 +157,7 @@ def main() -> None:
         try:
             import elastica_rod
 
-            e = elastica_rod.compare(args.methods, 1 if args.quick else 3)
+            e = elastica_rod.compare(args.methods, 1 if args.quick else args.repeats)
             results["pyelastica_N100"] = e
             results["speedup_vs_pyelastica"] = e["ratio"].get("auto")
         except ImportError:
