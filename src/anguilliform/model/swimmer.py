@@ -8,9 +8,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cache, cached_property
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from ..config import Config
 from ..units import STRESS_UNIT, WIDTH_UNIT
@@ -21,6 +22,14 @@ from .rhs import SwimmerParams, build_params
 from .state import StateLayout
 
 __all__ = ["Swimmer", "state_labels"]
+
+
+@cache
+def _blas_controller() -> ThreadpoolController:
+    """threadpoolctl's handle on the loaded BLAS libraries, searched for once (≈ 3 ms a search,
+    as much as the whole eigenvalue problem at N = 21); numpy's, the one eigvals calls, is loaded
+    with numpy."""
+    return ThreadpoolController()
 
 
 @dataclass(frozen=True, eq=False)
@@ -267,7 +276,11 @@ class Swimmer:
             e = y.copy()
             e[k] += 1e-7
             jac[:, k] = (f(0.0, e)[:n] - f0) / 1e-7
-        return np.linalg.eigvals(jac)
+        # one BLAS thread: LAPACK's dgeev on a (2N+4)^2 matrix gains nothing from a second thread,
+        # and when the other core is busy its spin-waiting threads made one call 15-50x slower
+        # (0.45-1.6 s instead of 0.03 s at N = 100; docs/performance.md)
+        with _blas_controller().limit(limits=1, user_api="blas"):
+            return np.linalg.eigvals(jac)
 
     def stiffness_estimate(self) -> float:
         """Spectral radius (1/s) of :meth:`spectrum`."""
