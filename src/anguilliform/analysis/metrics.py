@@ -20,6 +20,7 @@ from .swimming import last_cycle, swimming_metrics
 from .waves import (
     VARIANTS,
     AnalysisVariant,
+    RunWaves,
     extremum_times,
     local_wave_speed,
     measured_onsets,
@@ -103,6 +104,7 @@ class RunAnalysis:
 
     def __init__(self, ds: xr.Dataset, config: Config) -> None:
         self.dataset, self.config = ds, config
+        self.data = RunWaves(ds, config)  # the arrays and passage times the wave analyses share
         self._waves: dict[str, Any] | ValueError | None = None
         self._work: dict[str, np.ndarray] | None = None
 
@@ -110,7 +112,7 @@ class RunAnalysis:
         """:func:`~.waves.wave_analysis` of the run (raises its ValueError)."""
         if self._waves is None:
             try:
-                self._waves = wave_analysis(self.dataset, self.config)
+                self._waves = wave_analysis(self.dataset, self.config, data=self.data)
             except ValueError as exc:
                 self._waves = exc
         if isinstance(self._waves, ValueError):
@@ -147,7 +149,7 @@ def compute_metrics(
         waves = None
     if waves is not None:
         _wave_metrics(m, waves, config)
-        variants = wave_speed_ratio_variants(ds, config)
+        variants = wave_speed_ratio_variants(ds, config, data=analysis.data)
         m["wave_speed_ratio_variants"] = variants
         finite = [v for v in variants.values() if v is not None]
         m["wave_speed_ratio_min"] = min(finite)

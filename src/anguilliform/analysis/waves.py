@@ -1,7 +1,9 @@
 """Curvature and activation waves of a run (spec §9): passage times, wave speeds, phase lags,
 local wave speed along the body, and the defensible variants of the source's analysis (issue 13).
 
-Speeds are in m/s inside and BL/s in the returned metrics; times in s; phase lags in cycles.
+Speeds are in m/s inside and BL/s in the returned metrics; times in s; phase lags in cycles. The
+passage-time primitives live in :mod:`.passage` (re-exported here); the analyses of one run share
+one :class:`~.passage.RunWaves`, so each passage time is computed once.
 """
 
 from __future__ import annotations
@@ -11,15 +13,21 @@ from typing import Any, Literal
 
 import numpy as np
 import xarray as xr
-from scipy.interpolate import CubicSpline
 
 from ..config import Config
-from ..model.activation import Activation
-from .swimming import last_cycle
+from .passage import (
+    RunWaves,
+    extremum_times,
+    local_wave_speed,
+    measured_onsets,
+    unwrap_times,
+    wave_speed,
+)
 
 __all__ = [
     "VARIANTS",
     "AnalysisVariant",
+    "RunWaves",
     "extremum_times",
     "local_wave_speed",
     "measured_onsets",
@@ -31,73 +39,36 @@ __all__ = [
 ]
 
 
-def extremum_times(
-    t: np.ndarray, f: np.ndarray, t0: float, t1: float, *, maximum: bool
-) -> np.ndarray:
-    """Time of the maximum (or minimum) of each column of f (n_t, n) within [t0, t1) (s).
-
-    The sample extremum is refined by a parabola through it and its two neighbours.
-    """
-    sign = 1.0 if maximum else -1.0
-    idx = np.flatnonzero((t >= t0 - 1e-9) & (t < t1 - 1e-9))
-    out = np.empty(f.shape[1])
-    for j in range(f.shape[1]):
-        i = idx[int(np.argmax(sign * f[idx, j]))]
-        ti = t[i]
-        if 0 < i < len(t) - 1:
-            fm, f0, fp = sign * f[i - 1, j], sign * f[i, j], sign * f[i + 1, j]
-            den = fm - 2 * f0 + fp
-            dt = 0.5 * (t[i + 1] - t[i - 1])
-            if den < 0:
-                ti = ti + 0.5 * dt * (fm - fp) / den
-        out[j] = ti
-    return out
-
-
-def unwrap_times(times: np.ndarray, period: float) -> np.ndarray:
-    """Shift times by whole periods so that successive differences lie in (−T/2, T/2]."""
-    out = times.astype(float).copy()
-    for j in range(1, len(out)):
-        d = out[j] - out[j - 1]
-        out[j] -= period * np.round(d / period)
-    return out
-
-
-def wave_speed(s: np.ndarray, times: np.ndarray, period: float) -> float:
-    """Speed (m/s) of a wave whose passage times at positions s are ``times``: slope of s vs t."""
-    tt = unwrap_times(times, period)
-    if np.ptp(tt) <= 1e-12 * period:  # e.g. a body settling into a static shape
-        raise ValueError("every position passes at the same time: no travelling wave")
-    return float(np.polyfit(tt, s, 1)[0])
-
-
-def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
+def wave_analysis(
+    ds: xr.Dataset, config: Config, *, data: RunWaves | None = None
+) -> dict[str, Any]:
     """Curvature and activation waves of the last cycle (spec §9).
 
     Returns the concave (minimum κ) and convex (maximum κ) passage times per joint of the region,
     their speeds, the activation onsets and speed, and the phase lag (activation onset → maximal
-    convex curvature, fraction of the cycle) per joint of the region.
+    convex curvature, fraction of the cycle) per joint of the region. ``data``: the run's
+    :class:`~.passage.RunWaves` when the caller has one (made from ``ds`` otherwise).
     """
+    data = RunWaves(ds, config) if data is None else data
     length = config.body.length
-    period = 1.0 / config.frequency
-    t = ds["time"].values
-    t0, t1 = last_cycle(ds, config)
-    s_joint = ds["s_joint"].values
-    region = np.flatnonzero(s_joint >= config.activation.head_fraction * length * (1 - 1e-12))
+    period = data.period
+    t = data.t
+    t0, t1 = data.last_cycle()
+    region = data.activated()  # s >= head_fraction l
     if region.size < 3:
         raise ValueError(
             f"only {region.size} joints in the analysis region s >= head_fraction l: no waves"
         )
-    kappa = ds["curvature"].values[:, region]
-    s = s_joint[region]
+    s = data.s_joint[region]
     in_cycle = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+    kappa = data.values("curvature")[:, region]
     if np.min(np.ptp(kappa[in_cycle], axis=0)) < 1e-9:
         raise ValueError("the curvature does not oscillate at every joint of the region: no waves")
-    convex = extremum_times(t, kappa, t0, t1, maximum=True)
-    concave = extremum_times(t, kappa, t0, t1, maximum=False)
-    # beyond the source: the time of maximum of each joint's first Fourier harmonic, insensitive
-    # to flat-topped or double-peaked curvature maxima (which make the sample maximum jump)
-    harmonic = _harmonic_times(t, kappa, t0, t1, period)
+    convex, concave, harmonic = (data.passage_times(("joints",), k, t0, t1)[region]
+                                 for k in ("convex", "concave", "harmonic"))  # fmt: skip
+    # the harmonic (beyond the source): the time of maximum of each joint's first Fourier
+    # harmonic, insensitive to flat-topped or double-peaked curvature maxima (which make the
+    # sample maximum jump)
     c_harm = wave_speed(s, harmonic, period)
     c_convex = wave_speed(s, convex, period)
     c_concave = wave_speed(s, concave, period)
@@ -113,12 +84,7 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         "curvature_wave_speed_harmonic": c_harm / length,
     }
     if config.muscle_driven and "activation" in ds:
-        # onsets of the left muscles from the activation model itself (exact switching times; the
-        # sampled field knows them only to one output interval, see measured_onsets)
-        if "cpg_phase" in ds:  # onsets where the oscillator phase crosses a multiple of 2 pi
-            onsets = _phase_crossings(t, ds["cpg_phase"].values[:, region], t0)
-        else:
-            onsets = Activation.from_config(config, s_joint).onset_times(t0)
+        onsets = data.onsets(t0)  # of the left muscles (RunWaves.onsets: CPG or model)
         c_act = wave_speed(s, onsets, period)
         # continuous along the body (successive joints differ by less than half a cycle), with
         # the head-most joint in [-1/2, 1/2): negative when the curvature peak precedes the onset
@@ -136,33 +102,6 @@ def wave_analysis(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         d = config.drive
         out["activation_wave_speed"] = d.frequency * d.wavelength  # the prescribed wave's speed
     out["wave_speed_ratio"] = out["curvature_wave_speed"] / out["activation_wave_speed"]
-    return out
-
-
-def _phase_crossings(t: np.ndarray, theta: np.ndarray, t0: float) -> np.ndarray:
-    """First time >= t0 at which each column of theta (rad, increasing) crosses 2 pi n (s)."""
-    out = np.empty(theta.shape[1])
-    for j in range(theta.shape[1]):
-        c = theta[:, j] / (2 * np.pi)
-        k = np.ceil(np.interp(t0, t, c) - 1e-12)
-        i = int(np.searchsorted(c, k)) if np.all(np.diff(c) > 0) else int(np.argmax(c >= k))
-        i = min(max(i, 1), len(t) - 1)
-        out[j] = t[i - 1] + (k - c[i - 1]) * (t[i] - t[i - 1]) / (c[i] - c[i - 1])
-    return out
-
-
-def measured_onsets(t: np.ndarray, act: np.ndarray, t0: float, t1: float) -> np.ndarray:
-    """Onset times (s) of each column of the sampled stimulus in [t0, t1): midpoint of the 0 → 1 step."""
-    out = np.empty(act.shape[1])
-    for j in range(act.shape[1]):
-        rises = np.flatnonzero((act[1:, j] > 0.5) & (act[:-1, j] < 0.5)) + 1
-        rises = rises[(t[rises] >= t0 - 1e-9) & (t[rises] < t1 + 1e-9)]
-        if rises.size == 0:
-            raise ValueError(
-                f"joint {j}: no activation onset in the last cycle [{t0:.4g}, {t1:.4g}] s"
-            )
-        i = rises[0]
-        out[j] = 0.5 * (t[i - 1] + t[i])
     return out
 
 
@@ -228,116 +167,90 @@ def _regressed_speed(s: np.ndarray, times: np.ndarray, period: float, regression
     return float(1.0 / np.polyfit(s, tt, 1)[0])
 
 
-def _harmonic_times(
-    t: np.ndarray, f: np.ndarray, t0: float, t1: float, period: float
-) -> np.ndarray:
-    """Time (s) in [t0, t0 + T) of the maximum of each column's first Fourier harmonic over [t0, t1)."""
-    w = (t >= t0 - 1e-9) & (t < t1 - 1e-9)
-    coef = (f[w] * np.exp(2j * np.pi * t[w, None] / period)).sum(axis=0)
-    return np.mod(np.angle(coef), 2 * np.pi) / (2 * np.pi) * period + t0
+def _in_region(s: np.ndarray, start: float, end: float, length: float) -> np.ndarray:
+    """Indices of the positions s (m) in [start, end] l (with a relative margin of 1e-12)."""
+    return np.flatnonzero((s >= start * length * (1 - 1e-12)) & (s <= end * length * (1 + 1e-12)))
 
 
 def _curvature_speed(
-    t: np.ndarray, s: np.ndarray, kappa: np.ndarray, t0: float, t1: float, v: AnalysisVariant,
-    period: float,
-) -> float:  # fmt: skip
-    """Curvature-wave speed (m/s) over [t0, t1) of the field kappa (n_t, n_s) at positions s."""
+    data: RunWaves, points: tuple, sel: np.ndarray, t0: float, t1: float, v: AnalysisVariant
+) -> float:
+    """Curvature-wave speed (m/s) over [t0, t1) at the positions ``sel`` of ``data.field(points)``."""
+    s = data.field(points)[0][sel]
 
-    def speed(times: np.ndarray) -> float:
-        return _regressed_speed(s, times, period, v.regression)
+    def speed(timing: str) -> float:
+        def compute() -> float:
+            times = data.passage_times(points, timing, t0, t1)[sel]
+            return _regressed_speed(s, times, data.period, v.regression)
+
+        return data.memo(("curvature_speed", points, v.start, v.end, timing, t0, t1,
+                          v.regression), compute)  # fmt: skip
 
     if v.timing == "harmonic":
-        return speed(_harmonic_times(t, kappa, t0, t1, period))
-    c_convex = speed(extremum_times(t, kappa, t0, t1, maximum=True))
+        return speed("harmonic")
+    c_convex = speed("convex")
     if v.timing == "convex":
         return c_convex
-    c_concave = speed(extremum_times(t, kappa, t0, t1, maximum=False))
+    c_concave = speed("concave")
     return c_concave if v.timing == "concave" else 0.5 * (c_convex + c_concave)
 
 
-def _activation_speed(
-    ds: xr.Dataset, config: Config, joints: np.ndarray, t0: float, v: AnalysisVariant
-) -> float:
+def _activation_speed(data: RunWaves, joints: np.ndarray, t0: float, v: AnalysisVariant) -> float:
     """Activation-wave speed (m/s) over the joints ``joints`` (indices) from the cycle at t0."""
-    period = 1.0 / config.frequency
-    if not (config.muscle_driven and "activation" in ds):
+    config = data.config
+    if not (config.muscle_driven and "activation" in data.dataset):
         d = config.drive
         return d.frequency * d.wavelength * config.body.length
-    s_joint = ds["s_joint"].values
-    if "cpg_phase" in ds:
-        onsets = _phase_crossings(ds["time"].values, ds["cpg_phase"].values[:, joints], t0)
-    else:
-        act = Activation.from_config(config, s_joint)
-        pos = np.searchsorted(act.joints, joints)
-        onsets = act.onset_times(t0)[pos]
-    return _regressed_speed(s_joint[joints], onsets, period, v.regression)
+    pos = np.searchsorted(data.activated(), joints)  # joints with muscles: all have onsets
+    key = ("activation_speed", joints.tobytes(), t0, v.regression)
+    return data.memo(key, lambda: _regressed_speed(data.s_joint[joints], data.onsets(t0)[pos],
+                                                   data.period, v.regression))  # fmt: skip
 
 
-def variant_ratio(ds: xr.Dataset, config: Config, v: AnalysisVariant) -> float:
+def variant_ratio(
+    ds: xr.Dataset, config: Config, v: AnalysisVariant, *, data: RunWaves | None = None
+) -> float:
     """Curvature/activation wave-speed ratio of a run under one analysis variant.
 
-    Raises ValueError when the variant is undefined for the run (too short, too few points).
+    ``data`` as in :func:`wave_analysis`. Raises ValueError when the variant is undefined for the
+    run (too short, too few points).
     """
-    length = config.body.length
-    period = 1.0 / config.frequency
-    t = ds["time"].values
-    _, t1 = last_cycle(ds, config)
-    if t1 - v.cycles * period < float(t[0]) - 1e-9:
+    data = RunWaves(ds, config) if data is None else data
+    length, period = config.body.length, data.period
+    _, t1 = data.last_cycle()
+    if t1 - v.cycles * period < float(data.t[0]) - 1e-9:
         raise ValueError(f"the run covers less than {v.cycles} cycles")
-    s_joint = ds["s_joint"].values
     head = config.activation.head_fraction  # the region of wave_analysis starts here
     start = head if v.start is None else v.start
     # joints whose onsets give the activation wave (only joints with muscles have onsets)
     lo = max(start, head) if config.muscle_driven else start
-    joints = np.flatnonzero(
-        (s_joint >= lo * length * (1 - 1e-12)) & (s_joint <= v.end * length * (1 + 1e-12))
-    )
+    joints = _in_region(data.s_joint, lo, v.end, length)
     if joints.size < 3:
         raise ValueError(f"only {joints.size} joints in the region")
     if v.points == "joints":
-        sel = np.flatnonzero(
-            (s_joint >= start * length * (1 - 1e-12)) & (s_joint <= v.end * length * (1 + 1e-12))
-        )
-        s, kappa = s_joint[sel], ds["curvature"].values[:, sel]
+        points: tuple = ("joints",)
+        sel = _in_region(data.s_joint, start, v.end, length)
     else:
-        s = np.linspace(start, v.end, v.n_points) * length
-        h = length / ds.sizes["link"]
-        s_link = (np.arange(ds.sizes["link"]) + 0.5) * h
-        kappa = CubicSpline(s_link, ds["phi"].values, axis=1)(s, 1)
+        points = ("spline", start, v.end, v.n_points)
+        sel = np.arange(v.n_points)
     c_curv, c_act = [], []
     for k in range(v.cycles):
         a, b = t1 - (k + 1) * period, t1 - k * period
-        c_curv.append(_curvature_speed(t, s, kappa, a, b, v, period))
-        c_act.append(_activation_speed(ds, config, joints, a, v))
+        c_curv.append(_curvature_speed(data, points, sel, a, b, v))
+        c_act.append(_activation_speed(data, joints, a, v))
     return float(np.mean(c_curv) / np.mean(c_act))
 
 
-def wave_speed_ratio_variants(ds: xr.Dataset, config: Config) -> dict[str, float | None]:
-    """The wave-speed ratio under every variant of :data:`VARIANTS` (None where undefined)."""
+def wave_speed_ratio_variants(
+    ds: xr.Dataset, config: Config, *, data: RunWaves | None = None
+) -> dict[str, float | None]:
+    """The wave-speed ratio under every variant of :data:`VARIANTS` (None where undefined);
+    ``data`` as in :func:`wave_analysis` (one for all variants: they share passage times)."""
+    data = RunWaves(ds, config) if data is None else data
     out: dict[str, float | None] = {}
     for name, v in VARIANTS.items():
         try:
-            out[name] = variant_ratio(ds, config, v)
+            out[name] = variant_ratio(ds, config, v, data=data)
         except (ValueError, np.linalg.LinAlgError):
             out[name] = None
     return out
-
-
-def local_wave_speed(
-    s: np.ndarray, times: np.ndarray, period: float, degree: int = 3, n: int = 101
-) -> tuple[np.ndarray, np.ndarray]:
-    """Local wave speed (m/s) along the body from the passage times ``times`` at positions ``s``.
-
-    The passage time is smoothed by a polynomial of ``degree`` in s (least squares; single-joint
-    noise in the timing of a flat-topped maximum would dominate finite differences), and the
-    local speed is 1 / (dt/ds) on ``n`` points spanning s. Returns (positions, speeds).
-    """
-    if len(s) <= degree + 1:
-        raise ValueError(f"{len(s)} positions: too few for a degree-{degree} fit")
-    tt = unwrap_times(times, period)
-    scale = float(s[-1] - s[0])
-    p = np.polyfit((s - s[0]) / scale, tt, degree)
-    grid = np.linspace(s[0], s[-1], n)
-    slowness = np.polyval(np.polyder(p), (grid - s[0]) / scale) / scale  # s/m
-    with np.errstate(divide="ignore"):
-        return grid, 1.0 / slowness
