@@ -113,6 +113,8 @@ def main() -> None:
     ap.add_argument("--sweep-only", action="store_true", help="only the sweep throughput")
     ap.add_argument("--sweep-base", action="append", help="commit(s) to compare the sweep with")
     ap.add_argument("--sweep-points", type=int, default=12, help="points of the timed sweep")
+    ap.add_argument("--sweep-rounds", type=int, default=1,
+                    help="times the trees of the sweep comparison alternate")  # fmt: skip
     args = ap.parse_args()
     OUT.mkdir(exist_ok=True)
     rep = 2 if args.quick else 5
@@ -120,7 +122,8 @@ def main() -> None:
         print(fluid_cost_line(fluid_cost(rep)))
         return
     if args.sweep_only:
-        print(json.dumps(sweep_throughput(2, args.sweep_points, args.sweep_base), indent=1))
+        sw = sweep_throughput(2, args.sweep_points, args.sweep_base, args.sweep_rounds)
+        print(json.dumps(sw, indent=1))
         return
     results: dict = {"machine": os.uname().nodename, "cores": os.cpu_count()}
     results["control_N21"] = per_sim_second("control", {"simulation.t_end": 5.0}, rep)
@@ -200,7 +203,7 @@ def main() -> None:
             )
     if not args.no_sweep:
         results["sweep"] = sweep_throughput(2, 6 if args.quick else args.sweep_points,
-                                            args.sweep_base)  # fmt: skip
+                                            args.sweep_base, args.sweep_rounds)  # fmt: skip
     if args.no_startup:
         (OUT / "benchmarks.json").write_text(json.dumps(results, indent=1, default=float))
         _plot(scaling)
@@ -270,21 +273,29 @@ with tempfile.TemporaryDirectory() as d:
               Path(d) / "warm", jobs={jobs}, progress=False)
     t0 = time.perf_counter()
     out = run_sweep(spec, Path(d) / "s", jobs={jobs}, progress=False)
-    print(json.dumps({"wall": time.perf_counter() - t0, **out}))
+    wall = time.perf_counter() - t0
+    rows = [json.loads(line) for line in (Path(d) / "s" / "journal.jsonl").read_text().splitlines()]
+    print(json.dumps({"wall": wall, "point_walls": [r["wall_time_s"] for r in rows], **out}))
 """
 
 
-def sweep_throughput(jobs: int, points: int, bases: list[str] | None = None) -> dict:
+def sweep_throughput(jobs: int, points: int, bases: list[str] | None = None,
+                     rounds: int = 1) -> dict:  # fmt: skip
     """Runs per minute of the sweep engine (5-s control runs, ``jobs`` processes), this tree and
-    earlier commits (default: the branch point on main) one after the other (the same spec;
-    worker start-up included; each earlier tree compiles into its own JIT cache during the
-    warm-up sweep, which is not timed). ``base_runs_per_min`` is the first of ``bases``."""
+    earlier commits (default: the branch point on main), alternating ``rounds`` times (the same
+    spec; worker start-up included; each earlier tree compiles into its own JIT cache during the
+    warm-up sweep, which is not timed). ``base_runs_per_min`` is the first of ``bases``, the
+    median over the rounds. ``point_s``: the median wall time of one point inside its worker
+    (``run_point``: configuration, ``simulate``, metrics); ``outside_points``: the share of the
+    sweep's process time (``jobs`` × wall) spent outside the points (worker start-up: interpreter,
+    imports, JIT cache; the pool; the journal; the results table)."""
     code = _SWEEP.replace("{points}", str(points)).replace("{jobs}", str(jobs))
     root = HERE.parent
     if not bases:
         bases = [subprocess.run(["git", "merge-base", "HEAD", "main"], cwd=root,
                                 capture_output=True, text=True, check=True).stdout.strip()]  # fmt: skip
-    out: dict = {"jobs": jobs, "points": points, "base_commit": bases[0], "commits": {}}
+    out: dict = {"jobs": jobs, "points": points, "base_commit": bases[0], "commits": {},
+                 "point_s": {}, "outside_points": {}, "load": []}  # fmt: skip
     with tempfile.TemporaryDirectory() as d:
         trees = []
         for k, base in enumerate(bases):
@@ -293,15 +304,23 @@ def sweep_throughput(jobs: int, points: int, bases: list[str] | None = None) -> 
             (Path(d) / str(k)).mkdir()
             subprocess.run(["tar", "-x", "-C", str(Path(d) / str(k))], input=arch, check=True)
             trees.append((base, Path(d) / str(k) / "src"))
-        for label, path in [*trees, ("new", root / "src")]:
-            env = {**os.environ, "PYTHONPATH": str(path)}
-            r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
-                               text=True, check=True)  # fmt: skip
-            rec = json.loads(r.stdout.strip().splitlines()[-1])
-            out["commits"][label] = 60.0 * rec["ok"] / rec["wall"]
-            print(f"sweep throughput {label}: {out['commits'][label]:.1f} runs/min", flush=True)
-    out["base_runs_per_min"] = out["commits"][bases[0]]
-    out["new_runs_per_min"] = out["commits"]["new"]
+        for _ in range(rounds):
+            for label, path in [*trees, ("new", root / "src")]:
+                env = {**os.environ, "PYTHONPATH": str(path)}
+                r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                                   text=True, check=True)  # fmt: skip
+                rec = json.loads(r.stdout.strip().splitlines()[-1])
+                rate = 60.0 * rec["ok"] / rec["wall"]
+                out["commits"].setdefault(label, []).append(rate)
+                out["point_s"].setdefault(label, []).append(statistics.median(rec["point_walls"]))
+                inside = sum(rec["point_walls"]) / (jobs * rec["wall"])
+                out["outside_points"].setdefault(label, []).append(1.0 - inside)
+                out["load"].append(os.getloadavg()[0])
+                print(f"sweep throughput {label}: {rate:.1f} runs/min, point "
+                      f"{out['point_s'][label][-1]:.3f} s, {100 * (1 - inside):.0f} % outside "
+                      f"the points (load {os.getloadavg()[0]:.2f})", flush=True)  # fmt: skip
+    out["base_runs_per_min"] = statistics.median(out["commits"][bases[0]])
+    out["new_runs_per_min"] = statistics.median(out["commits"]["new"])
     return out
 
 
