@@ -1,8 +1,8 @@
 """Cost against N for both drives and every compiled method (not part of the test run):
 `python benchmarks/scaling.py [--sizes 21 50 100 200] [--repeats 3] [--t-end 2]`.
 
-For each (N, drive) the methods run in one process, their repeats interleaved so that they see the
-same load drift, after an untimed warm-up (JIT cache loaded): the 'auto' rule before issue 15
+Every (N, drive) and method runs in one process, the repeats as the outer loop so that every cell
+sees the same load drift, after an untimed warm-up (JIT cache loaded): the 'auto' rule before issue 15
 (dopri5 / rkc), 'rosw', 'ark4', and today's 'auto'. Wall time of the whole ``simulate`` per
 simulated second (plan, integration, dataset, metrics), medians; right-hand-side evaluations per
 simulated second; the swim speed of each method (they must agree). Writes
@@ -43,33 +43,37 @@ def _commit() -> str:
     return out.stdout.strip()
 
 
-def row(preset: str, n: int, repeats: int, t_end: float) -> dict:
-    """One (drive, N): every method, interleaved."""
-    sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
-    auto = sw.solver_method()
-    methods = {"old auto": old_auto(preset, n), "rosw": "rosw", "ark4": "ark4"}
-    over = {"simulation.n_links": n, "simulation.t_end": t_end, "simulation.stop": "t_end"}
-    out: dict = {"preset": preset, "n_links": n, "spectral_radius": sw.stiffness_estimate(),
-                 "auto": auto, "methods": {}}  # fmt: skip
-    walls: dict[str, list[float]] = {k: [] for k in methods}
-    for method in methods.values():  # warm-up: compiled code loaded
-        simulate(
-            load_config(preset, {**over, "simulation.t_end": 1.0, "simulation.method": method})
-        )
+def rows(sizes: list[int], repeats: int, t_end: float) -> list[dict]:
+    """Every (drive, N) and method; the repeats are the outer loop, so that every cell of the
+    table, across N too, sees the same load drift (the exponents compare cells of different N)."""
+    out, cells = [], []
+    for n in sizes:
+        for preset in PRESETS:
+            sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
+            methods = {"old auto": old_auto(preset, n), "rosw": "rosw", "ark4": "ark4"}
+            r: dict = {"preset": preset, "n_links": n, "spectral_radius": sw.stiffness_estimate(),
+                       "auto": sw.solver_method(), "methods": {}}  # fmt: skip
+            over = {"simulation.n_links": n, "simulation.t_end": t_end, "simulation.stop": "t_end"}
+            for label, method in methods.items():  # warm-up: compiled code loaded
+                simulate(load_config(preset, {**over, "simulation.t_end": 1.0,
+                                              "simulation.method": method}))  # fmt: skip
+                r["methods"][label] = {"method": method, "runs": []}
+                cells.append((r, label, load_config(preset, {**over, "simulation.method": method})))
+            out.append(r)
     for _ in range(repeats):
-        for label, method in methods.items():
-            cfg = load_config(preset, {**over, "simulation.method": method})
+        for r, label, cfg in cells:
             t0 = time.perf_counter()
             res = simulate(cfg)
-            walls[label].append((time.perf_counter() - t0) / t_end)
-            out["methods"][label] = {"method": method, "nfev_per_s": res.nfev / t_end,
-                                     "swim_speed": res.metrics()["swim_speed"]}  # fmt: skip
-    for label in methods:
-        out["methods"][label]["wall_per_sim_s"] = statistics.median(walls[label])
-        out["methods"][label]["runs"] = walls[label]
-    out["auto_wall_per_sim_s"] = next(
-        v["wall_per_sim_s"] for v in out["methods"].values() if v["method"] == auto
-    )
+            cell = r["methods"][label]
+            cell["runs"].append((time.perf_counter() - t0) / t_end)
+            cell["nfev_per_s"] = res.nfev / t_end
+            cell["swim_speed"] = res.metrics()["swim_speed"]
+    for r in out:
+        for cell in r["methods"].values():
+            cell["wall_per_sim_s"] = statistics.median(cell["runs"])
+        r["auto_wall_per_sim_s"] = next(
+            v["wall_per_sim_s"] for v in r["methods"].values() if v["method"] == r["auto"]
+        )
     return out
 
 
@@ -120,27 +124,24 @@ def main() -> None:
     ap.add_argument("--t-end", type=float, default=2.0)
     args = ap.parse_args()
     load0 = os.getloadavg()[0]
-    rows = []
-    for n in args.sizes:
-        for preset in PRESETS:
-            r = row(preset, n, args.repeats, args.t_end)
-            rows.append(r)
-            cells = "  ".join(
-                f"{k} {v['wall_per_sim_s']:.4f} s/s ({v['method']}, {v['nfev_per_s']:.0f} rhs/s)"
-                for k, v in r["methods"].items()
-            )
-            print(f"{preset:10s} N = {n:3d}  {cells}  auto: {r['auto']}", flush=True)
+    table = rows(args.sizes, args.repeats, args.t_end)
+    for r in table:
+        cells = "  ".join(
+            f"{k} {v['wall_per_sim_s']:.4f} s/s ({v['method']}, {v['nfev_per_s']:.0f} rhs/s)"
+            for k, v in r["methods"].items()
+        )
+        print(f"{r['preset']:10s} N = {r['n_links']:3d}  {cells}  auto: {r['auto']}", flush=True)
     lo, hi = (50, 200) if {50, 200} <= set(args.sizes) else (min(args.sizes), max(args.sizes))
-    exp = exponents(rows, lo, hi)
+    exp = exponents(table, lo, hi)
     for k, v in exp.items():
         print(f"exponent N = {lo} -> {hi}, {k}: {v:.2f}")
     record = {"command": "python benchmarks/scaling.py " + " ".join(
         f"--{k.replace('_', '-')} {' '.join(map(str, v)) if isinstance(v, list) else v}"
         for k, v in vars(args).items()), "commit": _commit(), "load_before": load0,
-        "load_after": os.getloadavg()[0], "rows": rows, f"exponents_{lo}_{hi}": exp}  # fmt: skip
+        "load_after": os.getloadavg()[0], "rows": table, f"exponents_{lo}_{hi}": exp}  # fmt: skip
     OUT.mkdir(exist_ok=True)
     (OUT / "scaling.json").write_text(json.dumps(record, indent=1))
-    plot(rows, OUT / "scaling.png")
+    plot(table, OUT / "scaling.png")
 
 
 if __name__ == "__main__":

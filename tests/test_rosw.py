@@ -50,8 +50,8 @@ def test_banded_solve_is_the_dense_solve_with_the_exact_jacobian(target):
 
 
 def test_w_matrix_holds_the_muscle_stress_coupling():
-    # active muscles (Ca, Caf > 0, P = 0): mechanical rows and the stress rows' dependence on the
-    # mechanics and on P itself are exact in T
+    # active muscles (Ca, Caf > 0, P = 0): mechanical rows, the stress rows' dependence on the
+    # mechanics, on P and on the bound calcium, and the calcium pair's own 2 x 2 block are exact in T
     sw = Swimmer.from_config(load_config("control", {"simulation.n_links": 12,
                                                      "fluid.enabled": False}))  # fmt: skip
     n, nm = sw.n, 2 * sw.n_act
@@ -65,11 +65,13 @@ def test_w_matrix_holds_the_muscle_stress_coupling():
     jac = I.fd_jacobian(0.1, y, K.rhs_kernel(0.1, y, args), args)
     _, T = _w_matrix(sw, y, 1e-3, stim)
     mech = np.r_[0 : 2 * n + 4]
+    calcium = np.r_[base : base + 2 * nm]
     stress = np.r_[base + 2 * nm : base + 3 * nm]
-    cols = np.r_[mech, stress]
-    for rows in (mech, stress):
+    for rows, cols in ((mech, np.r_[mech, stress]), (stress, np.r_[mech, calcium[nm:], stress]),
+                       (calcium, calcium)):  # fmt: skip
         scale = np.abs(jac[rows]).max(axis=1, keepdims=True)
         assert np.max(abs(T[rows][:, cols] - jac[rows][:, cols]) / scale) < 1e-5
+    assert np.abs(jac[stress][:, calcium[nm:]]).max() > 0  # the Caf -> P coupling is there
 
 
 def _fixed_step_error(n, h, t1=0.1):
@@ -161,8 +163,8 @@ def test_rosw_with_cpg_drive_agrees_with_dopri5():
 
 
 @pytest.mark.parametrize(("preset", "n", "method"), [("prescribed", 21, "dopri5"),
-                                                     ("prescribed", 60, "rkc"),
-                                                     ("prescribed", 100, "rosw"),
+                                                     ("prescribed", 60, "ark4"),
+                                                     ("prescribed", 100, "ark4"),
                                                      ("control", 21, "dopri5"),
                                                      ("control", 50, "ark4"),
                                                      ("control", 200, "ark4"),

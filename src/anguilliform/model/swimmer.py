@@ -292,12 +292,11 @@ class Swimmer:
         'auto' (by measurement, docs/solvers.md and docs/performance.md): the compiled explicit
         'dopri5', unless the problem is stiff with its stiff eigenvalues on the negative real axis
         (largest imaginary part below 5 % of the radius: damped bending modes). Then, above a
-        spectral radius of 5000/s (N > 45), the IMEX pair 'ark4' for the square-wave muscle drive
-        (its step is set by the muscle states, which the order-4 pair resolves in 3-4x fewer steps
-        than 'rosw' and 'rkc'); for the prescribed drive the Rosenbrock-W method 'rosw' above 2e4/s
-        (N > 85; 'ark4' loses order in the velocities there) and 'rkc' above 3000/s; for the CPG
-        drive 'rkc' above 10000/s and 'rosw' above 2e5/s (its switches, inside steps, cost the
-        IMEX pair accuracy). Undamped bodies (imaginary stiff eigenvalues) stay with dopri5.
+        spectral radius of 3000/s (N > 35), the IMEX pair 'ark4' for the prescribed and the
+        square-wave muscle drives (stiff part implicit, O(N) per step, order 4: fewer steps than
+        'rosw' and 'rkc' at every N measured); for the CPG drive 'rkc' above 10000/s and 'rosw'
+        above 2e5/s (its switches, inside steps, cost the IMEX pair accuracy). Undamped bodies
+        (imaginary stiff eigenvalues) stay with dopri5.
         """
         method = self.config.simulation.method
         if method != "auto":
@@ -306,13 +305,11 @@ class Swimmer:
         rho = float(np.abs(ev).max())
         if float(np.abs(ev.imag).max()) >= 0.05 * rho:
             return "dopri5"
-        kind = self.config.drive.kind
-        if kind == "muscle":
-            return "ark4" if rho > 5000.0 else "dopri5"
-        prescribed = kind == "prescribed"
-        if rho > (2.0e4 if prescribed else 2.0e5):
+        if self.config.drive.kind != "cpg":
+            return "ark4" if rho > 3000.0 else "dopri5"
+        if rho > 2.0e5:
             return "rosw"
-        if rho > (3000.0 if prescribed else 10000.0):
+        if rho > 10000.0:
             return "rkc"
         return "dopri5"
 
