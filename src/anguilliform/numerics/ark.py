@@ -56,7 +56,7 @@ _B = np.array([82889.0 / 524892.0, 0.0, 15625.0 / 83664.0, 69875.0 / 102672.0, -
 _BHAT = np.array([4586570599.0 / 29645900160.0, 0.0, 178811875.0 / 945068544.0,
                   814220225.0 / 1159782912.0, -3700637.0 / 11593932.0, 61727.0 / 225920.0])  # fmt: skip
 _E = _B - _BHAT
-_REFRESH = 4  # muscle rows of T recomputed every 4 steps, as in rosw (T need not be the Jacobian)
+_REFRESH = 4  # muscle rows of T recomputed every 4 steps, as in rosw (every step: -5 % steps, +6 % per step)
 
 
 @njit(cache=True, error_model="numpy")
