@@ -3,7 +3,8 @@
 
 Every (N, drive) and method runs in one process, the repeats as the outer loop so that every cell
 sees the same load drift, after an untimed warm-up (JIT cache loaded): the 'auto' rule before issue 15
-(dopri5 / rkc), 'rosw', 'ark4', and today's 'auto'. Wall time of the whole ``simulate`` per
+(dopri5 / rkc), 'rosw', 'ark4'; today's 'auto' is the method it picks (its cost: that method's,
+without the stiffness estimate of 'auto', ~10-30 ms per run). Wall time of the whole ``simulate`` per
 simulated second (plan, integration, dataset, metrics), medians; right-hand-side evaluations per
 simulated second; the swim speed of each method (they must agree). Writes
 benchmarks/results/scaling.json (with the commit and the load before and after) and scaling.png.
@@ -72,7 +73,7 @@ def rows(sizes: list[int], repeats: int, t_end: float) -> list[dict]:
         for cell in r["methods"].values():
             cell["wall_per_sim_s"] = statistics.median(cell["runs"])
         r["auto_wall_per_sim_s"] = next(
-            v["wall_per_sim_s"] for v in r["methods"].values() if v["method"] == r["auto"]
+            (v["wall_per_sim_s"] for v in r["methods"].values() if v["method"] == r["auto"]), None
         )
     return out
 
@@ -89,7 +90,8 @@ def exponents(rows: list[dict], lo: int, hi: int) -> dict:
             b = by_n[hi]["methods"][label]["wall_per_sim_s"]
             res[f"{preset}, {label}"] = float(np.log(b / a) / np.log(hi / lo))
         a, b = by_n[lo]["auto_wall_per_sim_s"], by_n[hi]["auto_wall_per_sim_s"]
-        res[f"{preset}, auto"] = float(np.log(b / a) / np.log(hi / lo))
+        if a is not None and b is not None:
+            res[f"{preset}, auto"] = float(np.log(b / a) / np.log(hi / lo))
     return res
 
 

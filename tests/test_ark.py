@@ -68,28 +68,32 @@ def _swimming_start(n, t0=1.3, t1=0.1):
 
 
 def _fixed_step_error(n, h, t0=1.3, t1=0.1):
+    """Max errors of the angles and positions (rad, m) and of their rates after fixed steps h."""
     sw, args, y0, ref = _swimming_start(n, t0, t1)
     # huge tolerances: every step is accepted, max_step makes it exactly h
     big = np.full(y0.size, 1e6)
     end = np.array([t0 + t1])
     _, y1, _, _, status, _ = I.ark4(t0, t0 + t1, y0, end, 1e3, big, h, h, args)
     assert status == 0
-    n2 = sw.n + 2  # the positions x1, y1 (m) and link angles (rad)
-    return np.max(abs(y1[:n2] - ref[:n2]))
+    n2 = sw.n + 2  # the positions x1, y1 (m) and link angles (rad), then their rates
+    return np.max(abs(y1[:n2] - ref[:n2])), np.max(abs(y1[n2 : 2 * n2] - ref[n2 : 2 * n2]))
 
 
-@pytest.mark.parametrize("n", [21, 100])
-def test_order_of_convergence_is_four(n):
-    # N = 100: rho ~ 3e4 /s, h rho = 20..300, far beyond the explicit stability bound: the stiff
-    # part is implicit, and the prescribed curvature's change joins it, so the order stays ~4
-    # (measured local slopes 3.95/3.88/3.94/3.98 at N = 21, 3.72-3.81 at N = 100; with that forcing
-    # explicit the order fell towards 3, the ESDIRK's stage order + 1). Not for the muscle drive:
-    # its rhs has kinks too (the clamps and two branches of alpha(v_c), S 29-31); it is held to
-    # dopri5 at tight tolerance below
+@pytest.mark.parametrize(("n", "vel_lo"), [(21, 3.6), (100, 2.0)])
+def test_order_of_convergence(n, vel_lo):
+    # angles and positions: order 4 at N = 21 and at N = 100 (rho ~ 3e4 /s, h rho = 20..300, far
+    # beyond the explicit stability bound: the stiff part is implicit, and the prescribed
+    # curvature's change joins it; measured fitted slopes 3.93 and 3.77; with that forcing explicit
+    # they fell towards 3). Their rates keep order 4 at N = 21 (3.80) but at N = 100, where the
+    # stiff bending modes are unresolved, only the ESDIRK's stage order 2 is guaranteed (measured
+    # 2.54, local slopes 3.05 -> 2.24). Not for the muscle drive: its rhs has kinks (the clamps and
+    # two branches of alpha(v_c), S 29-31); it is held to dopri5 at tight tolerance below
     hs = 0.1 / np.array([10, 20, 40, 80, 160])
-    errs = [_fixed_step_error(n, h) for h in hs]
-    slope = np.polyfit(np.log(hs), np.log(errs), 1)[0]
-    assert 3.6 < slope < 4.4, (slope, errs)
+    errs = np.array([_fixed_step_error(n, h) for h in hs])
+    slope_q = np.polyfit(np.log(hs), np.log(errs[:, 0]), 1)[0]
+    slope_v = np.polyfit(np.log(hs), np.log(errs[:, 1]), 1)[0]
+    assert 3.6 < slope_q < 4.4, (slope_q, errs)
+    assert vel_lo < slope_v < 4.4, (slope_v, errs)
 
 
 @pytest.mark.parametrize(("preset", "n"), [("prescribed", 21), ("prescribed", 84),
@@ -122,16 +126,24 @@ def test_error_control_follows_rtol():
     assert nfev[1] > nfev[0]
 
 
-def test_dense_output_between_steps_is_third_order_accurate():
-    # output every 1 ms with steps of ~10 ms: the Hermite samples agree with the reference
-    base = {"simulation.t_end": 1.0, "simulation.rtol": 1e-9, "simulation.atol": 1e-12,
-            "simulation.output_interval": 0.001}  # fmt: skip
-    a = simulate(load_config("prescribed", {**base, "simulation.method": "ark4"}))
-    b = simulate(load_config("prescribed", {**base, "simulation.method": "DOP853",
-                                            "simulation.rtol": 1e-12, "simulation.atol": 1e-14}))  # fmt: skip
-    pa, pb = a.dataset.phi.values, b.dataset.phi.values
-    assert pa.shape == pb.shape
-    assert np.max(abs(pa - pb)) < 1e-6 * np.max(abs(pb))
+def test_dense_output_between_steps_converges_with_the_steps():
+    # fixed steps h, samples in the middle of every step: cubic Hermite on (y_n, f_n, y_n+1, f_n+1)
+    # has an interpolation error O(h^4), the method's own O(h^4) too; halving h must divide the
+    # sample error by ~16 (a linear interpolant: 4, quadratic: 8)
+    sw, args, y0, _ = _swimming_start(21)
+    t0, t1 = 1.3, 1.4
+    n2 = sw.n + 2
+    errs = []
+    for k in (20, 40):
+        h = (t1 - t0) / k
+        mid = t0 + h * (np.arange(k) + 0.5)
+        ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (t0, t1), y0, method="DOP853",
+                        t_eval=mid, rtol=1e-13, atol=1e-16).y  # fmt: skip
+        big = np.full(y0.size, 1e6)
+        Y, _, _, _, status, _ = I.ark4(t0, t1, y0, mid, 1e3, big, h, h, args)
+        assert status == 0
+        errs.append(np.max(abs(Y[:n2] - ref[:n2])))
+    assert errs[0] / errs[1] > 10, errs  # measured 14.1 (and 15.1 from 40 to 80 steps)
 
 
 def test_step_cap_ends_the_loop():

@@ -363,7 +363,7 @@ def _finish(
         "wall_time_s": wall,
         "steady_reached": int(run.steady),
         "cycle_speeds_m_per_s": np.asarray(run.speeds, dtype=float),
-        "last_step_s": float(run.h_prev),
+        "last_step_s": float(run.h_prev),  # the step a continuation starts with (s)
         "t_start_s": float(plan.t_start),
     }
     result = make_result(sw, config, T, Y, attrs, complete=error is None)

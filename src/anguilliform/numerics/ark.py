@@ -72,20 +72,25 @@ def _hermite(th, h, y0, f0, y1, f1, out):
 
 @njit(cache=True, error_model="numpy")
 def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
-    """ARK4(3)6L[2]SA with the split f(y) = [f(y) - T (y - y_n)] + T (y - y_n) in each step.
+    """ARK4(3)6L[2]SA with the split f(t, y) = [f(t, y) - f_I(t, y)] + f_I(t, y) in each step,
+    f_I(t, y) = T (y - y_n + d(t)).
 
     T is the W-matrix of :func:`.rosw.rosw` frozen at the step's start y_n: q' = v, the joint
-    stiffness and Kelvin-Voigt damping mapped through M(q_n)^{-1} (S 13, S 21), the muscles' own rates
-    and the stress's coupling to its joint (S 27-37). The implicit part T (y - y_n) is linear and
-    constant within a step, so the pair keeps its order 4 for any T; the explicit remainder has the
-    Jacobian J - T, non-stiff (docs/solvers.md). Each implicit stage is one O(N) banded solve with
-    I - h T / 4 (:func:`.wsolve.chain_solve`), one factorisation per step attempt, and the implicit
-    stage derivative T z_i comes from the solve itself, (z_i - r_i) / (h / 4): no product with T.
-    Since both tables share b, y_{n+1} = y_n + h sum_i b_i f(Y_i); the first stage reuses f(y_n)
-    (FSAL). Dense output: cubic Hermite on (y_n, f(y_n), y_{n+1}, f(y_{n+1})).
+    stiffness and Kelvin-Voigt damping mapped through M(q_n)^{-1} (S 13, S 21), the muscles' own rates,
+    the calcium pair and the stress's coupling to its joint (S 27-37). d(t) carries the prescribed
+    curvature's change since t_n (spec §8), stiff forcing through the joint stiffness: link angles
+    whose joint angles are -h_link (kappa(t) - kappa(t_n)), so that T d(t) is that forcing; zero for
+    the other drives. f_I is affine in y and fixed within a step, so the pair keeps its order 4 for
+    any T; the explicit remainder has the Jacobian J - T, which is not stiff (docs/solvers.md). Each
+    implicit stage is one O(N) banded solve with I - h T / 4 (:func:`.wsolve.chain_solve`), one
+    factorisation per step attempt, and the implicit stage derivative comes from the solve itself,
+    (z_i - r_i) / (h / 4): no product with T. Since both tables share b, y_{n+1} = y_n + h sum_i b_i
+    f(Y_i); f(y_{n+1}), needed for the dense output (cubic Hermite on y_n, f(y_n), y_{n+1},
+    f(y_{n+1})), is reused as the first stage of the next step.
     Returns (Y, y(t1), h_last, nfev, status, t_fail) as :func:`.rosw.rosw`, h_last the step to start
-    the next call with (the last accepted one, or the uncut one if it was cut to end on t1); status -3
-    (TOO_MANY_STEPS) after ``max_steps`` attempted steps in one call.
+    the next call with (the last accepted one, or, if that was cut short to end on t1, the step the
+    controller had chosen; rosw returns the step taken); status -3 (TOO_MANY_STEPS) after
+    ``max_steps`` attempted steps in one call.
     """
     n_s = y0.shape[0]
     n = p.chain.n
