@@ -1,5 +1,5 @@
 """Cost against N for both drives and every compiled method (not part of the test run):
-`python benchmarks/scaling.py [--sizes 21 50 100 200] [--repeats 3] [--t-end 2]`.
+`python benchmarks/scaling.py [--sizes 21 50 100 200] [--repeats 3] [--t-end 2] [--replot]`.
 
 Every (N, drive) and method runs in one process, the repeats as the outer loop so that every cell
 sees the same load drift, after an untimed warm-up (JIT cache loaded): the 'auto' rule before issue 15
@@ -107,6 +107,9 @@ def plot(rows: list[dict], path: Path) -> None:
             w = np.array([r["methods"][label]["wall_per_sim_s"] for r in sel])
             name = "dopri5/rkc (auto before)" if label == "old auto" else label
             ax.loglog(n, w, style, color=color, label=f"{preset}, {name}")
+    # issue 15's targets for the control case (s per simulated s)
+    ax.loglog([21, 100, 200], [0.015, 0.05, 0.12], "*", color="C1", mfc="none", ms=11,
+              label="control, issue 15 target")  # fmt: skip
     ref = np.array([21.0, 200.0])
     ax.loglog(ref, 0.01 * ref / 21, "k--", lw=0.8, label="∝ N")
     ax.loglog(ref, 0.03 * (ref / 21) ** 2, "k:", lw=0.8, label="∝ N²")
@@ -124,7 +127,13 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[21, 50, 100, 200])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--t-end", type=float, default=2.0)
+    ap.add_argument(
+        "--replot", action="store_true", help="only redraw scaling.png from scaling.json"
+    )
     args = ap.parse_args()
+    if args.replot:
+        plot(json.loads((OUT / "scaling.json").read_text())["rows"], OUT / "scaling.png")
+        return
     load0 = os.getloadavg()[0]
     table = rows(args.sizes, args.repeats, args.t_end)
     for r in table:
@@ -139,7 +148,7 @@ def main() -> None:
         print(f"exponent N = {lo} -> {hi}, {k}: {v:.2f}")
     record = {"command": "python benchmarks/scaling.py " + " ".join(
         f"--{k.replace('_', '-')} {' '.join(map(str, v)) if isinstance(v, list) else v}"
-        for k, v in vars(args).items()), "commit": _commit(), "load_before": load0,
+        for k, v in vars(args).items() if k != "replot"), "commit": _commit(), "load_before": load0,
         "load_after": os.getloadavg()[0], "rows": table, f"exponents_{lo}_{hi}": exp}  # fmt: skip
     OUT.mkdir(exist_ok=True)
     (OUT / "scaling.json").write_text(json.dumps(record, indent=1))
