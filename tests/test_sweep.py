@@ -231,6 +231,28 @@ def test_journal_skips_torn_and_keyless_lines_and_appends_on_a_new_line(tmp_path
     assert list(Journal(tmp_path).rows) == ["a", "c"]
 
 
+def test_an_interrupt_inside_a_journal_write_waits_until_the_row_is_kept(tmp_path, monkeypatch):
+    # SIGINT arrives while the row is being serialised: it is delivered only once the row is on
+    # disk and in memory, so the table written at the interrupt and the journal agree
+    from anguilliform.experiments.sweep import journal as jmod
+
+    dumps = json.dumps
+
+    def dumps_then_interrupted(*a, **k):
+        os.kill(os.getpid(), signal.SIGINT)
+        return dumps(*a, **k)
+
+    j = Journal(tmp_path)
+    monkeypatch.setattr(jmod.json, "dumps", dumps_then_interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        j.add({"key": "a", "index": 0, "point": {"x": 1.0}, "status": "ok", "error": "",
+               "metrics": {"m": 2.0}, "wall_time_s": 0.1})  # fmt: skip
+    monkeypatch.undo()
+    assert list(j.rows) == ["a"]
+    assert list(Journal(tmp_path).rows) == ["a"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
 def _interrupter(base, overrides, keep=None):
     """Sends SIGINT to the sweep (its parent) on one point, as a Ctrl-C would, then hangs."""
     if overrides["drive.amplitude"] == 16.0 and overrides["body.damping"] == 50.0:

@@ -3,16 +3,49 @@ results table ``results.nc`` derived from it."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
-from collections.abc import Sequence
+import signal
+import threading
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..._io import atomic_path
+
+_HELD = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM for the block: their handlers run when it ends (main thread only,
+    where Python runs signal handlers; a thread's signal mask would not do, since the kernel hands
+    a process's signal to any thread that does not block it, the pool's threads among them)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+
+    def hold(signum: int, frame: Any) -> None:
+        held.append(signum)
+
+    old = {s: signal.signal(s, hold) for s in _HELD}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+        if held:
+            handler = old[signal.Signals(held[0])]
+            if callable(handler):
+                handler(held[0], None)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(held[0])
+
 
 __all__ = ["Journal"]
 
@@ -59,14 +92,18 @@ class Journal:
             self.rows[r["key"]] = r
 
     def add(self, row: dict[str, Any]) -> None:
-        self.rows[row["key"]] = row
-        with self.path.open("a") as f:
-            if self._torn:
-                f.write("\n")
-                self._torn = False
-            f.write(json.dumps(row, default=float) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
+        # SIGINT/SIGTERM held until the row is both on disk and in memory: an interrupt between the
+        # two made the table (written from memory at the interrupt) hold a run the journal did not,
+        # and the resume redo it (seen under load in test_interrupt_..._resumes)
+        with _signals_held():
+            with self.path.open("a") as f:
+                if self._torn:
+                    f.write("\n")
+                    self._torn = False
+                f.write(json.dumps(row, default=float) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+            self.rows[row["key"]] = row
 
     def write_table(self, keys: Sequence[str]) -> Path:
         """Rewrite results.nc atomically: one row per finished run, in design order."""
