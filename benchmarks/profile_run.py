@@ -50,6 +50,7 @@ PHASES = [
     (_integrate, "dopri5", "compiled"),
     (_integrate, "rkc", "compiled"),
     (_integrate, "rosw", "compiled"),
+    (_integrate, "ark4", "compiled"),
     (_integrate, "initial_step", "initial step (Python rhs calls)"),
     (_results, "build_dataset", "build_dataset"),
     (_results, "per_joint_arrays", "per-joint analysis"),
