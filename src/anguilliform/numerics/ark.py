@@ -145,11 +145,15 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
                 kap0 = prescribed_curvature(t, pr.K, pr.kwave, pr.omega, pr.ramp, pr.offset,
                                             pr.s_joint)  # fmt: skip
             for s in range(1, 6):
-                for i in range(n_s):
-                    acc = 0.0
-                    for j in range(s):
-                        acc += _AE[s, j] * (F[j, i] - FI[j, i]) + _AI[s, j] * FI[j, i]
-                    r[i] = h * acc
+                # r = h sum_j aE_sj (F_j - FI_j) + aI_sj FI_j, row by row (contiguous, vectorised)
+                r[:] = 0.0
+                for j in range(s):
+                    ce = h * _AE[s, j]
+                    ci = h * (_AI[s, j] - _AE[s, j])
+                    Fj = F[j]
+                    FIj = FI[j]
+                    for i in range(n_s):
+                        r[i] += ce * Fj[i] + ci * FIj[i]
                 if forced:
                     # the prescribed curvature's change since t_n is stiff forcing (EI kappa through
                     # M^-1, spec §8): it joins the implicit part, f_I = T (y - y_n + d_s), d_s the
@@ -171,14 +175,15 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
                     ys[i] = y[i] + z[i]
                 F[s] = rhs_kernel(t + _C[s] * h, ys, p)
                 nfev += 1
-            for i in range(n_s):
-                a1 = 0.0
-                a2 = 0.0
-                for j in range(6):
-                    a1 += _B[j] * F[j, i]
-                    a2 += _E[j] * F[j, i]
-                y_new[i] = y[i] + h * a1
-                err[i] = h * a2
+            y_new[:] = y
+            err[:] = 0.0
+            for j in range(6):
+                cb = h * _B[j]
+                ce = h * _E[j]
+                Fj = F[j]
+                for i in range(n_s):
+                    y_new[i] += cb * Fj[i]
+                    err[i] += ce * Fj[i]
             en = _rms(err, y, y_new, rtol, atol)
             if not np.isfinite(en):
                 if h < 1e-12 * max(1.0, abs(t)):
