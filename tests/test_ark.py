@@ -183,3 +183,16 @@ def test_ark4_with_cpg_drive_converges_to_dopri5():
         errs.append(np.max(abs(r.dataset.phi.values - ref.dataset.phi.values)))
     assert errs[1] < 1e-5
     assert errs[1] < errs[0] / 20
+
+
+@pytest.mark.parametrize("preset", ["no_damping", "control_combined", "reactive_prescribed"])
+def test_ark4_agrees_with_dopri5_beyond_the_split(preset):
+    # terms T does not hold: an undamped body (oscillatory stiff modes, which an L-stable method
+    # would damp if it did not resolve them) and Lighthill's added mass (docs/fluid.md), explicit
+    base = {"simulation.t_end": 1.0, "simulation.stop": "t_end", "simulation.rtol": 1e-8,
+            "simulation.atol": 1e-11}  # fmt: skip
+    a = simulate(load_config(preset, {**base, "simulation.method": "ark4"}))
+    b = simulate(load_config(preset, {**base, "simulation.method": "dopri5"}))
+    pa, pb = a.dataset.phi.values, b.dataset.phi.values
+    assert np.max(abs(pa - pb)) < 1e-5 * np.max(abs(pb))
+    assert math.isclose(a.metrics()["swim_speed"], b.metrics()["swim_speed"], rel_tol=1e-5)
