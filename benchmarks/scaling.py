@@ -24,18 +24,10 @@ import numpy as np
 
 from anguilliform import load_config, simulate
 from anguilliform.model import Swimmer
+from run import old_auto  # the 'auto' rule before issue 15 (benchmarks/run.py)
 
 OUT = Path(__file__).parent / "results"
 PRESETS = ("prescribed", "control")
-
-
-def old_auto(preset: str, n: int) -> str:
-    """The 'auto' rule before issue 15: rkc above 3000/s (prescribed) or 10000/s (muscle)."""
-    sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
-    ev = sw.spectrum()
-    rho = float(np.abs(ev).max())
-    limit = 3000.0 if preset == "prescribed" else 10000.0
-    return "rkc" if rho > limit and float(np.abs(ev.imag).max()) < 0.05 * rho else "dopri5"
 
 
 def _commit() -> str:

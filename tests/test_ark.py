@@ -4,7 +4,6 @@ error control, the step cap."""
 
 import functools
 import itertools
-import json
 import math
 
 import numpy as np
@@ -16,7 +15,7 @@ from anguilliform.model import rhs as K
 from anguilliform.numerics import ark
 from anguilliform.numerics import integrate as I
 
-from .golden import PATH
+from .golden import assert_within_solver_tolerance
 
 
 def _tables():
@@ -157,16 +156,8 @@ def test_step_cap_ends_the_loop():
 
 @pytest.mark.parametrize("name", ["prescribed", "control"])
 def test_ark4_reproduces_golden_metrics_within_tolerance(name):
-    # golden: dopri5 at rtol 1e-6; tolerances as for rosw (tests/test_rosw.py)
-    want = json.loads(PATH.read_text())[name]
     got = simulate(load_config(name, {"simulation.method": "ark4"})).metrics()
-    drift = {"heading_drift", "turning_radius"}
-    bad = {k: (got[k], v) for k, v in want.items() if k not in drift
-           and not math.isclose(got[k], v, rel_tol=1e-4, abs_tol=1e-7)}  # fmt: skip
-    assert not bad
-    assert abs(got["heading_drift"] - want["heading_drift"]) < 1e-5
-    per_rad = 1 / (want["turning_radius"] * want["heading_drift"])
-    assert abs(1 / got["turning_radius"] - 1 / want["turning_radius"]) < 1e-5 * abs(per_rad)
+    assert_within_solver_tolerance(name, got)
 
 
 def test_ark4_with_cpg_drive_converges_to_dopri5():

@@ -1,7 +1,6 @@
 """The compiled Rosenbrock-W integrator 'rosw' (issue 15): its O(N) linear solve against dense
 linear algebra, order of convergence, agreement with the explicit methods, error control."""
 
-import json
 import math
 
 import numpy as np
@@ -13,7 +12,7 @@ from anguilliform.model import rhs as K
 from anguilliform.numerics import integrate as I
 from anguilliform.numerics import wsolve as W
 
-from .golden import PATH
+from .golden import assert_within_solver_tolerance
 
 
 def _w_matrix(sw, y, hg, stim):
@@ -138,21 +137,8 @@ def test_step_cap_ends_the_loop():
 
 @pytest.mark.parametrize("name", ["prescribed", "control"])
 def test_rosw_reproduces_golden_metrics_within_tolerance(name):
-    # golden: dopri5 at rtol 1e-6 (auto at N = 21). Both methods keep each step's error below
-    # rtol; the global error in a 5-20 s run is measured at ~50 rtol for rosw (order 3,
-    # test_error_control_follows_rtol), so the metrics agree to 1e-4 relative (1e-7 absolute
-    # for quantities that vanish). The heading drift of a straight swimmer (1e-4..1e-3 rad) is a
-    # difference of O(1) headings: absolute 1e-5 rad; the turning radius (path / drift) is
-    # checked through its curvature 1/R with the same absolute error on the drift.
-    want = json.loads(PATH.read_text())[name]
     got = simulate(load_config(name, {"simulation.method": "rosw"})).metrics()
-    drift = {"heading_drift", "turning_radius"}
-    bad = {k: (got[k], v) for k, v in want.items() if k not in drift
-           and not math.isclose(got[k], v, rel_tol=1e-4, abs_tol=1e-7)}  # fmt: skip
-    assert not bad
-    assert abs(got["heading_drift"] - want["heading_drift"]) < 1e-5
-    per_rad = 1 / (want["turning_radius"] * want["heading_drift"])
-    assert abs(1 / got["turning_radius"] - 1 / want["turning_radius"]) < 1e-5 * abs(per_rad)
+    assert_within_solver_tolerance(name, got)
 
 
 def test_rosw_with_cpg_drive_agrees_with_dopri5():

@@ -15,7 +15,7 @@ from ..model.prescribed import prescribed_curvature
 from ..model.rhs import rhs_kernel
 from .dopri5 import NON_FINITE, OK, STEP_TOO_SMALL, _rms
 from .rosw import STEP_LIMIT, TOO_MANY_STEPS
-from .wsolve import N_COEF, N_EJ, chain_factor, chain_solve, muscle_partials
+from .wsolve import chain_solve, w_factor, w_workspace
 
 _GAMMA = 0.25
 _C = np.array([0.0, 0.5, 83.0 / 250.0, 31.0 / 50.0, 17.0 / 20.0, 1.0])
@@ -94,14 +94,7 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     """
     n_s = y0.shape[0]
     n = p.chain.n
-    nm = 2 * p.terms.muscles.act.shape[0]
-    muscles = p.terms.muscles.on
-    nu = 3 * n - 2
-    ab = np.empty((nu, 7))
-    xw = np.empty(nu)
-    coef = np.zeros((N_COEF, nm))
-    cj = np.empty(n - 1)
-    ej = np.zeros((N_EJ, nm))
+    ab, xw, coef, cj, ej = w_workspace(p)
     since = 0
     F = np.empty((6, n_s))  # f(Y_i), the full right-hand side at the stages
     FI = np.zeros((6, n_s))  # T (Y_i - y_n), the implicit part
@@ -125,7 +118,6 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     attempts = 0
     F[0] = rhs_kernel(t, y, p)
     nfev += 1
-    phi = y[2 : n + 2]
     h_want = h
     while t < t1:
         h = min(h, max_step)
@@ -138,9 +130,7 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
             if attempts > max_steps:
                 return Y, y, h_last, nfev, TOO_MANY_STEPS, t
             hg = h * _GAMMA
-            if muscles and not rejected and since % _REFRESH == 0:
-                muscle_partials(t, y, p, coef)
-            chain_factor(p, phi, hg, coef, cj, ej, ab)
+            w_factor(t, y, p, hg, not rejected and since % _REFRESH == 0, ab, coef, cj, ej)
             if forced:
                 kap0 = prescribed_curvature(t, pr.K, pr.kwave, pr.omega, pr.ramp, pr.offset,
                                             pr.s_joint)  # fmt: skip

@@ -8,7 +8,7 @@ from numba import njit
 
 from ..model.rhs import rhs_kernel
 from .dopri5 import NON_FINITE, OK, STEP_TOO_SMALL, _rms
-from .wsolve import N_COEF, N_EJ, chain_factor, chain_solve, muscle_partials
+from .wsolve import chain_solve, w_factor, w_workspace
 
 # ---- linearly implicit Rosenbrock-W method with the O(N) chain solve --------------------------
 # ROS34PW2 (Rang & Angermann 2005, BIT 45:761, Table 4.3): 4 stages, W-order 3 for *any* matrix T
@@ -72,15 +72,7 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     resume; status -3 (TOO_MANY_STEPS) after ``max_steps`` attempted steps in one call.
     """
     n_s = y0.shape[0]
-    n = p.chain.n
-    nm = 2 * p.terms.muscles.act.shape[0]  # muscles, left and right
-    muscles = p.terms.muscles.on
-    nu = 3 * n - 2
-    ab = np.empty((nu, 7))
-    xw = np.empty(nu)
-    coef = np.zeros((N_COEF, nm))
-    cj = np.empty(n - 1)
-    ej = np.zeros((N_EJ, nm))
+    ab, xw, coef, cj, ej = w_workspace(p)
     since = 0  # steps since the muscle partials were computed
     U = np.empty((4, n_s))
     Y = np.empty((n_s, t_eval.shape[0]))
@@ -97,7 +89,6 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     attempts = 0
     f0 = rhs_kernel(t, y, p)
     nfev += 1
-    phi = y[2 : n + 2]
     while t < t1:
         h = min(h, max_step)
         if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
@@ -108,9 +99,7 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
             if attempts > max_steps:
                 return Y, y, h_last, nfev, TOO_MANY_STEPS, t
             hg = h * _RW_GAMMA
-            if muscles and not rejected and since % _REFRESH == 0:
-                muscle_partials(t, y, p, coef)
-            chain_factor(p, phi, hg, coef, cj, ej, ab)
+            w_factor(t, y, p, hg, not rejected and since % _REFRESH == 0, ab, coef, cj, ej)
             for s in range(4):
                 if s == 0:
                     f = f0

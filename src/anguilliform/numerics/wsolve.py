@@ -13,6 +13,26 @@ N_COEF = 8  # rows of the muscle partials (muscle_partials)
 N_EJ = 6  # rows of the per-muscle elimination coefficients (_joint_coefficients)
 
 
+@njit(cache=True)
+def w_workspace(p):
+    """The arrays of the W-matrix's factorisation (ab, xw) and its coefficients (coef, cj, ej), for
+    :func:`w_factor` and :func:`chain_solve`; shapes as there."""
+    n = p.chain.n
+    nm = 2 * p.terms.muscles.act.shape[0]  # muscles, left and right
+    nu = 3 * n - 2
+    return (np.empty((nu, 7)), np.empty(nu), np.zeros((N_COEF, nm)), np.empty(n - 1),
+            np.zeros((N_EJ, nm)))  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def w_factor(t, y, p, hg, refresh, ab, coef, cj, ej):
+    """Factor I - hg T at (t, y) (:func:`chain_factor`); with ``refresh`` (and muscles) the muscle
+    rows of T are recomputed first (:func:`muscle_partials`), else the last ones are reused."""
+    if refresh and p.terms.muscles.on:
+        muscle_partials(t, y, p, coef)
+    chain_factor(p, y[2 : p.chain.n + 2], hg, coef, cj, ej, ab)
+
+
 @njit(cache=True, error_model="numpy")
 def muscle_partials(t, y, p, coef):
     """Partial derivatives of each muscle's rates at (t, y), by forward differences, into coef
