@@ -1,12 +1,15 @@
 """Worker processes that die with their parent, and SIGINT/SIGTERM as a clean stop (issue 11).
 
-``sweep`` and ``reproduce`` run their simulations in spawned worker processes. Three rules:
+``sweep`` and ``reproduce`` run their simulations in worker processes, forked from the parent on
+Linux and spawned elsewhere (:func:`start_method`). Three rules:
 
 * Only the parent handles Ctrl-C. A terminal sends SIGINT to the whole foreground process group,
   workers included; a worker that raised ``KeyboardInterrupt`` mid-run would print a traceback (or,
   in a simulation that handles SIGINT itself, hand back a partial run that the parent might record).
-  So workers ignore SIGINT from their first instruction: they are spawned while the parent ignores it
-  (an ignored signal stays ignored across ``exec``), and their initializer ignores it again.
+  So workers ignore SIGINT from their first instruction: they are started while the parent ignores it
+  (an ignored signal stays ignored across ``fork`` and ``exec``), and their initializer ignores it
+  again. A forked worker also inherits the parent's SIGTERM handler (the one that stops the parent
+  cleanly); its initializer restores the default, so that ``terminate()`` ends it at once.
 * Workers die with their parent, however it dies. On ``kill -9`` no Python code of the parent runs,
   so the workers must notice themselves: on Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel
   kill them the moment the parent goes (even inside a long compiled loop that holds the GIL); elsewhere,
@@ -15,6 +18,14 @@
 * On SIGINT or SIGTERM the parent raises :class:`Interrupted`, kills its workers (their runs are
   lost, every finished run is already on disk), and the command exits ``128 + signal``: 130 for
   SIGINT, 143 for SIGTERM (the shell's convention, so a caller can tell the two apart).
+
+Forking instead of spawning saves each worker the interpreter start and the package's imports
+(numba, scipy, xarray: ≈ 1.4 s on an idle core, 2.4 s under load), which were half of the
+process time of a short sweep (docs/performance.md). It is safe here because the pool starts every
+worker at its first ``submit``, from the main thread, before the executor starts its own thread,
+and the parent holds no lock a worker needs: a worker only runs simulations and returns their
+results. macOS and Windows spawn (fork is unsafe or missing there); ``ANGUILLIFORM_START_METHOD``
+overrides the choice (``fork``, ``spawn`` or ``forkserver``).
 
 Each worker also limits BLAS to one thread: the pool runs one worker per core, and a second BLAS
 thread per worker would only compete for a busy core (OpenBLAS's threads spin-wait: one 204 × 204
@@ -32,6 +43,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
+from multiprocessing import get_all_start_methods as mp_start_methods
 from multiprocessing import get_context
 from typing import Any
 
@@ -43,6 +55,7 @@ __all__ = [
     "interrupts",
     "limit_blas_threads",
     "pool",
+    "start_method",
     "stop_pool",
     "submit_all",
 ]
@@ -103,8 +116,23 @@ def _watch_parent(parent: int) -> None:
             os._exit(1)
 
 
+def start_method() -> str:
+    """How workers start: ``ANGUILLIFORM_START_METHOD`` if set, else ``fork`` on Linux and
+    ``spawn`` elsewhere."""
+    methods = mp_start_methods()
+    want = os.environ.get("ANGUILLIFORM_START_METHOD", "").strip()
+    if want:
+        if want not in methods:
+            raise ValueError(
+                f"ANGUILLIFORM_START_METHOD = {want!r}: allowed on this platform: {', '.join(methods)}"
+            )
+        return want
+    return "fork" if sys.platform.startswith("linux") and "fork" in methods else "spawn"
+
+
 def _worker_init(parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a forked worker inherits the parent's handler
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError):
             ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL))
@@ -125,11 +153,12 @@ def limit_blas_threads() -> None:
 
 @contextlib.contextmanager
 def pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
-    """A pool of spawned workers that ignore SIGINT and die with this process. Leaving the block by
-    an exception (an interrupt among them) kills the workers instead of waiting for their runs."""
+    """A pool of workers (started by :func:`start_method`) that ignore SIGINT and die with this
+    process. Leaving the block by an exception (an interrupt among them) kills the workers instead
+    of waiting for their runs."""
     ex = ProcessPoolExecutor(
         max_workers=jobs,
-        mp_context=get_context("spawn"),
+        mp_context=get_context(start_method()),
         initializer=_worker_init,
         initargs=(os.getpid(),),
     )
@@ -144,8 +173,8 @@ def pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
 def submit_all(
     pool: ProcessPoolExecutor, fn: Callable[..., Any], args: Iterable[tuple]
 ) -> list[Future]:
-    """Submit ``fn(*a)`` for every ``a``; workers are spawned here, so SIGINT is ignored meanwhile
-    (the disposition is inherited across exec: a worker ignores it before its first import)."""
+    """Submit ``fn(*a)`` for every ``a``; workers are started here, so SIGINT is ignored meanwhile
+    (the disposition is inherited across fork and exec: a worker ignores it from its start)."""
     main = threading.current_thread() is threading.main_thread()
     old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
