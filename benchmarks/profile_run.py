@@ -60,6 +60,8 @@ try:  # the multi-segment driver (issue 15), imported by the driver when it runs
     from anguilliform.numerics import drive as _drive
 
     PHASES.append((_drive, "dopri5_segments", "compiled"))
+    if hasattr(_drive, "ark4_segments"):  # ark4's batches (issue 15, fourth session)
+        PHASES.append((_drive, "ark4_segments", "compiled"))
 except ImportError:  # an older tree
     pass
 

@@ -1,6 +1,7 @@
-"""dopri5's segments in compiled batches (numerics/drive.py, issue 15) give bit for bit the run of
-the per-segment loop: samples, final state, solver statistics, the step cap's partial result, and
-an interrupt stops at a segment boundary with the uninterrupted run's samples."""
+"""dopri5's and ark4's segments in compiled batches (numerics/drive.py, issue 15) give bit for bit
+the run of the per-segment loop: samples, final state, solver statistics, the step cap's partial
+result, and an interrupt stops at a segment boundary with the
+uninterrupted run's samples."""
 
 import os
 import signal
@@ -94,6 +95,80 @@ def test_interrupt_inside_a_batch_stops_at_a_segment_boundary(monkeypatch):
         return out
 
     monkeypatch.setattr(drive, "dopri5_segments", interrupted_after_two)
+    with pytest.raises(SimulationInterrupted) as info:
+        simulate(cfg)
+    part = info.value.partial.dataset
+    n = part["time"].size
+    assert 0 < info.value.time < 2.0 and 1 < n < full.dataset["time"].size
+    np.testing.assert_array_equal(part["phi"].values, full.dataset["phi"].values[:n])
+
+
+# ark4 at N = 30 (auto picks it from N ~ 35 for the muscle drive): hundreds of segments per second
+_ARK = {"simulation.n_links": 30, "simulation.method": "ark4", "simulation.stop": "t_end"}
+
+
+@pytest.mark.parametrize(
+    "preset, over",
+    [
+        ("control", {"simulation.t_end": 2.0}),
+        ("prescribed", {"simulation.t_end": 1.0, "simulation.output_interval": 0.0123}),
+        ("control", {"simulation.t_end": 3.0, "simulation.stop": "steady"}),
+    ],
+)
+def test_ark4_batched_run_is_the_per_segment_run(monkeypatch, preset, over):
+    batched, looped = _both(monkeypatch, load_config(preset, {**_ARK, **over}))
+    assert batched.dataset.attrs["method"] == "ark4"
+    _same(batched, looped)
+
+
+def test_ark4_batches_return_every_chunk(monkeypatch):
+    """A chunk of 6 evaluations: back in Python after every segment, the same run."""
+    cfg = load_config("control", {**_ARK, "simulation.t_end": 1.0})
+    calls = []
+    real = drive.ark4_segments
+
+    def counted(*args):
+        out = real(*args)
+        calls.append(out[0] - args[0])  # segments finished by this call
+        return out
+
+    monkeypatch.setattr(SIM, "_CHUNK_STEPS", 1)
+    monkeypatch.setattr(drive, "ark4_segments", counted)
+    batched = simulate(cfg)
+    assert max(calls) == 1 and len(calls) == batched.dataset.attrs["n_segments"]
+    monkeypatch.setattr(SIM, "_BATCHED", ())
+    _same(batched, simulate(cfg))
+
+
+def test_ark4_batched_step_cap_gives_the_same_partial_result(monkeypatch):
+    cfg = load_config("control", {**_ARK, "simulation.t_end": 2.0, "simulation.max_steps": 30})
+    errors = []
+    for batched in (True, False):
+        if not batched:
+            monkeypatch.setattr(SIM, "_BATCHED", ())
+        with pytest.raises(SimulationError, match=r"simulation\.max_steps = 30") as info:
+            simulate(cfg)
+        errors.append(info.value)
+    assert str(errors[0]) == str(errors[1]) and errors[0].time == errors[1].time
+    assert errors[0].time > 0.05  # a later segment, not the first, hit the cap
+    _same(errors[0].partial, errors[1].partial)
+
+
+def test_ark4_interrupt_inside_a_batch_stops_at_a_segment_boundary(monkeypatch):
+    cfg = load_config("control", {**_ARK, "simulation.t_end": 2.0})
+    full = simulate(cfg)
+    real = drive.ark4_segments
+    calls = [0]
+
+    def interrupted_after_two(*args):
+        out = real(*args)
+        calls[0] += 1
+        if calls[0] == 2:
+            os.kill(os.getpid(), signal.SIGINT)
+        return out
+
+    monkeypatch.setattr(SIM, "_CHUNK_STEPS", 20)
+    monkeypatch.setattr(drive, "ark4_segments", interrupted_after_two)
     with pytest.raises(SimulationInterrupted) as info:
         simulate(cfg)
     part = info.value.partial.dataset

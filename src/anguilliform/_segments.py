@@ -248,7 +248,7 @@ def segment_implicit(
     """One segment with a compiled linearly implicit method (the Rosenbrock-W 'rosw' or the IMEX
     'ark4'), in one call capped at ``simulation.max_steps`` attempted steps (no chunked resume: an
     interrupt is seen at the next segment, i.e. within one activation cycle)."""
-    from .numerics.integrate import TOO_MANY_STEPS, ark4, initial_step, rosw
+    from .numerics.integrate import ark4, initial_step, rosw
 
     sim = sw.config.simulation
     if h_prev <= 0.0:
@@ -258,6 +258,18 @@ def segment_implicit(
     Y, _, h_last, nfev, status, t_fail = stepper(
         t0, t1, y0, t_eval, sim.rtol, atol, h_prev, sim.max_step, args, sim.max_steps
     )
+    return implicit_segment(sw, status, Y, t0, t1, t_eval, nfev, h_last, t_fail)
+
+
+def implicit_segment(
+    sw: Swimmer, status: int, Y: np.ndarray, t0: float, t1: float, t_eval: np.ndarray, nfev: int,
+    h_last: float, t_fail: float,
+) -> Segment:  # fmt: skip
+    """The :class:`Segment` of one rosw or ark4 call t0 -> t1 (s) that returned ``status``, the
+    samples Y at t_eval, and, when it failed, the time t_fail (s) it stopped at."""
+    from .numerics.integrate import TOO_MANY_STEPS
+
+    sim = sw.config.simulation
     if status == TOO_MANY_STEPS:
         msg = (
             f"simulation.max_steps = {sim.max_steps} solver steps used in the segment "

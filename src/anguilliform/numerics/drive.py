@@ -1,5 +1,5 @@
 """Consecutive segments of a run in one compiled call: the driver's per-segment loop moved out of
-Python for dopri5, the method of every preset.
+Python for dopri5 (the method of every preset at N = 21) and ark4 (the muscle drive's above N ≈ 35).
 
 A run is cut into segments at every cycle boundary and stimulus switch (hundreds per simulated
 second under the muscle drive). Calling the compiled integrator once per segment from Python
@@ -7,7 +7,8 @@ unboxes the nested parameter tuple and builds the segment's arrays every time, w
 as the integration of a short segment. :func:`dopri5_segments` instead runs, segment after
 segment, the step loop of :func:`.dopri5.dopri5` (``dopri5_steps``, inlined) with the arguments
 the Python loop gave dopri5 (the same t0, t1, initial step, output times and step budgets), so its
-results are bit-identical to it.
+results are bit-identical to it. :func:`ark4_segments` does the same with whole calls of
+:func:`.ark.ark4`, one per segment, as ``_segments.segment_implicit`` made them.
 """
 
 from __future__ import annotations
@@ -15,11 +16,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .ark import ark4
 from .dopri5 import BUDGET, OK, dopri5_steps
 
-# Status of :func:`dopri5_segments` besides dopri5's own (OK, BUDGET, NON_FINITE, STEP_TOO_SMALL):
-# a segment finished but one of its output samples is not finite (the driver stops after it)
-BAD_SAMPLE = -3
+# Status of the drivers besides their integrator's own (dopri5: OK, BUDGET, NON_FINITE,
+# STEP_TOO_SMALL; ark4 also TOO_MANY_STEPS = -3): a segment finished but one of its output samples
+# is not finite (the driver stops after it). Distinct from every integrator status.
+BAD_SAMPLE = -4
 
 
 @njit(cache=True)
@@ -86,3 +89,46 @@ def dopri5_segments(
         if attempts >= chunk:
             break
     return i_seg, t, y, h, steps, n_done, nfev, OK
+
+
+@njit(cache=True, error_model="numpy")
+def ark4_segments(
+    i_seg, i_stop, breaks, stims, eval_t, eval_off, base, t, y, h, rtol, atol, max_step, max_steps,
+    chunk_nfev, Y_out, p,
+):  # fmt: skip
+    """Integrate the segments i_seg .. i_stop-1 of a run with one :func:`.ark.ark4` call each.
+
+    Segment i runs from (t, y), the end of segment i-1, to ``breaks[i]`` (s) with the stimulus
+    ``stims[i]`` (written into ``p.stim``), output times ``eval_t[eval_off[i] : eval_off[i + 1]]``
+    (the last one is breaks[i]), first step h (the previous call's h_last) and at most
+    ``max_steps`` attempted steps; its samples go into the columns ``eval_off[i] - base ..`` of
+    ``Y_out``. After a segment that brings this call's evaluations to ``chunk_nfev`` or more the
+    call returns, so that the caller sees its interrupt flag.
+
+    Returns ``(i_seg, t, y, h, nfev, status, fail)``: segments up to i_seg - 1 finished, (t, y)
+    the start of segment i_seg and h its first step, nfev the evaluations of the finished
+    segments. status OK, or, when segment i_seg failed, ark4's status or BAD_SAMPLE (ark4
+    finished it, a sample is not finite); then ``fail`` is that ark4 call's (Y, h_last, nfev,
+    t_fail) for the caller to record as the per-segment loop does.
+    """
+    nfev = 0
+    none = (np.empty((y.shape[0], 0)), 0.0, 0, t)
+    while i_seg < i_stop:
+        t1 = breaks[i_seg]
+        p.stim[:] = stims[i_seg]
+        a = eval_off[i_seg]
+        b = eval_off[i_seg + 1]
+        Y, _, h_last, nf, status, t_fail = ark4(t, t1, y, eval_t[a:b], rtol, atol, h, max_step, p,
+                                                max_steps)  # fmt: skip
+        if status != OK:
+            return i_seg, t, y, h, nfev, status, (Y, h_last, nf, t_fail)
+        if not _all_finite(Y, 0, b - a):
+            return i_seg, t, y, h, nfev, BAD_SAMPLE, (Y, h_last, nf, t_fail)
+        Y_out[:, a - base : b - base] = Y
+        nfev += nf
+        y = Y_out[:, b - 1 - base].copy()  # as the per-segment loop: the sample at t1
+        t, h = t1, h_last
+        i_seg += 1
+        if nfev >= chunk_nfev:
+            break
+    return i_seg, t, y, h, nfev, OK, none

@@ -1,0 +1,162 @@
+"""Runs whose segments are integrated many per compiled call (:mod:`anguilliform.numerics.drive`):
+dopri5, and ark4, with the same calls as the per-segment loop of :mod:`anguilliform.simulate`
+and so the same results (tests/test_drive.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._guards import Signals
+from ._io import ProgressBar
+from ._runstate import RunState, cycle_end, failed
+from ._segments import EvalLayout, Plan, Segment, eval_layout, implicit_segment
+from .model.swimmer import Swimmer
+from .results import INTERRUPTED, STEP_CAP
+
+
+def integrate_dopri5_batched(
+    sw: Swimmer, plan: Plan, run: RunState, signals: Signals, bar: ProgressBar | None, chunk: int
+) -> None:
+    """``simulate._integrate`` for dopri5: the segments up to each cycle boundary in compiled calls
+    (``numerics.drive.dopri5_segments``: the same dopri5 calls as the per-segment loop, so the
+    same results), back in Python every ``chunk`` step attempts for the interrupt flag
+    and the step cap, and at every cycle boundary for its speed (stop='steady')."""
+    from .numerics.drive import dopri5_segments
+    from .numerics.integrate import BUDGET, OK, initial_step
+
+    sim = sw.config.simulation
+    lay = eval_layout(plan.t_out, plan.starts, plan.breaks, 1.0 / sw.config.frequency)
+    p = sw.kernel_args(plan.stims[0])  # its stimulus is overwritten segment by segment
+    h = run.h_prev
+    if h <= 0.0:
+        with np.errstate(all="ignore"):
+            h = initial_step(sw.rhs_segment(plan.stims[0]), run.t0, run.y, sim.rtol, plan.atol)
+    i, t, y, steps, n_done = 0, run.t0, run.y, 0, 0
+    while i < plan.breaks.size:
+        i_stop, base = int(lay.stop[i]), int(lay.off[i])
+        Y_out = np.empty((run.y.size, int(lay.off[i_stop]) - base))
+        while i < i_stop:
+            if steps == 0 and signals.signum:  # between segments (and before the first)
+                run.status = INTERRUPTED
+                return
+            i_new, t, y, h, steps, n_done, nfev, status = dopri5_segments(
+                i, i_stop, plan.breaks, plan.stims, lay.t, lay.off, base, t, y, h, steps, n_done,
+                sim.rtol, plan.atol, sim.max_step, sim.max_steps, chunk, Y_out, p,
+            )  # fmt: skip
+            run.stats["nfev"] += nfev
+            record_batch(run, plan, lay, Y_out, base, i, i_new, bar)
+            i = i_new
+            if status == OK:
+                run.h_prev = h
+            elif status != BUDGET or steps >= sim.max_steps or signals.signum:
+                _batchfailed(sw, plan, run, lay, Y_out[:, int(lay.off[i]) - base :], i, t, h,
+                              steps, n_done, status, signals)  # fmt: skip
+                return
+        if cycle_end(sw, run, float(plan.breaks[i - 1])):
+            return
+
+
+def integrate_ark4_batched(
+    sw: Swimmer, plan: Plan, run: RunState, signals: Signals, bar: ProgressBar | None, chunk: int
+) -> None:
+    """``simulate._integrate`` for ark4: the segments up to each cycle boundary in compiled calls
+    (``numerics.drive.ark4_segments``: the ark4 calls of the per-segment loop, so the same
+    results), back in Python after ``6 chunk`` evaluations for the interrupt flag and at
+    every cycle boundary for its speed. A segment that fails inside a batch is recorded (and
+    diagnosed) from its ark4 call as the per-segment loop records it."""
+    from .numerics.drive import BAD_SAMPLE, ark4_segments
+    from .numerics.integrate import OK, initial_step
+
+    sim = sw.config.simulation
+    lay = eval_layout(plan.t_out, plan.starts, plan.breaks, 1.0 / sw.config.frequency)
+    p = sw.kernel_args(plan.stims[0])  # its stimulus is overwritten segment by segment
+    h = run.h_prev
+    if h <= 0.0:  # as segment_implicit: the first step of the run
+        with np.errstate(all="ignore"):
+            h = initial_step(sw.rhs_segment(plan.stims[0]), run.t0, run.y, sim.rtol, plan.atol)
+    i, t, y = 0, run.t0, run.y
+    while i < plan.breaks.size:
+        i_stop, base = int(lay.stop[i]), int(lay.off[i])
+        Y_out = np.empty((run.y.size, int(lay.off[i_stop]) - base))
+        while i < i_stop:
+            if signals.signum:  # between segments (and before the first)
+                run.status = INTERRUPTED
+                return
+            i_new, t, y, h, nfev, status, fail = ark4_segments(
+                i, i_stop, plan.breaks, plan.stims, lay.t, lay.off, base, t, y, h, sim.rtol,
+                plan.atol, sim.max_step, sim.max_steps, 6 * chunk, Y_out, p,
+            )  # fmt: skip
+            run.stats["nfev"] += nfev
+            record_batch(run, plan, lay, Y_out, base, i, i_new, bar)
+            i = i_new
+            run.h_prev = h
+            if status != OK:  # segment i failed: recorded as by the per-segment loop
+                Y, h_last, nf, t_fail = fail
+                t_eval = lay.t[int(lay.off[i]) : int(lay.off[i + 1])]
+                t1 = float(plan.breaks[i])
+                code = OK if status == BAD_SAMPLE else status
+                seg = implicit_segment(sw, code, Y, run.t0, t1, t_eval, nf, h_last, t_fail)
+                run.h_prev = seg.h_last
+                run.stats["nfev"] += seg.nfev
+                run.stats["segments"] += 1
+                good = np.isfinite(seg.y).all(axis=0)
+                fun = sw.rhs_segment(plan.stims[i])
+                failed(sw, plan, run, seg, good, fun, t1, t_eval.size - 1, signals)
+                return
+        if cycle_end(sw, run, float(plan.breaks[i - 1])):
+            return
+
+
+def record_batch(
+    run: RunState, plan: Plan, lay: EvalLayout, Y_out: np.ndarray, base: int, i0: int, i1: int,
+    bar: ProgressBar | None,
+) -> None:  # fmt: skip
+    """Store the finished segments i0 .. i1-1 of a compiled batch (their samples on the output
+    grid, their count, the state and time at the end of the last)."""
+    if i1 == i0:
+        return
+    a, b = int(lay.off[i0]), int(lay.off[i1])
+    keep = lay.keep[a:b]
+    run.ts.append(lay.t[a:b][keep])
+    # C order, as the per-segment loop's samples: the dataset's sums over links (centre of mass,
+    # energies) then add in the same order, bit for bit (a boolean column index gives F order)
+    run.ys.append(np.ascontiguousarray(Y_out[:, a - base : b - base][:, keep]))
+    run.stats["segments"] += i1 - i0
+    run.y = Y_out[:, b - 1 - base].copy()
+    run.t0 = float(plan.breaks[i1 - 1])
+    if bar:
+        bar.update(completed=run.t0)
+
+
+def _batchfailed(
+    sw: Swimmer, plan: Plan, run: RunState, lay: EvalLayout, Y: np.ndarray, i: int, t: float,
+    h: float, steps: int, n_done: int, status: int, signals: Signals,
+) -> None:  # fmt: skip
+    """Record segment i of a compiled batch, stopped at t (s) with step h (s) after ``steps``
+    attempts and ``n_done`` samples (the first columns of Y): the step cap or an interrupt
+    (status BUDGET), a step-size underflow or a non-finite sample (BAD_SAMPLE); the same
+    records as the per-segment loop's."""
+    from .numerics.drive import BAD_SAMPLE
+    from .numerics.integrate import BUDGET
+
+    sim = sw.config.simulation
+    t_eval = lay.t[int(lay.off[i]) : int(lay.off[i + 1])]
+    t0, t1 = float(plan.starts[i]), float(plan.breaks[i])
+    Y = Y[:, :n_done]
+    if status == BAD_SAMPLE:
+        seg = Segment(t_eval, Y, 0, "ok", 0, h_last=h, t_stop=t1)
+    elif status == BUDGET and steps >= sim.max_steps:
+        msg = (
+            f"simulation.max_steps = {sim.max_steps} solver steps used in the segment "
+            f"{t0:.6g} s -> {t1:.6g} s, stopped at t = {t:.6g} s (step {h:.3g} s): "
+            "the problem is too stiff or unstable for these parameters"
+        )
+        seg = Segment(t_eval[:n_done], Y, STEP_CAP, msg, 0, t_stop=t)
+    elif status == BUDGET:
+        seg = Segment(t_eval[:n_done], Y, INTERRUPTED, f"interrupted at t = {t:.6g} s", 0, t_stop=t)
+    else:
+        seg = Segment(t_eval[:n_done], Y, -1, f"step size underflow at t = {t:.6g} s", 0, t_stop=t)
+    run.h_prev = seg.h_last
+    run.stats["segments"] += 1
+    good = np.isfinite(seg.y).all(axis=0)
+    failed(sw, plan, run, seg, good, sw.rhs_segment(plan.stims[i]), t1, t_eval.size - 1, signals)
