@@ -36,14 +36,19 @@ _PROBE = """            stats[0] += 1
 
 
 def instrumented_ark4():
-    """ark4 with two more arguments, acc (n_state,) and stats (2,), compiled from a copy of its
-    source (the package's file, so the copy follows any change to it)."""
+    """ark4's step loop with two more arguments, acc (n_state,) and stats (2,), compiled from a
+    copy of its source (the package's file, so the copy follows any change to it)."""
     src = (Path(anguilliform.__file__).parent / "numerics" / "ark.py").read_text()
-    sig = "def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):"
+    sig = (
+        '@njit(inline="always", error_model="numpy")\n'
+        "def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):"
+    )
     if _ANCHOR not in src or sig not in src:
         raise SystemExit("numerics/ark.py changed: update the anchors of benchmarks/step_budget.py")
     src = src.replace(_ANCHOR, _ANCHOR + _PROBE).replace(
-        sig, "def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps, acc, stats):"
+        sig,
+        '@njit(error_model="numpy")\n'
+        "def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps, acc, stats):",
     )
     for rel, absolute in (("from ..model.", "from anguilliform.model."),
                           ("from .", "from anguilliform.numerics.")):  # fmt: skip
@@ -54,7 +59,7 @@ def instrumented_ark4():
     spec = importlib.util.spec_from_file_location("ark_probe", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)  # type: ignore[union-attr]
-    return mod.ark4
+    return mod.ark4_steps
 
 
 def main() -> None:

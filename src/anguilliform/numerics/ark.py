@@ -92,6 +92,15 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     controller had chosen; rosw returns the step taken); status -3 (TOO_MANY_STEPS) after
     ``max_steps`` attempted steps in one call.
     """
+    return ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps)
+
+
+# Inlined (numba IR) into each caller, as dopri5_steps: ark4 above and the multi-segment driver
+# (numerics/drive.py) get the same step loop, and a run that uses only the driver compiles it once
+# (a call of the separately compiled ark4 from the driver cost 7.6 s more at the first ark4 run).
+@njit(inline="always", error_model="numpy")
+def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
+    """:func:`ark4` with every argument given (the same returns)."""
     n_s = y0.shape[0]
     n = p.chain.n
     ab, xw, coef, cj, ej = w_workspace(p)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .ark import ark4
+from .ark import ark4_steps
 from .dopri5 import BUDGET, OK, dopri5_steps
 
 # Status of the drivers besides their integrator's own (dopri5: OK, BUDGET, NON_FINITE,
@@ -118,8 +118,8 @@ def ark4_segments(
         p.stim[:] = stims[i_seg]
         a = eval_off[i_seg]
         b = eval_off[i_seg + 1]
-        Y, _, h_last, nf, status, t_fail = ark4(t, t1, y, eval_t[a:b], rtol, atol, h, max_step, p,
-                                                max_steps)  # fmt: skip
+        Y, _, h_last, nf, status, t_fail = ark4_steps(t, t1, y, eval_t[a:b], rtol, atol, h,
+                                                      max_step, p, max_steps)  # fmt: skip
         if status != OK:
             return i_seg, t, y, h, nfev, status, (Y, h_last, nf, t_fail)
         if not _all_finite(Y, 0, b - a):
