@@ -73,7 +73,7 @@ def main() -> None:
     ap.add_argument("t_end", nargs="?", type=float, default=5.0)
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--ab", action="store_true",
-                    help="time only: the batched dopri5 against the per-segment loop, interleaved")  # fmt: skip
+                    help="time only: the batched dopri5 or ark4 against the per-segment loop, interleaved")  # fmt: skip
     args = ap.parse_args()
     over = {"simulation.n_links": args.n_links, "simulation.t_end": args.t_end,
             "simulation.stop": "t_end"}  # fmt: skip
@@ -103,7 +103,7 @@ def main() -> None:
 
 
 def _ab(cfg: Any, repeats: int) -> None:
-    """Whole-run wall times (s), the batched dopri5 and the per-segment loop (``_BATCHED`` empty)
+    """Whole-run wall times (s), the batched dopri5 or ark4 and the per-segment loop (``_BATCHED`` empty)
     alternating in one process, so that both see the same machine load."""
     batched = _simulate._BATCHED
     walls: dict[str, list[float]] = {"batched": [], "per-segment": []}
