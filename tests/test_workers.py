@@ -4,6 +4,7 @@ signal rules of issue 11 in a forked worker, and the same results whichever way 
 import os
 import signal
 import sys
+import threading
 
 import numpy as np
 import pytest
@@ -36,6 +37,32 @@ def test_start_method_default_and_override(monkeypatch):
     monkeypatch.setenv("ANGUILLIFORM_START_METHOD", "thread")
     with pytest.raises(ValueError, match=r"ANGUILLIFORM_START_METHOD = 'thread'.*spawn"):
         _workers.start_method()
+
+
+def test_no_fork_while_another_thread_runs(monkeypatch):
+    """A thread could hold a lock when the process forks; with one running, workers spawn."""
+    monkeypatch.delenv("ANGUILLIFORM_START_METHOD", raising=False)
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    try:
+        assert _workers.start_method() == "spawn"
+    finally:
+        stop.set()
+        other.join()
+    expected = "fork" if sys.platform.startswith("linux") else "spawn"
+    assert _workers.start_method() == expected
+
+
+def test_progress_bar_runs_no_thread():
+    """The sweep's and the run's bars redraw on update, without a refresh thread (fork rule)."""
+    from anguilliform._io import ProgressBar
+
+    before = threading.active_count()
+    bar = ProgressBar("sweep", 10)
+    bar.update(advance=1)
+    assert threading.active_count() == before
+    bar.close()
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork is the Linux default")

@@ -68,9 +68,11 @@ class ProgressBar:
         )
 
         count: ProgressColumn = TextColumn(fmt) if fmt else MofNCompleteColumn()
+        # redrawn by update() only: no refresh thread, so that sweep and reproduce can fork their
+        # workers from this process with no other thread holding a lock (experiments/_workers.py)
         self._p = Progress(
             TextColumn(label), BarColumn(), count, *(TextColumn(c) for c in columns),
-            TimeRemainingColumn(), transient=transient,
+            TimeRemainingColumn(), transient=transient, auto_refresh=False,
         )  # fmt: skip
         self._task = self._p.add_task(label, total=total, completed=completed, **fields)  # type: ignore[arg-type]
         self._t0 = time.perf_counter()
@@ -89,6 +91,8 @@ class ProgressBar:
         """Set the completed amount or advance it; ``fields`` update the extra columns."""
         self._maybe_start()
         self._p.update(self._task, completed=completed, advance=advance, **fields)
+        if self._started:
+            self._p.refresh()
 
     @property
     def elapsed(self) -> float:

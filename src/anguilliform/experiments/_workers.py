@@ -23,8 +23,8 @@ Forking instead of spawning saves each worker the interpreter start and the pack
 (numba, scipy, xarray: ≈ 1.4 s on an idle core, 2.4 s under load), which were half of the
 process time of a short sweep (docs/performance.md). It is safe here because the pool starts every
 worker at its first ``submit``, from the main thread, before the executor starts its own thread,
-and the parent holds no lock a worker needs: a worker only runs simulations and returns their
-results. macOS and Windows spawn (fork is unsafe or missing there); ``ANGUILLIFORM_START_METHOD``
+and only when no other thread runs (the progress bars redraw without one): no lock can be held by
+another thread at the fork. A worker only runs simulations and returns their results. macOS and Windows spawn (fork is unsafe or missing there); ``ANGUILLIFORM_START_METHOD``
 overrides the choice (``fork``, ``spawn`` or ``forkserver``).
 
 Each worker also limits BLAS to one thread: the pool runs one worker per core, and a second BLAS
@@ -117,8 +117,9 @@ def _watch_parent(parent: int) -> None:
 
 
 def start_method() -> str:
-    """How workers start: ``ANGUILLIFORM_START_METHOD`` if set, else ``fork`` on Linux and
-    ``spawn`` elsewhere."""
+    """How workers start: ``ANGUILLIFORM_START_METHOD`` if set, else ``fork`` on Linux when this
+    process runs no other thread (a thread may hold a lock at the moment of the fork, which the
+    worker would then inherit held: e.g. a Jupyter kernel's), and ``spawn`` otherwise."""
     methods = mp_start_methods()
     want = os.environ.get("ANGUILLIFORM_START_METHOD", "").strip()
     if want:
@@ -127,7 +128,8 @@ def start_method() -> str:
                 f"ANGUILLIFORM_START_METHOD = {want!r}: allowed on this platform: {', '.join(methods)}"
             )
         return want
-    return "fork" if sys.platform.startswith("linux") and "fork" in methods else "spawn"
+    alone = threading.active_count() == 1
+    return "fork" if sys.platform.startswith("linux") and "fork" in methods and alone else "spawn"
 
 
 def _worker_init(parent: int) -> None:
