@@ -30,6 +30,8 @@ def _short_run() -> np.ndarray:
 
 def test_start_method_default_and_override(monkeypatch):
     monkeypatch.delenv("ANGUILLIFORM_START_METHOD", raising=False)
+    # as in a fresh CLI process: no other thread (earlier tests may leave some in this one)
+    monkeypatch.setattr(_workers.threading, "active_count", lambda: 1)
     expected = "fork" if sys.platform.startswith("linux") else "spawn"
     assert _workers.start_method() == expected
     monkeypatch.setenv("ANGUILLIFORM_START_METHOD", "spawn")
@@ -50,6 +52,7 @@ def test_no_fork_while_another_thread_runs(monkeypatch):
     finally:
         stop.set()
         other.join()
+    monkeypatch.setattr(_workers.threading, "active_count", lambda: 1)
     expected = "fork" if sys.platform.startswith("linux") else "spawn"
     assert _workers.start_method() == expected
 
@@ -69,7 +72,7 @@ def test_progress_bar_runs_no_thread():
 def test_forked_worker_drops_the_parents_sigterm_handler(monkeypatch):
     """Under ``interrupts()`` the parent's SIGTERM raises Interrupted; a forked worker must not
     inherit that (``stop_pool`` terminates workers with SIGTERM), and must ignore SIGINT."""
-    monkeypatch.delenv("ANGUILLIFORM_START_METHOD", raising=False)
+    monkeypatch.setenv("ANGUILLIFORM_START_METHOD", "fork")  # whatever threads earlier tests left
     with _workers.interrupts(), _workers.pool(1) as ex:
         assert signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, signal.SIG_IGN)
         (fut,) = _workers.submit_all(ex, _worker_report, [()])
