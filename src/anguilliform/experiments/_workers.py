@@ -132,6 +132,20 @@ def start_method() -> str:
     return "fork" if sys.platform.startswith("linux") and "fork" in methods and alone else "spawn"
 
 
+def _warm_datasets() -> None:
+    """Build one tiny xarray dataset here, before the workers are forked.
+
+    xarray imports the optional array libraries it finds installed (``dask.array``: 0.8 s) when it
+    builds its first dataset. Every worker builds one per run, and the parent builds the results
+    table at the end, so done once here the import is inherited by every worker instead of being
+    repeated in each (the 24-point control sweep of docs/performance.md: 0.45 s less wall time).
+    """
+    import numpy as np
+    import xarray as xr
+
+    xr.Dataset({"warm": ("t", np.zeros(1))})
+
+
 def _worker_init(parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a forked worker inherits the parent's handler
@@ -158,9 +172,12 @@ def pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
     """A pool of workers (started by :func:`start_method`) that ignore SIGINT and die with this
     process. Leaving the block by an exception (an interrupt among them) kills the workers instead
     of waiting for their runs."""
+    method = start_method()
+    if method == "fork":
+        _warm_datasets()
     ex = ProcessPoolExecutor(
         max_workers=jobs,
-        mp_context=get_context(start_method()),
+        mp_context=get_context(method),
         initializer=_worker_init,
         initargs=(os.getpid(),),
     )
