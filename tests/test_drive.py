@@ -173,5 +173,15 @@ def test_ark4_interrupt_inside_a_batch_stops_at_a_segment_boundary(monkeypatch):
         simulate(cfg)
     part = info.value.partial.dataset
     n = part["time"].size
-    assert 0 < info.value.time < 2.0 and 1 < n < full.dataset["time"].size
+    # inside the first cycle: the flag is seen after a chunk, not only at a cycle boundary
+    assert 0 < info.value.time < 1.0 and 1 < n < full.dataset["time"].size
+    assert calls[0] == 2
     np.testing.assert_array_equal(part["phi"].values, full.dataset["phi"].values[:n])
+
+
+def test_ark4_batched_restart_is_the_per_segment_restart(monkeypatch):
+    first = simulate(load_config("control", {**_ARK, "simulation.t_end": 1.0}))
+    cfg = load_config("control", {**_ARK, "simulation.t_end": 2.0})
+    batched, looped = _both(monkeypatch, cfg, initial=first)
+    assert batched.dataset.attrs["method"] == "ark4"
+    _same(batched, looped)

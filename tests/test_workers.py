@@ -1,10 +1,13 @@
 """How sweep and reproduce start their workers (experiments/_workers.py): fork on Linux, the
 signal rules of issue 11 in a forked worker, and the same results whichever way a worker starts."""
 
+import json
 import os
 import signal
+import subprocess
 import sys
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,6 +23,7 @@ def _worker_report() -> dict:
         "sigint_ignored": signal.getsignal(signal.SIGINT) == signal.SIG_IGN,
         "sigterm_default": signal.getsignal(signal.SIGTERM) == signal.SIG_DFL,
         "blas_env": os.environ.get("OPENBLAS_NUM_THREADS"),
+        "stdout_real": sys.stdout is sys.__stdout__ and sys.stderr is sys.__stderr__,
     }
 
 
@@ -36,9 +40,10 @@ def test_start_method_default_and_override(monkeypatch):
     assert _workers.start_method() == expected
     monkeypatch.setenv("ANGUILLIFORM_START_METHOD", "spawn")
     assert _workers.start_method() == "spawn"
-    monkeypatch.setenv("ANGUILLIFORM_START_METHOD", "thread")
-    with pytest.raises(ValueError, match=r"ANGUILLIFORM_START_METHOD = 'thread'.*spawn"):
-        _workers.start_method()
+    for bad in ("thread", "forkserver"):  # forkserver: the server would be the workers' parent
+        monkeypatch.setenv("ANGUILLIFORM_START_METHOD", bad)
+        with pytest.raises(ValueError, match=rf"ANGUILLIFORM_START_METHOD = '{bad}'.*spawn"):
+            _workers.start_method()
 
 
 def test_no_fork_while_another_thread_runs(monkeypatch):
@@ -68,26 +73,57 @@ def test_progress_bar_runs_no_thread():
     bar.close()
 
 
+# The fork tests run in a fresh interpreter: forking this pytest process, which earlier tests may
+# have left with threads, is what the package itself refuses to do (and warns on Python >= 3.12).
+_FRESH = r"""
+import io, json, os, signal, sys
+import numpy as np
+from anguilliform.experiments import _workers
+from tests.test_workers import _short_run, _worker_report
+
+os.environ.pop("OPENBLAS_NUM_THREADS", None)
+out = {"method": _workers.start_method()}
+sys.stdout = io.StringIO()  # as a progress bar's redirection of stdout
+with _workers.interrupts(), _workers.pool(1) as ex:
+    out["parent_sigterm_handled"] = signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, signal.SIG_IGN)
+    (rep,) = [f.result(timeout=120) for f in _workers.submit_all(ex, _worker_report, [()])]
+    (there,) = [f.result(timeout=120) for f in _workers.submit_all(ex, _short_run, [()])]
+sys.stdout = sys.__stdout__
+out.update(rep, same_run=bool(np.array_equal(_short_run(), there)), parent=os.getpid())
+# the at-fork hook alone, in the window before a worker's initializer runs
+signal.signal(signal.SIGTERM, lambda *a: None)
+_workers._STARTING = True
+pid = os.fork()
+if pid == 0:
+    os._exit(0 if signal.getsignal(signal.SIGTERM) == signal.SIG_DFL and sys.stdout is sys.__stdout__ else 1)
+_workers._STARTING = False
+out["hook_child_ok"] = os.waitpid(pid, 0)[1] == 0
+print(json.dumps(out))
+"""
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork is the Linux default")
-def test_forked_worker_drops_the_parents_sigterm_handler(monkeypatch):
-    """Under ``interrupts()`` the parent's SIGTERM raises Interrupted; a forked worker must not
-    inherit that (``stop_pool`` terminates workers with SIGTERM), and must ignore SIGINT."""
-    monkeypatch.setenv("ANGUILLIFORM_START_METHOD", "fork")  # whatever threads earlier tests left
-    with _workers.interrupts(), _workers.pool(1) as ex:
-        assert signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, signal.SIG_IGN)
-        (fut,) = _workers.submit_all(ex, _worker_report, [()])
-        rep = fut.result(timeout=60)
-    assert rep["pid"] != os.getpid()
-    assert rep["sigint_ignored"] and rep["sigterm_default"]
-    assert rep["blas_env"] == "1"
+def test_forked_worker_signals_streams_blas_and_results():
+    """In a fresh process (the CLI's case) workers fork. A forked worker ignores SIGINT, has
+    SIGTERM's default action (``stop_pool`` terminates workers; the parent's handler would raise
+    Interrupted in them), from the fork on (the at-fork hook, before the initializer runs), writes
+    to the real stdout and stderr (not the parent's redirected ones), has one BLAS thread, and
+    gives the run of this process bit for bit."""
+    env = {k: v for k, v in os.environ.items() if k != "ANGUILLIFORM_START_METHOD"}
+    r = subprocess.run([sys.executable, "-c", _FRESH], capture_output=True, text=True,
+                       timeout=300, env=env, cwd=Path(__file__).parent.parent)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["method"] == "fork" and out["pid"] != out["parent"]
+    assert out["parent_sigterm_handled"]
+    assert out["sigint_ignored"] and out["sigterm_default"] and out["stdout_real"]
+    assert out["blas_env"] == "1"
+    assert out["same_run"] and out["hook_child_ok"]
 
 
-@pytest.mark.parametrize("method", ["fork", "spawn"])
-def test_worker_results_equal_in_process(monkeypatch, method):
-    """A run in a worker, forked or spawned, is bit-identical to the same run in this process."""
-    if method not in _workers.mp_start_methods():
-        pytest.skip(f"{method} not available")
-    monkeypatch.setenv("ANGUILLIFORM_START_METHOD", method)
+def test_spawned_worker_result_equals_in_process(monkeypatch):
+    """A run in a spawned worker is bit-identical to the same run in this process."""
+    monkeypatch.setenv("ANGUILLIFORM_START_METHOD", "spawn")
     here = _short_run()
     with _workers.pool(1) as ex:
         (fut,) = _workers.submit_all(ex, _short_run, [()])

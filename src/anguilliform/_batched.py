@@ -49,7 +49,7 @@ def integrate_dopri5_batched(
             if status == OK:
                 run.h_prev = h
             elif status != BUDGET or steps >= sim.max_steps or signals.signum:
-                _batchfailed(sw, plan, run, lay, Y_out[:, int(lay.off[i]) - base :], i, t, h,
+                batch_failed(sw, plan, run, lay, Y_out[:, int(lay.off[i]) - base :], i, t, h,
                               steps, n_done, status, signals)  # fmt: skip
                 return
         if cycle_end(sw, run, float(plan.breaks[i - 1])):
@@ -128,7 +128,7 @@ def record_batch(
         bar.update(completed=run.t0)
 
 
-def _batchfailed(
+def batch_failed(
     sw: Swimmer, plan: Plan, run: RunState, lay: EvalLayout, Y: np.ndarray, i: int, t: float,
     h: float, steps: int, n_done: int, status: int, signals: Signals,
 ) -> None:  # fmt: skip

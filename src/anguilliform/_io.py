@@ -6,6 +6,7 @@ Kept at the bottom of the layer map (docs/architecture.md): it imports nothing o
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import time
 from collections.abc import Iterator
@@ -77,6 +78,7 @@ class ProgressBar:
         self._task = self._p.add_task(label, total=total, completed=completed, **fields)  # type: ignore[arg-type]
         self._t0 = time.perf_counter()
         self._delay = delay
+        self._drawn = -math.inf  # when the bar was last redrawn (perf_counter, s)
         self._started = False
         self._maybe_start()
 
@@ -91,8 +93,10 @@ class ProgressBar:
         """Set the completed amount or advance it; ``fields`` update the extra columns."""
         self._maybe_start()
         self._p.update(self._task, completed=completed, advance=advance, **fields)
-        if self._started:
+        now = time.perf_counter()
+        if self._started and now - self._drawn >= 0.1:  # a redraw costs ~1 ms on a terminal
             self._p.refresh()
+            self._drawn = now
 
     @property
     def elapsed(self) -> float:

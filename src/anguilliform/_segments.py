@@ -3,8 +3,8 @@ stimuli, output times and solver (:func:`make_plan`), and one segment integrated
 of methods: the compiled dopri5 and rkc in resumable chunks,
 the compiled Rosenbrock-W and IMEX methods in one capped call, and the solve_ivp methods with a guarded right-hand
 side. Every path stops at ``simulation.max_steps`` and (except rosw and ark4) at the interrupt flag,
-returning the samples reached. (dopri5 without the numpy reference runs many segments per compiled
-call: ``simulate._integrate_batched``, with the layout of :class:`EvalLayout`.)
+returning the samples reached. (dopri5 and ark4 without the numpy reference run many segments per
+compiled call: :mod:`anguilliform._batched`, with the layout of :class:`EvalLayout`.)
 """
 
 from __future__ import annotations

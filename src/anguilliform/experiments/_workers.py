@@ -6,10 +6,13 @@ Linux and spawned elsewhere (:func:`start_method`). Three rules:
 * Only the parent handles Ctrl-C. A terminal sends SIGINT to the whole foreground process group,
   workers included; a worker that raised ``KeyboardInterrupt`` mid-run would print a traceback (or,
   in a simulation that handles SIGINT itself, hand back a partial run that the parent might record).
-  So workers ignore SIGINT from their first instruction: they are started while the parent ignores it
-  (an ignored signal stays ignored across ``fork`` and ``exec``), and their initializer ignores it
-  again. A forked worker also inherits the parent's SIGTERM handler (the one that stops the parent
-  cleanly); its initializer restores the default, so that ``terminate()`` ends it at once.
+  So workers ignore SIGINT from their first instruction: they are started while the parent
+  ignores it (an ignored signal stays ignored across ``fork`` and ``exec``), and their initializer
+  ignores it again. A forked worker would also inherit the parent's SIGTERM handler (the one that
+  stops the parent cleanly) and the streams a progress bar put in place of stdout and stderr: an
+  at-fork hook, active only while :func:`submit_all` starts workers, restores SIGTERM's default
+  (so that ``terminate()`` ends a worker at once, even before its initializer ran) and the
+  original streams.
 * Workers die with their parent, however it dies. On ``kill -9`` no Python code of the parent runs,
   so the workers must notice themselves: on Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel
   kill them the moment the parent goes (even inside a long compiled loop that holds the GIL); elsewhere,
@@ -20,12 +23,13 @@ Linux and spawned elsewhere (:func:`start_method`). Three rules:
   SIGINT, 143 for SIGTERM (the shell's convention, so a caller can tell the two apart).
 
 Forking instead of spawning saves each worker the interpreter start and the package's imports
-(numba, scipy, xarray: ≈ 1.4 s on an idle core, 2.4 s under load), which were half of the
-process time of a short sweep (docs/performance.md). It is safe here because the pool starts every
-worker at its first ``submit``, from the main thread, before the executor starts its own thread,
-and only when no other thread runs (the progress bars redraw without one): no lock can be held by
-another thread at the fork. A worker only runs simulations and returns their results. macOS and Windows spawn (fork is unsafe or missing there); ``ANGUILLIFORM_START_METHOD``
-overrides the choice (``fork``, ``spawn`` or ``forkserver``).
+(numba, scipy, xarray: 1.4–1.6 s on an idle core, ≈ 2.4 s under load), which were half of the
+process time of a short sweep (docs/performance.md). It is safe here because the pool starts
+every worker at its first ``submit``, from the main thread, before the executor starts its own
+thread, and only when no other thread runs (the progress bars redraw without one): no lock can be
+held by another thread at the fork. A worker only runs simulations and returns their results.
+macOS and Windows spawn (fork is unsafe or missing there); ``ANGUILLIFORM_START_METHOD``
+overrides the choice (``fork`` or ``spawn``).
 
 Each worker also limits BLAS to one thread: the pool runs one worker per core, and a second BLAS
 thread per worker would only compete for a busy core (OpenBLAS's threads spin-wait: one 204 × 204
@@ -120,12 +124,14 @@ def start_method() -> str:
     """How workers start: ``ANGUILLIFORM_START_METHOD`` if set, else ``fork`` on Linux when this
     process runs no other thread (a thread may hold a lock at the moment of the fork, which the
     worker would then inherit held: e.g. a Jupyter kernel's), and ``spawn`` otherwise."""
-    methods = mp_start_methods()
+    # not forkserver: its workers' parent is the server, which would defeat the parent watch
+    methods = [m for m in mp_start_methods() if m in ("fork", "spawn")]
     want = os.environ.get("ANGUILLIFORM_START_METHOD", "").strip()
     if want:
         if want not in methods:
+            allowed = ", ".join(methods)
             raise ValueError(
-                f"ANGUILLIFORM_START_METHOD = {want!r}: allowed on this platform: {', '.join(methods)}"
+                f"ANGUILLIFORM_START_METHOD = {want!r}: allowed on this platform: {allowed}"
             )
         return want
     alone = threading.active_count() == 1
@@ -138,12 +144,27 @@ def _warm_datasets() -> None:
     xarray imports the optional array libraries it finds installed (``dask.array``: 0.8 s) when it
     builds its first dataset. Every worker builds one per run, and the parent builds the results
     table at the end, so done once here the import is inherited by every worker instead of being
-    repeated in each (the 24-point control sweep of docs/performance.md: 0.45 s less wall time).
+    repeated in each (the 24-point control sweep of docs/performance.md: 0.6 s less wall time).
     """
     import numpy as np
     import xarray as xr
 
     xr.Dataset({"warm": ("t", np.zeros(1))})
+
+
+_STARTING = False  # True while submit_all starts workers: the at-fork hook below applies
+
+
+def _after_fork_in_child() -> None:
+    """In a worker forked by :func:`submit_all`: SIGTERM's default action (not the parent's clean
+    stop) and the interpreter's own stdout and stderr (not a progress bar's redirection)."""
+    if _STARTING:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        sys.stdout, sys.stderr = sys.__stdout__, sys.__stderr__
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
 def _worker_init(parent: int) -> None:
@@ -194,11 +215,14 @@ def submit_all(
 ) -> list[Future]:
     """Submit ``fn(*a)`` for every ``a``; workers are started here, so SIGINT is ignored meanwhile
     (the disposition is inherited across fork and exec: a worker ignores it from its start)."""
+    global _STARTING
     main = threading.current_thread() is threading.main_thread()
     old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    _STARTING = True
     try:
         return [pool.submit(fn, *a) for a in args]
     finally:
+        _STARTING = False
         if main:
             signal.signal(signal.SIGINT, signal.SIG_DFL if old is None else old)
 

@@ -97,7 +97,7 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
 
 # Inlined (numba IR) into each caller, as dopri5_steps: ark4 above and the multi-segment driver
 # (numerics/drive.py) get the same step loop, and a run that uses only the driver compiles it once
-# (a call of the separately compiled ark4 from the driver cost 7.6 s more at the first ark4 run).
+# (with a call of the separately compiled ark4 the first ark4 run took 20.3 s instead of 16.9).
 @njit(inline="always", error_model="numpy")
 def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
     """:func:`ark4` with every argument given (the same returns)."""
