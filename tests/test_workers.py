@@ -129,3 +129,23 @@ def test_spawned_worker_result_equals_in_process(monkeypatch):
         (fut,) = _workers.submit_all(ex, _short_run, [()])
         there = fut.result(timeout=120)
     assert np.array_equal(here, there)
+
+
+@pytest.mark.parametrize("command", [["sweep", "s.toml", "-o", "out"], ["reproduce", "--quick",
+                                                                       "-o", "out"]])  # fmt: skip
+def test_bad_start_method_is_one_line_exit_2_before_any_work(tmp_path, monkeypatch, command):
+    from typer.testing import CliRunner
+
+    from anguilliform.cli import app
+
+    (tmp_path / "s.toml").write_text(
+        'base = "control"\ndesign = "grid"\n[parameters]\n"body.damping" = { values = [40.0, 50.0] }\n'
+    )
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("ANGUILLIFORM_START_METHOD", "forkserver")
+    r = CliRunner().invoke(app, command)
+    assert r.exit_code == 2, r.output
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "ANGUILLIFORM_START_METHOD = 'forkserver'" in lines[0], r.stderr
+    assert "fork, spawn" in lines[0] or "spawn" in lines[0]
+    assert not (tmp_path / "out").exists()

@@ -53,6 +53,8 @@ from typing import Any
 
 from threadpoolctl import threadpool_limits
 
+from ..config import ConfigError
+
 __all__ = [
     "Interrupted",
     "as_interrupted",
@@ -130,7 +132,7 @@ def start_method() -> str:
     if want:
         if want not in methods:
             allowed = ", ".join(methods)
-            raise ValueError(
+            raise ConfigError(
                 f"ANGUILLIFORM_START_METHOD = {want!r}: allowed on this platform: {allowed}"
             )
         return want

@@ -240,6 +240,7 @@ def reproduce(
     if out.exists() and not out.is_dir():
         raise ValueError(f"--output {str(out)!r}: exists and is not a directory")
     specs = plan(quick, only, reading)
+    _workers.start_method()  # ANGUILLIFORM_START_METHOD checked before any work (a ConfigError)
     try:
         (out / "runs").mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -152,6 +152,8 @@ def run_sweep(
         raise ConfigError(f"sweep {spec.name!r}: {exc}") from None
     record_ = spec.record(keys)
     _check_directory(out, record_, overwrite)
+    if scheduler is None:
+        _workers.start_method()  # ANGUILLIFORM_START_METHOD checked before any work
     client = _connect(scheduler) if isinstance(scheduler, str) else scheduler
     try:
         try:
