@@ -67,40 +67,54 @@ def test_batched_restart_is_the_per_segment_restart(monkeypatch):
     _same(batched, looped)
 
 
-def test_batched_step_cap_gives_the_same_partial_result(monkeypatch):
-    cfg = load_config("control", {"simulation.t_end": 2.0, "simulation.max_steps": 40,
-                                  "simulation.method": "dopri5"})  # fmt: skip
+def _step_cap_both(monkeypatch, cfg):
+    """The step-cap errors of the batched run and of the per-segment loop, checked equal."""
     errors = []
     for batched in (True, False):
         if not batched:
             monkeypatch.setattr(SIM, "_BATCHED", ())
-        with pytest.raises(SimulationError, match=r"simulation\.max_steps = 40") as info:
+        cap = cfg.simulation.max_steps
+        with pytest.raises(SimulationError, match=rf"simulation\.max_steps = {cap}") as info:
             simulate(cfg)
         errors.append(info.value)
     assert str(errors[0]) == str(errors[1]) and errors[0].time == errors[1].time
     _same(errors[0].partial, errors[1].partial)
+    return errors
 
 
-def test_interrupt_inside_a_batch_stops_at_a_segment_boundary(monkeypatch):
-    cfg = load_config("control", {"simulation.t_end": 2.0, "simulation.stop": "t_end"})
+def _interrupted_after_two_calls(monkeypatch, cfg, name):
+    """The run interrupted (SIGINT) while the second call of the batch driver ``name`` runs, and
+    the uninterrupted run; the flag is seen when the compiled call returns."""
     full = simulate(cfg)
-    real = drive.dopri5_segments
+    real = getattr(drive, name)
     calls = [0]
 
     def interrupted_after_two(*args):
         out = real(*args)
         calls[0] += 1
-        if calls[0] == 2:  # SIGINT while the compiled code runs: seen when it returns
+        if calls[0] == 2:
             os.kill(os.getpid(), signal.SIGINT)
         return out
 
-    monkeypatch.setattr(drive, "dopri5_segments", interrupted_after_two)
+    monkeypatch.setattr(drive, name, interrupted_after_two)
     with pytest.raises(SimulationInterrupted) as info:
         simulate(cfg)
     part = info.value.partial.dataset
     n = part["time"].size
-    assert 0 < info.value.time < 2.0 and 1 < n < full.dataset["time"].size
     np.testing.assert_array_equal(part["phi"].values, full.dataset["phi"].values[:n])
+    return info.value, n, full.dataset["time"].size, calls[0]
+
+
+def test_batched_step_cap_gives_the_same_partial_result(monkeypatch):
+    cfg = load_config("control", {"simulation.t_end": 2.0, "simulation.max_steps": 40,
+                                  "simulation.method": "dopri5"})  # fmt: skip
+    _step_cap_both(monkeypatch, cfg)
+
+
+def test_interrupt_inside_a_batch_stops_at_a_segment_boundary(monkeypatch):
+    cfg = load_config("control", {"simulation.t_end": 2.0, "simulation.stop": "t_end"})
+    exc, n, n_full, _ = _interrupted_after_two_calls(monkeypatch, cfg, "dopri5_segments")
+    assert 0 < exc.time < 2.0 and 1 < n < n_full
 
 
 # ark4 at N = 30 (auto picks it from N ~ 35 for the muscle drive): hundreds of segments per second
@@ -142,41 +156,17 @@ def test_ark4_batches_return_every_chunk(monkeypatch):
 
 def test_ark4_batched_step_cap_gives_the_same_partial_result(monkeypatch):
     cfg = load_config("control", {**_ARK, "simulation.t_end": 2.0, "simulation.max_steps": 30})
-    errors = []
-    for batched in (True, False):
-        if not batched:
-            monkeypatch.setattr(SIM, "_BATCHED", ())
-        with pytest.raises(SimulationError, match=r"simulation\.max_steps = 30") as info:
-            simulate(cfg)
-        errors.append(info.value)
-    assert str(errors[0]) == str(errors[1]) and errors[0].time == errors[1].time
+    errors = _step_cap_both(monkeypatch, cfg)
     assert errors[0].time > 0.05  # a later segment, not the first, hit the cap
-    _same(errors[0].partial, errors[1].partial)
 
 
 def test_ark4_interrupt_inside_a_batch_stops_at_a_segment_boundary(monkeypatch):
     cfg = load_config("control", {**_ARK, "simulation.t_end": 2.0})
-    full = simulate(cfg)
-    real = drive.ark4_segments
-    calls = [0]
-
-    def interrupted_after_two(*args):
-        out = real(*args)
-        calls[0] += 1
-        if calls[0] == 2:
-            os.kill(os.getpid(), signal.SIGINT)
-        return out
-
     monkeypatch.setattr(SIM, "_CHUNK_STEPS", 20)
-    monkeypatch.setattr(drive, "ark4_segments", interrupted_after_two)
-    with pytest.raises(SimulationInterrupted) as info:
-        simulate(cfg)
-    part = info.value.partial.dataset
-    n = part["time"].size
+    exc, n, n_full, calls = _interrupted_after_two_calls(monkeypatch, cfg, "ark4_segments")
     # inside the first cycle: the flag is seen after a chunk, not only at a cycle boundary
-    assert 0 < info.value.time < 1.0 and 1 < n < full.dataset["time"].size
-    assert calls[0] == 2
-    np.testing.assert_array_equal(part["phi"].values, full.dataset["phi"].values[:n])
+    assert 0 < exc.time < 1.0 and 1 < n < n_full
+    assert calls == 2
 
 
 def test_ark4_batched_restart_is_the_per_segment_restart(monkeypatch):
