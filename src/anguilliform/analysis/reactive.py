@@ -77,7 +77,7 @@ def budgets(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         for k in range(nt):
             fx[:] = 0.0  # taylor_forces adds into them
             fy[:] = 0.0
-            K.taylor_forces(vx[k], vy[k], phi[k], h, f.density, config.body.semi_height,
+            K.taylor_forces(vx[k], vy[k], np.sin(phi[k]), np.cos(phi[k]), h, f.density, config.body.semi_height,
                             f.normal_coefficient, f.tangential_coefficient, f.viscosity, tl, fx, fy)  # fmt: skip
             fres[:, k] = fx.sum(), fy.sum()
             pres[k] = fx @ vx[k] + fy @ vy[k]

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numba import njit
 
-from .term import COS, FX, FY, JT, M11, M12, M22, OM, PHI, SIN, TAU, VX, VY, Term, f64
+from .term import COS, FX, FY, JT, M11, M12, M22, OM, SIN, TAU, VX, VY, Term, f64
 
 if TYPE_CHECKING:
     from .swimmer import Swimmer
@@ -46,13 +46,15 @@ def build_taylor(sw: Swimmer) -> TaylorParams:
 
 
 @njit(cache=True)
-def taylor_forces(vx, vy, phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy):
-    """Force on each link, h W (N), from Taylor's law (spec §8b, (S 6–8)); added into fx, fy."""
+def taylor_forces(vx, vy, sin_phi, cos_phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy):
+    """Force on each link, h W (N), from Taylor's law (spec §8b, (S 6–8)); added into fx, fy.
+
+    vx, vy (N,) midpoint velocities (m/s); sin_phi, cos_phi (N,) of the link angles."""
     sq8 = np.sqrt(8.0 * rho_f * a * mu)
     sq2 = ct * np.sqrt(2.0 * rho_f * a * mu)
-    for i in range(phi.shape[0]):
-        c = np.cos(phi[i])
-        s = np.sin(phi[i])
+    for i in range(sin_phi.shape[0]):
+        c = cos_phi[i]
+        s = sin_phi[i]
         vn = -s * vx[i] + c * vy[i]  # v . n, n = (-sin, cos)
         vt = c * vx[i] + s * vy[i]  # v . t
         avn = abs(vn)
@@ -71,8 +73,8 @@ def taylor_term(p, t, y, dy, ctx):
     """Add Taylor's forces on the links into the context's FX, FY rows."""
     if p.on:
         kin, load = ctx.kin, ctx.load
-        taylor_forces(kin[VX], kin[VY], kin[PHI], ctx.h, p.rho_f, p.a, p.cn, p.ct, p.mu, p.tlaw,
-                      load[FX], load[FY])  # fmt: skip
+        taylor_forces(kin[VX], kin[VY], kin[SIN], kin[COS], ctx.h, p.rho_f, p.a, p.cn, p.ct, p.mu,
+                      p.tlaw, load[FX], load[FY])  # fmt: skip
 
 
 TAYLOR = Term("taylor", TaylorParams, taylor_term, build_taylor)

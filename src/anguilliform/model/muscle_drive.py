@@ -50,8 +50,12 @@ def muscle_geometry(h, w, psi, dpsi, side, L0, scale):
 
     side 0: left, L = h cos(psi/2) + 2 w sin(psi/2); side 1: right, with -w.
     """
-    ch = np.cos(0.5 * psi)
-    sh = np.sin(0.5 * psi)
+    return side_geometry(h, w, np.cos(0.5 * psi), np.sin(0.5 * psi), dpsi, side, L0, scale)
+
+
+@njit(cache=True, error_model="numpy")
+def side_geometry(h, w, ch, sh, dpsi, side, L0, scale):
+    """:func:`muscle_geometry` from ch = cos(psi/2), sh = sin(psi/2), shared by both sides."""
     sg = 1.0 if side == 0 else -1.0
     length = h * ch + sg * 2.0 * w * sh
     vel = (-0.5 * h * sh + sg * w * ch) * dpsi
@@ -71,8 +75,9 @@ def muscle_term(p, t, y, dy, ctx):
     nm = 2 * nact
     for k in range(nact):
         j = act[k]
+        ch, sh = np.cos(0.5 * psi[j]), np.sin(0.5 * psi[j])
         for side in range(2):
-            Lx, Vx = muscle_geometry(h, w[k], psi[j], dpsi[j], side, L0, scale)
+            Lx, Vx = side_geometry(h, w[k], ch, sh, dpsi[j], side, L0, scale)
             i = side * nact + k
             d0, d1, d2 = _muscle_point(
                 y[base + i], y[base + nm + i], y[base + 2 * nm + i], Lx, Vx, stim[i], mpar

@@ -40,23 +40,27 @@ def build(sw: Swimmer) -> PrescribedParams:
 @njit(cache=True)
 def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):
     """Preferred curvature of spec §8 at joints (1/m): offset + r(t) K sin(k s − ω t)."""
+    out = np.zeros(s_joint.shape[0])
+    add_prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint, out)
+    return out
+
+
+@njit(cache=True)
+def add_prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint, kappa):
+    """Add :func:`prescribed_curvature` into ``kappa`` (N-1,), with no temporary array."""
     r = 1.0
     if ramp > 0.0 and t < ramp:
         r = 0.5 * (1.0 - np.cos(np.pi * t / ramp))
-    out = np.empty(s_joint.shape[0])
     for j in range(s_joint.shape[0]):
-        out[j] = offset + r * K * np.sin(kwave * s_joint[j] - omega * t)
-    return out
+        kappa[j] += offset + r * K * np.sin(kwave * s_joint[j] - omega * t)
 
 
 @njit(cache=True, inline="always")
 def prescribed_term(p, t, y, dy, ctx):
     """Add the prescribed curvature into the KAPPA row."""
     if p.on:
-        add = prescribed_curvature(t, p.K, p.kwave, p.omega, p.ramp, p.offset, p.s_joint)
-        kappa = ctx.load[KAPPA]
-        for j in range(add.shape[0]):
-            kappa[j] += add[j]
+        add_prescribed_curvature(t, p.K, p.kwave, p.omega, p.ramp, p.offset, p.s_joint,
+                                 ctx.load[KAPPA])  # fmt: skip
 
 
 PRESCRIBED = Term("prescribed", PrescribedParams, prescribed_term, build)

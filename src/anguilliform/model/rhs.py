@@ -84,22 +84,27 @@ def rhs_kernel(t, y, p):
     dy = np.empty_like(y)
     phi = y[2 : 2 + n]
     om = y[n + 4 : 2 * n + 4]
+    # explicit loops, not array expressions: each of those allocated a temporary (1 us per call at
+    # N = 21 in all, benchmarks/rhs_call.py)
     kin = np.empty((8, n))
-    kin[PHI] = phi
-    kin[OM] = om
-    kin[SIN] = np.sin(phi)
-    kin[COS] = np.cos(phi)
-    midpoint_velocities(y[n + 2], y[n + 3], kin[SIN], kin[COS], om, h, kin[VX], kin[VY])
-    kin[PSI, : n - 1] = phi[1:] - phi[:-1]
-    kin[DPSI, : n - 1] = om[1:] - om[:-1]
+    inertia = np.empty((4, n))
+    m, J = ch.m, ch.J
+    for i in range(n):
+        kin[PHI, i] = phi[i]
+        kin[OM, i] = om[i]
+        kin[SIN, i] = np.sin(phi[i])
+        kin[COS, i] = np.cos(phi[i])
+        inertia[M11, i] = 1.0 / m[i]
+        inertia[M12, i] = 0.0
+        inertia[M22, i] = inertia[M11, i]
+        inertia[JT, i] = J[i]
+    for i in range(n - 1):
+        kin[PSI, i] = phi[i + 1] - phi[i]
+        kin[DPSI, i] = om[i + 1] - om[i]
     kin[PSI, n - 1] = 0.0
     kin[DPSI, n - 1] = 0.0
+    midpoint_velocities(y[n + 2], y[n + 3], kin[SIN], kin[COS], om, h, kin[VX], kin[VY])
     load = np.zeros((4, n))
-    inertia = np.empty((4, n))
-    inertia[M11] = 1.0 / ch.m
-    inertia[M12] = 0.0
-    inertia[M22] = inertia[M11]
-    inertia[JT] = ch.J
     ctx = Context(n, h, kin, load, inertia, p.stim.copy(), ch.m)
     apply_terms(p.terms, t, y, dy, ctx)  # one inlined call per registered term, in order
     # O(N) Newton-Euler solve (S 10-14) for the accelerations; writes dy[n+2 : 2n+4]
@@ -107,5 +112,6 @@ def rhs_kernel(t, y, p):
                         kin[SIN], kin[COS], om, load[FX], load[FY], load[TAU], dy)  # fmt: skip
     dy[0] = y[n + 2]
     dy[1] = y[n + 3]
-    dy[2 : n + 2] = om
+    for i in range(n):
+        dy[2 + i] = om[i]
     return dy
