@@ -66,69 +66,66 @@ def chain_accelerations(n, h, m, m11, m12, m22, J, s, c, om, fx, fy, tau, dy):
     for i in range(n):
         if m12[i] != 0.0 or m11[i] != m22[i]:
             aniso = True
-    ws = np.empty((19, n))  # one workspace for the recursion
-    gx, gy = ws[17], ws[18]  # Q_i F_i
+    ws = np.empty((10, n))  # one workspace for the recursion
+    ux, uy = ws[0], ws[1]
+    i11, i12, i22 = ws[2], ws[3], ws[4]  # D'^-1 of each joint (symmetric)
+    e11, e12, e22 = ws[5], ws[6], ws[7]  # E_k = P_{k+1} - Q_{k+1}, joints k and k+1 (symmetric)
+    r1, r2 = ws[8], ws[9]  # right-hand sides, eliminated
+    # One forward pass over the joints: link b = k + 1's quantities are formed once and carried as
+    # link a of the next joint; D'_k = D_k - E D'^-1 E, r'_k = r_k - E D'^-1 r'_{k-1}.
+    pa11 = pa12 = pa22 = bpx = bpy = 0.0
     for i in range(n):
+        # link i: Q_i F_i, u_i, P_i = u_i u_i^T / J_i, b_i^- and b_i^+
         if aniso:
-            gx[i] = m11[i] * fx[i] + m12[i] * fy[i]
-            gy[i] = m12[i] * fx[i] + m22[i] * fy[i]
+            gx = m11[i] * fx[i] + m12[i] * fy[i]
+            gy = m12[i] * fx[i] + m22[i] * fy[i]
         else:
-            gx[i] = fx[i] / m[i]
-            gy[i] = fy[i] / m[i]
-    ux, uy, rx, ry = ws[0], ws[1], ws[2], ws[3]
-    for i in range(n):
+            gx = fx[i] / m[i]
+            gy = fy[i] / m[i]
         ux[i] = -0.5 * h * s[i]
         uy[i] = 0.5 * h * c[i]
-        rx[i] = 0.5 * h * c[i]
-        ry[i] = 0.5 * h * s[i]
-    # modified diagonal blocks (symmetric: d11, d12, d22) and right-hand sides
-    d11, d12, d22, r1, r2 = ws[4], ws[5], ws[6], ws[7], ws[8]
-    for k in range(nj):
-        a, b = k, k + 1
-        pa11 = ux[a] * ux[a] / J[a]
-        pa12 = ux[a] * uy[a] / J[a]
-        pa22 = uy[a] * uy[a] / J[a]
-        pb11 = ux[b] * ux[b] / J[b]
-        pb12 = ux[b] * uy[b] / J[b]
-        pb22 = uy[b] * uy[b] / J[b]
-        d11[k] = m11[a] + m11[b] + pa11 + pb11
-        d12[k] = m12[a] + m12[b] + pa12 + pb12
-        d22[k] = m22[a] + m22[b] + pa22 + pb22
-        # b_a^+ and b_b^-
-        bpx = gx[a] + ux[a] * tau[a] / J[a] - om[a] * om[a] * rx[a]
-        bpy = gy[a] + uy[a] * tau[a] / J[a] - om[a] * om[a] * ry[a]
-        bmx = gx[b] - ux[b] * tau[b] / J[b] + om[b] * om[b] * rx[b]
-        bmy = gy[b] - uy[b] * tau[b] / J[b] + om[b] * om[b] * ry[b]
-        r1[k] = bmx - bpx
-        r2[k] = bmy - bpy
-    # off-diagonal block between joints k and k+1 (through link k+1): E = P_{k+1} - Q_{k+1}
-    e11, e12, e22 = ws[9], ws[10], ws[11]
-    for k in range(nj - 1):
-        b = k + 1
-        e11[k] = ux[b] * ux[b] / J[b] - m11[b]
-        e12[k] = ux[b] * uy[b] / J[b] - m12[b]
-        e22[k] = uy[b] * uy[b] / J[b] - m22[b]
-    # forward elimination: D'_k = D_k - E D'^-1 E, r'_k = r_k - E D'^-1 r'_{k-1}
-    i11, i12, i22 = ws[12], ws[13], ws[14]
-    for k in range(nj):
-        if k > 0:
-            q11, q12, q22 = i11[k - 1], i12[k - 1], i22[k - 1]
-            a11, a12, a22 = e11[k - 1], e12[k - 1], e22[k - 1]
-            # W = E D'^-1 (E, D'^-1 symmetric)
-            w11 = a11 * q11 + a12 * q12
-            w12 = a11 * q12 + a12 * q22
-            w21 = a12 * q11 + a22 * q12
-            w22 = a12 * q12 + a22 * q22
-            d11[k] -= w11 * a11 + w12 * a12
-            d12[k] -= w11 * a12 + w12 * a22
-            d22[k] -= w21 * a12 + w22 * a22
-            r1[k] -= w11 * r1[k - 1] + w12 * r2[k - 1]
-            r2[k] -= w21 * r1[k - 1] + w22 * r2[k - 1]
-        det = d11[k] * d22[k] - d12[k] * d12[k]
-        i11[k] = d22[k] / det
-        i12[k] = -d12[k] / det
-        i22[k] = d11[k] / det
-    lx, ly = ws[15], ws[16]
+        rx = 0.5 * h * c[i]
+        ry = 0.5 * h * s[i]
+        pb11 = ux[i] * ux[i] / J[i]
+        pb12 = ux[i] * uy[i] / J[i]
+        pb22 = uy[i] * uy[i] / J[i]
+        tqx = ux[i] * tau[i] / J[i]
+        tqy = uy[i] * tau[i] / J[i]
+        cx = om[i] * om[i] * rx
+        cy = om[i] * om[i] * ry
+        if i > 0:
+            k, a = i - 1, i - 1  # joint k between links a and i
+            d11 = m11[a] + m11[i] + pa11 + pb11
+            d12 = m12[a] + m12[i] + pa12 + pb12
+            d22 = m22[a] + m22[i] + pa22 + pb22
+            v1 = (gx - tqx + cx) - bpx  # b_i^- - b_a^+
+            v2 = (gy - tqy + cy) - bpy
+            if k > 0:
+                q11, q12, q22 = i11[k - 1], i12[k - 1], i22[k - 1]
+                a11, a12, a22 = e11[k - 1], e12[k - 1], e22[k - 1]
+                # W = E D'^-1 (E, D'^-1 symmetric)
+                w11 = a11 * q11 + a12 * q12
+                w12 = a11 * q12 + a12 * q22
+                w21 = a12 * q11 + a22 * q12
+                w22 = a12 * q12 + a22 * q22
+                d11 -= w11 * a11 + w12 * a12
+                d12 -= w11 * a12 + w12 * a22
+                d22 -= w21 * a12 + w22 * a22
+                v1 -= w11 * r1[k - 1] + w12 * r2[k - 1]
+                v2 -= w21 * r1[k - 1] + w22 * r2[k - 1]
+            r1[k] = v1
+            r2[k] = v2
+            det = d11 * d22 - d12 * d12
+            i11[k] = d22 / det
+            i12[k] = -d12 / det
+            i22[k] = d11 / det
+            e11[k] = pb11 - m11[i]
+            e12[k] = pb12 - m12[i]
+            e22[k] = pb22 - m22[i]
+        pa11, pa12, pa22 = pb11, pb12, pb22
+        bpx = gx + tqx - cx
+        bpy = gy + tqy - cy
+    lx, ly = r1, r2  # back substitution in place: lam_k overwrites r'_k
     for k in range(nj - 1, -1, -1):
         v1, v2 = r1[k], r2[k]
         if k < nj - 1:
