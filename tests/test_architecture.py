@@ -185,3 +185,35 @@ def test_the_cycle_and_length_checks_can_fail(tmp_path, monkeypatch):
     with pytest.raises(AssertionError) as info:
         arch.test_modules_and_functions_are_short()
     assert str(info.value).startswith("['d.py: 411 lines', 'c.py::g: 81']")
+
+
+def _compiled_kernels():
+    """Every numba dispatcher defined in the model and numerics subpackages, by qualified name."""
+    import importlib
+    import pkgutil
+
+    from numba.core.registry import CPUDispatcher
+
+    found = {}
+    for sub in ("model", "numerics"):
+        pkg = importlib.import_module(f"anguilliform.{sub}")
+        for info in pkgutil.iter_modules(pkg.__path__):
+            mod = importlib.import_module(f"anguilliform.{sub}.{info.name}")
+            for name, obj in vars(mod).items():
+                if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == mod.__name__:
+                    found[f"{mod.__name__}.{name}"] = obj
+    return found
+
+
+def test_every_compiled_kernel_uses_numpy_error_model():
+    # numba's default error model ('python') tests every float division for a zero divisor, to
+    # raise ZeroDivisionError: in the muscle kernel that cost a third of a right-hand-side call at
+    # N = 100 (benchmarks/rhs_call.py). With 'numpy' a zero divisor gives inf/nan, which the
+    # integrators' finiteness checks report with the time and the quantity (issue 8).
+    kernels = _compiled_kernels()
+    assert {"anguilliform.model.rhs.rhs_kernel", "anguilliform.model.muscle._muscle_point",
+            "anguilliform.numerics.dopri5._rms"} <= set(kernels)  # fmt: skip
+    python_model = sorted(
+        name for name, k in kernels.items() if k.targetoptions.get("error_model") != "numpy"
+    )
+    assert python_model == []

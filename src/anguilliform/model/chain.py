@@ -35,7 +35,7 @@ def build(sw: Swimmer) -> ChainParams:
     return ChainParams(int(sw.n), float(sw.h), f64(sw.mass), f64(sw.inertia))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def midpoint_velocities(vx1, vy1, s, c, om, h, vx, vy):
     """Midpoint velocities (m/s) from the head's and the angular velocities: (S 9) differentiated."""
     vx[0] = vx1

@@ -45,7 +45,7 @@ def build_taylor(sw: Swimmer) -> TaylorParams:
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def taylor_forces(vx, vy, sin_phi, cos_phi, h, rho_f, a, cn, ct, mu, tlaw, fx, fy):
     """Force on each link, h W (N), from Taylor's law (spec §8b, (S 6–8)); added into fx, fy.
 
@@ -68,7 +68,7 @@ def taylor_forces(vx, vy, sin_phi, cos_phi, h, rho_f, a, cn, ct, mu, tlaw, fx, f
         fy[i] += -h * (fn * c + ft * s)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def taylor_term(p, t, y, dy, ctx):
     """Add Taylor's forces on the links into the context's FX, FY rows."""
     if p.on:
@@ -91,7 +91,7 @@ def build_reactive(sw: Swimmer) -> ReactiveParams:
     return ReactiveParams(bool(sw.reactive), f64(sw.added_mass))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def reactive_forces(vx, vy, om, s, c, h, ma, fx, fy, tau):
     """Lighthill's reactive forces on the links (docs/model.md (R 4)-(R 7)), added into fx, fy, tau.
 
@@ -120,7 +120,7 @@ def reactive_forces(vx, vy, om, s, c, h, ma, fx, fy, tau):
     tau[k] += 0.5 * h * fn  # (h/2) t x F_tail
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def added_mass_blocks(m, J, s, c, h, ma):
     """Inverse translational masses (m11, m12, m22) and rotary inertias of the links, (R 6).
 
@@ -142,7 +142,7 @@ def added_mass_blocks(m, J, s, c, h, ma):
     return m11, m12, m22, Jt
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def reactive_term(p, t, y, dy, ctx):
     """Add the reactive forces and torques, and the added mass into the links' inertia (R 5-7)."""
     if p.on:

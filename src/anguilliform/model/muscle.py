@@ -158,7 +158,7 @@ _I_MU, _I_LS0, _I_LC0, _I_LAM2, _I_ASH, _I_ALN, _I_AMAX = 0, 1, 2, 3, 4, 5, 6
 _I_K1, _I_K2, _I_K3, _I_K4, _I_K5, _I_P0, _I_C, _I_S, _I_LAMC, _I_ALPC = range(7, 17)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_pdot(A, kP, V, mu, a_short, a_long, a_max):
     """Exact solution x = Ṗ of x = A α(V − x/μ) − kP (spec §5 "Resolved (S 35)").
 
@@ -182,7 +182,7 @@ def solve_pdot(A, kP, V, mu, a_short, a_long, a_max):
     return (A * (1.0 + a_short * V) - kP) / (1.0 + A * a_short / mu), 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _muscle_point(ca, caf, p, L, V, stim, par):
     """(dCa, dCaf, dP) for one muscle; (S 27–35). ``stim`` is 1.0 (on) or 0.0 (off)."""
     mu = par[_I_MU]
@@ -208,7 +208,7 @@ def _muscle_point(ca, caf, p, L, V, stim, par):
     return dca, dcaf, dp
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def force_length_factor(L, p, par):
     """λ(l_c) of (S 29) for flat arrays (the constant when length dependence is off)."""
     out = np.empty(L.shape[0])

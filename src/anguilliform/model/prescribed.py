@@ -37,7 +37,7 @@ def build(sw: Swimmer) -> PrescribedParams:
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):
     """Preferred curvature of spec §8 at joints (1/m): offset + r(t) K sin(k s − ω t)."""
     out = np.zeros(s_joint.shape[0])
@@ -45,7 +45,7 @@ def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def add_prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint, kappa):
     """Add :func:`prescribed_curvature` into ``kappa`` (N-1,), with no temporary array."""
     r = 1.0
@@ -55,7 +55,7 @@ def add_prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint, kappa):
         kappa[j] += offset + r * K * np.sin(kwave * s_joint[j] - omega * t)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def prescribed_term(p, t, y, dy, ctx):
     """Add the prescribed curvature into the KAPPA row."""
     if p.on:

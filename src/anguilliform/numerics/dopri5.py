@@ -40,7 +40,7 @@ _P = np.array(
 OK, BUDGET, NON_FINITE, STEP_TOO_SMALL = 0, 1, -1, -2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rms(err, y, y_new, rtol, atol):
     acc = 0.0
     for i in range(err.shape[0]):

@@ -25,7 +25,7 @@ from .dopri5 import BUDGET, OK, dopri5_steps
 BAD_SAMPLE = -4
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _all_finite(Y, a, b):
     """Whether every entry of the columns a..b-1 of Y is finite."""
     for j in range(a, b):

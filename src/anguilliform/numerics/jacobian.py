@@ -9,7 +9,7 @@ from numba import njit
 from ..model.rhs import rhs_kernel
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def fd_jacobian(t, y, f0, p):
     """Forward-difference Jacobian of rhs_kernel at (t, y), f0 = rhs(t, y); shape (n, n)."""
     n = y.shape[0]

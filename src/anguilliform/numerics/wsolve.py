@@ -13,7 +13,7 @@ N_COEF = 8  # rows of the muscle partials (muscle_partials)
 N_EJ = 6  # rows of the per-muscle elimination coefficients (_joint_coefficients)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def w_workspace(p):
     """The arrays of the W-matrix's factorisation (ab, xw) and its coefficients (coef, cj, ej), for
     :func:`w_factor` and :func:`chain_solve`; shapes as there."""
