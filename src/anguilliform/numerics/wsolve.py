@@ -243,15 +243,31 @@ def chain_solve(p, hg, coef, cj, ej, ab, x, b, u):
     if damp_abs:
         for i in range(n):
             x[3 * i] -= hgh * delta_link[i] * b[nq + 2 + i]
+    # band substitutions row by row, the three neighbours carried in registers (the same
+    # operations in the same order as column by column, without a store-load chain through x)
+    xm3 = xm2 = xm1 = 0.0  # x[k-3], x[k-2], x[k-1]
     for k in range(nu):
-        xk = x[k]
-        for i in range(k + 1, min(k + 4, nu)):
-            x[i] -= ab[i, k - i + 3] * xk
+        v = x[k]
+        if k >= 3:
+            v -= ab[k, 0] * xm3
+        if k >= 2:
+            v -= ab[k, 1] * xm2
+        if k >= 1:
+            v -= ab[k, 2] * xm1
+        x[k] = v
+        xm3, xm2, xm1 = xm2, xm1, v
+    xp1 = xp2 = xp3 = 0.0  # x[k+1], x[k+2], x[k+3]
     for k in range(nu - 1, -1, -1):
         acc = x[k]
-        for jj in range(k + 1, min(k + 4, nu)):
-            acc -= ab[k, jj - k + 3] * x[jj]
-        x[k] = acc * ab[k, 3]
+        if k + 1 < nu:
+            acc -= ab[k, 4] * xp1
+        if k + 2 < nu:
+            acc -= ab[k, 5] * xp2
+        if k + 3 < nu:
+            acc -= ab[k, 6] * xp3
+        v = acc * ab[k, 3]
+        x[k] = v
+        xp3, xp2, xp1 = xp2, xp1, v
     u[:] = b
     m0 = p.chain.m[0]
     u[nq] += x[1] / m0  # head link: m_1 a_1 = lambda_1 (S 10-11, S 14)
