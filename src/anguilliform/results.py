@@ -25,7 +25,7 @@ from ._io import atomic_path
 from ._version import __version__
 from .analysis.metrics import METRIC_UNITS, RunAnalysis, compute_metrics, per_joint_arrays
 from .config import Config, _build
-from .model.muscle_drive import muscle_geometry
+from .model.muscle_drive import side_geometry
 from .model.state import FINAL_STATE
 from .model.swimmer import Swimmer
 
@@ -337,8 +337,9 @@ def _muscle_variables(sw: Swimmer, T: np.ndarray, Y: np.ndarray) -> dict[str, An
     # (S 36) mapped onto the preparation (spec §5), vectorised over time
     w = sw.b_joint / 2.0 if sw.config.muscle.arm == "half_width" else sw.b_joint.copy()
     L0, scale, h = sw.muscle.L0, sw.config.muscle.strain_scale, sw.h
+    ch, sh = np.cos(0.5 * psi), np.sin(0.5 * psi)
     for side in (0, 1):  # the compiled term's own formula, evaluated by numpy over (n_t, N-1)
-        lm[:, side], vm[:, side] = muscle_geometry.py_func(h, w, psi, dpsi, side, L0, scale)
+        lm[:, side], vm[:, side] = side_geometry.py_func(h, w, ch, sh, dpsi, side, L0, scale)
     dims = ("time", "side", "joint")
     flags = {
         "long_name": "joint carries muscles",

@@ -74,11 +74,13 @@ def budgets(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         f = config.fluid
         tl = 0 if f.tangential_law == "normal_velocity" else 1
         fx, fy = np.empty(n), np.empty(n)
+        sin_phi, cos_phi = np.sin(phi), np.cos(phi)
         for k in range(nt):
             fx[:] = 0.0  # taylor_forces adds into them
             fy[:] = 0.0
-            K.taylor_forces(vx[k], vy[k], np.sin(phi[k]), np.cos(phi[k]), h, f.density, config.body.semi_height,
-                            f.normal_coefficient, f.tangential_coefficient, f.viscosity, tl, fx, fy)  # fmt: skip
+            K.taylor_forces(vx[k], vy[k], sin_phi[k], cos_phi[k], h, f.density,
+                            config.body.semi_height, f.normal_coefficient,
+                            f.tangential_coefficient, f.viscosity, tl, fx, fy)  # fmt: skip
             fres[:, k] = fx.sum(), fy.sum()
             pres[k] = fx @ vx[k] + fy @ vy[k]
     tail = sw.tail_shedding(Y)

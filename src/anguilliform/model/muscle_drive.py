@@ -18,7 +18,7 @@ from .term import DPSI, KAPPA, PSI, Term, f64
 if TYPE_CHECKING:
     from .swimmer import Swimmer
 
-__all__ = ["MUSCLES", "MuscleDriveParams", "muscle_geometry"]
+__all__ = ["MUSCLES", "MuscleDriveParams", "muscle_geometry", "side_geometry"]
 
 
 class MuscleDriveParams(NamedTuple):
