@@ -278,6 +278,54 @@ def test_interrupt_stops_workers_keeps_finished_runs_and_resumes(tmp_path):
     assert c["computed"] == 1 and c["ok"] == 4
 
 
+def test_an_interrupt_during_a_harvest_keeps_every_finished_run(tmp_path, monkeypatch):
+    # Under load one wait can return several finished runs. An interrupt while the first of them is
+    # journaled must not drop the others (seen once in CI: 2 of 3 finished runs kept). Here the
+    # first wait returns two finished runs and SIGINT arrives inside the first journal write.
+    import types
+
+    from anguilliform.experiments._workers import Interrupted, interrupts
+    from anguilliform.experiments.sweep import journal as jmod
+    from anguilliform.experiments.sweep import run as rmod
+
+    real_wait = rmod.wait
+    waited, interrupted = [], []
+
+    def wait_until_two(fs, timeout=None, return_when="ALL_COMPLETED"):
+        if waited:
+            return real_wait(fs, timeout=timeout, return_when=return_when)
+        waited.append(True)
+        fs = set(fs)
+        while sum(f.done() for f in fs) < 2:
+            time.sleep(0.01)
+        done = {f for f in fs if f.done()}
+        return done, fs - done
+
+    def dumps_interrupted_once(*a, **k):
+        if waited and not interrupted:
+            interrupted.append(True)
+            os.kill(os.getpid(), signal.SIGINT)  # held by the journal until the row is kept
+        return json.dumps(*a, **k)
+
+    monkeypatch.setattr(rmod, "wait", wait_until_two)
+    shim = types.SimpleNamespace(dumps=dumps_interrupted_once, loads=json.loads,
+                                 JSONDecodeError=json.JSONDecodeError)  # fmt: skip
+    monkeypatch.setattr(jmod, "json", shim)
+    out = tmp_path / "int"
+    spec = _spec(tmp_path)
+    with interrupts(), pytest.raises(Interrupted) as info:
+        run_sweep(spec, out, jobs=1, progress=False)
+    monkeypatch.undo()
+    kept = Journal(out).rows
+    keys = spec.resolve()[1]
+    assert keys[0] in kept and keys[1] in kept  # both runs the first wait returned
+    assert info.value.done == len(kept) == len(_table(out).run) >= 2
+    lines = (out / "journal.jsonl").read_text().splitlines()
+    assert len(lines) == len(kept)  # no run journaled twice
+    c = run_sweep(spec, out, jobs=1, progress=False)
+    assert c["ok"] == 4 and c["computed"] == 4 - len(kept)
+
+
 def _cli(*args):
     from typer.testing import CliRunner
 

@@ -182,6 +182,8 @@ def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> 
     bar = _SweepProgress(len(points), len(points) - len(todo)) if progress else None
 
     def record(i: int, k: str, p: dict[str, Any], res: dict[str, Any]) -> None:
+        if k in journal.rows:  # kept already: an interrupt raised as its journal write ended
+            return
         journal.add({"key": k, "index": i, "point": p, **res})
         if bar:
             bar.update(res["status"] == "ok")
@@ -230,8 +232,10 @@ def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
             )
             queue = []
             pending = set(futs)
+            harvested: set = set()
 
-            def harvest(done: set, futs: dict = futs, suspects: list = suspects) -> None:
+            def harvest(done: set, futs: dict = futs, suspects: list = suspects,
+                        harvested: set = harvested) -> None:  # fmt: skip
                 for f in done:
                     item = futs[f]
                     try:
@@ -241,16 +245,20 @@ def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
                     except Exception as exc:
                         record(*item, {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
                                        "metrics": {}, "wall_time_s": 0.0})  # fmt: skip
+                    harvested.add(f)
 
             try:
                 while pending:
                     done, pending = wait(pending, return_when=FIRST_COMPLETED)
                     harvest(done)
             except KeyboardInterrupt:
-                # keep the runs that finished: also those whose results are still in transit
-                # from the workers (a short grace), then stop the pool
-                done, _ = wait(pending, timeout=GRACE_S)
-                harvest({f for f in done if not f.cancelled() and f.exception() is None})
+                # keep the runs that finished: those of a harvest the interrupt cut short (a
+                # wait can return several), and those whose results are still in transit from
+                # the workers (a short grace); then stop the pool
+                done, _ = wait(set(futs), timeout=GRACE_S)
+                harvest(
+                    {f for f in done - harvested if not f.cancelled() and f.exception() is None}
+                )
                 raise
         # isolate the suspects: each alone in a fresh single-worker pool
         for item in suspects:
