@@ -13,7 +13,7 @@ from .term import KAPPA, Term, f64
 if TYPE_CHECKING:
     from .swimmer import Swimmer
 
-__all__ = ["PRESCRIBED", "PrescribedParams", "prescribed_curvature"]
+__all__ = ["PRESCRIBED", "PrescribedParams", "add_prescribed_curvature", "prescribed_curvature"]
 
 
 class PrescribedParams(NamedTuple):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..model.prescribed import prescribed_curvature
+from ..model.prescribed import add_prescribed_curvature
 from ..model.rhs import rhs_kernel
 from .dopri5 import NON_FINITE, OK, STEP_TOO_SMALL, _rms
 from .rosw import STEP_LIMIT, TOO_MANY_STEPS
@@ -116,6 +116,8 @@ def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
     err = np.empty(n_s)
     f_new = np.empty(n_s)
     d = np.zeros(n_s)  # link-angle offset carrying the prescribed curvature's change (below)
+    kap0 = np.empty(n - 1)  # the prescribed curvature at t_n and at the stage (1/m)
+    kap = np.empty(n - 1)
     pr = p.terms.prescribed
     forced = pr.on
     hl = p.chain.h
@@ -141,8 +143,9 @@ def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
             hg = h * _GAMMA
             w_factor(t, y, p, hg, not rejected and since % _REFRESH == 0, ab, coef, cj, ej)
             if forced:
-                kap0 = prescribed_curvature(t, pr.K, pr.kwave, pr.omega, pr.ramp, pr.offset,
-                                            pr.s_joint)  # fmt: skip
+                kap0[:] = 0.0
+                add_prescribed_curvature(t, pr.K, pr.kwave, pr.omega, pr.ramp, pr.offset,
+                                         pr.s_joint, kap0)  # fmt: skip
             for s in range(1, 6):
                 # r = h sum_j aE_sj (F_j - FI_j) + aI_sj FI_j, row by row (contiguous, vectorised)
                 r[:] = 0.0
@@ -158,8 +161,9 @@ def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
                     # M^-1, spec §8): it joins the implicit part, f_I = T (y - y_n + d_s), d_s the
                     # link angles whose joint angles are -h_link dkappa (moment EI (psi/h - kappa));
                     # (I - hg T) z = r + hg T d  <=>  z = (I - hg T)^-1 (r + d) - d
-                    kap = prescribed_curvature(t + _C[s] * h, pr.K, pr.kwave, pr.omega, pr.ramp,
-                                               pr.offset, pr.s_joint)  # fmt: skip
+                    kap[:] = 0.0
+                    add_prescribed_curvature(t + _C[s] * h, pr.K, pr.kwave, pr.omega, pr.ramp,
+                                             pr.offset, pr.s_joint, kap)  # fmt: skip
                     for j in range(n - 1):
                         d[3 + j] = d[2 + j] - hl * (kap[j] - kap0[j])
                     for i in range(n_s):
