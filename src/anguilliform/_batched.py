@@ -22,15 +22,12 @@ def integrate_dopri5_batched(
     same results), back in Python every ``chunk`` step attempts for the interrupt flag
     and the step cap, and at every cycle boundary for its speed (stop='steady')."""
     from .numerics.drive import dopri5_segments
-    from .numerics.integrate import BUDGET, OK, initial_step
+    from .numerics.integrate import BUDGET, OK
 
     sim = sw.config.simulation
     lay = eval_layout(plan.t_out, plan.starts, plan.breaks, 1.0 / sw.config.frequency)
     p = sw.kernel_args(plan.stims[0])  # its stimulus is overwritten segment by segment
-    h = run.h_prev
-    if h <= 0.0:
-        with np.errstate(all="ignore"):
-            h = initial_step(sw.rhs_segment(plan.stims[0]), run.t0, run.y, sim.rtol, plan.atol)
+    h = _first_step(sw, plan, run)
     i, t, y, steps, n_done = 0, run.t0, run.y, 0, 0
     while i < plan.breaks.size:
         i_stop, base = int(lay.stop[i]), int(lay.off[i])
@@ -65,15 +62,12 @@ def integrate_ark4_batched(
     every cycle boundary for its speed. A segment that fails inside a batch is recorded (and
     diagnosed) from its ark4 call as the per-segment loop records it."""
     from .numerics.drive import BAD_SAMPLE, ark4_segments
-    from .numerics.integrate import OK, initial_step
+    from .numerics.integrate import OK
 
     sim = sw.config.simulation
     lay = eval_layout(plan.t_out, plan.starts, plan.breaks, 1.0 / sw.config.frequency)
     p = sw.kernel_args(plan.stims[0])  # its stimulus is overwritten segment by segment
-    h = run.h_prev
-    if h <= 0.0:  # as segment_implicit: the first step of the run
-        with np.errstate(all="ignore"):
-            h = initial_step(sw.rhs_segment(plan.stims[0]), run.t0, run.y, sim.rtol, plan.atol)
+    h = _first_step(sw, plan, run)
     i, t, y = 0, run.t0, run.y
     while i < plan.breaks.size:
         i_stop, base = int(lay.stop[i]), int(lay.off[i])
@@ -96,12 +90,7 @@ def integrate_ark4_batched(
                 t1 = float(plan.breaks[i])
                 code = OK if status == BAD_SAMPLE else status
                 seg = implicit_segment(sw, code, Y, run.t0, t1, t_eval, nf, h_last, t_fail)
-                run.h_prev = seg.h_last
-                run.stats["nfev"] += seg.nfev
-                run.stats["segments"] += 1
-                good = np.isfinite(seg.y).all(axis=0)
-                fun = sw.rhs_segment(plan.stims[i])
-                failed(sw, plan, run, seg, good, fun, t1, t_eval.size - 1, signals)
+                _record_failed(sw, plan, run, seg, i, t1, t_eval.size - 1, signals)
                 return
         if cycle_end(sw, run, float(plan.breaks[i - 1])):
             return
@@ -156,7 +145,29 @@ def batch_failed(
         seg = Segment(t_eval[:n_done], Y, INTERRUPTED, f"interrupted at t = {t:.6g} s", 0, t_stop=t)
     else:
         seg = Segment(t_eval[:n_done], Y, -1, f"step size underflow at t = {t:.6g} s", 0, t_stop=t)
+    _record_failed(sw, plan, run, seg, i, t1, t_eval.size - 1, signals)
+
+
+def _first_step(sw: Swimmer, plan: Plan, run: RunState) -> float:
+    """The step (s) a batched run starts with: the last one of a resumed run, else Hairer's
+    starting step (as the per-segment loop's first segment)."""
+    from .numerics.integrate import initial_step
+
+    if run.h_prev > 0.0:
+        return run.h_prev
+    with np.errstate(all="ignore"):
+        return initial_step(sw.rhs_segment(plan.stims[0]), run.t0, run.y,
+                            sw.config.simulation.rtol, plan.atol)  # fmt: skip
+
+
+def _record_failed(
+    sw: Swimmer, plan: Plan, run: RunState, seg: Segment, i: int, t1: float, last: int,
+    signals: Signals,
+) -> None:  # fmt: skip
+    """Record the failed segment i (ending at t1, s; ``last`` its final output index) as the
+    per-segment loop records it."""
     run.h_prev = seg.h_last
+    run.stats["nfev"] += seg.nfev
     run.stats["segments"] += 1
     good = np.isfinite(seg.y).all(axis=0)
-    failed(sw, plan, run, seg, good, sw.rhs_segment(plan.stims[i]), t1, t_eval.size - 1, signals)
+    failed(sw, plan, run, seg, good, sw.rhs_segment(plan.stims[i]), t1, last, signals)
