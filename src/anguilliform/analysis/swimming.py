@@ -12,7 +12,13 @@ import xarray as xr
 
 from ..config import Config
 
-__all__ = ["last_cycle", "swimming_metrics"]
+__all__ = ["STILL", "last_cycle", "swimming_metrics"]
+
+#: Displacement over the last cycle (body lengths) below which the swimmer does not translate: the
+#: direction of a displacement at rounding level (a swimmer without fluid conserves its momentum
+#: and moves 1e-8 BL a cycle) is noise, so the frame of the amplitudes is then the mean body axis
+#: and the heading drift and turning radius are undefined (None). Swimmers move 0.1-1 BL a cycle.
+STILL = 1e-6
 
 
 def last_cycle(ds: xr.Dataset, config: Config) -> tuple[float, float]:
@@ -55,14 +61,19 @@ def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     c0 = np.array([np.interp(t0, t, com[:, 0]), np.interp(t0, t, com[:, 1])])
     disp = com[-1] - c0
     dist = float(np.hypot(*disp))
-    e = disp / dist if dist > 0 else np.array([-1.0, 0.0])
-    normal = np.array([-e[1], e[0]])
     w = _window(t, t0, t1)
     h = length / config.simulation.n_links
     head, tail = _end_points(ds, h)
+    swims = dist >= STILL * length
+    if swims:  # the swimming frame: the direction of the cycle's displacement
+        e = disp / dist
+    else:  # a swimmer that does not translate (no fluid): its mean body axis, tail to head
+        axis = np.mean(head[w] - tail[w], axis=0)
+        e = axis / np.hypot(*axis)
+    normal = np.array([-e[1], e[0]])
     amp = [float(np.ptp((p[w] - c0) @ normal)) / 2 / length for p in (head, tail)]
     drift = None
-    if t0 - period >= t[0] - 1e-9:
+    if swims and t0 - period >= t[0] - 1e-9:
         cm1 = np.array([np.interp(t0 - period, t, com[:, k]) for k in range(2)])
         d_prev = c0 - cm1
         drift = float(math.atan2(d_prev[0] * disp[1] - d_prev[1] * disp[0], d_prev @ disp))
@@ -71,7 +82,7 @@ def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         radius = dist / abs(drift) / length  # arc per cycle / angle per cycle
     # steadiness of a turn: heading drift of each of the last three cycles (needs four cycles)
     drifts = []
-    if t1 - 4 * period >= t[0] - 1e-9:
+    if swims and t1 - 4 * period >= t[0] - 1e-9:
         ends = [np.array([np.interp(t1 - k * period, t, com[:, i]) for i in range(2)])
                 for k in range(5) if t1 - k * period >= t[0] - 1e-9]  # fmt: skip
         steps = [ends[k] - ends[k + 1] for k in range(len(ends) - 1)]
