@@ -106,7 +106,34 @@ def test_paper_json_has_thirteen_claims_with_fields(tmp_path):
                     "tolerance", "verdict", "criterion", "parts"):  # fmt: skip
             assert key in c, (c["id"], key)
         assert c["verdict"] in ("reproduced", "not reproduced", "qualitative: holds",
-                                "qualitative: fails")  # fmt: skip
-    assert doc["claims_reproduced"] == count_reproduced(records) == 13
+                                "qualitative: fails", "calibrated")  # fmt: skip
+    # P1 is the calibration target: its own verdict, outside the counts of predictions
+    assert doc["claims_reproduced"] == count_reproduced(records) == 12
+    assert doc["predictions"] == 12 and doc["claims_calibrated"] == 1
+    assert doc["calibration_targets"] == ["P1"]
+    assert list(doc)[0] == "mode" and doc["mode"] == "full"
     p1 = doc["claims"][0]
+    assert p1["verdict"] == "calibrated"
     assert p1["published"] == 0.78 and p1["uncertainty"] == {"min": 0.77, "max": 0.78}
+
+
+def test_quick_paper_json_says_quick_and_p1_is_calibrated_not_counted(tmp_path):
+    from anguilliform import load_config
+    from anguilliform._version import __version__, config_hash
+
+    cfg = load_config("control")
+    write_paper_json(tmp_path, fake_metrics(), quick=True, config=cfg)
+    doc = json.loads((tmp_path / "paper.json").read_text())
+    assert list(doc)[:4] == ["mode", "anguilliform_version", "config_hash", "lock_hash"]
+    assert doc["mode"] == "quick" and doc["anguilliform_version"] == __version__
+    assert doc["config_hash"] == config_hash(cfg.to_toml())
+    recs = {r["id"]: r for r in doc["claims"]}
+    assert recs["P1"]["verdict"] == "calibrated"
+    assert doc["claims_reproduced"] == sum(
+        recs[i]["verdict"] in ("reproduced", "qualitative: holds") for i in recs if i != "P1"
+    )
+    # a missed calibration target is said so, and still not counted as a prediction
+    write_paper_json(tmp_path, fake_metrics(control=0.70), quick=True)
+    doc = json.loads((tmp_path / "paper.json").read_text())
+    assert doc["claims"][0]["verdict"] == "calibration missed" and doc["claims_calibrated"] == 0
+    assert doc["config_hash"] is None

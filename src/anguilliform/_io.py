@@ -1,4 +1,5 @@
-"""Infrastructure shared by every layer: the one atomic file writer and the one progress bar.
+"""Infrastructure shared by every layer: the one atomic file writer, the one directory lock and
+the one progress bar.
 
 Kept at the bottom of the layer map (docs/architecture.md): it imports nothing of the package.
 """
@@ -37,6 +38,44 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(text)
     return Path(path)
+
+
+class DirectoryLocked(OSError):
+    """Another process holds the lock of a directory; ``pid`` is the holder's (None: unknown)."""
+
+    def __init__(self, path: Path, pid: int | None):
+        super().__init__(f"{path}: held by pid {pid if pid is not None else 'unknown'}")
+        self.path = path
+        self.pid = pid
+
+
+@contextlib.contextmanager
+def directory_lock(directory: str | Path, name: str = ".lock") -> Iterator[Path]:
+    """Hold an exclusive OS lock (``fcntl.flock``, non-blocking) on ``directory/name`` for the block.
+
+    The holder's pid is written into the file. Raises :class:`DirectoryLocked` (with the holder's
+    pid) if another process, or another open of the same file, holds it, and ``OSError`` if the
+    file cannot be created (a read-only directory). The OS drops the lock when its holder exits,
+    even by ``kill -9``; on a system without ``fcntl`` (Windows) nothing is locked.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield Path(directory) / name
+        return
+    path = Path(directory) / name
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            text = os.pread(fd, 32, 0).decode(errors="replace").strip()
+            raise DirectoryLocked(path, int(text) if text.isdigit() else None) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield path
+    finally:
+        os.close(fd)  # releases the lock
 
 
 class ProgressBar:

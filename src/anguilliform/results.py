@@ -22,7 +22,7 @@ import xarray as xr
 from scipy.interpolate import CubicSpline
 
 from ._io import atomic_path
-from ._version import __version__
+from ._version import __version__, provenance
 from .analysis.metrics import METRIC_UNITS, RunAnalysis, compute_metrics, per_joint_arrays
 from .config import Config, _build
 from .model.muscle_drive import side_geometry
@@ -230,7 +230,8 @@ def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, An
             **cf_global_attributes(title, "simulate"),
             "config": sw.config.to_toml(),
             "name": sw.config.name,
-            "anguilliform_version": __version__,
+            # the package version, config_hash and lock_hash (a NetCDF attribute cannot be null)
+            **{k: v for k, v in provenance(sw.config).items() if v is not None},
             "spec": "McMillen, Williams & Holmes (2008), PLoS Comput Biol 4(8): e1000157",
             **attrs,
         }

@@ -28,6 +28,25 @@ def fail(message: str, code: int = 2) -> NoReturn:
     raise typer.Exit(code)
 
 
+def fail_write(exc: OSError, path: Path | str | None = None) -> NoReturn:
+    """An output that could not be written: one line naming the path and the OS's reason, exit 2."""
+    where = exc.filename if exc.filename is not None else path
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    fail(plain(f"cannot write {str(where)!r}: {reason}"))
+
+
+#: Exit status of a command that ran many simulations and finished, with some of them failed.
+SOME_FAILED = 3
+
+
+def some_failed(failed: int, total: int, what: str, where: str) -> None:
+    """After everything is written: with any failure, one line on stderr and exit 3."""
+    if failed:
+        err.print(f"[bold red]error:[/] {failed} of {total} {what} failed (see {plain(where)})",
+                  highlight=False, soft_wrap=True)  # fmt: skip
+        raise typer.Exit(SOME_FAILED)
+
+
 def plain(message: str) -> str:
     """``message`` printed as is: ``[fixed]``, ``[parameters]`` are not rich markup."""
     return escape(message)

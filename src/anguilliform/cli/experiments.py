@@ -17,11 +17,13 @@ from ._common import (
     ReadingOpt,
     SchedulerOpt,
     fail,
+    fail_write,
     flag,
     out,
     plain,
     ranged,
     reading_overrides_for,
+    some_failed,
     warnings_to_stderr,
 )
 
@@ -102,6 +104,8 @@ def reproduce_cmd(
                             **({"reading": reading} if reading else {}))  # fmt: skip
         except ValueError as exc:
             fail(plain(str(exc)))
+        except OSError as exc:
+            fail_write(exc, output)
         except Interrupted as exc:
             if exc.total == 0:
                 fail(f"interrupted ({exc.signal_name}) before any run started", exc.exit_code)
@@ -115,8 +119,7 @@ def reproduce_cmd(
               f"{sum(v == 'reused' for v in st.values())} reused, {len(failed)} failed "
               f"in {time.perf_counter() - started:.0f} s")  # fmt: skip
     out.print(f"wrote {output / 'report.md'}, {output / 'report.html'}, {output / 'metrics.json'}")
-    if failed:
-        raise typer.Exit(1)
+    some_failed(len(failed), len(st), "runs", f"{output / 'report.md'}, Failed runs")
 
 
 def sweep_cmd(
@@ -154,6 +157,8 @@ def sweep_cmd(
                           progress=sys.stderr.isatty(), overwrite=overwrite)  # fmt: skip
         except ConfigError as exc:
             fail(plain(str(exc)))
+        except OSError as exc:
+            fail_write(exc, output)
         except Interrupted as exc:
             if exc.total == 0:  # before the points were counted, or while writing the table
                 fail(f"interrupted ({exc.signal_name}); every finished point is kept in "
@@ -164,6 +169,7 @@ def sweep_cmd(
                         "same command to resume"), exc.exit_code)  # fmt: skip
     out.print(f"{c['total']} points: {c['computed']} computed now, {c['ok']} ok, {c['failed']} failed "
               f"-> {output / 'results.nc'}")  # fmt: skip
+    some_failed(c["failed"], c["total"], "points", f"{output / 'results.nc'}, its error column")
 
 
 def sweep_report_cmd(
@@ -212,3 +218,4 @@ def readings_search_cmd(
         search_report(output, quick=quick, overlay_dir=ship)
     out.print(f"{c['total']} readings: {c['computed']} computed now, {c['ok']} ok, "
               f"{c['failed']} failed -> {output / 'readings.md'}")  # fmt: skip
+    some_failed(c["failed"], c["total"], "readings", f"{output / 'readings.md'}")

@@ -8,7 +8,7 @@ from typing import Annotated, Any
 
 import typer
 
-from ._common import check_writable, fail, flag, out, ranged, read_result
+from ._common import check_writable, fail, fail_write, flag, out, ranged, read_result
 
 
 def plot_cmd(
@@ -33,17 +33,23 @@ def plot_cmd(
         "snapshots": plotting.plot_snapshots, "waves": plotting.plot_waves,
         "muscles": plotting.plot_muscles, "phase": plotting.plot_phase, "path": plotting.plot_path,
     }  # fmt: skip
+    targets = {}
     for kind in chosen:
         if output is not None and len(chosen) == 1:
-            target = output
+            targets[kind] = output
         else:
             stem = output.with_suffix("") if output else path.with_suffix("")
-            target = Path(f"{stem}_{kind}.png")
+            targets[kind] = Path(f"{stem}_{kind}.png")
+        check_writable(targets[kind], "--output")
+    for kind, target in targets.items():
         try:
             fig = makers[kind](res)
         except ValueError as exc:
             fail(f"--{kind}: {exc}")
-        fig.savefig(target, dpi=120)
+        try:
+            fig.savefig(target, dpi=120)
+        except OSError as exc:
+            fail_write(exc, target)
         out.print(f"wrote {target}")
 
 

@@ -13,6 +13,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
+from .._version import provenance
 from ..config import Config, ConfigError, list_presets, load_config
 from ._common import (
     ReadingOpt,
@@ -78,11 +79,18 @@ def _configure(
     return config, previous
 
 
-def _check_outputs(config: Config, output: Path | None, restart: Path | None, plot: bool) -> Path:
-    """The result path, every file to be written checked writable now (exit 2 before the run)."""
+def _check_outputs(
+    config: Config, output: Path | None, restart: Path | None, plot: bool, overwrite: bool
+) -> Path:
+    """The result path, every file to be written checked writable now (exit 2 before the run).
+
+    The default NAME.nc is not replaced without ``--overwrite``; ``-o`` names the file to write."""
     path = output or Path(f"{config.name}.nc")
     if restart is not None and path.resolve() == restart.resolve():
         fail(f"-o {path}: would overwrite the restart file; choose another output")
+    if output is None and not overwrite and path.exists():
+        fail(f"{str(path)!r} exists (an earlier run's result): pass --overwrite to replace it, "
+             "or -o to choose another file")  # fmt: skip
     check_writable(path, "--output")
     if plot:
         check_writable(path.with_suffix(".png"), "--plot")
@@ -155,7 +163,8 @@ def _report(
         from ..analysis.metrics import METRIC_UNITS
 
         units = {k: METRIC_UNITS.get(k, "") for k in metrics}
-        sys.stdout.write(json.dumps({**metrics, "units": units}, default=_json_default) + "\n")
+        doc = {**provenance(config), **metrics, "units": units}
+        sys.stdout.write(json.dumps(doc, default=_json_default) + "\n")
     else:
         print_metrics(metrics, f"{config.name} -> {path}")
 
@@ -197,6 +206,9 @@ def run(
             "time (default: extend by the file's simulated duration)",
         ),
     ] = None,
+    overwrite: Annotated[
+        bool, flag("--overwrite", help="replace an existing NAME.nc (the default output)")
+    ] = False,
 ) -> None:
     """Run a preset (or TOML file): writes the result to NAME.nc in the current directory (or the
     -o file), and with --plot a snapshot PNG beside it; prints each path written and the metrics.
@@ -204,11 +216,11 @@ def run(
     Under stop = "steady" (e.g. the control preset) --t-end is a maximum: the run stops when the
     cycle-mean speed settles, and warns if it did not. Ctrl-C (or SIGTERM) stops the run and
     writes the partial result (exit 130, or 143). Exit 1: the simulation failed (partial result
-    written); 2: invalid input.
+    written); 2: invalid input, or NAME.nc exists and no --overwrite (-o replaces its file).
     """
     overrides = {**reading_overrides_for(name, reading), **parse_sets(set_)}
     config, previous = _configure(name, overrides, restart, t_end, n_links)
-    path = _check_outputs(config, output, restart, plot)
+    path = _check_outputs(config, output, restart, plot, overwrite)
     info = err.print if as_json else out.print  # stdout carries only the JSON with --json
     _warn_if_large(config, path)
     progress = not as_json and sys.stderr.isatty()

@@ -25,10 +25,14 @@ from typing import Any
 
 __all__ = [
     "CLAIMS",
+    "PREDICTIONS",
     "RESOLUTION",
     "Claim",
     "Criterion",
     "Quantity",
+    "claim_counts",
+    "count_calibrated",
+    "count_reproduced",
     "evaluate_claims",
     "part_reproduced",
     "tolerance",
@@ -107,6 +111,7 @@ class Claim:
     experiment: str
     claim: str  # the source's claim, as in experiments.md
     parts: tuple[Quantity | Criterion, ...]
+    calibration: bool = False  # the calibration target (P1): held by construction, no prediction
 
     def evaluate(self, metrics: Metrics) -> dict[str, Any]:
         """The claim's record: parts, headline value, uncertainty and verdict (paper.json)."""
@@ -128,7 +133,9 @@ class Claim:
                               "measured": f"undefined ({type(exc).__name__}: {exc})"})  # fmt: skip
         quant = [p for p in parts if p["kind"] == "quantitative"]
         ok = all(p["passed"] for p in parts)
-        if quant:
+        if self.calibration:
+            verdict = "calibrated" if ok else "calibration missed"
+        elif quant:
             verdict = "reproduced" if ok else "not reproduced"
         else:
             verdict = "qualitative: holds" if ok else "qualitative: fails"
@@ -225,7 +232,7 @@ def _p13(m: Metrics) -> tuple[bool, str]:
 
 CLAIMS: tuple[Claim, ...] = (
     Claim("P1", "control", "ratio 0.78 (the calibration target)",
-          (_ratio("control", "ratio", 0.78, 2),)),
+          (_ratio("control", "ratio", 0.78, 2),), calibration=True),
     Claim("P2", "control", "swimming speed 0.40 BL/s (asymptote); slip 0.51; curvature wave 0.78 BL/s",
           (Quantity("swimming speed", "control", 0.40, 2, _swim, lambda m: (_swim(m), _swim(m)),
                     "BL/s"),
@@ -273,9 +280,27 @@ def evaluate_claims(metrics: Metrics) -> list[dict[str, Any]]:
     return [c.evaluate(metrics) for c in CLAIMS]
 
 
+#: The claims that are predictions (P2–P13): every claim but the calibration target.
+PREDICTIONS: tuple[str, ...] = tuple(c.id for c in CLAIMS if not c.calibration)
+
+
 def count_reproduced(records: list[dict[str, Any]]) -> int:
-    """Claims whose verdict is "reproduced" or "qualitative: holds"."""
+    """Predictions whose verdict is "reproduced" or "qualitative: holds" (P1, the calibration
+    target, has the verdict "calibrated" and is never counted)."""
     return sum(r["verdict"] in ("reproduced", "qualitative: holds") for r in records)
+
+
+def count_calibrated(records: list[dict[str, Any]]) -> int:
+    """Calibration targets met (verdict "calibrated")."""
+    return sum(r["verdict"] == "calibrated" for r in records)
+
+
+def claim_counts(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """The counts of paper.json: predictions (P2–P13) and those reproduced; the calibration
+    targets (P1) and those met."""
+    return {"predictions": len(PREDICTIONS), "claims_reproduced": count_reproduced(records),
+            "calibration_targets": [r["id"] for r in records if r["id"] not in PREDICTIONS],
+            "claims_calibrated": count_calibrated(records)}  # fmt: skip
 
 
 def ratio_distance(metrics: Metrics) -> float:

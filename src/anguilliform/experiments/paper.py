@@ -17,9 +17,10 @@ from typing import Any
 import numpy as np
 
 from .._io import write_text_atomic
+from .._version import provenance
 from ..analysis.metrics import VARIANTS
 from ..config import load_config
-from .claims import CLAIMS, RESOLUTION, count_reproduced, evaluate_claims
+from .claims import CLAIMS, PREDICTIONS, RESOLUTION, claim_counts, evaluate_claims
 from .report import Report
 from .runs import RunSpec
 
@@ -32,6 +33,8 @@ DAMPINGS = (25.0, 100.0, 200.0, 350.0, 500.0)  # N s/m², control 50, no_damping
 TAPERS = (0.2, 0.4, 0.6, 0.9)  # control 0.8, no_taper 0
 
 MARK = {"reproduced": "✓ **reproduced**", "not reproduced": "✗ not reproduced",
+        "calibrated": "◎ calibrated (the target, not a prediction)",
+        "calibration missed": "✗ calibration missed",
         "qualitative: holds": "✓ **qualitative: holds**", "qualitative: fails": "✗ qualitative: fails",
         "not run": "– not run"}  # fmt: skip
 
@@ -53,10 +56,18 @@ def extra_runs(base: dict[str, Any], quick: bool = False) -> list[RunSpec]:
     return runs
 
 
-def write_paper_json(out: Path, metrics: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
-    """Evaluate P1–P13 on the experiment metrics and write ``out/paper.json``."""
+def write_paper_json(
+    out: Path, metrics: dict[str, dict[str, Any]], quick: bool = False, config: Any = None
+) -> list[dict[str, Any]]:
+    """Evaluate P1–P13 on the experiment metrics and write ``out/paper.json``.
+
+    Its first key is ``mode`` ("quick": smoke-test numbers, or "full"), then the provenance of
+    ``config`` (the control run's configuration: ``_version.provenance``). The counts are of the
+    predictions P2–P13; P1, the calibration target, is ``claims_calibrated``."""
     records = evaluate_claims(metrics)
     doc = {
+        "mode": "quick" if quick else "full",
+        **provenance(config),
         "source": "McMillen, Williams & Holmes (2008), PLoS Comput Biol 4(8): e1000157",
         "tolerance": {
             "rule": "published value printed with d decimals: 0.5·10^-d (rounding) + resolution; "
@@ -68,7 +79,7 @@ def write_paper_json(out: Path, metrics: dict[str, dict[str, Any]]) -> list[dict
             "one_decimal_or_words": 0.05 + RESOLUTION,
         },
         "analysis_variants": {k: v.label for k, v in VARIANTS.items()},
-        "claims_reproduced": count_reproduced(records),
+        **claim_counts(records),
         "claims": records,
     }
     write_text_atomic(
@@ -132,10 +143,12 @@ def claims_table(records: list[dict[str, Any]], compact: bool = False) -> tuple[
 
 def claims_section(doc: Report, records: list[dict[str, Any]]) -> None:
     doc.h(2, "The source's claims")
-    n = count_reproduced(records)
+    n = claim_counts(records)["claims_reproduced"]
     doc.p(
-        f"**{n} of {len(records)}** published claims (experiments.md P1–P13) are reproduced under "
-        "the defaults (the spec's reading, one calibration). Also in `paper.json`."
+        f"**{n} of {len(PREDICTIONS)}** published predictions (experiments.md P2–P13) are "
+        "reproduced under the defaults (the spec's reading, one calibration). P1, the control "
+        "ratio 0.78, is the calibration target (c_ζ is root-found to meet it), not a prediction: "
+        "its verdict is *calibrated* and it is not counted. Also in `paper.json`."
     )
     doc.p(
         "**Tolerance.** A published value printed with d decimals is held to its rounding "
@@ -148,7 +161,13 @@ def claims_section(doc: Report, records: list[dict[str, Any]]) -> None:
         "only within the analysis uncertainty (the default analysis alone misses it); the "
         "variants that reach it are named."
     )
-    doc.table(*claims_table(records))
+    header, rows = claims_table(records)
+    doc.p("**Calibration target**")
+    doc.table(
+        header, [row for r, row in zip(records, rows, strict=True) if r["id"] not in PREDICTIONS]
+    )
+    doc.p("**Predictions**")
+    doc.table(header, [row for r, row in zip(records, rows, strict=True) if r["id"] in PREDICTIONS])
     doc.p("**Criteria of the qualitative claims**, as measured:")
     items = []
     for r in records:
@@ -332,11 +351,11 @@ def summary(
     """The one-screen summary: claims with verdicts, headline numbers, calibration, waves."""
     doc.begin_summary()
     doc.h(2, "Summary")
-    n = count_reproduced(records)
+    n = claim_counts(records)["claims_reproduced"]
     c = metrics.get("control", {})
     g0 = gain if gain is not None else load_config("control").muscle.curvature_gain
     lines = [
-        f"**{n} of {len(records)} published claims reproduced** "
+        f"**{n} of {len(PREDICTIONS)} published predictions (P2–P13) reproduced** "
         + (
             f"under the reading `{reading}` (fitted to the published ratios)"
             if reading

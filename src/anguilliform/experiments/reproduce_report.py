@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from .._io import write_text_atomic
-from .._version import __version__
+from .._version import __version__, config_hash, provenance
 from . import paper
 from .report import Report, save_figure
 from .reproduce_extension import extension_section, water_section
@@ -90,13 +90,19 @@ def write_report(
     figs = out / "figures"
     figs.mkdir(exist_ok=True)
     results, metrics = _load_runs(specs, out, status)
-    write_text_atomic(out / "metrics.json", json.dumps(metrics, indent=1, default=float))
+    control = next((s.config() for s in specs if s.name == "control"), None)
+    head = {"mode": "quick" if quick else "full", **provenance(control),
+            "config_hashes": {n: config_hash(r.config.to_toml()) for n, r in results.items()}}  # fmt: skip
+    write_text_atomic(
+        out / "metrics.json", json.dumps({**head, **metrics}, indent=1, default=float)
+    )
     exp_names = [s.name for s in specs if s.group == "experiment"]
-    records = paper.write_paper_json(out, {n: metrics[n] for n in exp_names if n in metrics})
+    records = paper.write_paper_json(out, {n: metrics[n] for n in exp_names if n in metrics},
+                                     quick, control)  # fmt: skip
     gain = results["control"].config.muscle.curvature_gain if "control" in results else None
     labels = {s.name: s.label for s in specs}
     doc = Report()
-    _preamble(doc, specs, status, quick, reading, records, metrics, gain)
+    _preamble(doc, specs, status, quick, reading, records, metrics, gain, head)
     paper.claims_section(doc, records)
     paper.uncertainty_section(doc, specs, metrics, exp_names, gain)
     paper.mechanism_section(doc, specs, metrics, figs,
@@ -136,12 +142,14 @@ def _load_runs(
 def _preamble(
     doc: Report, specs: Sequence[RunSpec], status: dict[str, str], quick: bool,
     reading: str | None, records: list[dict[str, Any]], metrics: dict[str, dict[str, Any]],
-    gain: float | None,
+    gain: float | None, head: dict[str, Any],
 ) -> None:  # fmt: skip
-    """Title, provenance (version, date, machine, run counts, wall time), the summary, the
-    contents list and the failed runs."""
+    """Title, mode and provenance (version, hashes, date, machine, run counts, wall time), the
+    summary, the contents list and the failed runs."""
     shift = paper.calibration_shift(specs, metrics, gain=gain)
     doc.h(1, "anguilliform reproduction report" + (" — QUICK SMOKE MODE" if quick else ""))
+    doc.p(f"mode: **{head['mode']}**; anguilliform {head['anguilliform_version']}; config hash "
+          f"`{head['config_hash']}` (the control run); lock hash `{head['lock_hash']}`")  # fmt: skip
     if quick:
         doc.p(
             "QUICK MODE: short runs (3 s, N = 21, no steady-state criterion). These numbers are a smoke test of the pipeline, not results; run `anguilliform reproduce` without --quick for the reproduction."

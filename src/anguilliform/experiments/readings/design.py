@@ -211,7 +211,7 @@ def run_reading(base: str, point: dict[str, Any], keep: str | None = None) -> di
     Never raises: a failed calibration or run is the row's status and error.
     """
     from ...simulate import simulate
-    from ..claims import count_reproduced, evaluate_claims, ratio_distance
+    from ..claims import count_calibrated, count_reproduced, evaluate_claims, ratio_distance
 
     t0 = time.perf_counter()
     row: dict[str, Any] = {"status": "ok", "error": "", "metrics": {}, "wall_time_s": 0.0}
@@ -235,7 +235,9 @@ def run_reading(base: str, point: dict[str, Any], keep: str | None = None) -> di
         "curvature_gain": g,
         "calibration_runs": len(evals),
         "calibration_residual": control["wave_speed_ratio"] - 0.78,
-        "claims_reproduced": count_reproduced(records),
+        # of the 13, P1 (met by each reading's own calibration) included: comparable with the
+        # searches recorded before P1 had its own verdict
+        "claims_reproduced": count_reproduced(records) + count_calibrated(records),
         "ratio_distance": ratio_distance(metrics),
         "control_swim_speed": control["swim_speed"],
         "control_slip": control["slip"],
@@ -245,7 +247,9 @@ def run_reading(base: str, point: dict[str, Any], keep: str | None = None) -> di
         flat[f"ratio_min.{name}"] = m.get("wave_speed_ratio_min")
         flat[f"ratio_max.{name}"] = m.get("wave_speed_ratio_max")
     for r in records:
-        flat[f"claim.{r['id']}"] = float(r["verdict"] in ("reproduced", "qualitative: holds"))
+        flat[f"claim.{r['id']}"] = float(
+            r["verdict"] in ("reproduced", "qualitative: holds", "calibrated")
+        )
     row["metrics"] = flat
     row["records"] = records
     if errors:

@@ -105,8 +105,9 @@ class Journal:
                 os.fsync(f.fileno())
             self.rows[row["key"]] = row
 
-    def write_table(self, keys: Sequence[str]) -> Path:
-        """Rewrite results.nc atomically: one row per finished run, in design order."""
+    def write_table(self, keys: Sequence[str], attrs: dict[str, Any] | None = None) -> Path:
+        """Rewrite results.nc atomically: one row per finished run, in design order; ``attrs``
+        become the file's global attributes (the sweep's provenance)."""
         import xarray as xr
 
         rows = [self.rows[k] for k in keys if k in self.rows]
@@ -136,7 +137,8 @@ class Journal:
         data["error"] = ("run", np.array([r["error"] for r in rows], dtype=object))
         data["wall_time_s"] = ("run", np.array([r["wall_time_s"] for r in rows], dtype=float))
         data["index"] = ("run", np.array([r["index"] for r in rows], dtype=int))
-        ds = xr.Dataset(data, coords={"run": np.array([r["key"] for r in rows], dtype=object)})
+        ds = xr.Dataset(data, coords={"run": np.array([r["key"] for r in rows], dtype=object)},
+                        attrs=dict(attrs or {}))  # fmt: skip
         target = self.out / "results.nc"
         with atomic_path(target) as tmp:
             ds.to_netcdf(tmp, engine="h5netcdf")

@@ -3,16 +3,18 @@ processes (a pool rebuilt when a worker dies) or a Dask cluster, record each fin
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
-from ..._io import ProgressBar, write_text_atomic
+from ..._io import DirectoryLocked, ProgressBar, directory_lock, write_text_atomic
+from ..._version import provenance
 from ...config import ConfigError, load_config
 from .. import _workers
 from .journal import Journal
@@ -70,8 +72,6 @@ def _spec_diff(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
 
 def _check_directory(out: Path, record: dict[str, Any], overwrite: bool) -> None:
     """Refuse a directory made by another specification (unless overwriting it)."""
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"output directory {str(out)!r}: exists and is not a directory")
     f = out / "spec.json"
     if overwrite or not f.exists():
         return
@@ -151,26 +151,56 @@ def run_sweep(
     except ConfigError as exc:
         raise ConfigError(f"sweep {spec.name!r}: {exc}") from None
     record_ = spec.record(keys)
-    _check_directory(out, record_, overwrite)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"output directory {str(out)!r}: exists and is not a directory")
     if scheduler is None:
         _workers.start_method()  # ANGUILLIFORM_START_METHOD checked before any work
     client = _connect(scheduler) if isinstance(scheduler, str) else scheduler
     try:
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise ConfigError(f"output directory {str(out)!r}: {exc.strerror or exc}") from None
-        if overwrite:
-            _clear(out)
-        write_text_atomic(out / "spec.json", json.dumps(record_, indent=1, default=str))
-        return _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner)
+        with _locked(out):
+            _check_directory(out, record_, overwrite)
+            try:
+                if overwrite:
+                    _clear(out)
+                write_text_atomic(out / "spec.json", json.dumps(record_, indent=1, default=str))
+            except OSError as exc:
+                raise ConfigError(f"output directory {str(out)!r}: cannot write "
+                                  f"{str(exc.filename or out)!r} ({exc.strerror or exc})") from None  # fmt: skip
+            return _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner)
     finally:
         if client is not None and client is not scheduler:
             client.close()
 
 
+@contextlib.contextmanager
+def _locked(out: Path) -> Iterator[None]:
+    """Create ``out`` and hold its lock (``out/.lock``) for the sweep: a second process running
+    a sweep into the same directory is refused, naming the holder's pid."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        lock = directory_lock(out)
+        lock.__enter__()
+    except DirectoryLocked as exc:
+        raise SweepDirectoryError(
+            f"sweep directory {str(out)!r} is in use by another process (pid "
+            f"{exc.pid if exc.pid is not None else 'unknown'}, lock {str(exc.path)!r}); wait for "
+            "it to finish, or choose another output directory"
+        ) from None
+    except OSError as exc:
+        raise ConfigError(f"output directory {str(out)!r}: cannot write "
+                          f"{str(exc.filename or out)!r} ({exc.strerror or exc})") from None  # fmt: skip
+    try:
+        yield
+    finally:
+        lock.__exit__(None, None, None)
+
+
 def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> dict[str, int]:
     journal = Journal(out)
+    prov = provenance()
+    hashes = dict(zip(keys, spec.config_hashes(), strict=True))
+    rec = spec.record(keys)  # results.nc's attributes: the sweep's provenance (no null in NetCDF)
+    attrs = {k: rec[k] for k in (*prov, "points_sha256") if rec.get(k) is not None}
     todo = [
         (i, k, p)
         for i, (k, p) in enumerate(zip(keys, points, strict=True))
@@ -184,7 +214,7 @@ def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> 
     def record(i: int, k: str, p: dict[str, Any], res: dict[str, Any]) -> None:
         if k in journal.rows:  # kept already: an interrupt raised as its journal write ended
             return
-        journal.add({"key": k, "index": i, "point": p, **res})
+        journal.add({"key": k, "index": i, "point": p, **res, **prov, "config_hash": hashes[k]})
         if bar:
             bar.update(res["status"] == "ok")
 
@@ -204,7 +234,7 @@ def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> 
     finally:
         if bar:
             bar.close()
-        journal.write_table(keys)
+        journal.write_table(keys, attrs)
     rows = [journal.rows[k] for k in keys if k in journal.rows]
     if interrupted is not None:
         raise _workers.as_interrupted(interrupted, len(rows), len(points)) from None

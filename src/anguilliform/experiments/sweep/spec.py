@@ -20,7 +20,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from ..._version import __version__
+from ..._version import __version__, config_hash, provenance
 from ...config import ConfigError, load_config
 
 __all__ = [
@@ -275,12 +275,19 @@ class SweepSpec:
 
     def resolve(self) -> tuple[list[dict[str, Any]], list[str]]:
         """The points and their keys; raises ConfigError for an invalid point or two equal ones."""
-        return self._resolved
+        points, keys, _ = self._resolved
+        return points, keys
+
+    def config_hashes(self) -> list[str]:
+        """Every point's configuration hash (``_version.config_hash``; its key is the first 20
+        digits), in design order."""
+        return self._resolved[2]
 
     @cached_property
-    def _resolved(self) -> tuple[list[dict[str, Any]], list[str]]:
+    def _resolved(self) -> tuple[list[dict[str, Any]], list[str], list[str]]:
         points = self.points()
         keys: list[str] = []
+        hashes: list[str] = []
         seen: dict[str, int] = {}
         pre = self.meta_prefix
         for i, pt in enumerate(points):
@@ -291,7 +298,8 @@ class SweepSpec:
             except ConfigError as exc:
                 msg = str(exc).removeprefix("invalid configuration:\n  ").replace("\n  ", "; ")
                 raise ConfigError(f"point {i} {pt}: {msg}") from None
-            k = point_key(cfg.to_toml() + (json.dumps(meta, sort_keys=True) if meta else ""))
+            full = config_hash(cfg.to_toml() + (json.dumps(meta, sort_keys=True) if meta else ""))
+            k = full[:20]  # point_key
             if k in seen:
                 raise ConfigError(
                     f"points {seen[k]} {points[seen[k]]} and {i} {pt} are the "
@@ -299,17 +307,26 @@ class SweepSpec:
                 )
             seen[k] = i
             keys.append(k)
-        return points, keys
+            hashes.append(full)
+        return points, keys, hashes
 
     def record(self, keys: Sequence[str]) -> dict[str, Any]:
         """What ``spec.json`` holds: the specification and the identity of its points."""
-        return {**{f.name: getattr(self, f.name) for f in fields(self)}, "anguilliform_version": __version__,
+        return {**{f.name: getattr(self, f.name) for f in fields(self)}, **provenance(self._base_toml()),
                 "points_sha256": _digest(keys), "n_points": len(keys)}  # fmt: skip
+
+    def _base_toml(self) -> str | None:
+        """The resolved configuration every point starts from (the base with ``[fixed]``)."""
+        try:
+            return load_config(self.base, self.fixed).to_toml()
+        except ConfigError:  # fixed keys valid only with a point's own (e.g. a cross check)
+            return None
 
 
 def point_key(config_toml: str, version: str = __version__) -> str:
-    """A point's identity: a hash of its resolved configuration (TOML) and the package version."""
-    return hashlib.sha256(f"anguilliform {version}\n{config_toml}".encode()).hexdigest()[:20]
+    """A point's identity: the first 20 digits of its configuration hash (``_version.config_hash``:
+    its resolved configuration, as TOML, and the package version)."""
+    return config_hash(config_toml, version)[:20]
 
 
 def _digest(keys: Sequence[str]) -> str:
