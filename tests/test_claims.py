@@ -111,7 +111,7 @@ def test_paper_json_has_thirteen_claims_with_fields(tmp_path):
     assert doc["claims_reproduced"] == count_reproduced(records) == 12
     assert doc["predictions"] == 12 and doc["claims_calibrated"] == 1
     assert doc["calibration_targets"] == ["P1"]
-    assert list(doc)[0] == "mode" and doc["mode"] == "full"
+    assert next(iter(doc)) == "mode" and doc["mode"] == "full"
     p1 = doc["claims"][0]
     assert p1["verdict"] == "calibrated"
     assert p1["published"] == 0.78 and p1["uncertainty"] == {"min": 0.77, "max": 0.78}

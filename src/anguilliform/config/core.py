@@ -3,12 +3,10 @@ value and the allowed range, and dotted-key overrides."""
 
 from __future__ import annotations
 
-import math
 import tomllib
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Self
 
-import annotated_types
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -21,7 +19,10 @@ from .sections import (
     FluidConfig,
     MuscleConfig,
     SimulationConfig,
+    format_errors,
 )  # fmt: skip
+
+_MISSING: Any = object()
 
 
 class Config(BaseModel):
@@ -81,9 +82,30 @@ class Config(BaseModel):
         """The full configuration as TOML text (stored in every result file)."""
         return tomli_w.dumps(self.to_dict())
 
-    def replace(self, overrides: Mapping[str, Any]) -> Config:
-        """A new configuration with dotted-key overrides applied (validated)."""
+    def replace(self, overrides: Mapping[str, Any] | str, value: Any = _MISSING) -> Config:
+        """A new configuration with dotted-key overrides applied, validated as ``--set`` is.
+
+        ``cfg.replace("body.damping", 30.0)`` or ``cfg.replace({"body.damping": 30.0, ...})``;
+        an invalid value raises :class:`ConfigError` naming the key, the value and the range.
+        """
+        if isinstance(overrides, str):
+            if value is _MISSING:
+                raise TypeError(f"replace({overrides!r}): give the value too")
+            overrides = {overrides: value}
+        elif value is not _MISSING:
+            raise TypeError("replace(mapping, value): give a mapping or a key and a value")
         return _build(_apply_overrides(self.to_dict(), overrides), source=self.name)
+
+    def model_copy(self, *, update: Mapping[str, Any] | None = None, deep: bool = False) -> Self:
+        """A copy with ``update`` applied, validated (pydantic's own copy skips validation).
+
+        A section may be given as a section object or as a mapping of some of its keys (merged
+        into the current section). Raises :class:`ConfigError`, as ``replace`` and ``--set``.
+        """
+        if not update:
+            return super().model_copy(deep=deep)
+        over = {k: v.model_dump() if isinstance(v, BaseModel) else v for k, v in update.items()}
+        return _build(_merge(self.to_dict(), over), source=self.name)  # type: ignore[return-value]
 
 
 def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
@@ -126,60 +148,4 @@ def _build(data: dict[str, Any], source: str) -> Config:
     try:
         return Config.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(_format_errors(exc, data)) from None
-
-
-def _format_errors(exc: ValidationError, data: Mapping[str, Any]) -> str:
-    lines = []
-    for err in exc.errors():
-        key = ".".join(str(p) for p in err["loc"])
-        msg = err["msg"]
-        if err["type"] == "extra_forbidden":
-            section = str(err["loc"][0]) if len(err["loc"]) > 1 else None
-            model = Config.model_fields[section].annotation if section else Config
-            allowed = ", ".join(getattr(model, "model_fields", {}))
-            lines.append(f"{key} = {err['input']!r}: unknown key (allowed: {allowed})")
-            continue
-        if err["type"] == "value_error":
-            lines.append(msg.removeprefix("Value error, "))
-            continue
-        value = err.get("input")
-        if isinstance(value, float) and not math.isfinite(value) and len(err["loc"]) == 2:
-            what = "not a number" if math.isnan(value) else "not finite"
-            lines.append(f"{key} = {value!r}: {what} (allowed: {_allowed(*err['loc'])})")
-            continue
-        if key:
-            lines.append(f"{key} = {err.get('input')!r}: {msg.lower()}")
-        else:
-            lines.append(msg)
-    if len(lines) == 1:  # one error, one line
-        return f"invalid configuration: {lines[0]}"
-    return "invalid configuration:\n  " + "\n  ".join(lines)
-
-
-def _allowed(section: Any, name: Any) -> str:
-    """The allowed range of a numeric field, e.g. '0 < t_end <= 100000' (for error messages)."""
-    model = Config.model_fields[str(section)].annotation
-    info = getattr(model, "model_fields", {}).get(str(name))
-    if info is None:
-        return "a finite number"
-    lo: tuple[str, float] | None = None
-    hi: tuple[str, float] | None = None
-    for c in info.metadata:
-        if isinstance(c, annotated_types.Gt):
-            lo = (">", float(c.gt))  # type: ignore[arg-type]
-        elif isinstance(c, annotated_types.Ge):
-            lo = (">=", float(c.ge))  # type: ignore[arg-type]
-        elif isinstance(c, annotated_types.Lt):
-            hi = ("<", float(c.lt))  # type: ignore[arg-type]
-        elif isinstance(c, annotated_types.Le):
-            hi = ("<=", float(c.le))  # type: ignore[arg-type]
-    extra = ", or inf" if name == "max_step" else ""
-    if lo and hi:
-        rng = f"{lo[1]:g} {lo[0].replace('>', '<')} {name} {hi[0]} {hi[1]:g}"
-    elif lo or hi:
-        op, bound = lo or hi  # type: ignore[misc]
-        rng = f"{name} {op} {bound:g}"
-    else:
-        return "any finite number"
-    return f"a finite number, {rng}{extra}"
+        raise ConfigError(format_errors(exc, list(Config.model_fields))) from None

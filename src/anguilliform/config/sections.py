@@ -3,9 +3,12 @@ range and description (spec: model.md). Invalid values raise :class:`ConfigError
 
 from __future__ import annotations
 
-from typing import Literal
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal, Self
 
-from pydantic import BaseModel, ConfigDict, Field
+import annotated_types
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 
 class ConfigError(ValueError):
@@ -18,6 +21,17 @@ class _Section(BaseModel):
     model_config = ConfigDict(
         frozen=True, extra="forbid", strict=False, validate_default=True, allow_inf_nan=False
     )
+
+    def model_copy(self, *, update: Mapping[str, Any] | None = None, deep: bool = False) -> Self:
+        """A copy with ``update`` applied, validated (pydantic's own copy skips validation):
+        an invalid value raises :class:`ConfigError` naming the key, the value and the range."""
+        if not update:
+            return super().model_copy(deep=deep)
+        try:
+            return type(self).model_validate({**self.model_dump(), **update})
+        except ValidationError as exc:
+            name = next((k for k, v in SECTIONS.items() if v is type(self)), None)
+            raise ConfigError(format_errors(exc, prefix=(name,) if name else ())) from None
 
 
 class SimulationConfig(_Section):
@@ -212,3 +226,78 @@ class CpgConfig(_Section):
     forcing_region: float = Field(
         0.8, ge=0, le=1, description="tail bending applies for s >= this x l"
     )
+
+
+#: The sections of a configuration, by their TOML table.
+SECTIONS: dict[str, type[_Section]] = {
+    "simulation": SimulationConfig,
+    "body": BodyConfig,
+    "fluid": FluidConfig,
+    "drive": DriveConfig,
+    "activation": ActivationConfig,
+    "muscle": MuscleConfig,
+    "cpg": CpgConfig,
+}
+
+
+def format_errors(
+    exc: ValidationError, top: Sequence[str] = (), prefix: tuple[str, ...] = ()
+) -> str:
+    """One line per error of ``exc``, naming the key, the value and the allowed range.
+
+    ``top``: the fields of the whole configuration (for an unknown top-level key); ``prefix``:
+    the section of a section's own validation (e.g. ``("body",)``)."""
+    lines = []
+    for err in exc.errors():
+        loc = (*prefix, *err["loc"])
+        key = ".".join(str(p) for p in loc)
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            section = str(loc[0]) if len(loc) > 1 else None
+            fields = SECTIONS[section].model_fields if section in SECTIONS else top
+            allowed = ", ".join(fields)
+            lines.append(f"{key} = {err['input']!r}: unknown key (allowed: {allowed})")
+            continue
+        if err["type"] == "value_error":
+            lines.append(msg.removeprefix("Value error, "))
+            continue
+        value = err.get("input")
+        if isinstance(value, float) and not math.isfinite(value) and len(loc) == 2:
+            what = "not a number" if math.isnan(value) else "not finite"
+            lines.append(f"{key} = {value!r}: {what} (allowed: {_allowed(*loc)})")
+            continue
+        if key:
+            lines.append(f"{key} = {err.get('input')!r}: {msg.lower()}")
+        else:
+            lines.append(msg)
+    if len(lines) == 1:  # one error, one line
+        return f"invalid configuration: {lines[0]}"
+    return "invalid configuration:\n  " + "\n  ".join(lines)
+
+
+def _allowed(section: Any, name: Any) -> str:
+    """The allowed range of a numeric field, e.g. '0 < t_end <= 100000' (for error messages)."""
+    model = SECTIONS.get(str(section))
+    info = getattr(model, "model_fields", {}).get(str(name))
+    if info is None:
+        return "a finite number"
+    lo: tuple[str, float] | None = None
+    hi: tuple[str, float] | None = None
+    for c in info.metadata:
+        if isinstance(c, annotated_types.Gt):
+            lo = (">", float(c.gt))  # type: ignore[arg-type]
+        elif isinstance(c, annotated_types.Ge):
+            lo = (">=", float(c.ge))  # type: ignore[arg-type]
+        elif isinstance(c, annotated_types.Lt):
+            hi = ("<", float(c.lt))  # type: ignore[arg-type]
+        elif isinstance(c, annotated_types.Le):
+            hi = ("<=", float(c.le))  # type: ignore[arg-type]
+    extra = ", or inf" if name == "max_step" else ""
+    if lo and hi:
+        rng = f"{lo[1]:g} {lo[0].replace('>', '<')} {name} {hi[0]} {hi[1]:g}"
+    elif lo or hi:
+        op, bound = lo or hi  # type: ignore[misc]
+        rng = f"{name} {op} {bound:g}"
+    else:
+        return "any finite number"
+    return f"a finite number, {rng}{extra}"

@@ -153,12 +153,13 @@ def run_sweep(
     record_ = spec.record(keys)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"output directory {str(out)!r}: exists and is not a directory")
+    _check_directory(out, record_, overwrite)  # before the lock file: a refusal writes nothing
     if scheduler is None:
         _workers.start_method()  # ANGUILLIFORM_START_METHOD checked before any work
     client = _connect(scheduler) if isinstance(scheduler, str) else scheduler
     try:
         with _locked(out):
-            _check_directory(out, record_, overwrite)
+            _check_directory(out, record_, overwrite)  # again: another process may have written
             try:
                 if overwrite:
                     _clear(out)
