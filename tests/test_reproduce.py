@@ -19,6 +19,15 @@ def test_quick_reproduce_writes_report_and_reuses_runs(tmp_path):
         assert (out / f).exists(), f
     report = (out / "report.md").read_text()
     assert "QUICK SMOKE MODE" in report and "published control" in report
+    assert "mode: **quick**" in "".join(report.splitlines()[:4])
+    for name in ("metrics.json", "paper.json"):  # a script reading them sees the smoke mode first
+        doc = json.loads((out / name).read_text())
+        assert next(iter(doc)) == "mode" and doc["mode"] == "quick", name
+        assert doc["config_hash"] and "lock_hash" in doc, name
+    paper = json.loads((out / "paper.json").read_text())
+    assert paper["claims"][0]["id"] == "P1" and paper["claims"][0]["verdict"] in (
+        "calibrated", "calibration missed")  # fmt: skip
+    assert paper["predictions"] == 12
     assert re.search(r"wall time \d+ s\.", report)  # filled in once the report is complete
     mtimes = {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()}
     second = reproduce(out, jobs=1, quick=True, only=["control", "no_damping"], progress=False)

@@ -1,7 +1,8 @@
 """Command-line interface: a thin layer over the library (style.md §11).
 
-Exit status: 0 success, 1 simulation failure (partial results are written), 2 invalid input,
-130 (SIGINT) or 143 (SIGTERM): `run` interrupted (partial result written).
+Exit status: 0 success, 1 simulation failure (partial results are written), 2 invalid input (or an
+output that cannot be written), 3 some runs of sweep, reproduce or readings-search failed
+(everything else written), 130 (SIGINT) or 143 (SIGTERM): interrupted (partial results written).
 
 The commands live in ``run`` (run, presets), ``figures`` (plot, animate), ``experiments``
 (calibrate, reproduce, sweep, sweep-report, readings-search) and ``muscle`` (the ``muscle``
