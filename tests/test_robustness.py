@@ -184,7 +184,9 @@ def test_run_writes_only_what_it_says_and_json_has_units(tmp_path, monkeypatch):
     data = json.loads(r.stdout.strip().splitlines()[-1])
     assert data["units"]["swim_speed"] == "BL/s" and data["units"]["wave_speed_ratio"] == "1"
     assert isinstance(data["wave_speed_ratio"], float)
-    assert set(data["units"]) == set(data) - {"units"}
+    provenance = {"anguilliform_version", "config_hash", "lock_hash"}  # first, then the metrics
+    assert list(data)[:3] == sorted(provenance) and data["config_hash"]
+    assert set(data["units"]) == set(data) - {"units"} - provenance
     assert _files(tmp_path) == {"prescribed.nc"}  # the documented default, no PNG
     assert "wrote prescribed.nc" in r.stderr
     r = CliRunner().invoke(app, ["run", "prescribed", "--t-end", "1", "-o", "b.nc", "--plot"])
