@@ -18,6 +18,7 @@ import xarray as xr
 from ..config import Config
 from .swimming import last_cycle, swimming_metrics
 from .waves import (
+    MIN_WAVE_R2,
     VARIANTS,
     AnalysisVariant,
     RunWaves,
@@ -62,6 +63,12 @@ METRIC_UNITS: dict[str, str] = {
     "wall_time_s": "s",
     "n_links": "1",
     "steady_reached": "boolean",
+    "steady": "boolean",
+    "speed_drift_per_cycle": "1",
+    "curvature_wave_r2": "1",
+    "curvature_wave_r2_harmonic": "1",
+    "activation_wave_r2": "1",
+    "notes": "",
     "heading_drift_spread": "1",
     "curvature_wave_local_min_position": "BL",
     "curvature_wave_tail_slowness": "1",
@@ -73,6 +80,7 @@ METRIC_UNITS: dict[str, str] = {
 }
 __all__ = [
     "METRIC_UNITS",
+    "MIN_WAVE_R2",
     "VARIANTS",
     "AnalysisVariant",
     "RunAnalysis",
@@ -138,22 +146,17 @@ def compute_metrics(
         analysis = RunAnalysis(ds, config)
     m: dict[str, Any] = {}
     m.update(swimming_metrics(ds, config))
+    notes: dict[str, str] = m.pop("notes")
     try:
         waves = analysis.waves()
-    except ValueError:  # too few joints in the region: wave metrics undefined (None)
-        keys = ("curvature_wave_speed", "curvature_wave_speed_convex", "curvature_wave_speed_concave",
-                "activation_wave_speed", "wave_speed_ratio", "slip", "wave_speed_ratio_min",
-                "wave_speed_ratio_max")  # fmt: skip
-        m.update(dict.fromkeys(keys))
+    except ValueError as exc:  # too few joints in the region, no oscillation: waves undefined
+        m.update(dict.fromkeys(_WAVE_KEYS))
         m["wave_speed_ratio_variants"] = {}
+        notes["wave_speed_ratio"] = f"no wave analysis: {exc}"
         waves = None
     if waves is not None:
-        _wave_metrics(m, waves, config)
-        variants = wave_speed_ratio_variants(ds, config, data=analysis.data)
-        m["wave_speed_ratio_variants"] = variants
-        finite = [v for v in variants.values() if v is not None]
-        m["wave_speed_ratio_min"] = min(finite)
-        m["wave_speed_ratio_max"] = max(finite)
+        _wave_metrics(m, waves, config, notes)
+        _variant_metrics(m, ds, config, analysis, notes)
     if config.muscle_driven and "muscle_force" in ds:
         work = analysis.work()
         m["work_net"] = float(work["net"].sum())
@@ -169,17 +172,87 @@ def compute_metrics(
         th = ds["cpg_phase"].values[:, ds["has_muscle"].values > 0]
         d = np.array([np.interp(t1, t, c) - np.interp(t0, t, c) for c in th.T])
         m["cpg_frequency"] = float(np.mean(d) / (2 * np.pi * (t1 - t0)))
+    m["notes"] = notes  # {metric: why it is null}
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in m.items()}
 
 
-def _wave_metrics(m: dict[str, Any], waves: dict[str, Any], config: Config) -> None:
-    m["curvature_wave_speed"] = waves["curvature_wave_speed"]
-    m["curvature_wave_speed_convex"] = waves["curvature_wave_speed_convex"]
-    m["curvature_wave_speed_concave"] = waves["curvature_wave_speed_concave"]
-    m["activation_wave_speed"] = waves["activation_wave_speed"]
-    m["wave_speed_ratio"] = waves["wave_speed_ratio"]
-    m["slip"] = m["swim_speed"] / waves["curvature_wave_speed"]
-    m["curvature_wave_speed_harmonic"] = waves["curvature_wave_speed_harmonic"]
+#: The wave metrics, None when no wave analysis is possible.
+_WAVE_KEYS = ("curvature_wave_speed", "curvature_wave_speed_convex", "curvature_wave_speed_concave",
+              "curvature_wave_speed_harmonic", "activation_wave_speed", "wave_speed_ratio", "slip",
+              "wave_speed_ratio_min", "wave_speed_ratio_max", "curvature_wave_r2",
+              "curvature_wave_r2_harmonic", "activation_wave_r2",
+              "curvature_wave_local_min_position", "curvature_wave_tail_slowness")  # fmt: skip
+
+
+def _fitted(m: dict[str, Any], notes: dict[str, str], key: str, value: float, r2: float,
+            what: str) -> bool:  # fmt: skip
+    """m[key] = value when the passage times fit a travelling wave (R² ≥ MIN_WAVE_R2), else None
+    and a note; True when it fits."""
+    ok = r2 >= MIN_WAVE_R2
+    m[key] = value if ok else None
+    if not ok:
+        notes[key] = (
+            f"the {what} passage times do not fit a travelling wave (R² = {r2:.3g} < {MIN_WAVE_R2:g})"
+        )
+    return ok
+
+
+def _wave_metrics(
+    m: dict[str, Any], waves: dict[str, Any], config: Config, notes: dict[str, str]
+) -> None:
+    r2_vex, r2_cave = waves["curvature_wave_r2_convex"], waves["curvature_wave_r2_concave"]
+    m["curvature_wave_r2"] = min(r2_vex, r2_cave)
+    m["curvature_wave_r2_harmonic"] = waves["curvature_wave_r2_harmonic"]
+    m["activation_wave_r2"] = waves["activation_wave_r2"]
+    vex = _fitted(m, notes, "curvature_wave_speed_convex", waves["curvature_wave_speed_convex"],
+                  r2_vex, "convex (maximal) curvature")  # fmt: skip
+    cave = _fitted(m, notes, "curvature_wave_speed_concave", waves["curvature_wave_speed_concave"],
+                   r2_cave, "concave (minimal) curvature")  # fmt: skip
+    curv = _fitted(m, notes, "curvature_wave_speed", waves["curvature_wave_speed"],
+                   m["curvature_wave_r2"], "convex or concave curvature")  # fmt: skip
+    _fitted(m, notes, "curvature_wave_speed_harmonic", waves["curvature_wave_speed_harmonic"],
+            m["curvature_wave_r2_harmonic"], "curvature harmonic")  # fmt: skip
+    act = _fitted(m, notes, "activation_wave_speed", waves["activation_wave_speed"],
+                  m["activation_wave_r2"], "activation onset")  # fmt: skip
+    for key, ok in (("wave_speed_ratio", curv and act), ("slip", curv)):
+        m[key] = None
+        if not ok:
+            notes[key] = "no travelling " + ("curvature wave" if not curv else "activation wave")
+    if curv and act:
+        m["wave_speed_ratio"] = waves["wave_speed_ratio"]
+    if curv:
+        m["slip"] = m["swim_speed"] / waves["curvature_wave_speed"]
+    m["curvature_wave_local_min_position"] = m["curvature_wave_tail_slowness"] = None
+    if not (vex and cave):
+        notes["curvature_wave_local_min_position"] = "no travelling curvature wave"
+        notes["curvature_wave_tail_slowness"] = "no travelling curvature wave"
+    else:
+        _local_speed_metrics(m, waves, config)
+    _lag_metrics(m, waves, config)
+
+
+def _variant_metrics(
+    m: dict[str, Any], ds: xr.Dataset, config: Config, analysis: RunAnalysis,
+    notes: dict[str, str],
+) -> None:  # fmt: skip
+    """The ratio under every analysis variant and their spread; all None (with a note) when the
+    default analysis finds no travelling wave."""
+    if m["wave_speed_ratio"] is None:
+        m["wave_speed_ratio_variants"] = dict.fromkeys(VARIANTS)
+        m["wave_speed_ratio_min"] = m["wave_speed_ratio_max"] = None
+        notes["wave_speed_ratio_variants"] = notes["wave_speed_ratio"]
+        return
+    reasons: dict[str, str] = {}
+    variants = wave_speed_ratio_variants(ds, config, data=analysis.data, reasons=reasons)
+    m["wave_speed_ratio_variants"] = variants
+    for name, why in reasons.items():
+        notes[f"wave_speed_ratio_variants.{name}"] = why
+    finite = [v for v in variants.values() if v is not None]
+    m["wave_speed_ratio_min"] = min(finite) if finite else None
+    m["wave_speed_ratio_max"] = max(finite) if finite else None
+
+
+def _local_speed_metrics(m: dict[str, Any], waves: dict[str, Any], config: Config) -> None:
     # where the curvature wave is slowest along the body, and how much faster it is at the tail
     try:
         period = 1.0 / config.frequency
@@ -192,6 +265,9 @@ def _wave_metrics(m: dict[str, Any], waves: dict[str, Any], config: Config) -> N
         m["curvature_wave_tail_slowness"] = float(slowness[-1] / slowness[i])
     except (ValueError, np.linalg.LinAlgError):
         m["curvature_wave_local_min_position"] = m["curvature_wave_tail_slowness"] = None
+
+
+def _lag_metrics(m: dict[str, Any], waves: dict[str, Any], config: Config) -> None:
     if "phase_lag" in waves:
         s_rel = waves["s"] / config.body.length
         m["phase_lag_rostral"] = float(waves["phase_lag"][0])

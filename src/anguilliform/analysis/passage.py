@@ -21,6 +21,7 @@ from .swimming import last_cycle
 __all__ = [
     "RunWaves",
     "extremum_times",
+    "fit_r2",
     "harmonic_times",
     "local_wave_speed",
     "measured_onsets",
@@ -72,6 +73,17 @@ def wave_speed(s: np.ndarray, times: np.ndarray, period: float) -> float:
     if np.ptp(tt) <= 1e-12 * period:  # e.g. a body settling into a static shape
         raise ValueError("every position passes at the same time: no travelling wave")
     return float(np.polyfit(tt, s, 1)[0])
+
+
+def fit_r2(s: np.ndarray, times: np.ndarray, period: float) -> float:
+    """Coefficient of determination R² of the straight-line fit of the (unwrapped) passage times
+    on position: 1 for a wave travelling at one speed, near 0 when the passage times do not order
+    along the body. The same for either direction of the regression (the squared correlation)."""
+    tt = unwrap_times(times, period)
+    if np.ptp(tt) <= 1e-12 * period or np.ptp(s) == 0:
+        return 0.0
+    r = float(np.corrcoef(s, tt)[0, 1])
+    return r * r
 
 
 def harmonic_times(t: np.ndarray, f: np.ndarray, t0: float, t1: float, period: float) -> np.ndarray:

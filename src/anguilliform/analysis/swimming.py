@@ -1,5 +1,13 @@
 """Swimming metrics of the last full cycle (spec §9): speed, head and tail amplitudes, heading,
-heading drift and turning radius. Lengths in body lengths (BL), speeds in BL/s.
+heading drift and turning radius, and whether the swimming is steady. Lengths in body lengths (BL),
+speeds in BL/s.
+
+Steady swimming (docs/metrics.md): the cycle-mean speed changed by at most
+``simulation.steady_tolerance`` (relative) between the last two complete cycles, with at least three
+complete cycles recorded — the criterion of the steady stop (``_runstate.cycle_end``), measured on
+the saved dataset under either stop rule. A steady turn (the only path with a turning radius):
+steady swimming whose heading changes by at least :data:`MIN_TURN_DRIFT` per cycle, by the same
+amount (spread at most :data:`MAX_TURN_SPREAD` of the mean) in each of the last three cycles.
 """
 
 from __future__ import annotations
@@ -12,7 +20,22 @@ import xarray as xr
 
 from ..config import Config
 
-__all__ = ["last_cycle", "swimming_metrics"]
+__all__ = [
+    "MAX_TURN_SPREAD",
+    "MIN_SPEED_BL_PER_CYCLE",
+    "MIN_TURN_DRIFT",
+    "last_cycle",
+    "speed_drift",
+    "swimming_metrics",
+]
+
+#: A steady turn changes heading by at least this much per cycle (rad): 1°.
+MIN_TURN_DRIFT = math.radians(1.0)
+#: ... by the same amount in each of the last three cycles: (max − min) / |mean| at most this.
+MAX_TURN_SPREAD = 0.1
+#: Below this cycle-mean speed (BL per cycle) the body does not swim (e.g. without fluid, where the
+#: centre of mass stays put): the speed drift is measured against this floor instead of the speed.
+MIN_SPEED_BL_PER_CYCLE = 1e-6
 
 
 def last_cycle(ds: xr.Dataset, config: Config) -> tuple[float, float]:
@@ -45,8 +68,50 @@ def _end_points(ds: xr.Dataset, h: float) -> tuple[np.ndarray, np.ndarray]:
     return head, tail
 
 
+def speed_drift(ds: xr.Dataset, config: Config) -> tuple[float | None, int]:
+    """Relative change of the cycle-mean swimming speed between the last two complete cycles,
+    |v_k − v_{k−1}| / max(|v_k|, v_floor), and the number of complete cycles recorded.
+
+    Cycles end at the last sample, as :func:`last_cycle`'s (under stop='steady' those are the
+    cycle boundaries the steady stop compares); v_k = |COM(t_k) − COM(t_k − T)| / T;
+    v_floor = :data:`MIN_SPEED_BL_PER_CYCLE` body lengths per cycle. None with fewer than two cycles.
+    """
+    period = 1.0 / config.frequency
+    t = ds["time"].values
+    n_cycles = int(math.floor((t[-1] - t[0]) / period + 1e-9))
+    if n_cycles < 2:
+        return None, n_cycles
+    ends = [t[-1] - k * period for k in range(3)]
+    com = [np.array([np.interp(e, t, ds[c].values) for c in ("com_x", "com_y")]) for e in ends]
+    v_k, v_prev = (float(np.hypot(*(com[k] - com[k + 1]))) / period for k in range(2))
+    floor = MIN_SPEED_BL_PER_CYCLE * config.body.length / period
+    return abs(v_k - v_prev) / max(v_k, floor), n_cycles
+
+
+def _steady_turn(
+    steady: bool, drift: float | None, spread: float | None
+) -> tuple[bool, str | None]:
+    """Whether the path is a steady turn (module doc), and if not why (a note)."""
+    if not steady:
+        return False, "the swimming is not steady (speed_drift_per_cycle above steady_tolerance)"
+    if drift is None or abs(drift) < MIN_TURN_DRIFT:
+        return False, (
+            f"not a turn: heading drift below {math.degrees(MIN_TURN_DRIFT):g}° per cycle "
+            "(a straight path; its radius is ill-conditioned)"
+        )
+    if spread is None or spread > MAX_TURN_SPREAD:
+        return False, (
+            "not a steady turn: the heading drift of the last three cycles "
+            + ("is undefined (fewer than four cycles)" if spread is None
+               else f"spreads by {100 * spread:.0f} % of its mean (> {100 * MAX_TURN_SPREAD:g} %)")
+        )  # fmt: skip
+    return True, None
+
+
 def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
-    """Speed, amplitudes and heading of the last full cycle (spec §9)."""
+    """Speed, amplitudes, heading and steadiness of the last full cycle (spec §9).
+
+    ``notes``: {metric: why it is null} for the metrics left undefined (docs/metrics.md)."""
     length = config.body.length
     period = 1.0 / config.frequency
     t = ds["time"].values
@@ -66,9 +131,6 @@ def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         cm1 = np.array([np.interp(t0 - period, t, com[:, k]) for k in range(2)])
         d_prev = c0 - cm1
         drift = float(math.atan2(d_prev[0] * disp[1] - d_prev[1] * disp[0], d_prev @ disp))
-    radius = None
-    if drift is not None and abs(drift) > 1e-12:
-        radius = dist / abs(drift) / length  # arc per cycle / angle per cycle
     # steadiness of a turn: heading drift of each of the last three cycles (needs four cycles)
     drifts = []
     if t1 - 4 * period >= t[0] - 1e-9:
@@ -80,8 +142,22 @@ def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     spread = None
     if len(drifts) >= 3 and abs(np.mean(drifts)) > 1e-12:
         spread = float(np.ptp(drifts) / abs(np.mean(drifts)))
+    speed_drift_per_cycle, n_cycles = speed_drift(ds, config)
+    steady = (n_cycles >= 3 and speed_drift_per_cycle is not None
+              and speed_drift_per_cycle <= config.simulation.steady_tolerance)  # fmt: skip
+    notes: dict[str, str] = {}
+    if n_cycles < 3:
+        notes["steady"] = f"{n_cycles} complete cycles recorded: steadiness needs three"
+    turn, why = _steady_turn(steady, drift, spread)
+    radius = None
+    if turn and drift is not None:
+        radius = dist / abs(drift) / length  # arc per cycle / angle per cycle
+    elif why is not None:
+        notes["turning_radius"] = why
     return {
         "swim_speed": dist / period / length,
+        "steady": steady,
+        "speed_drift_per_cycle": speed_drift_per_cycle,
         "turning_radius": radius,
         "head_amplitude": amp[0],
         "tail_amplitude": amp[1],
@@ -90,4 +166,5 @@ def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
         "heading": float(math.atan2(e[1], e[0])),
         "cycle_start_s": t0,
         "cycle_end_s": t1,
+        "notes": notes,
     }

@@ -18,6 +18,7 @@ from ..config import Config
 from .passage import (
     RunWaves,
     extremum_times,
+    fit_r2,
     local_wave_speed,
     measured_onsets,
     unwrap_times,
@@ -25,10 +26,12 @@ from .passage import (
 )
 
 __all__ = [
+    "MIN_WAVE_R2",
     "VARIANTS",
     "AnalysisVariant",
     "RunWaves",
     "extremum_times",
+    "fit_r2",
     "local_wave_speed",
     "measured_onsets",
     "unwrap_times",
@@ -37,6 +40,12 @@ __all__ = [
     "wave_speed",
     "wave_speed_ratio_variants",
 ]
+
+#: Passage times fit a travelling wave when the straight line in position explains at least this
+#: share of their variance (R², :func:`~.passage.fit_r2`); below it no wave speed is reported.
+#: Every shipped preset's curvature fit has R² ≥ 0.92 (no_fluid; the fluid presets ≥ 0.98); the
+#: CPG at feedback_gain = 1e6, which has no travelling wave, 0.002–0.49 (docs/metrics.md).
+MIN_WAVE_R2 = 0.8
 
 
 def wave_analysis(
@@ -69,6 +78,8 @@ def wave_analysis(
     # the harmonic (beyond the source): the time of maximum of each joint's first Fourier
     # harmonic, insensitive to flat-topped or double-peaked curvature maxima (which make the
     # sample maximum jump)
+    r2 = {k: fit_r2(s, v, period) for k, v in
+          (("convex", convex), ("concave", concave), ("harmonic", harmonic))}  # fmt: skip
     c_harm = wave_speed(s, harmonic, period)
     c_convex = wave_speed(s, convex, period)
     c_concave = wave_speed(s, concave, period)
@@ -82,10 +93,14 @@ def wave_analysis(
         "curvature_wave_speed": 0.5 * (c_convex + c_concave) / length,
         "t_harmonic": harmonic,
         "curvature_wave_speed_harmonic": c_harm / length,
+        "curvature_wave_r2_convex": r2["convex"],
+        "curvature_wave_r2_concave": r2["concave"],
+        "curvature_wave_r2_harmonic": r2["harmonic"],
     }
     if config.muscle_driven and "activation" in ds:
         onsets = data.onsets(t0)  # of the left muscles (RunWaves.onsets: CPG or model)
         c_act = wave_speed(s, onsets, period)
+        out["activation_wave_r2"] = fit_r2(s, onsets, period)
         # continuous along the body (successive joints differ by less than half a cycle), with
         # the head-most joint in [-1/2, 1/2): negative when the curvature peak precedes the onset
         lag = unwrap_times(convex - onsets, period) / period
@@ -101,6 +116,7 @@ def wave_analysis(
     else:
         d = config.drive
         out["activation_wave_speed"] = d.frequency * d.wavelength  # the prescribed wave's speed
+        out["activation_wave_r2"] = 1.0  # prescribed: a travelling wave by construction
     out["wave_speed_ratio"] = out["curvature_wave_speed"] / out["activation_wave_speed"]
     return out
 
@@ -167,6 +183,15 @@ def _regressed_speed(s: np.ndarray, times: np.ndarray, period: float, regression
     return float(1.0 / np.polyfit(s, tt, 1)[0])
 
 
+def _check_fit(s: np.ndarray, times: np.ndarray, period: float, what: str) -> None:
+    """Raise ValueError when the passage times do not fit a travelling wave (R² < MIN_WAVE_R2)."""
+    r2 = fit_r2(s, times, period)
+    if r2 < MIN_WAVE_R2:
+        raise ValueError(
+            f"the {what} passage times do not fit a travelling wave (R² = {r2:.3g} < {MIN_WAVE_R2:g})"
+        )
+
+
 def _in_region(s: np.ndarray, start: float, end: float, length: float) -> np.ndarray:
     """Indices of the positions s (m) in [start, end] l (with a relative margin of 1e-12)."""
     return np.flatnonzero((s >= start * length * (1 - 1e-12)) & (s <= end * length * (1 + 1e-12)))
@@ -181,6 +206,7 @@ def _curvature_speed(
     def speed(timing: str) -> float:
         def compute() -> float:
             times = data.passage_times(points, timing, t0, t1)[sel]
+            _check_fit(s, times, data.period, f"{timing} curvature")
             return _regressed_speed(s, times, data.period, v.regression)
 
         return data.memo(("curvature_speed", points, v.start, v.end, timing, t0, t1,
@@ -203,8 +229,13 @@ def _activation_speed(data: RunWaves, joints: np.ndarray, t0: float, v: Analysis
         return d.frequency * d.wavelength * config.body.length
     pos = np.searchsorted(data.activated(), joints)  # joints with muscles: all have onsets
     key = ("activation_speed", joints.tobytes(), t0, v.regression)
-    return data.memo(key, lambda: _regressed_speed(data.s_joint[joints], data.onsets(t0)[pos],
-                                                   data.period, v.regression))  # fmt: skip
+
+    def compute() -> float:
+        s, onsets = data.s_joint[joints], data.onsets(t0)[pos]
+        _check_fit(s, onsets, data.period, "activation")
+        return _regressed_speed(s, onsets, data.period, v.regression)
+
+    return data.memo(key, compute)
 
 
 def variant_ratio(
@@ -242,15 +273,23 @@ def variant_ratio(
 
 
 def wave_speed_ratio_variants(
-    ds: xr.Dataset, config: Config, *, data: RunWaves | None = None
+    ds: xr.Dataset,
+    config: Config,
+    *,
+    data: RunWaves | None = None,
+    reasons: dict[str, str] | None = None,
 ) -> dict[str, float | None]:
-    """The wave-speed ratio under every variant of :data:`VARIANTS` (None where undefined);
-    ``data`` as in :func:`wave_analysis` (one for all variants: they share passage times)."""
+    """The wave-speed ratio under every variant of :data:`VARIANTS` (None where undefined, e.g.
+    too short a run or passage times that do not fit a travelling wave); ``data`` as in
+    :func:`wave_analysis` (one for all variants: they share passage times). ``reasons``, if given,
+    receives {variant: why it is undefined}."""
     data = RunWaves(ds, config) if data is None else data
     out: dict[str, float | None] = {}
     for name, v in VARIANTS.items():
         try:
             out[name] = variant_ratio(ds, config, v, data=data)
-        except (ValueError, np.linalg.LinAlgError):
+        except (ValueError, np.linalg.LinAlgError) as exc:
             out[name] = None
+            if reasons is not None:
+                reasons[name] = str(exc)
     return out
