@@ -147,7 +147,7 @@ def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
               and speed_drift_per_cycle <= config.simulation.steady_tolerance)  # fmt: skip
     notes: dict[str, str] = {}
     if n_cycles < 3:
-        notes["steady"] = f"{n_cycles} complete cycles recorded: steadiness needs three"
+        notes["steady"] = f"only {n_cycles} complete cycle(s) recorded: steadiness needs three"
     turn, why = _steady_turn(steady, drift, spread)
     radius = None
     if turn and drift is not None:

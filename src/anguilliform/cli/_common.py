@@ -173,7 +173,8 @@ def reading_overrides_for(preset: str, reading: str | None) -> dict[str, Any]:
 
 
 def print_metrics(metrics: dict[str, Any], title: str) -> None:
-    """The metrics as a table (metric, value, unit) on stdout."""
+    """The metrics as a table (metric, value, unit) on stdout, then their ``notes`` (why a metric
+    is null), one line each."""
     from ..analysis.metrics import METRIC_UNITS
 
     table = Table(title=title, show_header=True)
@@ -186,12 +187,16 @@ def print_metrics(metrics: dict[str, Any], title: str) -> None:
 
     for k, v in metrics.items():
         unit = METRIC_UNITS.get(k, "")
+        if k == "notes":  # {metric: why it is null}: printed below the table
+            continue
         if isinstance(v, dict):  # e.g. wave_speed_ratio_variants: one row per variant
             for sub, x in v.items():
                 table.add_row(f"{k}.{sub}", cell(x), unit)
         else:
             table.add_row(k, cell(v), unit)
     out.print(table)
+    for k, why in (metrics.get("notes") or {}).items():
+        out.print(f"note: {k}: {why}", highlight=False, soft_wrap=True)
 
 
 def check_writable(path: Path, option: str) -> None:

@@ -164,6 +164,10 @@ def sweep_cmd(
                         "same command to resume"), exc.exit_code)  # fmt: skip
     out.print(f"{c['total']} points: {c['computed']} computed now, {c['ok']} ok, {c['failed']} failed "
               f"-> {output / 'results.nc'}")  # fmt: skip
+    if c["unsteady"]:
+        out.print(f"{c['unsteady']} of {c['ok']} ok points are not steady (transient metrics: "
+                  "column metric.steady = 0; sweep-report draws them hollow and leaves them out of "
+                  "the Sobol' indices)")  # fmt: skip
 
 
 def sweep_report_cmd(
@@ -174,18 +178,33 @@ def sweep_report_cmd(
             help="comma-separated metric names [default: wave_speed_ratio,swim_speed,slip,work_net]"
         ),
     ] = None,
+    include_transients: Annotated[
+        bool,
+        flag(
+            "--include-transients",
+            help="keep the points that did not swim steadily in the Sobol' indices (default: "
+            "left out)",
+        ),
+    ] = False,
 ) -> None:
-    """Response plots, heat maps and Sobol' indices of a finished sweep."""
-    from ..experiments.sweep import sweep_report
+    """Response plots, heat maps and Sobol' indices of a finished sweep; counts the points that
+    did not swim steadily (transient metrics), draws them hollow and leaves them out of the
+    Sobol' indices unless --include-transients."""
+    from ..experiments.sweep import sweep_report, unsteady_count
 
     if not (directory / "results.nc").exists():
         fail(plain(f"{directory}: no results.nc (run `anguilliform sweep` first)"))
     names = None if metrics is None else [m.strip() for m in metrics.split(",") if m.strip()]
     try:
-        path = sweep_report(directory, names)
+        path = sweep_report(directory, names, include_transients=include_transients)
     except ConfigError as exc:
         fail(plain(str(exc)))
     out.print(f"wrote {path}")
+    n, of = unsteady_count(directory)
+    if n:
+        out.print(f"{n} of {of} ok points are not steady: "
+                  + ("kept in" if include_transients else "left out of")
+                  + " the Sobol' indices (a Sobol' design)")  # fmt: skip
 
 
 def readings_search_cmd(

@@ -132,25 +132,39 @@ def _integrate(
         fail(f"{exc}; partial result written to {path}", code=1)
 
 
+def _warn_if_unsteady(metrics: dict[str, Any], config: Config) -> None:
+    """One warning, under either stop rule, when the run did not swim steadily (metrics['steady'])."""
+    if metrics.get("steady", True):
+        return
+    sim = config.simulation
+    drift = metrics.get("speed_drift_per_cycle")
+    measured = [] if drift is None else [
+        f"the cycle-mean swimming speed changed by {100 * drift:.3g} % over the last cycle"
+    ]  # fmt: skip
+    if "steady" in metrics.get("notes", {}):  # fewer than three complete cycles
+        measured.append(metrics["notes"]["steady"])
+    how = ("the swimming speed did not settle within" if sim.stop == "steady"
+           else "the run ended at")  # fmt: skip
+    err.print(
+        f"[yellow]warning:[/] not steady: {how} t_end = {sim.t_end:g} s; {'; '.join(measured)} "
+        f"(steady_tolerance {100 * sim.steady_tolerance:g} %): the metrics are transient; a longer "
+        "--t-end (or --set simulation.stop=steady) lets the run reach the steady state",
+        highlight=False,
+        soft_wrap=True,
+    )
+
+
 def _report(
     result: Any, config: Config, path: Path, plot: bool, as_json: bool, info: Callable[..., None]
 ) -> None:
-    """The snapshot PNG (--plot), the unsettled-speed warning, and the metrics (table or JSON)."""
+    """The snapshot PNG (--plot), the not-steady warning, and the metrics (table or JSON)."""
     metrics = result.metrics()
     if plot:
         from ..viz.plotting import plot_snapshots
 
         plot_snapshots(result).savefig(path.with_suffix(".png"), dpi=120)
         info(f"wrote {path.with_suffix('.png')}", highlight=False, soft_wrap=True)
-    sim = config.simulation
-    if sim.stop == "steady" and not metrics["steady_reached"]:
-        err.print(
-            f"[yellow]warning:[/] the swimming speed did not settle within t_end = {sim.t_end:g} s "
-            f"(steady_tolerance {sim.steady_tolerance:g}): the metrics are transient; "
-            "a longer --t-end lets the run reach the steady state",
-            highlight=False,
-            soft_wrap=True,
-        )
+    _warn_if_unsteady(metrics, config)
     if as_json:
         from ..analysis.metrics import METRIC_UNITS
 

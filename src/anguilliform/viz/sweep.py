@@ -17,19 +17,25 @@ def _tick(v: Any) -> str:
 
 def plot_response(
     ds: Any, params: Sequence[str], metric: str, *, design: str, log_params: Sequence[str] = (),
-    title: str = "",
+    title: str = "", steady: np.ndarray | None = None,
 ) -> Figure:  # fmt: skip
     """One metric against the varied keys, successful runs only: for a 2-D grid a heat map and
-    one line per value of the second key; otherwise one scatter (or line) panel per key."""
+    one line per value of the second key; otherwise one scatter (or line) panel per key.
+
+    ``steady`` (bool, (n_run,)): runs that swam steadily; the others (transient metrics) are drawn
+    as hollow markers (and ringed on a heat map). Default: every run steady."""
     ok = ds.status.values == "ok"
+    steady = np.ones(ok.size, dtype=bool) if steady is None else np.asarray(steady, dtype=bool)
     y = ds[f"metric.{metric}"].values
     if design == "grid" and len(params) == 2:
-        fig = _grid_2d(ds, params[0], params[1], metric, ok, y)
+        fig = _grid_2d(ds, params[0], params[1], metric, ok, y, steady)
     else:
         fig = Figure(figsize=(3.2 * len(params), 3))
         axes = fig.subplots(1, len(params), squeeze=False)
         for ax, p in zip(axes[0], params, strict=True):
-            ax.plot(ds[p].values[ok], y[ok], "o" if design != "grid" else "-o", ms=2)
+            x = ds[p].values
+            line = ax.plot(x[ok], y[ok], "-" if design == "grid" else "none", lw=1)[0]
+            _markers(ax, x, y, ok, steady, line.get_color(), ms=3)
             ax.set_xlabel(p, fontsize=8)
             ax.set_ylabel(metric, fontsize=8)
             if p in log_params:
@@ -39,7 +45,20 @@ def plot_response(
     return fig
 
 
-def _grid_2d(ds: Any, a: str, b: str, metric: str, ok: np.ndarray, y: np.ndarray) -> Figure:
+def _markers(
+    ax: Any, x: np.ndarray, y: np.ndarray, ok: np.ndarray, steady: np.ndarray, color: Any, ms: float
+) -> None:
+    """Filled markers for the steady runs, hollow ones for the unsteady (transient) runs."""
+    for sel, face, label in ((ok & steady, color, None), (ok & ~steady, "none", "not steady")):
+        if sel.any():
+            ax.plot(x[sel], y[sel], "o", ms=ms, mfc=face, mec=color, ls="none", label=label)
+    if (ok & ~steady).any():
+        ax.legend(fontsize=6)
+
+
+def _grid_2d(
+    ds: Any, a: str, b: str, metric: str, ok: np.ndarray, y: np.ndarray, steady: np.ndarray
+) -> Figure:
     va = sorted(set(ds[a].values[ok]))
     vb = sorted(set(ds[b].values[ok]))
     grid = np.full((len(vb), len(va)), np.nan)  # (n_b, n_a): rows are values of b
@@ -53,8 +72,18 @@ def _grid_2d(ds: Any, a: str, b: str, metric: str, ok: np.ndarray, y: np.ndarray
     ax1.set_xlabel(a)
     ax1.set_ylabel(b)
     fig.colorbar(im, ax=ax1, label=metric)
+    bad = ok & ~steady
+    if bad.any():  # unsteady cells ringed
+        ax1.plot([va.index(v) for v in ds[a].values[bad]], [vb.index(v) for v in ds[b].values[bad]],
+                 "o", ms=10, mfc="none", mec="white", ls="none", label="not steady")  # fmt: skip
+        ax1.legend(fontsize=6)
+    xa_all, xb_all = ds[a].values, ds[b].values
     for j, xb in enumerate(vb):
-        ax2.plot(va, grid[j], "-o", ms=3, label=f"{b} = {_tick(xb)}")
+        color = ax2.plot(va, grid[j], "-", lw=1, label=f"{b} = {_tick(xb)}")[0].get_color()
+        row = ok & (xb_all == xb)
+        for sel, face in ((row & steady, color), (row & ~steady, "none")):
+            if sel.any():
+                ax2.plot(xa_all[sel], y[sel], "o", ms=3, mfc=face, mec=color, ls="none")
     ax2.set_xlabel(a)
     ax2.set_ylabel(metric)
     ax2.legend(fontsize=7)

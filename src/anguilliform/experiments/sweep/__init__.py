@@ -31,7 +31,7 @@ Modules: :mod:`.spec` (the specification and its points), :mod:`.run` (the engin
 """
 
 from .journal import Journal
-from .report import DEFAULT_METRICS, sobol_indices, sweep_report
+from .report import DEFAULT_METRICS, sobol_indices, steady_mask, sweep_report, unsteady_count
 from .run import CONNECT_TIMEOUT_S, GRACE_S, run_point, run_sweep
 from .spec import (
     DESIGNS,
@@ -60,5 +60,7 @@ __all__ = [
     "run_point",
     "run_sweep",
     "sobol_indices",
+    "steady_mask",
     "sweep_report",
+    "unsteady_count",
 ]

@@ -1,5 +1,9 @@
 """The report of a sweep directory: response figures of each metric, and for Sobol' designs the
-first-order and total indices with their confidence intervals (``DIR/report.md``)."""
+first-order and total indices with their confidence intervals (``DIR/report.md``).
+
+Points that did not swim steadily (``metric.steady`` = 0: transient metrics, docs/metrics.md) are
+counted and listed, drawn hollow, and left out of the Sobol' indices unless ``include_transients``;
+so are points whose metric is null (NaN in the table)."""
 
 from __future__ import annotations
 
@@ -14,7 +18,7 @@ from ..._io import write_text_atomic
 from ...config import ConfigError
 from .spec import SweepSpec
 
-__all__ = ["DEFAULT_METRICS", "sobol_indices", "sweep_report"]
+__all__ = ["DEFAULT_METRICS", "sobol_indices", "steady_mask", "sweep_report", "unsteady_count"]
 
 
 def sobol_indices(
@@ -30,7 +34,24 @@ def sobol_indices(
 DEFAULT_METRICS = ("wave_speed_ratio", "swim_speed", "slip", "work_net")
 
 
-def sweep_report(out: Path, metrics: Sequence[str] | None = None) -> Path:
+def steady_mask(ds: Any) -> np.ndarray:
+    """True for every run of the table that swam steadily (``metric.steady`` = 1); every run when
+    the table does not record steadiness (a sweep made before it was a metric)."""
+    if "metric.steady" not in ds:
+        return np.ones(ds.sizes["run"], dtype=bool)
+    return np.asarray(ds["metric.steady"].values == 1)
+
+
+def unsteady_count(out: Path) -> tuple[int, int]:
+    """(unsteady, ok) runs of the sweep directory ``out``'s table."""
+    _, ds = _load(out)
+    ok = ds.status.values == "ok"
+    return int((ok & ~steady_mask(ds)).sum()), int(ok.sum())
+
+
+def sweep_report(
+    out: Path, metrics: Sequence[str] | None = None, *, include_transients: bool = False
+) -> Path:
     """Response plots (lines, heat maps or scatter) and, for Sobol' designs, the indices with
     confidence intervals; PNGs and ``DIR/report.md``.
 
@@ -43,21 +64,23 @@ def sweep_report(out: Path, metrics: Sequence[str] | None = None) -> Path:
     spec, ds = _load(out)
     metrics = _chosen_metrics(out, ds, metrics)
     ok = ds.status.values == "ok"
+    steady = steady_mask(ds)
     params = (
         list(spec.parameters)
         if spec.parameters
         else sorted({k for p in spec.points_list for k in p})
     )
     log_params = [k for k, p in spec.parameters.items() if p.get("scale") == "log"]
-    lines = _summary(spec, ds, ok)
+    lines = _summary(spec, ds, ok) + _unsteady_section(ds, ok, steady, include_transients)
     figs = []
     for m in metrics:
         fig = plot_response(ds, params, m, design=spec.design, log_params=log_params,
-                            title=f"{spec.name}: {m}")  # fmt: skip
+                            title=f"{spec.name}: {m}", steady=steady)  # fmt: skip
         save_png(fig, out / f"response_{m}.png", dpi=100)
         figs.append(f"response_{m}.png")
     if spec.design == "sobol":
-        lines += _sobol_section(out, spec, ds, ok, metrics, figs)
+        use = ok if include_transients else ok & steady
+        lines += _sobol_section(out, spec, ds, ok, use, metrics, figs)
     lines += [f"![{f}]({f})\n" for f in figs]
     return write_text_atomic(out / "report.md", "\n".join(lines))
 
@@ -105,11 +128,46 @@ def _summary(spec: SweepSpec, ds: Any, ok: np.ndarray) -> list[str]:
     return lines
 
 
-def _sobol_section(
-    out: Path, spec: SweepSpec, ds: Any, ok: np.ndarray, metrics: Sequence[str], figs: list[str]
+def _unsteady_section(
+    ds: Any, ok: np.ndarray, steady: np.ndarray, include_transients: bool
 ) -> list[str]:
+    """How many successful runs did not swim steadily, and which (at most 50 listed)."""
+    bad = ok & ~steady
+    if "metric.steady" not in ds:
+        return [
+            "Steadiness not recorded in this table (a sweep made before `steady` was a metric).\n"
+        ]
+    where = "included in" if include_transients else "excluded from"
+    lines = [f"**{int(bad.sum())} of {int(ok.sum())} successful runs are not steady** (the cycle-mean "
+             "speed still changed by more than `simulation.steady_tolerance` between the last two "
+             "cycles, or fewer than three cycles): their metrics are transients; hollow markers in "
+             f"the figures; {where} the Sobol' indices"
+             f"{'' if include_transients else ' (sweep-report --include-transients keeps them)'}.\n"]  # fmt: skip
+    if bad.any():
+        drift = (ds["metric.speed_drift_per_cycle"].values if "metric.speed_drift_per_cycle" in ds
+                 else np.full(ds.sizes["run"], np.nan))  # fmt: skip
+        lines.append("| unsteady run | speed drift per cycle |\n|---|---|")
+        lines += [f"| {int(i)} | {d:.3g} |"
+                  for i, d in list(zip(ds["index"].values[bad], drift[bad], strict=True))[:50]]  # fmt: skip
+        lines.append("")
+    return lines
+
+
+def _saltelli_blocks(use: np.ndarray, n_params: int) -> np.ndarray:
+    """The runs of the Saltelli blocks (A, AB_1 … AB_D, B of one base sample) whose every run is
+    usable: the estimators average over base samples, so whole blocks can be left out."""
+    size = n_params + 2
+    blocks = use.reshape(-1, size).all(axis=1)
+    return np.repeat(blocks, size)
+
+
+def _sobol_section(
+    out: Path, spec: SweepSpec, ds: Any, ok: np.ndarray, use: np.ndarray,
+    metrics: Sequence[str], figs: list[str],
+) -> list[str]:  # fmt: skip
     """The indices table (and figure, appended to ``figs``); none when a run failed, since the
-    Saltelli estimators need every point of the design."""
+    Saltelli estimators need every point of the design. Runs not in ``use`` (unsteady) or with a
+    null metric leave out their whole Saltelli block (:func:`_saltelli_blocks`)."""
     from ...viz._save import save_png
     from ...viz.sweep import plot_sobol
 
@@ -121,12 +179,28 @@ def _sobol_section(
         )
         return lines
     lines.append("| metric | parameter | S1 | ST |\n|---|---|---|---|")
-    indices = {m: sobol_indices(prob, ds[f"metric.{m}"].values, spec.seed) for m in metrics}
+    n_blocks = ok.size // (len(prob["names"]) + 2)
+    indices, skipped = {}, []
+    for m in metrics:
+        y = ds[f"metric.{m}"].values
+        keep = _saltelli_blocks(use & np.isfinite(y), len(prob["names"]))
+        kept = int(keep.sum()) // (len(prob["names"]) + 2)
+        if kept < n_blocks:
+            skipped.append(f"{m}: {n_blocks - kept} of {n_blocks} base samples left out "
+                           f"({int((~keep).sum())} runs; unsteady or null)")  # fmt: skip
+        if kept < 2:
+            continue
+        indices[m] = sobol_indices(prob, y[keep], spec.seed)
     for m, idx in indices.items():
         for n, s1, c1, st, ct in zip(
             prob["names"], idx["S1"], idx["S1_conf"], idx["ST"], idx["ST_conf"], strict=True
         ):
             lines.append(f"| {m} | {n} | {s1:.3f} ± {c1:.3f} | {st:.3f} ± {ct:.3f} |")
+    lines.append("")
+    lines += [f"Excluded from the indices: {t}." for t in skipped]
+    if not indices:
+        lines.append("No metric has two complete Saltelli blocks: indices not computed.\n")
+        return lines
     save_png(plot_sobol(prob["names"], indices), out / "sobol_indices.png", dpi=100)
     figs.append("sobol_indices.png")
     lines.append("")

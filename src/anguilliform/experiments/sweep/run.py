@@ -134,7 +134,8 @@ def run_sweep(
     runner: Callable[..., dict[str, Any]] = run_point,
     overwrite: bool = False,
 ) -> dict[str, int]:
-    """Run every point not yet in the journal; returns counts {total, done, ok, failed, computed}.
+    """Run every point not yet in the journal; returns counts {total, done, ok, failed, computed, unsteady}
+    (unsteady: ok runs whose metrics are transients, ``steady`` False).
 
     Raises
     ------
@@ -209,7 +210,9 @@ def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> 
     if interrupted is not None:
         raise _workers.as_interrupted(interrupted, len(rows), len(points)) from None
     return {"total": len(points), "done": len(rows), "ok": sum(r["status"] == "ok" for r in rows),
-            "failed": sum(r["status"] != "ok" for r in rows), "computed": len(todo)}  # fmt: skip
+            "failed": sum(r["status"] != "ok" for r in rows), "computed": len(todo),
+            "unsteady": sum(r["status"] == "ok" and r["metrics"].get("steady") is False
+                            for r in rows)}  # fmt: skip
 
 
 GRACE_S = 0.5  # on an interrupt, how long finished runs in transit from the workers are awaited
