@@ -41,7 +41,11 @@ def calibrate(
 
     def ratio(g: float) -> float:
         cfg = load_config(preset, {**(overrides or {}), "muscle.curvature_gain": g})
-        r = float(simulate(cfg).metrics()["wave_speed_ratio"])
+        m = simulate(cfg).metrics()
+        if m["wave_speed_ratio"] is None:
+            why = m["notes"].get("wave_speed_ratio", "undefined")
+            raise ValueError(f"c_zeta = {g:.4g}: no wave-speed ratio ({why})")
+        r = float(m["wave_speed_ratio"])
         evals.append((g, r))
         return r - target
 

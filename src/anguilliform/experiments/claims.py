@@ -23,6 +23,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from ..analysis.swimming import MAX_TURN_SPREAD, MIN_TURN_DRIFT
+
 __all__ = [
     "CLAIMS",
     "RESOLUTION",
@@ -55,6 +57,9 @@ def part_reproduced(interval: tuple[float, float], published: float, tol: float)
 def _ratio_interval(m: Mapping[str, Any], scale: float = 1.0) -> tuple[float, float]:
     vs = [v for v in (m.get("wave_speed_ratio_variants") or {}).values() if v is not None]
     vs = vs or [m["wave_speed_ratio"]]
+    if None in vs:
+        why = (m.get("notes") or {}).get("wave_speed_ratio", "undefined for this run")
+        raise ValueError(f"no wave-speed ratio: {why}")
     return scale * min(vs), scale * max(vs)
 
 
@@ -72,7 +77,10 @@ class Quantity:
     variants: Callable[[Metrics], Mapping[str, float | None]] | None = None
 
     def evaluate(self, metrics: Metrics) -> dict[str, Any]:
-        v = float(self.value(metrics))
+        raw = self.value(metrics)
+        if raw is None:  # a null metric (its reason in the run's notes)
+            raise ValueError(f"{self.label} is null for {self.experiment}")
+        v = float(raw)
         lo, hi = self.interval(metrics)
         tol = tolerance(self.decimals)
         within = {}  # analysis variant -> within the tolerance on its own
@@ -214,12 +222,15 @@ def _p10(m: Metrics) -> tuple[bool, str]:
 def _p13(m: Metrics) -> tuple[bool, str]:
     t = m["turn"]
     d, sp, rad = t["heading_drift"], t["heading_drift_spread"], t["turning_radius"]
-    ok = d is not None and abs(math.degrees(d)) >= 1.0 and sp is not None and sp <= 0.1
+    steady = t.get("steady", True)  # the steady-turn criterion of analysis.swimming
+    ok = (bool(steady) and d is not None and abs(d) >= MIN_TURN_DRIFT - 1e-12
+          and sp is not None and sp <= MAX_TURN_SPREAD)  # fmt: skip
     sp_txt = "undefined (fewer than four cycles)" if sp is None else f"{100 * sp:.1f} %"
     rad_txt = "–" if rad is None else f"{rad:.2f} BL"
     return ok, (
         f"heading change {math.degrees(d or 0.0):.2f}° per cycle, spread over the last three "
         f"cycles {sp_txt} of its mean; turning radius {rad_txt}"
+        + ("" if steady else "; the swimming speed is not steady (transient)")
     )
 
 
@@ -260,8 +271,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("P11", "freq_2hz", "ratio 0.71", (_ratio("freq_2hz", "ratio", 0.71, 2),)),
     Claim("P12", "stiff", "ratio 0.9", (_ratio("stiff", "ratio", 0.9, 1),)),
     Claim("P13", "turn", "a steady turn",
-          (Criterion("steady turn", "heading changes by ≥ 1° per cycle, by the same amount (spread "
-                     "≤ 10 % of the mean) in each of the last three cycles", _p13),)),
+          (Criterion("steady turn", "steady swimming whose heading changes by ≥ 1° per cycle, by the "
+                     "same amount (spread ≤ 10 % of the mean) in each of the last three cycles", _p13),)),
 )  # fmt: skip
 
 #: Experiments the claims need (besides the control).

@@ -79,7 +79,7 @@ def markdown_table(table: dict[str, dict[str, dict[str, Any]]]) -> str:
 def answer(table: dict[str, dict[str, dict[str, Any]]]) -> str:
     """The one-sentence answer to the source's question, from the control rows."""
     r, c = table["control"]["resistive"], table["control"]["combined"]
-    slower = c["wave_speed_ratio"] < 1.0
+    slower = c["wave_speed_ratio"] is not None and c["wave_speed_ratio"] < 1.0
     lam_rise = LAMPREY["phase_lag_76"] - LAMPREY["phase_lag_24"]
     rise_r = r["phase_lag_76"] - r["phase_lag_24"]
     rise_c = c["phase_lag_76"] - c["phase_lag_24"]

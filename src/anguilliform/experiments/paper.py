@@ -77,6 +77,11 @@ def write_paper_json(out: Path, metrics: dict[str, dict[str, Any]]) -> list[dict
     return records
 
 
+def _nan_if_none(x: Any) -> float:
+    """A metric as a float, NaN where it is null (a transient or no travelling wave)."""
+    return math.nan if x is None else float(x)
+
+
 def _f(x: Any, fmt: str = "{:.3f}") -> str:
     return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else fmt.format(x)
 
@@ -283,7 +288,7 @@ def _sweep(
     pts.sort(key=lambda p: p[0])
     return {
         "x": np.array([p[0] for p in pts]),
-        "ratio": np.array([p[1]["wave_speed_ratio"] for p in pts]),
+        "ratio": np.array([_nan_if_none(p[1]["wave_speed_ratio"]) for p in pts]),
         "lo": [p[1].get("wave_speed_ratio_min") for p in pts],
         "hi": [p[1].get("wave_speed_ratio_max") for p in pts],
         "base": base_val, "published_zero": published_zero, "name": name, "xlabel": xlabel,
@@ -295,12 +300,12 @@ def _sweep_sentence(s: dict[str, Any], c: dict[str, Any], under: str) -> str:
     ratio (from the control's 0.78 to the published value without it)."""
     x, y, name, pub_zero = s["x"], s["ratio"], s["name"], s["published_zero"]
     r0 = float(y[x == 0.0][0]) if (x == 0.0).any() else math.nan
-    effect = (r0 - c["wave_speed_ratio"]) / (pub_zero - 0.78)
+    effect = (r0 - _nan_if_none(c["wave_speed_ratio"])) / (pub_zero - 0.78)
     ok = effect >= 0.5
     return (
         f"**{name.capitalize()} is necessary for the difference: "
         f"{'supported' if ok else 'not supported'} by the model under {under}.** Without "
-        f"{name} the ratio is {r0:.3f} (control {c['wave_speed_ratio']:.3f}; published "
+        f"{name} the ratio is {r0:.3f} (control {_nan_if_none(c['wave_speed_ratio']):.3f}; published "
         f"{pub_zero:g}): {100 * effect:.0f} % of the published rise. Over the sweep the ratio "
         f"spans {np.nanmin(y):.3f}–{np.nanmax(y):.3f}."
     )
@@ -309,12 +314,13 @@ def _sweep_sentence(s: dict[str, Any], c: dict[str, Any], under: str) -> str:
 def _lv_sentence(metrics: dict[str, dict[str, Any]], under: str) -> str:
     """The muscles' nonlinearity: the ratio (published ≈ 1) and work without it."""
     c, lv, half = metrics["control"], metrics["no_lv"], metrics["no_lv_half"]
-    r_eff = (lv["wave_speed_ratio"] - c["wave_speed_ratio"]) / (1.0 - 0.78)
+    r_lv, r_c = _nan_if_none(lv["wave_speed_ratio"]), _nan_if_none(c["wave_speed_ratio"])
+    r_eff = (r_lv - r_c) / (1.0 - 0.78)
     ok = r_eff >= 0.5
     return (
         f"**The muscles' nonlinearity is necessary for the difference: "
         f"{'supported' if ok else 'not supported'} by the model under {under}.** "
-        f"Without length and velocity dependence the ratio is {lv['wave_speed_ratio']:.3f} "
+        f"Without length and velocity dependence the ratio is {r_lv:.3f} "
         f"({100 * r_eff:.0f} % of the published rise to ≈ 1) and the muscles do "
         f"{lv['work_net'] / c['work_net']:.1f}× the control's net work "
         f"({1e3 * lv['work_net']:.3f} vs {1e3 * c['work_net']:.3f} mJ per cycle); at half the "
@@ -346,11 +352,13 @@ def summary(
     ]
     if c:
         lines.append(
-            f"**Control:** ratio {c['wave_speed_ratio']:.3f} (published 0.78; analysis range "
-            f"{c['wave_speed_ratio_min']:.3f}–{c['wave_speed_ratio_max']:.3f}), swimming speed "
-            f"{c['swim_speed']:.3f} BL/s (0.40), slip {c['slip']:.3f} (0.51), curvature wave "
-            f"{c['curvature_wave_speed']:.3f} BL/s (0.78), phase lag {c['phase_lag_24']:.3f} → "
-            f"{c['phase_lag_76']:.3f} of a cycle at 24 → 76 % (lamprey 0.10 → 0.23)."
+            f"**Control:** ratio {_f(c['wave_speed_ratio'])} (published 0.78; analysis range "
+            f"{_f(c['wave_speed_ratio_min'])}–{_f(c['wave_speed_ratio_max'])}), swimming speed "
+            f"{c['swim_speed']:.3f} BL/s (0.40), slip {_f(c['slip'])} (0.51), curvature wave "
+            f"{_f(c['curvature_wave_speed'])} BL/s (0.78), phase lag {_f(c.get('phase_lag_24'))} → "
+            f"{_f(c.get('phase_lag_76'))} of a cycle at 24 → 76 % (lamprey 0.10 → 0.23)"
+            + ("" if c.get("steady", True) else "; NOT STEADY: transient metrics")
+            + "."
         )
     known = [v for v in shift.values() if v is not None]
     cal = (f"**Calibration:** one gain, c_ζ = {g0:g}, root-found so that the control ratio is "

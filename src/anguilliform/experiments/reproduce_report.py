@@ -66,7 +66,8 @@ def _metric_rows(
     names: list[str], metrics: dict[str, dict[str, Any]], labels: dict[str, str]
 ) -> list[list[str]]:
     return [
-        [labels.get(n, n)] + [_fmt(metrics[n], k, f) for k, _, f in TABLE_KEYS]
+        [labels.get(n, n) + ("" if metrics[n].get("steady", True) else " (not steady)")]
+        + [_fmt(metrics[n], k, f) for k, _, f in TABLE_KEYS]
         for n in names
         if n in metrics
     ]

@@ -234,7 +234,7 @@ def run_reading(base: str, point: dict[str, Any], keep: str | None = None) -> di
     flat: dict[str, Any] = {
         "curvature_gain": g,
         "calibration_runs": len(evals),
-        "calibration_residual": control["wave_speed_ratio"] - 0.78,
+        "calibration_residual": control["wave_speed_ratio"] - 0.78,  # not None: calibrated
         "claims_reproduced": count_reproduced(records),
         "ratio_distance": ratio_distance(metrics),
         "control_swim_speed": control["swim_speed"],
