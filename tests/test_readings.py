@@ -86,7 +86,7 @@ def test_search_runs_on_the_sweep_engine_and_resumes(tmp_path):
 
     out = tmp_path / "s"
     c = readings_search(out, quick=True, jobs=1, limit=1, progress=False)  # the defaults only
-    assert c == {"total": 1, "done": 1, "ok": 1, "failed": 0, "computed": 1}
+    assert c == {"total": 1, "done": 1, "ok": 1, "failed": 0, "computed": 1, "unsteady": 0}
     row = json.loads((out / "journal.jsonl").read_text().splitlines()[0])
     assert row["metrics"]["curvature_gain"] == pytest.approx(16.5046)  # already calibrated
     assert row["metrics"]["claims_reproduced"] == sum(

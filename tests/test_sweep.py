@@ -91,7 +91,7 @@ def test_local_and_dask_give_the_same_table(tmp_path):
 
     spec = _spec(tmp_path)
     c1 = run_sweep(spec, tmp_path / "local", jobs=2, progress=False)
-    assert c1 == {"total": 4, "done": 4, "ok": 4, "failed": 0, "computed": 4}
+    assert c1 == {"total": 4, "done": 4, "ok": 4, "failed": 0, "computed": 4, "unsteady": 4}
     with (
         LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
