@@ -37,8 +37,9 @@ conditioned:
 **K.** A forced swimmer (muscles or prescribed curvature driven by the clock) is phase-locked to its
 drive: errors do not accumulate along the cycle. Over five step sequences per preset (rtol scaled by
 1 ± 1e-3, 1 + 1e-6, 1 + 1e-9, 1) the largest spread of any metric of the 16 forced presets, in the
-units above, is 14 rtol (``freq_2hz``'s lag at 24 %: at 2 Hz a time error is twice the fraction of
-a cycle); ``K = 30`` is twice that. A CPG is autonomous: a common shift of its oscillators' phases
+units above, is 11 rtol (``control_combined``'s convex wave speed, ``freq_2hz``'s lag at 24 %: at 2 Hz a
+time error is twice the fraction of a cycle); ``K = 30`` is nearly three times that.
+A CPG is autonomous: a common shift of its oscillators' phases
 is neutrally stable, so each cycle's phase error stays and they add up over the run. The allowed
 difference of a CPG-driven preset is therefore ``K rtol`` per simulated cycle (10 cycles: 300 rtol;
 spreads measured: 76 rtol, ``cpg``'s heading).
@@ -57,14 +58,29 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from anguilliform import load_config, simulate
+from anguilliform.analysis.swimming import STILL
 from anguilliform.config import list_presets
 
 PATH = Path(__file__).parent / "data" / "golden_metrics.json"
-#: not held: the wall time is measured, not computed; the position of the slowest local wave speed
-#: is an argmax over a grid and the tail's slowness a ratio of derivatives of the passage times,
-#: both ill-conditioned (38 rtol over step sequences in no_fluid), while the passage-time fits
-#: they are computed from are held (the wave speeds)
-VOLATILE = {"wall_time_s", "curvature_wave_local_min_position", "curvature_wave_tail_slowness"}
+#: Not held, each for a reason: the wall time is measured, not computed. Ill-conditioned, while
+#: what they are computed from is held: the position of the slowest local wave speed (an argmax
+#: over a grid) and the tail's slowness (a ratio of derivatives of the passage times; 38 rtol over
+#: step sequences in no_fluid), from the wave fits; the spread of the heading drift, a ratio whose
+#: denominator, a straight swimmer's mean drift, is a difference of O(1) headings (0.7 % over a
+#: rounding-level change of c_ζ), from the drift; the lag at the first active joint, where the
+#: curvature's amplitude is smallest and its extremum least well timed (26 rtol in
+#: control_combined), from the lags at 24 % and 76 %; the extremes over the ten analysis variants,
+#: which are their worst-conditioned members (a two-cycle fit of a CPG's passage times moves by
+#: 2.7e-4 over step sequences, 50 times the default ratio), from the default ratio.
+VOLATILE = {
+    "wall_time_s",
+    "curvature_wave_local_min_position",
+    "curvature_wave_tail_slowness",
+    "heading_drift_spread",
+    "phase_lag_rostral",
+    "wave_speed_ratio_min",
+    "wave_speed_ratio_max",
+}
 K = 30.0  # allowed multiple of the solver's rtol for a forced swimmer (module docstring)
 
 #: natural scale (floor of the relative comparison) of each relative metric, in its unit
@@ -81,17 +97,7 @@ RELATIVE: dict[str, float] = {
         1e-2,
     ),  # BL/s
     **dict.fromkeys(("head_amplitude", "tail_amplitude"), 1e-2),  # BL
-    **dict.fromkeys(
-        (
-            "wave_speed_ratio",
-            "wave_speed_ratio_min",
-            "wave_speed_ratio_max",
-            "slip",
-            "curvature_wave_r2",
-            "activation_wave_r2",
-        ),
-        1e-2,
-    ),  # 1
+    **dict.fromkeys(("wave_speed_ratio", "slip"), 1e-2),  # 1
     "cpg_frequency": 1e-2,  # Hz
 }
 WORK = {"work_net", "work_positive", "work_negative"}  # J/cycle
@@ -100,10 +106,14 @@ CYCLES = {
     "phase_lag_76",
     "phase_lag_harmonic_24",
     "phase_lag_harmonic_76",
-    "phase_lag_rostral",
     "phase_lag_front_mean",
 }
-RADIANS = {"heading", "heading_drift", "speed_drift_per_cycle", "heading_drift_spread"}
+RADIANS = {"heading", "heading_drift"}
+#: dimensionless and absolute: an R² of the wave fit lies in [0, 1]
+UNIT = {"curvature_wave_r2", "curvature_wave_r2_harmonic", "activation_wave_r2"}
+#: the speed's drift per cycle |Δv| / max(v, STILL) is a difference of two nearly equal speeds over
+#: one of them: its error is the speeds' absolute error over that divisor, compared as the speed is
+SPEED_DRIFT = {"speed_drift_per_cycle"}
 EXACT = {"cycle_start_s", "cycle_end_s", "simulated_time_s", "n_links"}
 CURVATURE = {"turning_radius"}
 
@@ -135,7 +145,10 @@ def normalised_error(k: str, g: float, w: float, want: Mapping[str, float]) -> f
         return abs(g - w) / (abs(w) + RELATIVE[k])
     if k in WORK:
         return abs(g - w) / (abs(want["work_positive"]) + abs(want["work_negative"]))
-    if k in CYCLES or k in RADIANS:
+    if k in SPEED_DRIFT:
+        v = abs(want["swim_speed"])
+        return abs(g - w) * max(v, STILL) / (v + RELATIVE["swim_speed"])
+    if k in CYCLES or k in RADIANS or k in UNIT:
         return abs(g - w)
     if k in EXACT:
         return 0.0 if g == w else math.inf
@@ -162,22 +175,18 @@ def differences(
 
 def assert_within_solver_tolerance(name: str, got: dict) -> None:
     """``got`` (the metrics of preset ``name`` by another method at rtol 1e-6) against the golden
-    record (dopri5 at rtol 1e-6). Both keep each step's error below rtol; the global error of a
-    5-20 s run is ~50 rtol (rosw, order 3), so the metrics agree to 1e-4 relative (1e-7 absolute for
-    quantities that vanish). The heading drift of a straight swimmer (1e-4..1e-3 rad) is a
-    difference of O(1) headings: absolute 1e-5 rad; the turning radius (path / drift) is checked
-    through its curvature 1/R with the same absolute error on the drift."""
+    record (dopri5 at rtol 1e-6), in :func:`normalised_error`. Both keep each step's error below
+    rtol, but their global errors differ: ~50 rtol over a 5-20 s run (rosw, order 3), so the
+    metrics agree to 1e-4; the angles (a straight swimmer's heading drift of 1e-4..1e-3 rad is a
+    difference of O(1) headings), whose errors do not accumulate in the relative form, to 1e-5 rad,
+    and the turning radius through its curvature with the same error on the drift."""
     want = json.loads(PATH.read_text())[name]
-    drift = {"heading_drift", "turning_radius"}
-    bad = {
-        k: (got[k], v)
-        for k, v in want.items()
-        if k not in drift and not math.isclose(got[k], v, rel_tol=1e-4, abs_tol=1e-7)
-    }
-    assert not bad
-    assert abs(got["heading_drift"] - want["heading_drift"]) < 1e-5
-    per_rad = 1 / (want["turning_radius"] * want["heading_drift"])
-    assert abs(1 / got["turning_radius"] - 1 / want["turning_radius"]) < 1e-5 * abs(per_rad)
+    bad = {}
+    for k, w in want.items():
+        err = normalised_error(k, got.get(k, math.nan), w, want)
+        if not err <= (1e-5 if k in RADIANS or k in CURVATURE else 1e-4):
+            bad[k] = (got.get(k), w, err)
+    assert not bad, bad
 
 
 def spread(name: str) -> dict[str, float]:

@@ -234,7 +234,7 @@ def run_reading(base: str, point: dict[str, Any], keep: str | None = None) -> di
     flat: dict[str, Any] = {
         "curvature_gain": g,
         "calibration_runs": len(evals),
-        "calibration_residual": control["wave_speed_ratio"] - 0.78,
+        "calibration_residual": control["wave_speed_ratio"] - 0.78,  # not None: calibrated
         # of the 13, P1 (met by each reading's own calibration) included: comparable with the
         # searches recorded before P1 had its own verdict
         "claims_reproduced": count_reproduced(records) + count_calibrated(records),
