@@ -100,9 +100,10 @@ def test_straight_mean_path_and_left_right_mirror():
 
 
 def test_turn_towards_stronger_side_on_a_circle():
-    cfg = load_config("turn", {**SHORT, "simulation.t_end": 8.0})
+    cfg = load_config("turn", {**SHORT, "simulation.t_end": 12.0})  # steady from about 11 s
     res = simulate(cfg)
     m = res.metrics()
+    assert m["steady"]
     # Left muscles stronger. Facing d = -t, the right-hand side (d rotated clockwise, z up) is
     # +n, as spec §1 defines it; so a turn to the left is a counter-clockwise heading change.
     # The animal turns towards its stronger side: the heading drift is positive.
