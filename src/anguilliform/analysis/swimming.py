@@ -96,7 +96,7 @@ def _steady_turn(
 ) -> tuple[bool, str | None]:
     """Whether the path is a steady turn (module doc), and if not why (a note)."""
     if not steady:
-        return False, "the swimming is not steady (speed_drift_per_cycle above steady_tolerance)"
+        return False, "the swimming is not steady (see steady and speed_drift_per_cycle)"
     if drift is None or abs(drift) < MIN_TURN_DRIFT:
         return False, (
             f"not a turn: heading drift below {math.degrees(MIN_TURN_DRIFT):g}° per cycle "
