@@ -209,7 +209,7 @@ def test_every_compiled_kernel_uses_numpy_error_model():
     # numba's default error model ('python') tests every float division for a zero divisor, to
     # raise ZeroDivisionError: in the muscle kernel that cost a third of a right-hand-side call at
     # N = 100 (benchmarks/rhs_call.py). With 'numpy' a zero divisor gives inf/nan, which the
-    # integrators' finiteness checks report with the time and the quantity (issue 8).
+    # integrators' finiteness checks report with the time and the quantity.
     kernels = _compiled_kernels()
     assert {"anguilliform.model.rhs.rhs_kernel", "anguilliform.model.muscle._muscle_point",
             "anguilliform.numerics.dopri5._rms"} <= set(kernels)  # fmt: skip

@@ -1,4 +1,4 @@
-"""The compiled IMEX integrator 'ark4' (ARK4(3)6L[2]SA, issue 15): its tables' order conditions,
+"""The compiled IMEX integrator 'ark4' (ARK4(3)6L[2]SA): its tables' order conditions,
 order of convergence on the stiff swimmer, agreement with dopri5 at tight tolerance for both drives,
 error control, the step cap."""
 
@@ -82,9 +82,9 @@ def _fixed_step_error(n, h, t0=1.3, t1=0.1):
 def test_order_of_convergence(n, vel_lo):
     # angles and positions: order 4 at N = 21 and at N = 100 (rho ~ 3e4 /s, h rho = 20..300, far
     # beyond the explicit stability bound: the stiff part is implicit, and the prescribed
-    # curvature's change joins it; measured fitted slopes 3.93 and 3.77; with that forcing explicit
-    # they fell towards 3). Their rates keep order 4 at N = 21 (3.80) but at N = 100, where the
-    # stiff bending modes are unresolved, only the ESDIRK's stage order 2 is guaranteed (measured
+    # curvature's change joins it; fitted slopes 3.93 and 3.77; with that forcing explicit they
+    # fall towards 3). Their rates keep order 4 at N = 21 (3.80) but at N = 100, where the
+    # stiff bending modes are unresolved, only the ESDIRK's stage order 2 is guaranteed (fitted
     # 2.54, local slopes 3.05 -> 2.24). Not for the muscle drive: its rhs has kinks (the clamps and
     # two branches of alpha(v_c), S 29-31); it is held to dopri5 at tight tolerance below
     hs = 0.1 / np.array([10, 20, 40, 80, 160])
@@ -142,7 +142,7 @@ def test_dense_output_between_steps_converges_with_the_steps():
         Y, _, _, _, status, _ = I.ark4(t0, t1, y0, mid, 1e3, big, h, h, args)
         assert status == 0
         errs.append(np.max(abs(Y[:n2] - ref[:n2])))
-    assert errs[0] / errs[1] > 10, errs  # measured 14.1 (and 15.1 from 40 to 80 steps)
+    assert errs[0] / errs[1] > 10, errs  # 14.1 here (and 15.1 from 40 to 80 steps)
 
 
 def test_step_cap_ends_the_loop():
@@ -163,7 +163,7 @@ def test_ark4_reproduces_golden_metrics_within_tolerance(name):
 def test_ark4_with_cpg_drive_converges_to_dopri5():
     # the CPG's stimulus switches with the oscillator phases, inside steps (docs/cpg.md): at such a
     # jump an embedded estimate underestimates the error, more so for this pair's weights than for
-    # dopri5's (measured against DOP853 at rtol 1e-10: 1.3e-4 rad at rtol 1e-6, dopri5 3e-5; at
+    # dopri5's (errors against DOP853 at rtol 1e-10: 1.3e-4 rad at rtol 1e-6, dopri5 3e-5; at
     # 1e-8: 1.2e-6 and 4.9e-7). It converges with rtol to the same trajectory
     base = {"simulation.t_end": 2.0, "simulation.stop": "t_end", "simulation.rtol": 1e-8}
     ref = simulate(load_config("cpg_feedback", {**base, "simulation.method": "dopri5"}))

@@ -1,4 +1,4 @@
-"""BLAS on one thread where a second one hurts (issue 15): inside `Swimmer.spectrum`'s eigenvalue
+"""BLAS on one thread where a second one hurts: inside `Swimmer.spectrum`'s eigenvalue
 call, and in the worker processes of sweeps and the reproduction. The tests inspect the thread
 counts threadpoolctl reports; they time nothing."""
 

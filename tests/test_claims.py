@@ -1,4 +1,4 @@
-"""The source's claims P1-P13 (issue 13): tolerance, verdicts, paper.json."""
+"""The source's claims P1-P13: tolerance, verdicts, paper.json."""
 
 import json
 

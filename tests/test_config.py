@@ -1,4 +1,4 @@
-"""Configuration: validation, presets, extends, overrides (issue 2)."""
+"""Configuration: validation, presets, extends, overrides."""
 
 from pathlib import Path
 

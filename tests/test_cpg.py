@@ -1,10 +1,10 @@
-"""Central pattern generator with edge-cell feedback (issue 8, docs/cpg.md)."""
+"""Central pattern generator with edge-cell feedback (docs/cpg.md)."""
 
 import numpy as np
 import pytest
 
 from anguilliform import Swimmer, load_config, simulate
-from anguilliform.experiments.reproduce import cpg_frequency
+from anguilliform.experiments.reproduce_extension import cpg_frequency
 
 SHORT = {"simulation.stop": "t_end"}
 

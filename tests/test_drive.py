@@ -1,4 +1,4 @@
-"""dopri5's and ark4's segments in compiled batches (numerics/drive.py, issue 15) give bit for bit
+"""dopri5's and ark4's segments in compiled batches (numerics/drive.py) give bit for bit
 the run of the per-segment loop: samples, final state, solver statistics, the step cap's partial
 result, and an interrupt stops at a segment boundary with the
 uninterrupted run's samples."""

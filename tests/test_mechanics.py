@@ -1,10 +1,10 @@
-"""Chain mechanics against physics (issue 2; spec §2-§4, §8, §8b)."""
+"""Chain mechanics against physics (spec §2-§4, §8, §8b)."""
 
 import numpy as np
 import pytest
 
 from anguilliform import Swimmer, load_config, simulate
-from anguilliform.analysis.metrics import wave_analysis
+from anguilliform.analysis.waves import wave_analysis
 
 from .helpers import bent_spinning_state
 

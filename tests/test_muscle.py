@@ -1,4 +1,4 @@
-"""The muscle model on its own (issue 3; spec §5)."""
+"""The muscle model on its own (spec §5)."""
 
 import numpy as np
 import pytest

@@ -5,13 +5,14 @@ import numpy as np
 import pytest
 
 from anguilliform import load_config, simulate
-from anguilliform.analysis.metrics import VARIANTS, RunAnalysis, compute_metrics, variant_ratio
+from anguilliform.analysis.metrics import RunAnalysis, compute_metrics
 from anguilliform.analysis.passage import RunWaves, extremum_times, unwrap_times
+from anguilliform.analysis.waves import VARIANTS, variant_ratio
 
 
 def extremum_times_loop(t, f, t0, t1, *, maximum):
-    """The per-column loop the vectorised extremum_times replaced (the parabola through the
-    sample extremum and its neighbours, where it has a maximum)."""
+    """extremum_times as a plain per-column loop, the reference for the vectorised one (the
+    parabola through the sample extremum and its neighbours, where it has a maximum)."""
     sign = 1.0 if maximum else -1.0
     idx = np.flatnonzero((t >= t0 - 1e-9) & (t < t1 - 1e-9))
     out = np.empty(f.shape[1])
@@ -29,7 +30,7 @@ def extremum_times_loop(t, f, t0, t1, *, maximum):
 
 
 def unwrap_times_loop(times, period):
-    """The numpy-scalar loop the Python-float unwrap_times replaced."""
+    """unwrap_times as a plain numpy-scalar loop, the reference for the Python-float one."""
     out = times.astype(float).copy()
     for j in range(1, len(out)):
         out[j] -= period * np.round((out[j] - out[j - 1]) / period)

@@ -1,4 +1,4 @@
-"""Lighthill's reactive (added-mass) fluid against its own theory (issue 14; docs/fluid.md, (R 1-9))."""
+"""Lighthill's reactive (added-mass) fluid against its own theory (docs/fluid.md, (R 1-9))."""
 
 import numpy as np
 import pytest
@@ -104,7 +104,7 @@ def _last_cycles_mean(b, t0):
 def test_energy_torque_power_equals_wake_shedding_plus_dissipation():
     """Steady muscle-driven swimming under `combined`: mean internal-torque power = mean kinetic
     energy shed at the tail, m_a w^2 (-u) / 2 (Lighthill), + mean resistive dissipation; over the
-    last two cycles to 0.5 % (measured 0.22 %: the residual is the change of kinetic energy, the run
+    last two cycles to 0.5 % (0.22 % here: the residual is the change of kinetic energy, the run
     being steady to 0.2 % per cycle), and instantaneously, integrated, to solver tolerance (R 9)."""
     cfg = load_config("control_combined", {"simulation.output_interval": 0.002,
                                            "simulation.rtol": 1e-9, "simulation.atol": 1e-12,

@@ -1,4 +1,4 @@
-"""The readings search (issue 13): design, overrides, overlays, --reading."""
+"""The readings search: design, overrides, overlays, --reading."""
 
 import json
 

@@ -1,4 +1,4 @@
-"""The report (issue 13): one markdown source, HTML by markdown-it-py, checked in headless Chromium."""
+"""The report: one markdown source, HTML by markdown-it-py, checked in headless Chromium."""
 
 import json
 import re

@@ -1,4 +1,4 @@
-"""reproduce and animate (issue 6)."""
+"""reproduce and animate."""
 
 import json
 import re

@@ -1,4 +1,4 @@
-"""Restart: a run continued from its result file equals the uninterrupted run (issue 12)."""
+"""Restart: a run continued from its result file equals the uninterrupted run."""
 
 import numpy as np
 import pytest

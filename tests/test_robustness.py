@@ -1,4 +1,4 @@
-"""Never silently wrong, never hung, never a traceback (issue 11): non-finite input, step cap,
+"""Never silently wrong, never hung, never a traceback: non-finite input, step cap,
 interrupts, user errors through the CLI, and outputs that say what they are (CF, units)."""
 
 import json

@@ -1,4 +1,4 @@
-"""The compiled Rosenbrock-W integrator 'rosw' (issue 15): its O(N) linear solve against dense
+"""The compiled Rosenbrock-W integrator 'rosw': its O(N) linear solve against dense
 linear algebra, order of convergence, agreement with the explicit methods, error control."""
 
 import math

@@ -1,4 +1,4 @@
-"""Simulation plumbing: errors, partial results, outputs, CLI (issue 2)."""
+"""Simulation plumbing: errors, partial results, outputs, CLI."""
 
 import json
 
@@ -93,8 +93,8 @@ def test_cli_rejects_bad_input_with_status_2(tmp_path, args, words):
 
 
 def test_a_run_analyses_its_waves_and_work_once(monkeypatch):
-    """The per-joint arrays and the metrics share one analysis (issue 12: every sweep point did
-    the wave analysis and the muscle work twice, and Result.metrics() a third time)."""
+    """The per-joint arrays and the metrics share one analysis: a run (every sweep point) does the
+    wave analysis and the muscle work once, and Result.metrics() reuses them."""
     import anguilliform.analysis.metrics as am
 
     calls = {"waves": 0, "work": 0}

@@ -1,4 +1,4 @@
-"""Sweeps: designs, local and Dask execution, faults, resume, Sobol' wiring (issue 7)."""
+"""Sweeps: designs, local and Dask execution, faults, resume, Sobol' wiring."""
 
 import json
 import logging
@@ -280,7 +280,7 @@ def test_interrupt_stops_workers_keeps_finished_runs_and_resumes(tmp_path):
 
 def test_an_interrupt_during_a_harvest_keeps_every_finished_run(tmp_path, monkeypatch):
     # Under load one wait can return several finished runs. An interrupt while the first of them is
-    # journaled must not drop the others (seen once in CI: 2 of 3 finished runs kept). Here the
+    # journaled must not drop the others (several finished runs arrive in one wait under load). Here the
     # first wait returns two finished runs and SIGINT arrives inside the first journal write.
     import types
 

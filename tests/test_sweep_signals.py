@@ -1,4 +1,4 @@
-"""Interrupting sweep and reproduce through the CLI: Ctrl-C, SIGTERM, kill -9, then resume (issue 11)."""
+"""Interrupting sweep and reproduce through the CLI: Ctrl-C, SIGTERM, kill -9, then resume."""
 
 import json
 import os

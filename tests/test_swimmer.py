@@ -1,11 +1,12 @@
-"""The integrated muscle-driven swimmer and the wave analysis (issue 4; spec §4-§7, §9)."""
+"""The integrated muscle-driven swimmer and the wave analysis (spec §4-§7, §9)."""
 
 import numpy as np
 import pytest
 import xarray as xr
 
 from anguilliform import load_config, simulate
-from anguilliform.analysis.metrics import measured_onsets, wave_analysis
+from anguilliform.analysis.passage import measured_onsets
+from anguilliform.analysis.waves import wave_analysis
 
 SHORT = {"simulation.t_end": 4.0, "simulation.stop": "t_end"}
 
@@ -133,7 +134,7 @@ CONTROL_4S = {
 
 def test_control_regression():
     """At the default rtol = 1e-6 the metrics differ from the tight-tolerance values by < 3e-6
-    relative (measured: 0.2e-6 ratio, 1.7e-6 speed, 1.5e-6 slip, 2.5e-6 phase lag), so 3e-5 is ten times the solver
+    relative (0.2e-6 ratio, 1.7e-6 speed, 1.5e-6 slip, 2.5e-6 phase lag), so 3e-5 is ten times the solver
     error and any change of the model or the analysis larger than that fails."""
     m = simulate(load_config("control", SHORT)).metrics()
     for k, v in CONTROL_4S.items():

@@ -1,4 +1,4 @@
-"""Transients are never shown as results (issue 23): steadiness and speed drift of every run, null
+"""Transients are never shown as results: steadiness and speed drift of every run, null
 wave speeds where the passage times do not fit a travelling wave, the turning radius of steady
 turns only, and sweeps that count, mark and exclude their unsteady points."""
 
@@ -12,9 +12,10 @@ import pytest
 from typer.testing import CliRunner
 
 from anguilliform import load_config, simulate
-from anguilliform.analysis.metrics import METRIC_UNITS, MIN_WAVE_R2
+from anguilliform.analysis.metrics import METRIC_UNITS
 from anguilliform.analysis.passage import fit_r2
 from anguilliform.analysis.swimming import MIN_TURN_DRIFT, speed_drift
+from anguilliform.analysis.waves import MIN_WAVE_R2
 from anguilliform.cli import app
 from anguilliform.experiments.sweep import Journal, SweepSpec
 from anguilliform.simulate import open_result
@@ -70,7 +71,7 @@ def test_steady_run_and_a_steady_turn():
     tol = load_config("control").simulation.steady_tolerance
     assert control["steady_reached"] and control["steady"]
     assert control["speed_drift_per_cycle"] <= tol
-    # a straight swimmer: heading drift far below 1° per cycle, no radius (was ~4300 BL)
+    # a straight swimmer: heading drift far below 1° per cycle, no radius (a straight path is not a turn)
     assert abs(control["heading_drift"]) < 0.1 * MIN_TURN_DRIFT
     assert control["turning_radius"] is None and "not a turn" in control["notes"]["turning_radius"]
     turn = simulate(load_config("turn")).metrics()

@@ -1,4 +1,4 @@
-"""Analysis uncertainty (issue 13): every variant of the wave analysis recovers a known wave speed."""
+"""Analysis uncertainty: every variant of the wave analysis recovers a known wave speed."""
 
 import json
 
@@ -7,7 +7,8 @@ import pytest
 import xarray as xr
 
 from anguilliform import load_config, simulate
-from anguilliform.analysis.metrics import VARIANTS, compute_metrics, variant_ratio, wave_analysis
+from anguilliform.analysis.metrics import compute_metrics
+from anguilliform.analysis.waves import VARIANTS, variant_ratio, wave_analysis
 
 
 def travelling_wave(speed_bl: float, n_links: int = 21, cycles: float = 3.0) -> tuple:

@@ -1,5 +1,6 @@
 """How sweep and reproduce start their workers (experiments/_workers.py): fork on Linux, the
-signal rules of issue 11 in a forked worker, and the same results whichever way a worker starts."""
+signal rules (Ctrl-C, dying with the parent) in a forked worker, and the same results whichever
+way a worker starts."""
 
 import json
 import os

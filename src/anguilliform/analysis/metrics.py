@@ -4,8 +4,8 @@ Every function reads only the saved dataset (and its configuration), so metrics 
 result file equal those of the run. Lengths are reported in body lengths (BL), speeds in BL/s,
 work in J over the last cycle (units: :data:`METRIC_UNITS`).
 
-The analyses live in :mod:`.swimming`, :mod:`.waves` and :mod:`.work`; their names are re-exported
-here, where the figures and the experiments import them.
+The analyses themselves live in :mod:`.swimming`, :mod:`.waves`, :mod:`.passage` and :mod:`.work`.
+:data:`~.waves.VARIANTS` is also importable from here, where docs/metrics.md names it.
 """
 
 from __future__ import annotations
@@ -16,22 +16,10 @@ import numpy as np
 import xarray as xr
 
 from ..config import Config
+from .passage import RunWaves, local_wave_speed
 from .swimming import last_cycle, swimming_metrics
-from .waves import (
-    MIN_WAVE_R2,
-    VARIANTS,
-    AnalysisVariant,
-    RunWaves,
-    extremum_times,
-    local_wave_speed,
-    measured_onsets,
-    unwrap_times,
-    variant_ratio,
-    wave_analysis,
-    wave_speed,
-    wave_speed_ratio_variants,
-)
-from .work import muscle_power, muscle_work
+from .waves import MIN_WAVE_R2, VARIANTS, wave_analysis, wave_speed_ratio_variants
+from .work import muscle_work
 
 #: Unit of every metric of :func:`compute_metrics` (docs/metrics.md); BL = body length. Shown by
 #: the metrics table and ``run --json`` (``"units"``); "1": dimensionless.
@@ -78,27 +66,7 @@ METRIC_UNITS: dict[str, str] = {
     "wave_speed_ratio_min": "1",
     "wave_speed_ratio_max": "1",
 }
-__all__ = [
-    "METRIC_UNITS",
-    "MIN_WAVE_R2",
-    "VARIANTS",
-    "AnalysisVariant",
-    "RunAnalysis",
-    "compute_metrics",
-    "extremum_times",
-    "last_cycle",
-    "local_wave_speed",
-    "measured_onsets",
-    "muscle_power",
-    "muscle_work",
-    "per_joint_arrays",
-    "swimming_metrics",
-    "unwrap_times",
-    "variant_ratio",
-    "wave_analysis",
-    "wave_speed",
-    "wave_speed_ratio_variants",
-]
+__all__ = ["METRIC_UNITS", "VARIANTS", "RunAnalysis", "compute_metrics", "per_joint_arrays"]
 
 
 class RunAnalysis:

@@ -1,9 +1,9 @@
-"""Curvature and activation waves of a run (spec §9): passage times, wave speeds, phase lags,
-local wave speed along the body, and the defensible variants of the source's analysis (issue 13).
+"""Curvature and activation waves of a run (spec §9): wave speeds, phase lags and the defensible
+variants of the source's analysis.
 
 Speeds are in m/s inside and BL/s in the returned metrics; times in s; phase lags in cycles. The
-passage-time primitives live in :mod:`.passage` (re-exported here); the analyses of one run share
-one :class:`~.passage.RunWaves`, so each passage time is computed once.
+passage-time primitives (passage times, local wave speed along the body) live in :mod:`.passage`;
+the analyses of one run share one :class:`~.passage.RunWaves`, so each passage time is computed once.
 """
 
 from __future__ import annotations
@@ -15,29 +15,14 @@ import numpy as np
 import xarray as xr
 
 from ..config import Config
-from .passage import (
-    RunWaves,
-    extremum_times,
-    fit_r2,
-    local_wave_speed,
-    measured_onsets,
-    unwrap_times,
-    wave_speed,
-)
+from .passage import RunWaves, fit_r2, unwrap_times, wave_speed
 
 __all__ = [
     "MIN_WAVE_R2",
     "VARIANTS",
     "AnalysisVariant",
-    "RunWaves",
-    "extremum_times",
-    "fit_r2",
-    "local_wave_speed",
-    "measured_onsets",
-    "unwrap_times",
     "variant_ratio",
     "wave_analysis",
-    "wave_speed",
     "wave_speed_ratio_variants",
 ]
 
@@ -126,7 +111,7 @@ def wave_analysis(
 
 @dataclass(frozen=True)
 class AnalysisVariant:
-    """One reading of the source's wave-speed analysis (spec §9; issue 13).
+    """One reading of the source's wave-speed analysis (spec §9).
 
     The source says: interpolate φ by a cubic spline in s, differentiate, take the times of maximal
     concave and convex curvature in a cycle at each position and regress position against time over

@@ -1,4 +1,4 @@
-"""Validated, immutable configuration (spec: model.md; keys: issues 2 and 4).
+"""Validated, immutable configuration (spec: model.md; the keys: :mod:`.sections`).
 
 A configuration is a TOML document with the sections ``simulation``, ``body``, ``fluid``, ``drive``,
 ``activation`` and ``muscle``. Named presets ship in ``anguilliform/presets``; a preset may say

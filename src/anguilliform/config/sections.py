@@ -16,7 +16,7 @@ class ConfigError(ValueError):
 
 
 class _Section(BaseModel):
-    # allow_inf_nan=False: NaN and ±inf are refused for every float (issue 11: a NaN gain made the
+    # allow_inf_nan=False: NaN and ±inf are refused for every float (a NaN gain would make the
     # integrator spin forever); the one exception, simulation.max_step, opts back in to inf.
     model_config = ConfigDict(
         frozen=True, extra="forbid", strict=False, validate_default=True, allow_inf_nan=False

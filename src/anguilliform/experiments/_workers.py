@@ -1,4 +1,4 @@
-"""Worker processes that die with their parent, and SIGINT/SIGTERM as a clean stop (issue 11).
+"""Worker processes that die with their parent, and SIGINT/SIGTERM as a clean stop.
 
 ``sweep`` and ``reproduce`` run their simulations in worker processes, forked from the parent on
 Linux and spawned elsewhere (:func:`start_method`). Three rules:
@@ -23,8 +23,8 @@ Linux and spawned elsewhere (:func:`start_method`). Three rules:
   SIGINT, 143 for SIGTERM (the shell's convention, so a caller can tell the two apart).
 
 Forking instead of spawning saves each worker the interpreter start and the package's imports
-(numba, scipy, xarray: 1.4–1.6 s on an idle core, ≈ 2.4 s under load), which were half of the
-process time of a short sweep (docs/performance.md). It is safe here because the pool starts
+(numba, scipy, xarray: seconds per worker, a large share of the process time of a short sweep;
+docs/performance.md, "Batch throughput"). It is safe here because the pool starts
 every worker at its first ``submit``, from the main thread, before the executor starts its own
 thread, and only when no other thread runs (the progress bars redraw without one): no lock can be
 held by another thread at the fork. A worker only runs simulations and returns their results.
@@ -32,8 +32,8 @@ macOS and Windows spawn (fork is unsafe or missing there); ``ANGUILLIFORM_START_
 overrides the choice (``fork`` or ``spawn``).
 
 Each worker also limits BLAS to one thread: the pool runs one worker per core, and a second BLAS
-thread per worker would only compete for a busy core (OpenBLAS's threads spin-wait: one 204 × 204
-eigenvalue problem took 0.45–1.6 s instead of 0.03 s; docs/performance.md).
+thread per worker would only compete for a busy core (OpenBLAS's threads spin-wait, which slows a
+dense eigenvalue problem many times over; docs/performance.md).
 """
 
 from __future__ import annotations

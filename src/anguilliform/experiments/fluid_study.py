@@ -1,4 +1,4 @@
-"""The water-inertia study of issue 14: control and every experiment under Taylor's resistive fluid and
+"""The water-inertia study: control and every experiment under Taylor's resistive fluid and
 under the combined resistive + Lighthill reactive fluid (docs/fluid.md).
 
 Rerun with ``python -m anguilliform.experiments.fluid_study [--out docs]``: writes ``fluid_study.json``, the

@@ -18,9 +18,9 @@ import numpy as np
 
 from .._io import write_text_atomic
 from .._version import provenance
-from ..analysis.metrics import VARIANTS
+from ..analysis.waves import VARIANTS
 from ..config import load_config
-from .claims import CLAIMS, PREDICTIONS, RESOLUTION, claim_counts, evaluate_claims
+from .claims import PREDICTIONS, RESOLUTION, claim_counts, evaluate_claims
 from .report import Report
 from .runs import RunSpec
 
@@ -398,7 +398,3 @@ def summary(
             "Activation bars and the loci of maximal convex and concave curvature along the body "
             "over one cycle of the control swimmer, with fitted wave-speed lines.")  # fmt: skip
     doc.end_summary()
-
-
-def claim_experiments() -> list[str]:
-    return list(dict.fromkeys(c.experiment for c in CLAIMS))

@@ -1,4 +1,4 @@
-"""Experiments beyond the source with the CPG drive (issue 8; docs/cpg.md)."""
+"""Experiments beyond the source with the CPG drive (docs/cpg.md)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import numpy as np
 
 from .._io import write_text_atomic
 from .._version import __version__
-from ..analysis.metrics import swimming_metrics
+from ..analysis.swimming import swimming_metrics
 from ..config import load_config
 from ..model.swimmer import Swimmer
 from ..simulate import Result, simulate

@@ -21,24 +21,10 @@ from . import _workers
 from .fluid_study import EXPERIMENTS as WATER_EXPERIMENTS
 from .paper import extra_runs
 from .readings import apply_reading, load_reading
-from .reproduce_extension import cpg_frequency
-from .reproduce_report import LAMPREY, PUBLISHED, TABLE_KEYS, write_report
+from .reproduce_report import write_report
 from .runs import INTERPRETATION_BASES, RunSpec, experiment_names
 
-# INTERPRETATION_BASES, LAMPREY, TABLE_KEYS, cpg_frequency and write_report lived here: re-exported
-__all__ = [
-    "INTERPRETATIONS",
-    "INTERPRETATION_BASES",
-    "LAMPREY",
-    "PUBLISHED",
-    "TABLE_KEYS",
-    "RunSpec",
-    "cpg_frequency",
-    "plan",
-    "reproduce",
-    "run_all",
-    "write_report",
-]
+__all__ = ["INTERPRETATIONS", "plan", "reproduce", "run_all"]
 
 #: Named alternatives of spec §10, one at a time (label, overrides).
 INTERPRETATIONS: list[tuple[str, dict[str, Any]]] = [
@@ -59,7 +45,7 @@ INTERPRETATIONS: list[tuple[str, dict[str, Any]]] = [
 ]
 QUICK = {"simulation.t_end": 3.0, "simulation.stop": "t_end", "simulation.n_links": 21}
 
-#: Extension (issue 8): CPG feedback gains, and the entrainment experiment (isolated-notochord
+#: Extension (docs/cpg.md): CPG feedback gains, and the entrainment experiment (isolated-notochord
 #: analogue: muscles disconnected, the body bent sinusoidally, the CPG sensing it through feedback).
 FEEDBACK_GAINS = (-40.0, -20.0, -10.0, -5.0, -2.5, 0.0, 10.0, 20.0)
 ENTRAIN_GAINS = (0.0, 20.0, 60.0, 150.0)
@@ -85,11 +71,11 @@ def plan(
         for i, (label, over) in enumerate(INTERPRETATIONS)
     ]
     runs += _extension_runs(base, quick)
-    runs += [  # the water-inertia study (issue 14, docs/fluid.md)
+    runs += [  # the water-inertia study (docs/fluid.md)
         RunSpec(f"combined_{exp}", exp, {**base, "fluid.model": "combined"}, "water", exp)
         for exp in WATER_EXPERIMENTS
     ]
-    runs += extra_runs(base, quick)  # calibration sensitivity, mechanism sweeps (issue 13)
+    runs += extra_runs(base, quick)  # calibration sensitivity, mechanism sweeps (paper.py)
     if only:
         unknown = set(only) - {r.name for r in runs}
         if unknown:

@@ -129,7 +129,7 @@ def _perturbation(doc: Report, figs: Path) -> None:
 def water_section(
     doc: Report, specs: Sequence[RunSpec], results: dict, metrics: dict, figs: Path
 ) -> None:
-    """The water-inertia section (issue 14): every experiment under the resistive and the combined
+    """The water-inertia section: every experiment under the resistive and the combined
     (resistive + Lighthill reactive) fluid, the phase-lag figure and the answer (docs/fluid.md)."""
     from .fluid_study import KEYS, answer, figure, markdown_table
 

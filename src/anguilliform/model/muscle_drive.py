@@ -18,7 +18,7 @@ from .term import DPSI, KAPPA, PSI, Term, f64
 if TYPE_CHECKING:
     from .swimmer import Swimmer
 
-__all__ = ["MUSCLES", "MuscleDriveParams", "muscle_geometry", "side_geometry"]
+__all__ = ["MUSCLES", "MuscleDriveParams", "side_geometry"]
 
 
 class MuscleDriveParams(NamedTuple):
@@ -45,17 +45,12 @@ def build(sw: Swimmer) -> MuscleDriveParams:
 
 
 @njit(cache=True, error_model="numpy")
-def muscle_geometry(h, w, psi, dpsi, side, L0, scale):
+def side_geometry(h, w, ch, sh, dpsi, side, L0, scale):
     """Length L (m) and velocity V (m/s) of one muscle of the preparation, (S 36) mapped (spec §5).
 
-    side 0: left, L = h cos(psi/2) + 2 w sin(psi/2); side 1: right, with -w.
+    side 0: left, L = h cos(psi/2) + 2 w sin(psi/2); side 1: right, with -w. ``ch`` = cos(psi/2)
+    and ``sh`` = sin(psi/2) are passed in so that both sides of a joint share them.
     """
-    return side_geometry(h, w, np.cos(0.5 * psi), np.sin(0.5 * psi), dpsi, side, L0, scale)
-
-
-@njit(cache=True, error_model="numpy")
-def side_geometry(h, w, ch, sh, dpsi, side, L0, scale):
-    """:func:`muscle_geometry` from ch = cos(psi/2), sh = sin(psi/2), shared by both sides."""
     sg = 1.0 if side == 0 else -1.0
     length = h * ch + sg * 2.0 * w * sh
     vel = (-0.5 * h * sh + sg * w * ch) * dpsi

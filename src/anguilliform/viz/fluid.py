@@ -1,10 +1,10 @@
-"""The water-inertia study's figure (issue 14, docs/fluid.md)."""
+"""The water-inertia study's figure (docs/fluid.md)."""
 
 from __future__ import annotations
 
 from matplotlib.figure import Figure
 
-from ..analysis.metrics import wave_analysis
+from ..analysis.waves import wave_analysis
 from ..simulate import Result
 from .plotting import LAMPREY_PHASE_LAG
 

@@ -9,7 +9,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ..analysis.metrics import last_cycle, unwrap_times, wave_analysis
+from ..analysis.passage import unwrap_times
+from ..analysis.swimming import last_cycle
+from ..analysis.waves import wave_analysis
 from ..simulate import Result
 
 __all__ = [
@@ -280,7 +282,7 @@ def plot_fit(traces: Any, fitted: list[np.ndarray]) -> Figure:
 def plot_work(results: list[Result], joints: tuple[int, int] = (3, 18)) -> Figure:
     """Net muscle work per joint over the last cycle for several runs, and the cumulative work of
     both sides at a head and a tail joint over that cycle (first run) [Fig. 17]."""
-    from ..analysis.metrics import muscle_power, muscle_work
+    from ..analysis.work import muscle_power, muscle_work
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     for res in results:
