@@ -108,8 +108,11 @@ def _executed_imports(path: Path) -> set[str]:
                     found.add(".".join([*mod, a.name]))
             found.add(".".join(mod))
         else:
-            found.update(".".join(a.name.split(".")[1:]) for a in node.names
-                         if a.name.startswith("anguilliform."))  # fmt: skip
+            found.update(
+                ".".join(a.name.split(".")[1:])
+                for a in node.names
+                if a.name.startswith("anguilliform.")
+            )
     return found
 
 
@@ -211,8 +214,11 @@ def test_every_compiled_kernel_uses_numpy_error_model():
     # N = 100 (benchmarks/rhs_call.py). With 'numpy' a zero divisor gives inf/nan, which the
     # integrators' finiteness checks report with the time and the quantity.
     kernels = _compiled_kernels()
-    assert {"anguilliform.model.rhs.rhs_kernel", "anguilliform.model.muscle._muscle_point",
-            "anguilliform.numerics.dopri5._rms"} <= set(kernels)  # fmt: skip
+    assert {
+        "anguilliform.model.rhs.rhs_kernel",
+        "anguilliform.model.muscle._muscle_point",
+        "anguilliform.numerics.dopri5._rms",
+    } <= set(kernels)
     python_model = sorted(
         name for name, k in kernels.items() if k.targetoptions.get("error_model") != "numpy"
     )

@@ -56,13 +56,20 @@ def _swimming_start(n, t0=1.3, t1=0.1):
     # order whenever a link's normal velocity changes sign; started from a swimming state, so the
     # stiff modes sit on their slow manifold (no initial layer)
     over = {"simulation.n_links": n, "fluid.enabled": False}
-    warm = simulate(load_config("prescribed", {**over, "simulation.t_end": t0,
-                                               "simulation.stop": "t_end"}))  # fmt: skip
+    warm = simulate(
+        load_config("prescribed", {**over, "simulation.t_end": t0, "simulation.stop": "t_end"})
+    )
     sw = Swimmer.from_config(load_config("prescribed", over))
     y0 = warm.dataset["state_final"].values.copy()
     args = sw.kernel_args(np.zeros(0))
-    ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (t0, t0 + t1), y0, method="DOP853",
-                    rtol=1e-13, atol=1e-16).y[:, -1]  # fmt: skip
+    ref = solve_ivp(
+        lambda t, y: K.rhs_kernel(t, y, args),
+        (t0, t0 + t1),
+        y0,
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-16,
+    ).y[:, -1]
     return sw, args, y0, ref
 
 
@@ -95,13 +102,25 @@ def test_order_of_convergence(n, vel_lo):
     assert vel_lo < slope_v < 4.4, (slope_v, errs)
 
 
-@pytest.mark.parametrize(("preset", "n"), [("prescribed", 21), ("prescribed", 84),
-                                           ("control", 21), ("control", 84),
-                                           pytest.param("prescribed", 200, marks=pytest.mark.slow),
-                                           pytest.param("control", 200, marks=pytest.mark.slow)])  # fmt: skip
+@pytest.mark.parametrize(
+    ("preset", "n"),
+    [
+        ("prescribed", 21),
+        ("prescribed", 84),
+        ("control", 21),
+        ("control", 84),
+        pytest.param("prescribed", 200, marks=pytest.mark.slow),
+        pytest.param("control", 200, marks=pytest.mark.slow),
+    ],
+)
 def test_agrees_with_dopri5_at_tight_tolerance(preset, n):
-    base = {"simulation.n_links": n, "simulation.t_end": 1.0, "simulation.rtol": 1e-8,
-            "simulation.atol": 1e-11, "simulation.stop": "t_end"}  # fmt: skip
+    base = {
+        "simulation.n_links": n,
+        "simulation.t_end": 1.0,
+        "simulation.rtol": 1e-8,
+        "simulation.atol": 1e-11,
+        "simulation.stop": "t_end",
+    }
     a = simulate(load_config(preset, {**base, "simulation.method": "ark4"}))
     b = simulate(load_config(preset, {**base, "simulation.method": "dopri5"}))
     pa, pb = a.dataset.phi.values, b.dataset.phi.values
@@ -112,12 +131,24 @@ def test_agrees_with_dopri5_at_tight_tolerance(preset, n):
 
 def test_error_control_follows_rtol():
     base = {"simulation.n_links": 21, "simulation.t_end": 1.0}
-    ref = simulate(load_config("prescribed", {**base, "simulation.method": "DOP853",
-                                              "simulation.rtol": 1e-11, "simulation.atol": 1e-14}))  # fmt: skip
+    ref = simulate(
+        load_config(
+            "prescribed",
+            {
+                **base,
+                "simulation.method": "DOP853",
+                "simulation.rtol": 1e-11,
+                "simulation.atol": 1e-14,
+            },
+        )
+    )
     errs, nfev = [], []
     for rtol in (1e-4, 1e-6):
-        r = simulate(load_config("prescribed", {**base, "simulation.method": "ark4",
-                                                "simulation.rtol": rtol}))  # fmt: skip
+        r = simulate(
+            load_config(
+                "prescribed", {**base, "simulation.method": "ark4", "simulation.rtol": rtol}
+            )
+        )
         errs.append(np.max(abs(r.dataset.phi.values - ref.dataset.phi.values)))
         nfev.append(r.nfev)
     assert errs[1] < errs[0] / 20
@@ -136,8 +167,15 @@ def test_dense_output_between_steps_converges_with_the_steps():
     for k in (20, 40):
         h = (t1 - t0) / k
         mid = t0 + h * (np.arange(k) + 0.5)
-        ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (t0, t1), y0, method="DOP853",
-                        t_eval=mid, rtol=1e-13, atol=1e-16).y  # fmt: skip
+        ref = solve_ivp(
+            lambda t, y: K.rhs_kernel(t, y, args),
+            (t0, t1),
+            y0,
+            method="DOP853",
+            t_eval=mid,
+            rtol=1e-13,
+            atol=1e-16,
+        ).y
         big = np.full(y0.size, 1e6)
         Y, _, _, _, status, _ = I.ark4(t0, t1, y0, mid, 1e3, big, h, h, args)
         assert status == 0
@@ -148,8 +186,18 @@ def test_dense_output_between_steps_converges_with_the_steps():
 def test_step_cap_ends_the_loop():
     sw = Swimmer.from_config(load_config("prescribed"))
     y0 = sw.initial_state()
-    out = I.ark4(0.0, 1.0, y0, np.array([1.0]), 1e-6, sw.atol_vector(), 1e-3, 1e-4,
-                 sw.kernel_args(np.zeros(0)), 10)  # fmt: skip
+    out = I.ark4(
+        0.0,
+        1.0,
+        y0,
+        np.array([1.0]),
+        1e-6,
+        sw.atol_vector(),
+        1e-3,
+        1e-4,
+        sw.kernel_args(np.zeros(0)),
+        10,
+    )
     assert out[4] == I.TOO_MANY_STEPS
     assert 0.0 < out[5] < 1.0
 
@@ -169,8 +217,11 @@ def test_ark4_with_cpg_drive_converges_to_dopri5():
     ref = simulate(load_config("cpg_feedback", {**base, "simulation.method": "dopri5"}))
     errs = []
     for rtol in (1e-6, 1e-8):
-        r = simulate(load_config("cpg_feedback", {**base, "simulation.method": "ark4",
-                                                  "simulation.rtol": rtol}))  # fmt: skip
+        r = simulate(
+            load_config(
+                "cpg_feedback", {**base, "simulation.method": "ark4", "simulation.rtol": rtol}
+            )
+        )
         errs.append(np.max(abs(r.dataset.phi.values - ref.dataset.phi.values)))
     assert errs[1] < 1e-5
     assert errs[1] < errs[0] / 20
@@ -180,8 +231,12 @@ def test_ark4_with_cpg_drive_converges_to_dopri5():
 def test_ark4_agrees_with_dopri5_beyond_the_split(preset):
     # terms T does not hold: an undamped body (oscillatory stiff modes, which an L-stable method
     # would damp if it did not resolve them) and Lighthill's added mass (docs/fluid.md), explicit
-    base = {"simulation.t_end": 1.0, "simulation.stop": "t_end", "simulation.rtol": 1e-8,
-            "simulation.atol": 1e-11}  # fmt: skip
+    base = {
+        "simulation.t_end": 1.0,
+        "simulation.stop": "t_end",
+        "simulation.rtol": 1e-8,
+        "simulation.atol": 1e-11,
+    }
     a = simulate(load_config(preset, {**base, "simulation.method": "ark4"}))
     b = simulate(load_config(preset, {**base, "simulation.method": "dopri5"}))
     pa, pb = a.dataset.phi.values, b.dataset.phi.values

@@ -157,8 +157,9 @@ def test_the_lock_is_held_across_processes(tmp_path):
             print("held", flush=True)
             sys.stdin.read()
     """)
-    p = subprocess.Popen([sys.executable, "-c", holder], stdin=subprocess.PIPE,
-                         stdout=subprocess.PIPE, text=True)  # fmt: skip
+    p = subprocess.Popen(
+        [sys.executable, "-c", holder], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    )
     try:
         assert p.stdout.readline().strip() == "held"
         from anguilliform._io import DirectoryLocked
@@ -193,8 +194,9 @@ def test_unwritable_sweep_directory_is_one_line_exit_2(tmp_path, monkeypatch):
 
 def test_plot_to_an_unwritable_path_is_one_line_exit_2(tmp_path):
     res = tmp_path / "p.nc"
-    simulate(load_config("prescribed", {"simulation.t_end": 1.0, "simulation.n_links": 8}),
-             output=res)  # fmt: skip
+    simulate(
+        load_config("prescribed", {"simulation.t_end": 1.0, "simulation.n_links": 8}), output=res
+    )
     for target in ("/proc/p.png", "/dev/null/p.png"):
         r = _cli("plot", res, "-o", target)
         assert r.exit_code == 2, r.output

@@ -96,17 +96,41 @@ def test_missing_run_is_not_run():
 
 
 def test_paper_json_has_thirteen_claims_with_fields(tmp_path):
-    records = write_paper_json(tmp_path, fake_metrics(no_taper=1.0, no_lv=1.0, stiff=0.9,
-                                                      no_damping=0.96, freq_2hz=0.71,
-                                                      no_length=0.79, no_velocity=0.77))  # fmt: skip
+    records = write_paper_json(
+        tmp_path,
+        fake_metrics(
+            no_taper=1.0,
+            no_lv=1.0,
+            stiff=0.9,
+            no_damping=0.96,
+            freq_2hz=0.71,
+            no_length=0.79,
+            no_velocity=0.77,
+        ),
+    )
     doc = json.loads((tmp_path / "paper.json").read_text())
     assert [c["id"] for c in doc["claims"]] == [f"P{i}" for i in range(1, 14)]
     for c in doc["claims"]:
-        for key in ("experiment", "claim", "value", "published", "difference", "uncertainty",
-                    "tolerance", "verdict", "criterion", "parts"):  # fmt: skip
+        for key in (
+            "experiment",
+            "claim",
+            "value",
+            "published",
+            "difference",
+            "uncertainty",
+            "tolerance",
+            "verdict",
+            "criterion",
+            "parts",
+        ):
             assert key in c, (c["id"], key)
-        assert c["verdict"] in ("reproduced", "not reproduced", "qualitative: holds",
-                                "qualitative: fails", "calibrated")  # fmt: skip
+        assert c["verdict"] in (
+            "reproduced",
+            "not reproduced",
+            "qualitative: holds",
+            "qualitative: fails",
+            "calibrated",
+        )
     # P1 is the calibration target: its own verdict, outside the counts of predictions
     assert doc["claims_reproduced"] == count_reproduced(records) == 12
     assert doc["predictions"] == 12 and doc["claims_calibrated"] == 1

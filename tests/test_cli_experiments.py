@@ -86,9 +86,17 @@ def _write_sweep(directory, spec: SweepSpec, rows):
     directory.mkdir()
     journal = Journal(directory)
     for i, (point, status, metrics) in enumerate(rows):
-        journal.add({"key": f"k{i}", "index": i, "point": point, "status": status,
-                     "error": "" if status == "ok" else "boom: step cap", "metrics": metrics,
-                     "wall_time_s": 0.5})  # fmt: skip
+        journal.add(
+            {
+                "key": f"k{i}",
+                "index": i,
+                "point": point,
+                "status": status,
+                "error": "" if status == "ok" else "boom: step cap",
+                "metrics": metrics,
+                "wall_time_s": 0.5,
+            }
+        )
     journal.write_table([f"k{i}" for i in range(len(rows))])
     (directory / "spec.json").write_text(json.dumps(dataclasses.asdict(spec)))
 
@@ -135,8 +143,12 @@ def test_sweep_report_sobol_indices_of_a_known_function(tmp_path):
     r = _invoke(["sweep-report", d, "--metrics", "swim_speed"])
     assert r.exit_code == 0, r.output
     report = (d / "report.md").read_text()
-    found = {n: (float(s1), float(st)) for n, s1, st in re.findall(
-        r"\| swim_speed \| (\S+) \| (-?[\d.]+) ± [\d.]+ \| (-?[\d.]+) ± [\d.]+ \|", report)}  # fmt: skip
+    found = {
+        n: (float(s1), float(st))
+        for n, s1, st in re.findall(
+            r"\| swim_speed \| (\S+) \| (-?[\d.]+) ± [\d.]+ \| (-?[\d.]+) ± [\d.]+ \|", report
+        )
+    }
     assert set(found) == {"body.damping", "drive.amplitude"}
     np.testing.assert_allclose(found["body.damping"], [1.0, 1.0], atol=0.05)
     np.testing.assert_allclose(found["drive.amplitude"], [0.0, 0.0], atol=0.05)
@@ -145,10 +157,12 @@ def test_sweep_report_sobol_indices_of_a_known_function(tmp_path):
 
 @pytest.mark.parametrize(
     "make,words",
-    [("nothing", ["no results.nc (run `anguilliform sweep` first)"]),
-     ("bad spec", ["not a readable sweep directory"]),
-     ("no metric", ["--metrics : none given", "(available: swim_speed)"])],
-)  # fmt: skip
+    [
+        ("nothing", ["no results.nc (run `anguilliform sweep` first)"]),
+        ("bad spec", ["not a readable sweep directory"]),
+        ("no metric", ["--metrics : none given", "(available: swim_speed)"]),
+    ],
+)
 def test_sweep_report_refusals_are_one_line_exit_2(tmp_path, make, words):
     spec = SweepSpec("g", "prescribed", "grid", {"body.damping": {"values": [25.0]}})
     d = tmp_path / "sw"

@@ -26,8 +26,9 @@ def _floats(pattern: str, text: str) -> list[float]:
 
 def test_isometric_prints_the_peak_and_writes_the_library_dataset(tmp_path):
     out = tmp_path / "sub" / "iso.nc"  # a missing directory is created
-    r = _invoke(["isometric", "--lengths", "2.6,2.8", "--tetanus", "0.2", "--duration", "0.4",
-                 "-o", out])  # fmt: skip
+    r = _invoke(
+        ["isometric", "--lengths", "2.6,2.8", "--tetanus", "0.2", "--duration", "0.4", "-o", out]
+    )
     assert r.exit_code == 0, r.output
     assert sorted(p.name for p in out.parent.iterdir()) == ["iso.nc", "iso.png"]
     ds = xr.load_dataset(out, engine="h5netcdf")
@@ -53,8 +54,22 @@ def test_isometric_prints_the_peak_and_writes_the_library_dataset(tmp_path):
 
 def test_sine_work_is_minus_the_loop_integral_of_the_csv_traces(tmp_path):
     stem = tmp_path / "s"
-    r = _invoke(["sine", "--phase", "0.1", "--phase", "0.6", "--amplitude", "0.1",
-                 "--frequency", "2", "--csv", "-o", stem])  # fmt: skip
+    r = _invoke(
+        [
+            "sine",
+            "--phase",
+            "0.1",
+            "--phase",
+            "0.6",
+            "--amplitude",
+            "0.1",
+            "--frequency",
+            "2",
+            "--csv",
+            "-o",
+            stem,
+        ]
+    )
     assert r.exit_code == 0, r.output
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.png", "s_0.csv", "s_1.csv"]
     printed = _floats(r"net work per cycle (-?[\d.]+) J/m²", r.stdout)
@@ -78,7 +93,7 @@ def test_workloop_reports_the_maximum_of_its_table(tmp_path):
     ds = xr.load_dataset(out, engine="h5netcdf")
     np.testing.assert_allclose(ds.phase.values, [0.0, 0.25, 0.5, 0.75])
     assert ds.work.attrs["units"] == "J/m^2"
-    (w, ph), = re.findall(r"maximum net work (-?[\d.]+) J/m² at phase ([\d.]+)", r.stdout)  # fmt: skip
+    ((w, ph),) = re.findall(r"maximum net work (-?[\d.]+) J/m² at phase ([\d.]+)", r.stdout)
     best = int(np.argmax(ds.work.values))
     assert float(w) == pytest.approx(float(ds.work[best]), abs=5e-4)
     assert float(ph) == pytest.approx(float(ds.phase[best]))
@@ -101,11 +116,13 @@ def test_fit_recovers_the_rate_constant_of_synthetic_traces(tmp_path):
 
 @pytest.mark.parametrize(
     "args,words",
-    [(["isometric", "--parameter-set", "bogus"], ["bogus"]),
-     (["fit", "{tmp}/none.csv"], ["trace file", "none.csv", "does not exist"]),
-     (["fit", "{tmp}/bad.csv"], ["bad.csv"]),
-     (["fit", "{tmp}/t_0.csv", "--start", "k1"], ["--start 'k1': expected name=value"])],
-)  # fmt: skip
+    [
+        (["isometric", "--parameter-set", "bogus"], ["bogus"]),
+        (["fit", "{tmp}/none.csv"], ["trace file", "none.csv", "does not exist"]),
+        (["fit", "{tmp}/bad.csv"], ["bad.csv"]),
+        (["fit", "{tmp}/t_0.csv", "--start", "k1"], ["--start 'k1': expected name=value"]),
+    ],
+)
 def test_bad_input_is_one_line_exit_2(tmp_path, monkeypatch, args, words):
     (tmp_path / "bad.csv").write_text("not,a,trace\n1,2\n")
     (tmp_path / "t_0.csv").write_text(

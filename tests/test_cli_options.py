@@ -33,10 +33,17 @@ def no_work(monkeypatch):
     def refuse(*a, **k):
         pytest.fail("work started before the option was checked")
 
-    for mod, name in [(cal, "calibrate"), (protocols, "isometric"), (protocols, "sine"),
-                      (protocols, "work_loop"), (readings, "readings_search"),
-                      (reproduce, "reproduce"), (sweep, "run_sweep"), (sweep, "load_sweep"),
-                      (plotting, "animate")]:  # fmt: skip
+    for mod, name in [
+        (cal, "calibrate"),
+        (protocols, "isometric"),
+        (protocols, "sine"),
+        (protocols, "work_loop"),
+        (readings, "readings_search"),
+        (reproduce, "reproduce"),
+        (sweep, "run_sweep"),
+        (sweep, "load_sweep"),
+        (plotting, "animate"),
+    ]:
         monkeypatch.setattr(mod, name, refuse)
 
 
@@ -48,23 +55,35 @@ RANGE_CASES = [
     (["sweep", "spec.toml", "--jobs", "0"], "--jobs", "0", "1 <= value <= 1024"),
     (["readings-search", "-j", "1025"], "--jobs", "1025", "1 <= value <= 1024"),
     (["reproduce", "--jobs", "-3"], "--jobs", "-3", "1 <= value <= 1024"),
-    (["muscle", "sine", "--phase", "0.5", "--phase", "1.5"], "--phase", "1.5", "0.0 <= value <= 1.0"),
+    (
+        ["muscle", "sine", "--phase", "0.5", "--phase", "1.5"],
+        "--phase",
+        "1.5",
+        "0.0 <= value <= 1.0",
+    ),
     (["muscle", "sine", "--amplitude", "2"], "--amplitude", "2", "0.0 <= value <= 1.0"),
     (["muscle", "sine", "--frequency", "1e3"], "--frequency", "1e3", "0.001 <= value <= 100.0"),
     (["muscle", "sine", "--duty", "1"], "--duty", "1", "0.001 <= value <= 0.999"),
     (["muscle", "workloop", "--n-phases", "1"], "--n-phases", "1", "2 <= value <= 1000"),
     (["muscle", "workloop", "--amplitude", "-0.1"], "--amplitude", "-0.1", "0.0 <= value <= 1.0"),
     (["muscle", "isometric", "--tetanus", "0"], "--tetanus", "0", "0.001 <= value <= 100.0"),
-    (["muscle", "isometric", "--duration", "5000"], "--duration", "5000", "0.001 <= value <= 1000.0"),
+    (
+        ["muscle", "isometric", "--duration", "5000"],
+        "--duration",
+        "5000",
+        "0.001 <= value <= 1000.0",
+    ),
     (["muscle", "isometric", "--lengths", "2.7,20"], "--lengths", "20.0", "0.5 <= value <= 10.0"),
     (["muscle", "workloop", "--loops", "0.2,1.5"], "--loops", "1.5", "0.0 <= value <= 1.0"),
-]  # fmt: skip
+]
 
 
 @pytest.mark.parametrize(
     "args,option,value,allowed", RANGE_CASES, ids=[" ".join(c[0][:3]) for c in RANGE_CASES]
 )
-def test_out_of_range_is_refused_before_work(tmp_path, monkeypatch, no_work, args, option, value, allowed):  # fmt: skip
+def test_out_of_range_is_refused_before_work(
+    tmp_path, monkeypatch, no_work, args, option, value, allowed
+):
     monkeypatch.chdir(tmp_path)
     r = _invoke(args)
     assert r.exit_code == 2, r.output
@@ -77,10 +96,12 @@ def test_out_of_range_is_refused_before_work(tmp_path, monkeypatch, no_work, arg
 
 @pytest.mark.parametrize(
     "args,option,allowed",
-    [(["muscle", "sine", "--duty", "nan"], "--duty", "0.001 <= value <= 0.999"),
-     (["calibrate", "--target", "nan"], "--target", "0.01 <= value <= 10.0"),
-     (["muscle", "isometric", "--lengths", "2.7,nan"], "--lengths", "0.5 <= value <= 10.0")],
-)  # fmt: skip
+    [
+        (["muscle", "sine", "--duty", "nan"], "--duty", "0.001 <= value <= 0.999"),
+        (["calibrate", "--target", "nan"], "--target", "0.01 <= value <= 10.0"),
+        (["muscle", "isometric", "--lengths", "2.7,nan"], "--lengths", "0.5 <= value <= 10.0"),
+    ],
+)
 def test_nan_is_named_not_a_number(tmp_path, monkeypatch, no_work, args, option, allowed):
     monkeypatch.chdir(tmp_path)
     r = _invoke(args)
@@ -91,11 +112,16 @@ def test_nan_is_named_not_a_number(tmp_path, monkeypatch, no_work, args, option,
 
 @pytest.mark.parametrize(
     "args,option,words",
-    [(["animate", "x.nc", "--fps", "2.5"], "--fps", "'2.5' is not an integer"),
-     (["muscle", "sine", "--duty", "half"], "--duty", "'half' is not a number"),
-     (["muscle", "isometric", "--lengths", "2.7,abc"], "--lengths",
-      "'2.7,abc': expected comma-separated numbers (mm)")],
-)  # fmt: skip
+    [
+        (["animate", "x.nc", "--fps", "2.5"], "--fps", "'2.5' is not an integer"),
+        (["muscle", "sine", "--duty", "half"], "--duty", "'half' is not a number"),
+        (
+            ["muscle", "isometric", "--lengths", "2.7,abc"],
+            "--lengths",
+            "'2.7,abc': expected comma-separated numbers (mm)",
+        ),
+    ],
+)
 def test_not_a_number_is_named(tmp_path, monkeypatch, no_work, args, option, words):
     monkeypatch.chdir(tmp_path)
     r = _invoke(args)
@@ -129,15 +155,43 @@ def test_in_range_values_reach_the_library(monkeypatch, tmp_path):
 
     monkeypatch.setattr(protocols, "sine", fake_sine)
     monkeypatch.chdir(tmp_path)
-    r = _invoke(["muscle", "sine", "--phase", "0", "--phase", "1", "--amplitude", "1",
-                 "--frequency", "0.001", "--duty", "0.999"])  # fmt: skip
+    r = _invoke(
+        [
+            "muscle",
+            "sine",
+            "--phase",
+            "0",
+            "--phase",
+            "1",
+            "--amplitude",
+            "1",
+            "--frequency",
+            "0.001",
+            "--duty",
+            "0.999",
+        ]
+    )
     assert isinstance(r.exception, Reached), r.output
     assert seen == {"phases": [0.0, 1.0], "amplitude_mm": 1.0, "frequency": 0.001, "duty": 0.999}
 
 
-COMMANDS = [[], ["run"], ["presets"], ["plot"], ["animate"], ["calibrate"], ["reproduce"],
-            ["sweep"], ["sweep-report"], ["readings-search"], ["muscle"], ["muscle", "isometric"],
-            ["muscle", "sine"], ["muscle", "workloop"], ["muscle", "fit"]]  # fmt: skip
+COMMANDS = [
+    [],
+    ["run"],
+    ["presets"],
+    ["plot"],
+    ["animate"],
+    ["calibrate"],
+    ["reproduce"],
+    ["sweep"],
+    ["sweep-report"],
+    ["readings-search"],
+    ["muscle"],
+    ["muscle", "isometric"],
+    ["muscle", "sine"],
+    ["muscle", "workloop"],
+    ["muscle", "fit"],
+]
 
 
 @pytest.mark.parametrize("command", COMMANDS, ids=[" ".join(c) or "app" for c in COMMANDS])

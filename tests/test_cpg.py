@@ -11,9 +11,17 @@ SHORT = {"simulation.stop": "t_end"}
 
 @pytest.mark.slow  # 35 s; the locked control case runs by default (test_cpg_without_feedback_reproduces_control)
 def test_random_phases_lock_to_uniform_lag_equal_to_bias():
-    cfg = load_config("cpg", {**SHORT, "simulation.t_end": 8.0, "cpg.initial_phase": "random",
-                              "cpg.seed": 4, "cpg.coupling_descending": 40.0,
-                              "cpg.coupling_ascending": 40.0})  # fmt: skip
+    cfg = load_config(
+        "cpg",
+        {
+            **SHORT,
+            "simulation.t_end": 8.0,
+            "cpg.initial_phase": "random",
+            "cpg.seed": 4,
+            "cpg.coupling_descending": 40.0,
+            "cpg.coupling_ascending": 40.0,
+        },
+    )
     ds = simulate(cfg).dataset
     sw = Swimmer.from_config(cfg)
     th = ds.cpg_phase.values[:, sw.active]
@@ -43,9 +51,18 @@ def test_cpg_without_feedback_reproduces_control():
 
 
 def _entrain(gain, freq):
-    cfg = load_config("cpg", {**SHORT, "simulation.t_end": 16.0, "muscle.force_density": 0.0,
-                              "cpg.forcing_amplitude": 20.0, "cpg.forcing_region": 0.0,
-                              "cpg.feedback_gain": gain, "cpg.forcing_frequency": freq})  # fmt: skip
+    cfg = load_config(
+        "cpg",
+        {
+            **SHORT,
+            "simulation.t_end": 16.0,
+            "muscle.force_density": 0.0,
+            "cpg.forcing_amplitude": 20.0,
+            "cpg.forcing_region": 0.0,
+            "cpg.feedback_gain": gain,
+            "cpg.forcing_frequency": freq,
+        },
+    )
     return cpg_frequency(simulate(cfg))
 
 

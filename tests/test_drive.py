@@ -106,8 +106,10 @@ def _interrupted_after_two_calls(monkeypatch, cfg, name):
 
 
 def test_batched_step_cap_gives_the_same_partial_result(monkeypatch):
-    cfg = load_config("control", {"simulation.t_end": 2.0, "simulation.max_steps": 40,
-                                  "simulation.method": "dopri5"})  # fmt: skip
+    cfg = load_config(
+        "control",
+        {"simulation.t_end": 2.0, "simulation.max_steps": 40, "simulation.method": "dopri5"},
+    )
     _step_cap_both(monkeypatch, cfg)
 
 

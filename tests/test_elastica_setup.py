@@ -71,11 +71,22 @@ def test_taylor_force_is_the_spec_law_and_resists_the_motion(built):
     velocity[0, 0] = -0.05  # the head node also slides along the body
     node_len = np.full(N + 1, sw.h)
     forces = np.zeros((3, N + 1))
-    elastica_rod._taylor(forces, velocity, tangents, a, fl.density, fl.viscosity,
-                         fl.normal_coefficient, fl.tangential_coefficient, node_len)  # fmt: skip
+    elastica_rod._taylor(
+        forces,
+        velocity,
+        tangents,
+        a,
+        fl.density,
+        fl.viscosity,
+        fl.normal_coefficient,
+        fl.tangential_coefficient,
+        node_len,
+    )
     vn = 0.02
-    fn = (fl.density * a * fl.normal_coefficient * vn + np.sqrt(8 * fl.density * a * fl.viscosity)
-          * np.sqrt(vn)) * vn  # fmt: skip
+    fn = (
+        fl.density * a * fl.normal_coefficient * vn
+        + np.sqrt(8 * fl.density * a * fl.viscosity) * np.sqrt(vn)
+    ) * vn
     ft = fl.tangential_coefficient * np.sqrt(2 * fl.density * a * fl.viscosity) * np.sqrt(vn)
     np.testing.assert_allclose(forces[1], -fn * sw.h, rtol=1e-12)
     np.testing.assert_allclose(forces[0, 0], ft * 0.05 * sw.h, rtol=1e-12)

@@ -31,8 +31,14 @@ def test_momentum_conserved_without_fluid_damping_drive(free_chain):
 def test_energy_error_shrinks_with_rtol(free_chain):
     errs = []
     for rtol in (1e-6, 1e-9):
-        _, ds = _run_free(free_chain, **{"simulation.rtol": rtol, "simulation.atol": rtol * 1e-3,
-                                        "simulation.method": "RK45"})  # fmt: skip
+        _, ds = _run_free(
+            free_chain,
+            **{
+                "simulation.rtol": rtol,
+                "simulation.atol": rtol * 1e-3,
+                "simulation.method": "RK45",
+            },
+        )
         e = (ds.kinetic_energy + ds.elastic_energy).values
         errs.append(np.max(abs(e - e[0])) / e[0])
     assert errs[1] < errs[0] / 30
@@ -41,8 +47,15 @@ def test_energy_error_shrinks_with_rtol(free_chain):
 
 @pytest.mark.parametrize("fluid", [False, True])
 def test_energy_never_increases_with_damping(free_chain, fluid):
-    _, ds = _run_free(free_chain, **{"body.damping": 50.0, "fluid.enabled": fluid,
-                                    "simulation.rtol": 1e-10, "simulation.atol": 1e-13})  # fmt: skip
+    _, ds = _run_free(
+        free_chain,
+        **{
+            "body.damping": 50.0,
+            "fluid.enabled": fluid,
+            "simulation.rtol": 1e-10,
+            "simulation.atol": 1e-13,
+        },
+    )
     e = (ds.kinetic_energy + ds.elastic_energy).values
     assert e[-1] < 0.9 * e[0]  # it really dissipates
     assert np.all(np.diff(e) <= 1e-9 * e[0])
@@ -79,12 +92,22 @@ def _free_free_mode_frequency(n_links, width=0.002):
     omega = beta_l**2 * np.sqrt(ei / (b.density * area * length**4))
     period = 2 * np.pi / omega
     t_end = 2.25 * period
-    cfg = load_config("prescribed", {
-        **over, "simulation.n_links": n_links, "simulation.t_end": t_end,
-        "simulation.method": "DOP853", "simulation.rtol": 1e-10, "simulation.atol": 1e-13,
-        "simulation.output_interval": period / 200, "drive.frequency": 1.0 / t_end,
-        "drive.amplitude": 0.0, "body.damping": 0.0, "fluid.enabled": False,
-    })  # fmt: skip
+    cfg = load_config(
+        "prescribed",
+        {
+            **over,
+            "simulation.n_links": n_links,
+            "simulation.t_end": t_end,
+            "simulation.method": "DOP853",
+            "simulation.rtol": 1e-10,
+            "simulation.atol": 1e-13,
+            "simulation.output_interval": period / 200,
+            "drive.frequency": 1.0 / t_end,
+            "drive.amplitude": 0.0,
+            "body.damping": 0.0,
+            "fluid.enabled": False,
+        },
+    )
     sw = Swimmer.from_config(cfg)
     beta = beta_l / length
     sigma = (np.cosh(beta_l) - np.cos(beta_l)) / (np.sinh(beta_l) - np.sin(beta_l))
@@ -117,12 +140,21 @@ def test_euler_bernoulli_first_free_free_mode():
 
 def test_constant_preferred_curvature_settles_into_arc():
     kappa0 = 10.0  # 1/m
-    cfg = load_config("prescribed", {
-        "simulation.n_links": 10, "simulation.t_end": 3.0, "simulation.method": "Radau",
-        "simulation.rtol": 1e-8, "simulation.atol": 1e-11, "fluid.enabled": False,
-        "drive.amplitude": 0.0, "drive.offset": kappa0, "body.young_modulus": 1e5,
-        "body.damping": 1.2e4,
-    })  # fmt: skip
+    cfg = load_config(
+        "prescribed",
+        {
+            "simulation.n_links": 10,
+            "simulation.t_end": 3.0,
+            "simulation.method": "Radau",
+            "simulation.rtol": 1e-8,
+            "simulation.atol": 1e-11,
+            "fluid.enabled": False,
+            "drive.amplitude": 0.0,
+            "drive.offset": kappa0,
+            "body.young_modulus": 1e5,
+            "body.damping": 1.2e4,
+        },
+    )
     ds = simulate(cfg).dataset
     h = cfg.body.length / cfg.simulation.n_links
     psi = ds.joint_angle.values[-1]
@@ -161,8 +193,15 @@ def test_mirrored_drive_mirrors_trajectory():
 def test_prescribed_speed_converges_with_n():
     speeds = []
     for n in (21, 42, 84):
-        cfg = load_config("prescribed", {"simulation.n_links": n, "simulation.t_end": 2.0,
-                                         "simulation.rtol": 1e-8, "simulation.atol": 1e-11})  # fmt: skip
+        cfg = load_config(
+            "prescribed",
+            {
+                "simulation.n_links": n,
+                "simulation.t_end": 2.0,
+                "simulation.rtol": 1e-8,
+                "simulation.atol": 1e-11,
+            },
+        )
         speeds.append(simulate(cfg).metrics()["swim_speed"])
     d1, d2 = abs(speeds[1] - speeds[0]), abs(speeds[2] - speeds[1])
     assert d2 < d1

@@ -100,15 +100,22 @@ def test_lambda_plateau_at_middle_length():
 
 @pytest.mark.parametrize("velocity_dependence", [False, True])
 def test_relaxation_rate_with_caf_held_fixed(velocity_dependence):
-    par = PAR.with_(length_dependence=False, constant_lambda=0.86,
-                    velocity_dependence=velocity_dependence).as_array()  # fmt: skip
+    par = PAR.with_(
+        length_dependence=False, constant_lambda=0.86, velocity_dependence=velocity_dependence
+    ).as_array()
     caf = 0.7
     A = PAR.k5 * PAR.P0 * 0.86 * caf
     # isometric rise: P' > 0 so v_c = -P'/mu < 0 (shortening branch of (S 35))
     rate = PAR.k5 / (1 + A * PAR.alpha_m / PAR.mu_s) if velocity_dependence else PAR.k5
     p_inf = PAR.P0 * 0.86 * caf
-    sol = solve_ivp(lambda t, p: [_muscle_point(0.0, caf, p[0], PAR.L0, 0.0, 0.0, par)[2]],
-                    (0, 0.1), [0.0], rtol=1e-11, atol=1e-9, dense_output=True)  # fmt: skip
+    sol = solve_ivp(
+        lambda t, p: [_muscle_point(0.0, caf, p[0], PAR.L0, 0.0, 0.0, par)[2]],
+        (0, 0.1),
+        [0.0],
+        rtol=1e-11,
+        atol=1e-9,
+        dense_output=True,
+    )
     t = np.linspace(0.01, 0.1, 10)
     np.testing.assert_allclose(sol.sol(t)[0], p_inf * (1 - np.exp(-rate * t)), rtol=1e-7)
 

@@ -75,9 +75,18 @@ def test_one_dopri5_step_equals_scipy_rk45(name):
     ref.step()
     assert ref.t == pytest.approx(0.25 + h, abs=1e-15)
     Y, n_eval, y1, t, _, _, nfev, n_steps, status = dopri5(
-        0.25, 0.25 + h, y0, np.array([0.25 + h]), rtol, atol, h, np.inf, 10, np.zeros(0),
+        0.25,
+        0.25 + h,
+        y0,
+        np.array([0.25 + h]),
+        rtol,
+        atol,
+        h,
+        np.inf,
+        10,
+        np.zeros(0),
         sw.kernel_args(stim),
-    )  # fmt: skip
+    )
     assert status == 0 and n_steps == 1 and n_eval == 1 and t == 0.25 + h
     assert nfev == 7  # one step: six stages + the FSAL stage
     np.testing.assert_allclose(y1, ref.y, rtol=1e-12, atol=1e-12 * np.abs(ref.y).max())
@@ -93,15 +102,25 @@ def test_rkc_is_second_order():
     y0 = sw.initial_state()
     t0, t1 = 0.0, 0.2
     args = sw.kernel_args(np.zeros(0))
-    ref = solve_ivp(sw.rhs_segment(np.zeros(0)), (t0, t1), y0, method="DOP853", rtol=1e-13,
-                    atol=1e-15).y[:, -1]  # fmt: skip
+    ref = solve_ivp(
+        sw.rhs_segment(np.zeros(0)), (t0, t1), y0, method="DOP853", rtol=1e-13, atol=1e-15
+    ).y[:, -1]
     steps = np.array([4e-3, 2e-3, 1e-3, 5e-4])
     errs = []
     for h in steps:
         _, _, y1, t, _, _, _, _, status = rkc(
-            t0, t1, y0, np.array([t1]), 0.9, np.full(y0.size, 1e3), h, h, 10**6,
-            np.zeros(y0.size + 2), args,
-        )  # fmt: skip
+            t0,
+            t1,
+            y0,
+            np.array([t1]),
+            0.9,
+            np.full(y0.size, 1e3),
+            h,
+            h,
+            10**6,
+            np.zeros(y0.size + 2),
+            args,
+        )
         assert status == 0 and t == t1
         errs.append(np.abs(y1 - ref).max())
     slope = np.polyfit(np.log(steps), np.log(errs), 1)[0]

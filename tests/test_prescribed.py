@@ -35,7 +35,12 @@ def test_the_term_adds_the_preset_wave_into_kappa():
     t = 0.8  # inside the ramp
     add_prescribed_curvature(t, pr.K, pr.omega, pr.ramp, pr.offset, pr.sin_ks, pr.cos_ks, kap)
     want = 0.25 + _direct(
-        t, d.amplitude, 2 * np.pi / (d.wavelength * sw.config.body.length),
-        2 * np.pi * d.frequency, d.ramp_time, d.offset, sw.s_joint,
-    )  # fmt: skip
+        t,
+        d.amplitude,
+        2 * np.pi / (d.wavelength * sw.config.body.length),
+        2 * np.pi * d.frequency,
+        d.ramp_time,
+        d.offset,
+        sw.s_joint,
+    )
     np.testing.assert_allclose(kap, want, rtol=0, atol=1e-13 * d.amplitude)

@@ -45,8 +45,11 @@ def test_kernel_agrees_with_dense_lagrange_on_random_states(preset, model):
 def test_combined_without_added_mass_is_resistive(preset):
     over = {"simulation.t_end": 2.0, "simulation.stop": "t_end"}
     a = simulate(load_config(preset, over)).metrics()
-    b = simulate(load_config(preset, {**over, "fluid.model": "combined",
-                                      "fluid.added_mass_coefficient": 0.0})).metrics()  # fmt: skip
+    b = simulate(
+        load_config(
+            preset, {**over, "fluid.model": "combined", "fluid.added_mass_coefficient": 0.0}
+        )
+    ).metrics()
     for k, v in a.items():
         if isinstance(v, float) and k != "wall_time_s":
             assert b[k] == pytest.approx(v, rel=1e-10, abs=1e-14), k
@@ -56,8 +59,10 @@ def test_combined_without_added_mass_is_resistive(preset):
 def test_rigid_body_pushed_sideways_has_added_mass(ca):
     """A straight untapered body at rest, a known force per unit length f: lateral acceleration
     f / (rho A + C_a rho_f pi a^2), axial f / (rho A) (no added mass along the body), no rotation."""
-    cfg = load_config("prescribed", {"body.taper": 0.0, "fluid.model": "reactive",
-                                     "fluid.added_mass_coefficient": ca})  # fmt: skip
+    cfg = load_config(
+        "prescribed",
+        {"body.taper": 0.0, "fluid.model": "reactive", "fluid.added_mass_coefficient": ca},
+    )
     sw = Swimmer.from_config(cfg)
     n, h = sw.n, sw.h
     b, f = cfg.body, cfg.fluid
@@ -71,8 +76,9 @@ def test_rigid_body_pushed_sideways_has_added_mass(ca):
         for force, expected in (((-s, c), m_line + ma_line), ((c, s), m_line)):  # normal, tangent
             fx, fy = 1e-3 * h * force[0], 1e-3 * h * force[1]  # 1 mN/m
             dy = np.zeros(2 * n + 4)
-            chain.chain_accelerations(n, h, sw.mass, m11, m12, m22, Jt, s, c, np.zeros(n), fx, fy,
-                                   np.zeros(n), dy)  # fmt: skip
+            chain.chain_accelerations(
+                n, h, sw.mass, m11, m12, m22, Jt, s, c, np.zeros(n), fx, fy, np.zeros(n), dy
+            )
             a1 = dy[n + 2 : n + 4] @ np.array([force[0][0], force[1][0]])
             assert a1 == pytest.approx(1e-3 / expected, rel=1e-12)
             assert np.max(abs(dy[n + 4 :])) < 1e-12 * a1 / L
@@ -81,9 +87,16 @@ def test_rigid_body_pushed_sideways_has_added_mass(ca):
 def test_momentum_changes_only_by_the_tail_flux():
     """Reactive only: body + water slice momentum (R 2) changes by the time integral of the tail
     force (R 7, R 8) alone: to solver tolerance over a whole swimming run."""
-    cfg = load_config("prescribed", {"fluid.model": "reactive", "simulation.t_end": 3.0,
-                                     "simulation.rtol": 1e-10, "simulation.atol": 1e-13,
-                                     "simulation.output_interval": 0.002})  # fmt: skip
+    cfg = load_config(
+        "prescribed",
+        {
+            "fluid.model": "reactive",
+            "simulation.t_end": 3.0,
+            "simulation.rtol": 1e-10,
+            "simulation.atol": 1e-13,
+            "simulation.output_interval": 0.002,
+        },
+    )
     b = budgets(simulate(cfg).dataset, cfg)
     t = b["time"]
     p = b["body_momentum"] + b["water_momentum"]
@@ -106,9 +119,15 @@ def test_energy_torque_power_equals_wake_shedding_plus_dissipation():
     energy shed at the tail, m_a w^2 (-u) / 2 (Lighthill), + mean resistive dissipation; over the
     last two cycles to 0.5 % (0.22 % here: the residual is the change of kinetic energy, the run
     being steady to 0.2 % per cycle), and instantaneously, integrated, to solver tolerance (R 9)."""
-    cfg = load_config("control_combined", {"simulation.output_interval": 0.002,
-                                           "simulation.rtol": 1e-9, "simulation.atol": 1e-12,
-                                           "simulation.steady_tolerance": 0.002})  # fmt: skip
+    cfg = load_config(
+        "control_combined",
+        {
+            "simulation.output_interval": 0.002,
+            "simulation.rtol": 1e-9,
+            "simulation.atol": 1e-12,
+            "simulation.steady_tolerance": 0.002,
+        },
+    )
     res = simulate(cfg)
     assert res.dataset.attrs["steady_reached"] == 1
     b = budgets(res.dataset, cfg)
@@ -132,9 +151,16 @@ def test_energy_torque_power_equals_wake_shedding_plus_dissipation():
 def _zero_thrust(amplitude, speed):
     """Mean thrust (N) in the third cycle and Lighthill's U_L = rms(dh/dt) / rms(dh/ds) at the tail
     (BL/s), starting at `speed` (BL/s), for a heavy untapered body (speed nearly constant)."""
-    over = {"fluid.model": "reactive", "drive.amplitude": amplitude, "drive.wavelength": 0.5,
-            "simulation.t_end": 3.0, "body.young_modulus": 1e6, "body.density": 1e4,
-            "drive.ramp_time": 1.0, "body.taper": 0.0}  # fmt: skip
+    over = {
+        "fluid.model": "reactive",
+        "drive.amplitude": amplitude,
+        "drive.wavelength": 0.5,
+        "simulation.t_end": 3.0,
+        "body.young_modulus": 1e6,
+        "body.density": 1e4,
+        "drive.ramp_time": 1.0,
+        "body.taper": 0.0,
+    }
     cfg = load_config("prescribed", over)
     sw = Swimmer.from_config(cfg)
     y0 = sw.initial_state()
@@ -173,8 +199,10 @@ def test_lighthill_thrust_balance_small_amplitude():
 def test_combined_speed_converges_with_n():
     speeds = []
     for n in (21, 42, 84):
-        cfg = load_config("prescribed", {"fluid.model": "combined", "simulation.n_links": n,
-                                         "simulation.t_end": 3.0})  # fmt: skip
+        cfg = load_config(
+            "prescribed",
+            {"fluid.model": "combined", "simulation.n_links": n, "simulation.t_end": 3.0},
+        )
         speeds.append(simulate(cfg).metrics()["swim_speed"])
     d1, d2 = abs(speeds[1] - speeds[0]), abs(speeds[2] - speeds[1])
     assert d2 < 0.6 * d1
@@ -183,8 +211,12 @@ def test_combined_speed_converges_with_n():
 
 @pytest.mark.slow
 def test_combined_run_agrees_with_reference():
-    over = {"simulation.t_end": 2.0, "simulation.stop": "t_end", "simulation.rtol": 1e-11,
-            "simulation.atol": 1e-14}  # fmt: skip
+    over = {
+        "simulation.t_end": 2.0,
+        "simulation.stop": "t_end",
+        "simulation.rtol": 1e-11,
+        "simulation.atol": 1e-14,
+    }
     cfg = load_config("reactive_prescribed", over)
     fast = simulate(cfg).metrics()
     ref = simulate(cfg, reference=True).metrics()
@@ -200,8 +232,21 @@ def test_cli_run_combined_prints_metrics(tmp_path):
 
     from anguilliform.cli import app
 
-    r = CliRunner().invoke(app, ["run", "control", "--set", "fluid.model=combined", "--t-end", "2",
-                                 "-o", str(tmp_path / "c.nc"), "--json", "--no-plot"])  # fmt: skip
+    r = CliRunner().invoke(
+        app,
+        [
+            "run",
+            "control",
+            "--set",
+            "fluid.model=combined",
+            "--t-end",
+            "2",
+            "-o",
+            str(tmp_path / "c.nc"),
+            "--json",
+            "--no-plot",
+        ],
+    )
     assert r.exit_code == 0, r.output
     m = json.loads(r.stdout.strip().splitlines()[-1])
     assert m["swim_speed"] > 0 and 0 < m["wave_speed_ratio"] < 2
@@ -220,8 +265,11 @@ def test_study_table_and_answer_from_metrics():
     from anguilliform.experiments.fluid_study import KEYS, answer, report_section
 
     def row(ratio, l24, l76):
-        return dict.fromkeys(KEYS, 0.5) | {"wave_speed_ratio": ratio, "phase_lag_24": l24,
-                                           "phase_lag_76": l76}  # fmt: skip
+        return dict.fromkeys(KEYS, 0.5) | {
+            "wave_speed_ratio": ratio,
+            "phase_lag_24": l24,
+            "phase_lag_76": l76,
+        }
 
     table = {"control": {"resistive": row(0.78, 0.0, 0.18), "combined": row(0.83, 0.02, 0.13)}}
     text = report_section(table)

@@ -30,10 +30,19 @@ def test_design_has_every_reading_alone_pairs_and_lhs():
 
 
 def test_overrides_of_categorical_and_continuous_axes():
-    over = reading_overrides({"reading.damping_target": 1.0, "reading.strain_scale": 0.6,
-                              "reading.damping_factor": 2.0, "reading.id": 3.0})  # fmt: skip
-    assert over == {"body.damping_target": "absolute", "muscle.strain_scale": 0.6,
-                    "body.damping": 100.0}  # fmt: skip
+    over = reading_overrides(
+        {
+            "reading.damping_target": 1.0,
+            "reading.strain_scale": 0.6,
+            "reading.damping_factor": 2.0,
+            "reading.id": 3.0,
+        }
+    )
+    assert over == {
+        "body.damping_target": "absolute",
+        "muscle.strain_scale": 0.6,
+        "body.damping": 100.0,
+    }
     with pytest.raises(ConfigError, match="unknown reading axis"):
         reading_overrides({"reading.nonsense": 1.0})
 
@@ -69,9 +78,23 @@ def test_cli_run_with_a_reading(tmp_path):
 
     from anguilliform.cli import app
 
-    r = CliRunner().invoke(app, ["run", "no_damping", "--reading", "best_fit", "--t-end", "1.5",
-                                 "--set", "simulation.stop=t_end", "--json", "--no-plot",
-                                 "-o", str(tmp_path / "x.nc")])  # fmt: skip
+    r = CliRunner().invoke(
+        app,
+        [
+            "run",
+            "no_damping",
+            "--reading",
+            "best_fit",
+            "--t-end",
+            "1.5",
+            "--set",
+            "simulation.stop=t_end",
+            "--json",
+            "--no-plot",
+            "-o",
+            str(tmp_path / "x.nc"),
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert "fitted to the published ratios" in r.stderr
     m = json.loads(r.stdout)
@@ -105,11 +128,14 @@ def test_sweep_with_a_reading(tmp_path):
     from anguilliform.experiments.readings import load_reading
 
     spec = tmp_path / "one.toml"
-    spec.write_text('base = "control"\ndesign = "points"\n[fixed]\n"simulation.t_end" = 1.5\n'
-                    '"simulation.stop" = "t_end"\n[[points]]\n"body.taper" = 0.5\n')  # fmt: skip
+    spec.write_text(
+        'base = "control"\ndesign = "points"\n[fixed]\n"simulation.t_end" = 1.5\n'
+        '"simulation.stop" = "t_end"\n[[points]]\n"body.taper" = 0.5\n'
+    )
     out = tmp_path / "sw"
-    r = CliRunner().invoke(app, ["sweep", str(spec), "-o", str(out), "--jobs", "1",
-                                 "--reading", "best_fit"])  # fmt: skip
+    r = CliRunner().invoke(
+        app, ["sweep", str(spec), "-o", str(out), "--jobs", "1", "--reading", "best_fit"]
+    )
     assert r.exit_code == 0, r.output
     fixed = json.loads((out / "spec.json").read_text())["fixed"]
     for k, v in load_reading("best_fit").items():

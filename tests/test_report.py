@@ -13,8 +13,15 @@ from anguilliform.experiments.reproduce import reproduce
 CHROMIUM = next(
     (p for p in ("chromium", "chromium-browser", "google-chrome") if shutil.which(p)), None
 )
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run"]  # fmt: skip
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 PROBE = """<script>window.addEventListener('load', () => {
   const imgs = [...document.images];
   document.body.dataset.images = imgs.length;
@@ -56,8 +63,12 @@ def test_report_loads_in_headless_chromium(tmp_path):
     probe = out / "probe.html"
     probe.write_text(html.replace("</body>", PROBE + "</body>"))
     for _ in range(3):  # a loaded machine can make a headless start fail: try again, not skip
-        dom = subprocess.run([CHROMIUM, *FLAGS, "--virtual-time-budget=20000", "--dump-dom",
-                              probe.as_uri()], capture_output=True, text=True, timeout=120).stdout  # fmt: skip
+        dom = subprocess.run(
+            [CHROMIUM, *FLAGS, "--virtual-time-budget=20000", "--dump-dom", probe.as_uri()],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        ).stdout
         body = re.search(r"<body([^>]*)>", dom)
         if body:
             break

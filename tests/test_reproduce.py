@@ -26,7 +26,9 @@ def test_quick_reproduce_writes_report_and_reuses_runs(tmp_path):
         assert doc["config_hash"] and "lock_hash" in doc, name
     paper = json.loads((out / "paper.json").read_text())
     assert paper["claims"][0]["id"] == "P1" and paper["claims"][0]["verdict"] in (
-        "calibrated", "calibration missed")  # fmt: skip
+        "calibrated",
+        "calibration missed",
+    )
     assert paper["predictions"] == 12
     assert re.search(r"wall time \d+ s\.", report)  # filled in once the report is complete
     mtimes = {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()}
@@ -61,8 +63,16 @@ def test_unknown_run_name_rejected(tmp_path):
 
 
 def test_animation_frame_count(tmp_path):
-    res = simulate(load_config("control", {"simulation.t_end": 1.0, "simulation.stop": "t_end",
-                                           "simulation.output_interval": 0.01}))  # fmt: skip
+    res = simulate(
+        load_config(
+            "control",
+            {
+                "simulation.t_end": 1.0,
+                "simulation.stop": "t_end",
+                "simulation.output_interval": 0.01,
+            },
+        )
+    )
     n_samples = res.dataset.sizes["time"]
     path = tmp_path / "swim.gif"
     n = animate(res, path, every=10)

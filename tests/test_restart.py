@@ -67,9 +67,19 @@ def test_cli_restart_equals_uninterrupted_run(tmp_path):
     )
     assert a.exit_code == 0, a.output
     b = runner.invoke(
-        app, ["run", "prescribed", "--restart", str(tmp_path / "a.nc"), "--t-end", "4",
-              "-o", str(tmp_path / "b.nc"), *common],
-    )  # fmt: skip
+        app,
+        [
+            "run",
+            "prescribed",
+            "--restart",
+            str(tmp_path / "a.nc"),
+            "--t-end",
+            "4",
+            "-o",
+            str(tmp_path / "b.nc"),
+            *common,
+        ],
+    )
     full = runner.invoke(
         app, ["run", "prescribed", "--t-end", "4", "-o", str(tmp_path / "c.nc"), *common]
     )

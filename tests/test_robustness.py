@@ -69,28 +69,83 @@ TOML_EXT = 'extends = "sub/missing.toml"\n'
 
 CASES = [
     # (id, args, words expected in the message); {tmp} is the test's directory
-    ("feedback_gain nan", ["cpg", "--set", "cpg.feedback_gain=nan"], ["cpg.feedback_gain = nan", "not a number"]),
-    ("feedback_gain inf", ["cpg", "--set", "cpg.feedback_gain=inf"], ["cpg.feedback_gain = inf", "not finite"]),
-    ("phase_bias nan", ["cpg", "--set", "cpg.phase_bias=nan"], ["cpg.phase_bias = nan", "not a number"]),
-    ("young_modulus inf dopri5", ["prescribed", "--set", "body.young_modulus=inf", "--set", "simulation.method=dopri5"],
-     ["body.young_modulus = inf", "young_modulus >= 0"]),
-    ("young_modulus inf", ["control", "--set", "body.young_modulus=inf"], ["body.young_modulus = inf"]),
-    ("damping inf", ["control", "--set", "body.damping=inf"], ["body.damping = inf", "damping >= 0"]),
-    ("density inf", ["control", "--set", "body.density=inf"], ["body.density = inf", "density > 0"]),
+    (
+        "feedback_gain nan",
+        ["cpg", "--set", "cpg.feedback_gain=nan"],
+        ["cpg.feedback_gain = nan", "not a number"],
+    ),
+    (
+        "feedback_gain inf",
+        ["cpg", "--set", "cpg.feedback_gain=inf"],
+        ["cpg.feedback_gain = inf", "not finite"],
+    ),
+    (
+        "phase_bias nan",
+        ["cpg", "--set", "cpg.phase_bias=nan"],
+        ["cpg.phase_bias = nan", "not a number"],
+    ),
+    (
+        "young_modulus inf dopri5",
+        ["prescribed", "--set", "body.young_modulus=inf", "--set", "simulation.method=dopri5"],
+        ["body.young_modulus = inf", "young_modulus >= 0"],
+    ),
+    (
+        "young_modulus inf",
+        ["control", "--set", "body.young_modulus=inf"],
+        ["body.young_modulus = inf"],
+    ),
+    (
+        "damping inf",
+        ["control", "--set", "body.damping=inf"],
+        ["body.damping = inf", "damping >= 0"],
+    ),
+    (
+        "density inf",
+        ["control", "--set", "body.density=inf"],
+        ["body.density = inf", "density > 0"],
+    ),
     ("viscosity inf", ["control", "--set", "fluid.viscosity=inf"], ["fluid.viscosity = inf"]),
-    ("force_density inf", ["control", "--set", "muscle.force_density=inf"], ["muscle.force_density = inf"]),
-    ("amplitude nan", ["prescribed", "--set", "drive.amplitude=nan"], ["drive.amplitude = nan", "not a number"]),
-    ("constant_alpha inf", ["control", "--set", "muscle.constant_alpha=inf"], ["muscle.constant_alpha = inf"]),
-    ("t_end nan", ["prescribed", "--t-end", "nan"], ["simulation.t_end = nan", "not a number", "0 < t_end <= 100000"]),
-    ("max_step nan", ["prescribed", "--set", "simulation.max_step=nan"], ["simulation.max_step = nan", "not a number"]),
-    ("rhs not finite at t0", ["prescribed", "--set", "body.young_modulus=1e308"], ["initial rate of change", "not finite"]),
+    (
+        "force_density inf",
+        ["control", "--set", "muscle.force_density=inf"],
+        ["muscle.force_density = inf"],
+    ),
+    (
+        "amplitude nan",
+        ["prescribed", "--set", "drive.amplitude=nan"],
+        ["drive.amplitude = nan", "not a number"],
+    ),
+    (
+        "constant_alpha inf",
+        ["control", "--set", "muscle.constant_alpha=inf"],
+        ["muscle.constant_alpha = inf"],
+    ),
+    (
+        "t_end nan",
+        ["prescribed", "--t-end", "nan"],
+        ["simulation.t_end = nan", "not a number", "0 < t_end <= 100000"],
+    ),
+    (
+        "max_step nan",
+        ["prescribed", "--set", "simulation.max_step=nan"],
+        ["simulation.max_step = nan", "not a number"],
+    ),
+    (
+        "rhs not finite at t0",
+        ["prescribed", "--set", "body.young_modulus=1e308"],
+        ["initial rate of change", "not finite"],
+    ),
     ("malformed TOML", ["{tmp}/bad.toml"], ["bad.toml", "invalid TOML", "line 1"]),
     ("duplicate TOML key", ["{tmp}/dup.toml"], ["dup.toml", "invalid TOML", "line 3"]),
     ("extends missing", ["{tmp}/ext.toml"], ["sub/missing.toml"]),
-    ("output parent is a file", ["prescribed", "-o", "{tmp}/bad.toml/x.nc"], ["--output", "not a directory"]),
+    (
+        "output parent is a file",
+        ["prescribed", "-o", "{tmp}/bad.toml/x.nc"],
+        ["--output", "not a directory"],
+    ),
     ("output is a directory", ["prescribed", "-o", "{tmp}"], ["--output", "is a directory"]),
     ("output in /proc", ["prescribed", "-o", "/proc/x.nc"], ["--output", "cannot write"]),
-]  # fmt: skip
+]
 
 
 def _files(tmp: Path) -> set[str]:
@@ -166,8 +221,9 @@ def test_version_and_flags_in_help():
 def test_calibrate_prints_the_set_to_use(monkeypatch):
     import anguilliform.experiments.calibrate as cal
 
-    fake = cal.CalibrationResult(16.5, {"wave_speed_ratio": 0.78, "swim_speed": 0.4, "slip": 0.5},
-                                 [(16.5, 0.78)])  # fmt: skip
+    fake = cal.CalibrationResult(
+        16.5, {"wave_speed_ratio": 0.78, "swim_speed": 0.4, "slip": 0.5}, [(16.5, 0.78)]
+    )
     monkeypatch.setattr(cal, "calibrate", lambda **kw: fake)
     r = CliRunner().invoke(app, ["calibrate"])
     assert r.exit_code == 0, r.output
@@ -286,8 +342,9 @@ def test_step_cap_through_the_cli_exit_1_with_partial(tmp_path):
 
 @pytest.mark.parametrize("preset, method", [("prescribed", "dopri5"), ("stiff", "rkc")])
 def test_chunked_integration_is_exact(monkeypatch, preset, method):
-    cfg = load_config(preset, {"simulation.t_end": 1.0, "simulation.method": method,
-                               "simulation.stop": "t_end"})  # fmt: skip
+    cfg = load_config(
+        preset, {"simulation.t_end": 1.0, "simulation.method": method, "simulation.stop": "t_end"}
+    )
     ref = simulate(cfg).dataset
     monkeypatch.setattr(SIM, "_CHUNK_STEPS", 3)  # resume after every 3 step attempts
     again = simulate(cfg).dataset
@@ -305,8 +362,19 @@ def test_compiled_integrators_return_on_a_nan_step():
     args = sw.kernel_args(np.zeros(0))
     atol = sw.atol_vector()
     for stepper in (dopri5, rkc):
-        out = stepper(0.0, 1.0, y0, np.array([0.5, 1.0]), 1e-6, atol, np.nan, np.inf, 10**9,
-                      np.zeros(y0.size + 2), args)  # fmt: skip
+        out = stepper(
+            0.0,
+            1.0,
+            y0,
+            np.array([0.5, 1.0]),
+            1e-6,
+            atol,
+            np.nan,
+            np.inf,
+            10**9,
+            np.zeros(y0.size + 2),
+            args,
+        )
         assert out[-1] == NON_FINITE and out[1] == 0
 
 
@@ -334,8 +402,17 @@ def test_library_interrupt_is_a_keyboard_interrupt_with_partial(tmp_path):
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_cli_run_interrupted_writes_partial_and_exits_128_plus_signal(tmp_path, sig, code):
     out = tmp_path / "long.nc"
-    cmd = [sys.executable, "-m", "anguilliform", "run", "prescribed", "--t-end", "2000",
-           "-o", str(out)]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "anguilliform",
+        "run",
+        "prescribed",
+        "--t-end",
+        "2000",
+        "-o",
+        str(out),
+    ]
     p = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
         # the size warning is printed just before simulate() starts: signal 2 s after it

@@ -35,8 +35,15 @@ def _w_matrix(sw, y, hg, stim):
 @pytest.mark.parametrize("target", ["joint", "absolute"])
 def test_banded_solve_is_the_dense_solve_with_the_exact_jacobian(target):
     # rotated straight chain at rest, fluid off, no drive: the rhs is exactly T there
-    cfg = load_config("prescribed", {"simulation.n_links": 12, "fluid.enabled": False,
-                                     "drive.amplitude": 0.0, "body.damping_target": target})  # fmt: skip
+    cfg = load_config(
+        "prescribed",
+        {
+            "simulation.n_links": 12,
+            "fluid.enabled": False,
+            "drive.amplitude": 0.0,
+            "body.damping_target": target,
+        },
+    )
     sw = Swimmer.from_config(cfg)
     y = sw.initial_state()
     y[2 : sw.n + 2] = 0.3
@@ -51,8 +58,9 @@ def test_banded_solve_is_the_dense_solve_with_the_exact_jacobian(target):
 def test_w_matrix_holds_the_muscle_stress_coupling():
     # active muscles (Ca, Caf > 0, P = 0): mechanical rows, the stress rows' dependence on the
     # mechanics, on P and on the bound calcium, and the calcium pair's own 2 x 2 block are exact in T
-    sw = Swimmer.from_config(load_config("control", {"simulation.n_links": 12,
-                                                     "fluid.enabled": False}))  # fmt: skip
+    sw = Swimmer.from_config(
+        load_config("control", {"simulation.n_links": 12, "fluid.enabled": False})
+    )
     n, nm = sw.n, 2 * sw.n_act
     y = sw.initial_state()
     y[2 : n + 2] = 0.3
@@ -66,8 +74,11 @@ def test_w_matrix_holds_the_muscle_stress_coupling():
     mech = np.r_[0 : 2 * n + 4]
     calcium = np.r_[base : base + 2 * nm]
     stress = np.r_[base + 2 * nm : base + 3 * nm]
-    for rows, cols in ((mech, np.r_[mech, stress]), (stress, np.r_[mech, calcium[nm:], stress]),
-                       (calcium, calcium)):  # fmt: skip
+    for rows, cols in (
+        (mech, np.r_[mech, stress]),
+        (stress, np.r_[mech, calcium[nm:], stress]),
+        (calcium, calcium),
+    ):
         scale = np.abs(jac[rows]).max(axis=1, keepdims=True)
         assert np.max(abs(T[rows][:, cols] - jac[rows][:, cols]) / scale) < 1e-5
     assert np.abs(jac[stress][:, calcium[nm:]]).max() > 0  # the Caf -> P coupling is there
@@ -78,8 +89,14 @@ def _fixed_step_error(n, h, t1=0.1):
     sw = Swimmer.from_config(cfg)
     args = sw.kernel_args(np.zeros(0))
     y0 = sw.initial_state()
-    ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (0.0, t1), y0, method="DOP853",
-                    rtol=1e-13, atol=1e-15).y[:, -1]  # fmt: skip
+    ref = solve_ivp(
+        lambda t, y: K.rhs_kernel(t, y, args),
+        (0.0, t1),
+        y0,
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-15,
+    ).y[:, -1]
     # huge tolerances: every step is accepted, max_step makes it exactly h
     big = np.full(y0.size, 1e6)
     _, y1, _, _, status, _ = I.rosw(0.0, t1, y0, np.array([t1]), 1e3, big, h, h, args)
@@ -100,8 +117,12 @@ def test_order_of_convergence_is_three(n):
 
 @pytest.mark.parametrize("n", [21, 84, pytest.param(200, marks=pytest.mark.slow)])
 def test_agrees_with_dopri5_at_tight_tolerance(n):
-    base = {"simulation.n_links": n, "simulation.t_end": 1.0, "simulation.rtol": 1e-8,
-            "simulation.atol": 1e-11}  # fmt: skip
+    base = {
+        "simulation.n_links": n,
+        "simulation.t_end": 1.0,
+        "simulation.rtol": 1e-8,
+        "simulation.atol": 1e-11,
+    }
     a = simulate(load_config("prescribed", {**base, "simulation.method": "rosw"}))
     b = simulate(load_config("prescribed", {**base, "simulation.method": "dopri5"}))
     pa, pb = a.dataset.phi.values, b.dataset.phi.values
@@ -112,12 +133,24 @@ def test_agrees_with_dopri5_at_tight_tolerance(n):
 
 def test_error_control_follows_rtol():
     base = {"simulation.n_links": 21, "simulation.t_end": 1.0}
-    ref = simulate(load_config("prescribed", {**base, "simulation.method": "DOP853",
-                                              "simulation.rtol": 1e-11, "simulation.atol": 1e-14}))  # fmt: skip
+    ref = simulate(
+        load_config(
+            "prescribed",
+            {
+                **base,
+                "simulation.method": "DOP853",
+                "simulation.rtol": 1e-11,
+                "simulation.atol": 1e-14,
+            },
+        )
+    )
     errs, nfev = [], []
     for rtol in (1e-4, 1e-6):
-        r = simulate(load_config("prescribed", {**base, "simulation.method": "rosw",
-                                                "simulation.rtol": rtol}))  # fmt: skip
+        r = simulate(
+            load_config(
+                "prescribed", {**base, "simulation.method": "rosw", "simulation.rtol": rtol}
+            )
+        )
         errs.append(np.max(abs(r.dataset.phi.values - ref.dataset.phi.values)))
         nfev.append(r.nfev)
     # order 3 with an order-2 estimate: error ~ rtol (to within the global accumulation)
@@ -129,8 +162,18 @@ def test_error_control_follows_rtol():
 def test_step_cap_ends_the_loop():
     sw = Swimmer.from_config(load_config("prescribed"))
     y0 = sw.initial_state()
-    out = I.rosw(0.0, 1.0, y0, np.array([1.0]), 1e-6, sw.atol_vector(), 1e-3, 1e-4,
-                 sw.kernel_args(np.zeros(0)), 10)  # fmt: skip
+    out = I.rosw(
+        0.0,
+        1.0,
+        y0,
+        np.array([1.0]),
+        1e-6,
+        sw.atol_vector(),
+        1e-3,
+        1e-4,
+        sw.kernel_args(np.zeros(0)),
+        10,
+    )
     assert out[4] == I.TOO_MANY_STEPS
     assert 0.0 < out[5] < 1.0
 
@@ -148,14 +191,19 @@ def test_rosw_with_cpg_drive_agrees_with_dopri5():
     assert np.max(abs(a.dataset.phi.values - b.dataset.phi.values)) < 1e-4
 
 
-@pytest.mark.parametrize(("preset", "n", "method"), [("prescribed", 21, "dopri5"),
-                                                     ("prescribed", 60, "ark4"),
-                                                     ("prescribed", 100, "ark4"),
-                                                     ("control", 21, "dopri5"),
-                                                     ("control", 50, "ark4"),
-                                                     ("control", 200, "ark4"),
-                                                     ("cpg_feedback", 100, "rkc"),
-                                                     ("cpg_feedback", 300, "rosw")])  # fmt: skip
+@pytest.mark.parametrize(
+    ("preset", "n", "method"),
+    [
+        ("prescribed", 21, "dopri5"),
+        ("prescribed", 60, "ark4"),
+        ("prescribed", 100, "ark4"),
+        ("control", 21, "dopri5"),
+        ("control", 50, "ark4"),
+        ("control", 200, "ark4"),
+        ("cpg_feedback", 100, "rkc"),
+        ("cpg_feedback", 300, "rosw"),
+    ],
+)
 def test_auto_picks_the_method_measured_fastest(preset, n, method):
     # docs/performance.md: the scaling table, both drives, methods interleaved
     sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))

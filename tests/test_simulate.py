@@ -140,6 +140,14 @@ def test_moved_names_stay_importable_from_simulate():
 
     sim = sys.modules["anguilliform.simulate"]  # the package's `simulate` is the function
 
-    for name in ("Result", "SimulationError", "SimulationInterrupted", "open_result",
-                 "build_dataset", "output_size", "cf_global_attributes", "STEP_CAP"):  # fmt: skip
+    for name in (
+        "Result",
+        "SimulationError",
+        "SimulationInterrupted",
+        "open_result",
+        "build_dataset",
+        "output_size",
+        "cf_global_attributes",
+        "STEP_CAP",
+    ):
         assert getattr(sim, name) is getattr(results, name)

@@ -55,9 +55,14 @@ def killer(base, overrides, keep=None):
 
 
 def test_ishigami_indices_match_known_values():
-    spec = SweepSpec("ishigami", "control", "sobol",
-                     {f"x{i}": {"low": -math.pi, "high": math.pi} for i in (1, 2, 3)},
-                     samples=2048, seed=7)  # fmt: skip
+    spec = SweepSpec(
+        "ishigami",
+        "control",
+        "sobol",
+        {f"x{i}": {"low": -math.pi, "high": math.pi} for i in (1, 2, 3)},
+        samples=2048,
+        seed=7,
+    )
     x = np.array([[p[f"x{i}"] for i in (1, 2, 3)] for p in spec.points()])
     y = np.sin(x[:, 0]) + 7 * np.sin(x[:, 1]) ** 2 + 0.1 * x[:, 2] ** 4 * np.sin(x[:, 0])
     idx = sobol_indices(spec.problem(), y, seed=7)
@@ -66,9 +71,11 @@ def test_ishigami_indices_match_known_values():
 
 
 def test_designs_are_deterministic_and_in_range(tmp_path):
-    text = GRID.replace('design = "grid"', 'design = "lhs"\nsamples = 10\nseed = 3').replace(
-        '{ values = [8.0, 16.0] }', '{ low = 5.0, high = 20.0, scale = "log" }').replace(
-        '{ values = [25.0, 50.0] }', '{ low = 10.0, high = 60.0 }')  # fmt: skip
+    text = (
+        GRID.replace('design = "grid"', 'design = "lhs"\nsamples = 10\nseed = 3')
+        .replace("{ values = [8.0, 16.0] }", '{ low = 5.0, high = 20.0, scale = "log" }')
+        .replace("{ values = [25.0, 50.0] }", "{ low = 10.0, high = 60.0 }")
+    )
     a, b = _spec(tmp_path, text).points(), _spec(tmp_path, text).points()
     assert a == b and len(a) == 10
     amp = np.array([p["drive.amplitude"] for p in a])
@@ -159,44 +166,72 @@ def test_edited_spec_is_refused_and_overwrite_starts_over(tmp_path):
 
 
 def test_point_identity_is_the_resolved_configuration_and_version():
-    spec = SweepSpec("s", "prescribed", "points", {}, {"simulation.t_end": 1.0},
-                     [{"body.damping": 25.0}, {"body.damping": 50.0}])  # fmt: skip
+    spec = SweepSpec(
+        "s",
+        "prescribed",
+        "points",
+        {},
+        {"simulation.t_end": 1.0},
+        [{"body.damping": 25.0}, {"body.damping": 50.0}],
+    )
     _, keys = spec.resolve()
     cfg = load_config("prescribed", {"simulation.t_end": 1.0, "body.damping": 25.0})
     assert keys[0] == point_key(cfg.to_toml()) != point_key(cfg.to_toml(), version="0.0.0")
     # the default value written out is the same configuration as leaving it out
-    same = SweepSpec("s", "prescribed", "points", {}, {"simulation.t_end": 1.0},
-                     [{"body.damping": 25.0, "body.taper": cfg.body.taper}])  # fmt: skip
+    same = SweepSpec(
+        "s",
+        "prescribed",
+        "points",
+        {},
+        {"simulation.t_end": 1.0},
+        [{"body.damping": 25.0, "body.taper": cfg.body.taper}],
+    )
     assert same.resolve()[1][0] == keys[0]
 
 
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
-        (('"simulation.n_links" = 8', '"simulation.n_links" = 8\n"body.damping" = 5.0'),
-         "'body.damping': given both in \\[fixed\\] and in \\[parameters\\]"),
-        (("[25.0, 50.0]", "[25.0, 50.0, 25]"),
-         r'parameters\."body\.damping"\.values = \[25\.0, 50\.0, 25\]: 25 given twice'),
-        (('design = "grid"', 'design = "points"\n[[points]]\n"body.damping" = 1.0\n'
-          '[[points]]\n"body.damping" = 1'), "not used by design = 'points'"),
-        (("{ values = [8.0, 16.0] }", "{ valeus = [8.0] }"),
-         r'parameters\."drive\.amplitude"\.valeus: unknown key \(allowed: values, low, high, scale\)'),
+        (
+            ('"simulation.n_links" = 8', '"simulation.n_links" = 8\n"body.damping" = 5.0'),
+            "'body.damping': given both in \\[fixed\\] and in \\[parameters\\]",
+        ),
+        (
+            ("[25.0, 50.0]", "[25.0, 50.0, 25]"),
+            r'parameters\."body\.damping"\.values = \[25\.0, 50\.0, 25\]: 25 given twice',
+        ),
+        (
+            (
+                'design = "grid"',
+                'design = "points"\n[[points]]\n"body.damping" = 1.0\n'
+                '[[points]]\n"body.damping" = 1',
+            ),
+            "not used by design = 'points'",
+        ),
+        (
+            ("{ values = [8.0, 16.0] }", "{ valeus = [8.0] }"),
+            r'parameters\."drive\.amplitude"\.valeus: unknown key \(allowed: values, low, high, scale\)',
+        ),
         (('design = "grid"', 'design = "grid"\nseed = -1'), "seed = -1: input should be greater"),
         (('design = "grid"', 'design = "grid"\nsamples = 2.5'), "samples = 2.5: input should be"),
         (("{ values = [8.0, 16.0] }", "{ low = 1.0, high = nan }"), "design = 'grid' needs"),
-        (('"simulation.t_end" = 1.0', '"simulation.t_end" = 1.0\n"simulation.t_end" = 2.0'),
-         r"invalid TOML: .*line 6"),
+        (
+            ('"simulation.t_end" = 1.0', '"simulation.t_end" = 1.0\n"simulation.t_end" = 2.0'),
+            r"invalid TOML: .*line 6",
+        ),
     ],
-)  # fmt: skip
+)
 def test_invalid_specs_name_file_key_and_value(tmp_path, edit, message):
     with pytest.raises(ConfigError, match=r"g\.toml: .*" + message):
         _spec(tmp_path, GRID.replace(*edit))
 
 
 def test_ranged_and_sobol_rules(tmp_path):
-    lhs = GRID.replace('design = "grid"', 'design = "sobol"\nsamples = 8').replace(
-        "{ values = [8.0, 16.0] }", "{ low = 5.0, high = inf }").replace(
-        "{ values = [25.0, 50.0] }", "{ low = 10.0, high = 60.0 }")  # fmt: skip
+    lhs = (
+        GRID.replace('design = "grid"', 'design = "sobol"\nsamples = 8')
+        .replace("{ values = [8.0, 16.0] }", "{ low = 5.0, high = inf }")
+        .replace("{ values = [25.0, 50.0] }", "{ low = 10.0, high = 60.0 }")
+    )
     with pytest.raises(ConfigError, match=r'"drive\.amplitude"\.high = inf: must be a finite'):
         _spec(tmp_path, lhs)
     with pytest.raises(ConfigError, match="samples = 6: must be a power of 2"):
@@ -207,13 +242,21 @@ def test_ranged_and_sobol_rules(tmp_path):
         _spec(tmp_path, dup)
     # unquoted dotted keys are the same keys
     dotted = GRID.replace('"simulation.t_end"', "simulation.t_end").replace(
-        '"body.damping"', "body.damping")  # fmt: skip
+        '"body.damping"', "body.damping"
+    )
     assert _spec(tmp_path, dotted).points() == _spec(tmp_path).points()
 
 
 def test_journal_skips_torn_and_keyless_lines_and_appends_on_a_new_line(tmp_path, caplog):
-    row = {"key": "a", "index": 0, "point": {"x": 1.0}, "status": "ok", "error": "",
-           "metrics": {"m": 2.0}, "wall_time_s": 0.1}  # fmt: skip
+    row = {
+        "key": "a",
+        "index": 0,
+        "point": {"x": 1.0},
+        "status": "ok",
+        "error": "",
+        "metrics": {"m": 2.0},
+        "wall_time_s": 0.1,
+    }
     good = json.dumps(row)
     (tmp_path / "journal.jsonl").write_text(
         good + "\n" + json.dumps({"index": 1}) + "\n[1, 2]\n" + good.replace('"a"', '"b"')[:30]
@@ -245,8 +288,17 @@ def test_an_interrupt_inside_a_journal_write_waits_until_the_row_is_kept(tmp_pat
     j = Journal(tmp_path)
     monkeypatch.setattr(jmod.json, "dumps", dumps_then_interrupted)
     with pytest.raises(KeyboardInterrupt):
-        j.add({"key": "a", "index": 0, "point": {"x": 1.0}, "status": "ok", "error": "",
-               "metrics": {"m": 2.0}, "wall_time_s": 0.1})  # fmt: skip
+        j.add(
+            {
+                "key": "a",
+                "index": 0,
+                "point": {"x": 1.0},
+                "status": "ok",
+                "error": "",
+                "metrics": {"m": 2.0},
+                "wall_time_s": 0.1,
+            }
+        )
     monkeypatch.undo()
     assert list(j.rows) == ["a"]
     assert list(Journal(tmp_path).rows) == ["a"]
@@ -308,8 +360,9 @@ def test_an_interrupt_during_a_harvest_keeps_every_finished_run(tmp_path, monkey
         return json.dumps(*a, **k)
 
     monkeypatch.setattr(rmod, "wait", wait_until_two)
-    shim = types.SimpleNamespace(dumps=dumps_interrupted_once, loads=json.loads,
-                                 JSONDecodeError=json.JSONDecodeError)  # fmt: skip
+    shim = types.SimpleNamespace(
+        dumps=dumps_interrupted_once, loads=json.loads, JSONDecodeError=json.JSONDecodeError
+    )
     monkeypatch.setattr(jmod, "json", shim)
     out = tmp_path / "int"
     spec = _spec(tmp_path)
@@ -346,11 +399,29 @@ def test_cli_refusals_are_one_line_exit_2_and_write_nothing(tmp_path):
     rep = tmp_path / "rep"
     rep.mkdir()
     j = Journal(rep)
-    j.add({"key": "k", "index": 0, "point": {"body.damping": 1.0}, "status": "ok", "error": "",
-           "metrics": {"swim_speed": 0.3}, "wall_time_s": 0.1})  # fmt: skip
+    j.add(
+        {
+            "key": "k",
+            "index": 0,
+            "point": {"body.damping": 1.0},
+            "status": "ok",
+            "error": "",
+            "metrics": {"swim_speed": 0.3},
+            "wall_time_s": 0.1,
+        }
+    )
     j.write_table(["k"])
-    (rep / "spec.json").write_text(json.dumps({"name": "r", "base": "control", "design": "points",
-                                               "parameters": {}, "points_list": [{"body.damping": 1.0}]}))  # fmt: skip
+    (rep / "spec.json").write_text(
+        json.dumps(
+            {
+                "name": "r",
+                "base": "control",
+                "design": "points",
+                "parameters": {},
+                "points_list": [{"body.damping": 1.0}],
+            }
+        )
+    )
     (rep / "report.md").write_text("good report")
     overlap = tmp_path / "o.toml"
     overlap.write_text(
@@ -358,16 +429,24 @@ def test_cli_refusals_are_one_line_exit_2_and_write_nothing(tmp_path):
     )
     cases = [
         (["sweep", good, "-o", out], "holds a sweep written without point identities"),
-        (["sweep", overlap, "-o", tmp_path / "n"],
-         r"o\.toml: 'body\.damping': given both in \[fixed\] and in \[parameters\]"),
+        (
+            ["sweep", overlap, "-o", tmp_path / "n"],
+            r"o\.toml: 'body\.damping': given both in \[fixed\] and in \[parameters\]",
+        ),
         (["sweep", good, "-o", a_file], "exists and is not a directory"),
-        (["sweep", good, "-o", tmp_path / "n", "--scheduler", "tcp://127.0.0.1:1"],
-         "scheduler 'tcp://127.0.0.1:1': cannot connect"),
-        (["sweep-report", rep, "--metrics", "swim_speed,nonsense"],
-         "'nonsense' not in .* \\(available: swim_speed\\)"),
-        (["reproduce", "--quick", "--only", "control", "-o", a_file],
-         "--output '.*file.txt': exists and is not a directory"),
-    ]  # fmt: skip
+        (
+            ["sweep", good, "-o", tmp_path / "n", "--scheduler", "tcp://127.0.0.1:1"],
+            "scheduler 'tcp://127.0.0.1:1': cannot connect",
+        ),
+        (
+            ["sweep-report", rep, "--metrics", "swim_speed,nonsense"],
+            "'nonsense' not in .* \\(available: swim_speed\\)",
+        ),
+        (
+            ["reproduce", "--quick", "--only", "control", "-o", a_file],
+            "--output '.*file.txt': exists and is not a directory",
+        ),
+    ]
     for args, message in cases:
         t0 = time.monotonic()
         r = _cli(*args)

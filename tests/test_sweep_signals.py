@@ -125,8 +125,14 @@ def test_kill_9_leaves_no_process_and_resumes(tmp_path):
 @pytest.mark.slow
 def test_interrupted_reproduce_reports_stops_workers_and_resumes(tmp_path):
     args = [*CLI, "reproduce", "--quick", "--only", "control,no_damping,no_taper", "-o", "rep"]
-    proc = subprocess.Popen([*args, "-j", "2"], cwd=tmp_path, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    proc = subprocess.Popen(
+        [*args, "-j", "2"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     runs = tmp_path / "rep" / "runs"
     deadline = time.monotonic() + 120
     while not (runs.exists() and any(runs.glob("*.nc"))):

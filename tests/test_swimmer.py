@@ -74,8 +74,15 @@ def test_no_stimulus_stays_straight_and_still():
 
 
 def test_stimulated_muscles_without_force_leave_the_body_straight():
-    cfg = load_config("control", {**SHORT, "simulation.t_end": 2.0, "muscle.left_force_factor": 0.0,
-                                  "muscle.right_force_factor": 0.0})  # fmt: skip
+    cfg = load_config(
+        "control",
+        {
+            **SHORT,
+            "simulation.t_end": 2.0,
+            "muscle.left_force_factor": 0.0,
+            "muscle.right_force_factor": 0.0,
+        },
+    )
     ds = simulate(cfg).dataset
     assert float(ds.calcium_bound.max()) > 0.5 and float(ds.stress.max()) > 1e4  # muscles work
     assert np.max(abs(ds.phi.values)) == 0.0
@@ -92,8 +99,12 @@ def test_straight_mean_path_and_left_right_mirror():
     tight = {"simulation.rtol": 1e-10, "simulation.atol": 1e-13}
     over = {**base, **tight, "muscle.right_force_factor": 0.7}
     r = simulate(load_config("control", over)).dataset
-    m = simulate(load_config("control", {**base, **tight, "muscle.left_force_factor": 0.7,
-                                         "activation.leading_side": "right"})).dataset  # fmt: skip
+    m = simulate(
+        load_config(
+            "control",
+            {**base, **tight, "muscle.left_force_factor": 0.7, "activation.leading_side": "right"},
+        )
+    ).dataset
     assert np.max(abs(r.com_y.values)) > 1e-3
     np.testing.assert_allclose(m.com_x.values, r.com_x.values, atol=1e-9)
     np.testing.assert_allclose(m.com_y.values, -r.com_y.values, atol=1e-9)
@@ -145,8 +156,21 @@ def test_every_experiment_preset_loads_and_extends_control():
     from anguilliform import list_presets
 
     names = set(list_presets())
-    expected = {"control", "turn", "no_fluid", "stiff", "no_taper", "no_damping", "no_lv", "no_lv_half",
-                "no_length", "no_velocity", "no_length_half", "no_velocity_half", "freq_2hz"}  # fmt: skip
+    expected = {
+        "control",
+        "turn",
+        "no_fluid",
+        "stiff",
+        "no_taper",
+        "no_damping",
+        "no_lv",
+        "no_lv_half",
+        "no_length",
+        "no_velocity",
+        "no_length_half",
+        "no_velocity_half",
+        "freq_2hz",
+    }
     assert expected <= names
     control = load_config("control")
     for n in expected - {"control"}:
@@ -170,8 +194,12 @@ def test_per_joint_arrays_roundtrip(tmp_path, control_short):
 @pytest.mark.parametrize("preset", ["control", "prescribed"])
 def test_fast_path_agrees_with_numpy_reference(preset):
     """Compiled O(N) kernel + compiled DOPRI5 vs plain numpy dense-Lagrange rhs with DOP853."""
-    over = {"simulation.t_end": 2.0, "simulation.stop": "t_end", "simulation.rtol": 1e-11,
-            "simulation.atol": 1e-14}  # fmt: skip
+    over = {
+        "simulation.t_end": 2.0,
+        "simulation.stop": "t_end",
+        "simulation.rtol": 1e-11,
+        "simulation.atol": 1e-14,
+    }
     # at rtol 1e-9 the heading drift of the two paths still differs by 1e-6 relative (solver
     # error, not model error: both move together as rtol shrinks), hence 1e-11
     cfg = load_config(preset, over)

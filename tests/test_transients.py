@@ -34,8 +34,21 @@ def test_fit_r2_of_a_travelling_wave_and_of_scrambled_times():
 
 def test_transient_run_is_not_steady_warns_and_the_file_gives_the_same_drift(tmp_path):
     path = tmp_path / "c.nc"
-    r = CliRunner().invoke(app, ["run", "control", "--t-end", "3", "--set", "simulation.stop=t_end",
-                                 "-o", str(path), "--json"], env=WIDE)  # fmt: skip
+    r = CliRunner().invoke(
+        app,
+        [
+            "run",
+            "control",
+            "--t-end",
+            "3",
+            "--set",
+            "simulation.stop=t_end",
+            "-o",
+            str(path),
+            "--json",
+        ],
+        env=WIDE,
+    )
     assert r.exit_code == 0, r.output
     m = json.loads(r.stdout.strip().splitlines()[-1])
     tol = load_config("control").simulation.steady_tolerance
@@ -52,8 +65,10 @@ def test_transient_run_is_not_steady_warns_and_the_file_gives_the_same_drift(tmp
     # by hand: cycle-mean speeds of the last two cycles from the centre of mass
     ds = res.dataset
     t = ds.time.values
-    com = [np.array([np.interp(e, t, ds.com_x.values), np.interp(e, t, ds.com_y.values)])
-           for e in (3.0, 2.0, 1.0)]  # fmt: skip
+    com = [
+        np.array([np.interp(e, t, ds.com_x.values), np.interp(e, t, ds.com_y.values)])
+        for e in (3.0, 2.0, 1.0)
+    ]
     v3, v2 = np.hypot(*(com[0] - com[1])), np.hypot(*(com[1] - com[2]))
     assert m["speed_drift_per_cycle"] == pytest.approx(abs(v3 - v2) / v3, rel=1e-12)
     assert METRIC_UNITS["steady"] == "boolean" and METRIC_UNITS["speed_drift_per_cycle"] == "1"
@@ -77,8 +92,9 @@ def test_steady_run_and_a_steady_turn():
     turn = simulate(load_config("turn")).metrics()
     assert turn["steady"] and turn["heading_drift_spread"] <= 0.1
     # R = path per cycle / heading change per cycle: U T / |Δψ| (BL)
-    assert turn["turning_radius"] == pytest.approx(turn["swim_speed"] / abs(turn["heading_drift"]),
-                                                   rel=0.02)  # fmt: skip
+    assert turn["turning_radius"] == pytest.approx(
+        turn["swim_speed"] / abs(turn["heading_drift"]), rel=0.02
+    )
     assert 1.0 < turn["turning_radius"] < 4.0
     assert "turning_radius" not in turn["notes"]
 
@@ -93,8 +109,10 @@ def test_speed_drift_of_a_body_that_does_not_swim_is_measured_against_the_floor(
 
 
 def test_no_travelling_wave_gives_null_ratios_with_notes():
-    cfg = load_config("cpg_feedback", {"cpg.feedback_gain": 1e6, "simulation.t_end": 2.0,
-                                       "simulation.n_links": 11})  # fmt: skip
+    cfg = load_config(
+        "cpg_feedback",
+        {"cpg.feedback_gain": 1e6, "simulation.t_end": 2.0, "simulation.n_links": 11},
+    )
     m = simulate(cfg).metrics()
     assert m["curvature_wave_r2"] < MIN_WAVE_R2 or m["activation_wave_r2"] < MIN_WAVE_R2
     assert m["wave_speed_ratio"] is None and m["slip"] is None
@@ -112,34 +130,59 @@ def _write_sweep(directory, spec: SweepSpec, rows):
     directory.mkdir()
     journal = Journal(directory)
     for i, (point, metrics) in enumerate(rows):
-        journal.add({"key": f"k{i}", "index": i, "point": point, "status": "ok", "error": "",
-                     "metrics": metrics, "wall_time_s": 0.5})  # fmt: skip
+        journal.add(
+            {
+                "key": f"k{i}",
+                "index": i,
+                "point": point,
+                "status": "ok",
+                "error": "",
+                "metrics": metrics,
+                "wall_time_s": 0.5,
+            }
+        )
     journal.write_table([f"k{i}" for i in range(len(rows))])
     (directory / "spec.json").write_text(json.dumps(dataclasses.asdict(spec)))
 
 
 def _indices(report: str, metric: str) -> dict[str, tuple[float, float]]:
-    return {n: (float(a), float(b)) for n, a, b in re.findall(
-        rf"\| {metric} \| (\S+) \| (-?[\d.]+) ± [\d.]+ \| (-?[\d.]+) ± [\d.]+ \|", report)}  # fmt: skip
+    return {
+        n: (float(a), float(b))
+        for n, a, b in re.findall(
+            rf"\| {metric} \| (\S+) \| (-?[\d.]+) ± [\d.]+ \| (-?[\d.]+) ± [\d.]+ \|", report
+        )
+    }
 
 
 def test_sweep_report_counts_marks_and_excludes_unsteady_points(tmp_path):
     # y = x1 on steady points; the unsteady ones (x2 > 17, a quarter of the design) carry a
     # transient 100 + 50 x2 that, kept, makes x2 matter
-    params = {"body.damping": {"low": 10.0, "high": 60.0},
-              "drive.amplitude": {"low": 5.0, "high": 20.0}}  # fmt: skip
+    params = {
+        "body.damping": {"low": 10.0, "high": 60.0},
+        "drive.amplitude": {"low": 5.0, "high": 20.0},
+    }
     spec = SweepSpec("s", "prescribed", "sobol", params, samples=64, seed=3)
     rows = []
     for p in spec.points():
         steady = p["drive.amplitude"] <= 17.0
         y = p["body.damping"] if steady else 100 + 50 * p["drive.amplitude"]
-        rows.append((p, {"swim_speed": y, "steady": steady, "wave_speed_ratio": None,
-                         "speed_drift_per_cycle": 0.001 if steady else 0.2}))  # fmt: skip
+        rows.append(
+            (
+                p,
+                {
+                    "swim_speed": y,
+                    "steady": steady,
+                    "wave_speed_ratio": None,
+                    "speed_drift_per_cycle": 0.001 if steady else 0.2,
+                },
+            )
+        )
     n_bad = sum(not r[1]["steady"] for r in rows)
     d = tmp_path / "sob"
     _write_sweep(d, spec, rows)
-    run = CliRunner().invoke(app, ["sweep-report", str(d), "--metrics", "swim_speed,wave_speed_ratio"],
-                             env=WIDE)  # fmt: skip
+    run = CliRunner().invoke(
+        app, ["sweep-report", str(d), "--metrics", "swim_speed,wave_speed_ratio"], env=WIDE
+    )
     assert run.exit_code == 0, run.output
     assert f"{n_bad} of {len(rows)} ok points are not steady" in " ".join(run.stdout.split())
     report = (d / "report.md").read_text()
@@ -150,8 +193,9 @@ def test_sweep_report_counts_marks_and_excludes_unsteady_points(tmp_path):
     np.testing.assert_allclose(found["body.damping"], [1.0, 1.0], atol=0.1)
     np.testing.assert_allclose(found["drive.amplitude"], [0.0, 0.0], atol=0.1)
     assert not _indices(report, "wave_speed_ratio")  # null everywhere: NaN, no indices
-    run = CliRunner().invoke(app, ["sweep-report", str(d), "--metrics", "swim_speed",
-                                   "--include-transients"], env=WIDE)  # fmt: skip
+    run = CliRunner().invoke(
+        app, ["sweep-report", str(d), "--metrics", "swim_speed", "--include-transients"], env=WIDE
+    )
     assert run.exit_code == 0, run.output
     kept = _indices((d / "report.md").read_text(), "swim_speed")
     assert kept["drive.amplitude"][1] > 0.3  # the transients dominate when kept

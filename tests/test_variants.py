@@ -13,8 +13,10 @@ from anguilliform.analysis.waves import VARIANTS, variant_ratio, wave_analysis
 
 def travelling_wave(speed_bl: float, n_links: int = 21, cycles: float = 3.0) -> tuple:
     """A dataset of a body whose link angles carry a sinusoidal wave of known speed (BL/s)."""
-    cfg = load_config("prescribed", {"simulation.n_links": n_links, "drive.frequency": 1.0,
-                                     "drive.wavelength": 1.0})  # fmt: skip
+    cfg = load_config(
+        "prescribed",
+        {"simulation.n_links": n_links, "drive.frequency": 1.0, "drive.wavelength": 1.0},
+    )
     length = cfg.body.length
     h = length / n_links
     s_link = (np.arange(n_links) + 0.5) * h
@@ -25,10 +27,13 @@ def travelling_wave(speed_bl: float, n_links: int = 21, cycles: float = 3.0) -> 
     phi = 0.3 * np.sin(phase)
     kappa = 0.3 * k * np.cos(k * s_joint[None, :] - 2 * np.pi * t[:, None])
     ds = xr.Dataset(
-        {"phi": (("time", "link"), phi), "curvature": (("time", "joint"), kappa),
-         "s_joint": ("joint", s_joint)},
+        {
+            "phi": (("time", "link"), phi),
+            "curvature": (("time", "joint"), kappa),
+            "s_joint": ("joint", s_joint),
+        },
         coords={"time": t},
-    )  # fmt: skip
+    )
     return ds, cfg
 
 
@@ -60,8 +65,21 @@ def test_default_variant_is_the_ratio_and_cli_shows_variants(tmp_path):
     from anguilliform.cli import app
 
     out = tmp_path / "c.nc"
-    r = CliRunner().invoke(app, ["run", "control", "--t-end", "3", "--set", "simulation.stop=t_end",
-                                 "--json", "--no-plot", "-o", str(out)])  # fmt: skip
+    r = CliRunner().invoke(
+        app,
+        [
+            "run",
+            "control",
+            "--t-end",
+            "3",
+            "--set",
+            "simulation.stop=t_end",
+            "--json",
+            "--no-plot",
+            "-o",
+            str(out),
+        ],
+    )
     assert r.exit_code == 0, r.output
     m = json.loads(r.stdout)
     v = m["wave_speed_ratio_variants"]

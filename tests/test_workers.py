@@ -111,8 +111,14 @@ def test_forked_worker_signals_streams_blas_and_results():
     to the real stdout and stderr (not the parent's redirected ones), has one BLAS thread, and
     gives the run of this process bit for bit."""
     env = {k: v for k, v in os.environ.items() if k != "ANGUILLIFORM_START_METHOD"}
-    r = subprocess.run([sys.executable, "-c", _FRESH], capture_output=True, text=True,
-                       timeout=300, env=env, cwd=Path(__file__).parent.parent)  # fmt: skip
+    r = subprocess.run(
+        [sys.executable, "-c", _FRESH],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        cwd=Path(__file__).parent.parent,
+    )
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout.strip().splitlines()[-1])
     assert out["method"] == "fork" and out["pid"] != out["parent"]
@@ -132,8 +138,9 @@ def test_spawned_worker_result_equals_in_process(monkeypatch):
     assert np.array_equal(here, there)
 
 
-@pytest.mark.parametrize("command", [["sweep", "s.toml", "-o", "out"], ["reproduce", "--quick",
-                                                                       "-o", "out"]])  # fmt: skip
+@pytest.mark.parametrize(
+    "command", [["sweep", "s.toml", "-o", "out"], ["reproduce", "--quick", "-o", "out"]]
+)
 def test_bad_start_method_is_one_line_exit_2_before_any_work(tmp_path, monkeypatch, command):
     from typer.testing import CliRunner
 

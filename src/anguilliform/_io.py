@@ -111,9 +111,14 @@ class ProgressBar:
         # redrawn by update() only: no refresh thread, so that sweep and reproduce can fork their
         # workers from this process with no other thread holding a lock (experiments/_workers.py)
         self._p = Progress(
-            TextColumn(label), BarColumn(), count, *(TextColumn(c) for c in columns),
-            TimeRemainingColumn(), transient=transient, auto_refresh=False,
-        )  # fmt: skip
+            TextColumn(label),
+            BarColumn(),
+            count,
+            *(TextColumn(c) for c in columns),
+            TimeRemainingColumn(),
+            transient=transient,
+            auto_refresh=False,
+        )
         self._task = self._p.add_task(label, total=total, completed=completed, **fields)  # type: ignore[arg-type]
         self._t0 = time.perf_counter()
         self._delay = delay

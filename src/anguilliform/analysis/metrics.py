@@ -145,15 +145,27 @@ def compute_metrics(
 
 
 #: The wave metrics, None when no wave analysis is possible.
-_WAVE_KEYS = ("curvature_wave_speed", "curvature_wave_speed_convex", "curvature_wave_speed_concave",
-              "curvature_wave_speed_harmonic", "activation_wave_speed", "wave_speed_ratio", "slip",
-              "wave_speed_ratio_min", "wave_speed_ratio_max", "curvature_wave_r2",
-              "curvature_wave_r2_harmonic", "activation_wave_r2",
-              "curvature_wave_local_min_position", "curvature_wave_tail_slowness")  # fmt: skip
+_WAVE_KEYS = (
+    "curvature_wave_speed",
+    "curvature_wave_speed_convex",
+    "curvature_wave_speed_concave",
+    "curvature_wave_speed_harmonic",
+    "activation_wave_speed",
+    "wave_speed_ratio",
+    "slip",
+    "wave_speed_ratio_min",
+    "wave_speed_ratio_max",
+    "curvature_wave_r2",
+    "curvature_wave_r2_harmonic",
+    "activation_wave_r2",
+    "curvature_wave_local_min_position",
+    "curvature_wave_tail_slowness",
+)
 
 
-def _fitted(m: dict[str, Any], notes: dict[str, str], key: str, value: float, r2: float,
-            what: str) -> bool:  # fmt: skip
+def _fitted(
+    m: dict[str, Any], notes: dict[str, str], key: str, value: float, r2: float, what: str
+) -> bool:
     """m[key] = value when the passage times fit a travelling wave (R² ≥ MIN_WAVE_R2), else None
     and a note; True when it fits."""
     ok = r2 >= MIN_WAVE_R2
@@ -172,16 +184,46 @@ def _wave_metrics(
     m["curvature_wave_r2"] = min(r2_vex, r2_cave)
     m["curvature_wave_r2_harmonic"] = waves["curvature_wave_r2_harmonic"]
     m["activation_wave_r2"] = waves["activation_wave_r2"]
-    vex = _fitted(m, notes, "curvature_wave_speed_convex", waves["curvature_wave_speed_convex"],
-                  r2_vex, "convex (maximal) curvature")  # fmt: skip
-    cave = _fitted(m, notes, "curvature_wave_speed_concave", waves["curvature_wave_speed_concave"],
-                   r2_cave, "concave (minimal) curvature")  # fmt: skip
-    curv = _fitted(m, notes, "curvature_wave_speed", waves["curvature_wave_speed"],
-                   m["curvature_wave_r2"], "convex or concave curvature")  # fmt: skip
-    _fitted(m, notes, "curvature_wave_speed_harmonic", waves["curvature_wave_speed_harmonic"],
-            m["curvature_wave_r2_harmonic"], "curvature harmonic")  # fmt: skip
-    act = _fitted(m, notes, "activation_wave_speed", waves["activation_wave_speed"],
-                  m["activation_wave_r2"], "activation onset")  # fmt: skip
+    vex = _fitted(
+        m,
+        notes,
+        "curvature_wave_speed_convex",
+        waves["curvature_wave_speed_convex"],
+        r2_vex,
+        "convex (maximal) curvature",
+    )
+    cave = _fitted(
+        m,
+        notes,
+        "curvature_wave_speed_concave",
+        waves["curvature_wave_speed_concave"],
+        r2_cave,
+        "concave (minimal) curvature",
+    )
+    curv = _fitted(
+        m,
+        notes,
+        "curvature_wave_speed",
+        waves["curvature_wave_speed"],
+        m["curvature_wave_r2"],
+        "convex or concave curvature",
+    )
+    _fitted(
+        m,
+        notes,
+        "curvature_wave_speed_harmonic",
+        waves["curvature_wave_speed_harmonic"],
+        m["curvature_wave_r2_harmonic"],
+        "curvature harmonic",
+    )
+    act = _fitted(
+        m,
+        notes,
+        "activation_wave_speed",
+        waves["activation_wave_speed"],
+        m["activation_wave_r2"],
+        "activation onset",
+    )
     for key, ok in (("wave_speed_ratio", curv and act), ("slip", curv)):
         m[key] = None
         if not ok:
@@ -200,9 +242,12 @@ def _wave_metrics(
 
 
 def _variant_metrics(
-    m: dict[str, Any], ds: xr.Dataset, config: Config, analysis: RunAnalysis,
+    m: dict[str, Any],
+    ds: xr.Dataset,
+    config: Config,
+    analysis: RunAnalysis,
     notes: dict[str, str],
-) -> None:  # fmt: skip
+) -> None:
     """The ratio under every analysis variant and their spread; all None (with a note) when the
     default analysis finds no travelling wave."""
     if m["wave_speed_ratio"] is None:
@@ -276,11 +321,21 @@ def per_joint_arrays(
         )
     except ValueError:  # no waves to analyse (fewer than 3 active joints)
         pass
-    new["phase_lag"] = ("joint", lag, {"units": "1", "note": "NaN at joints without muscles",
-                                       "long_name": "phase lag, fraction of a cycle: onset -> max convex curvature"})  # fmt: skip
+    new["phase_lag"] = (
+        "joint",
+        lag,
+        {
+            "units": "1",
+            "note": "NaN at joints without muscles",
+            "long_name": "phase lag, fraction of a cycle: onset -> max convex curvature",
+        },
+    )
     work = analysis.work()
-    for k, name in (("net", "work_per_joint"), ("positive", "work_positive_per_joint"),
-                    ("negative", "work_negative_per_joint")):  # fmt: skip
+    for k, name in (
+        ("net", "work_per_joint"),
+        ("positive", "work_positive_per_joint"),
+        ("negative", "work_negative_per_joint"),
+    ):
         new[name] = (
             ("side", "joint"),
             work[k],

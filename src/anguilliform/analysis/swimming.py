@@ -105,9 +105,12 @@ def _steady_turn(
     if spread is None or spread > MAX_TURN_SPREAD:
         return False, (
             "not a steady turn: the heading drift of the last three cycles "
-            + ("is undefined (fewer than four cycles)" if spread is None
-               else f"spreads by {100 * spread:.0f} % of its mean (> {100 * MAX_TURN_SPREAD:g} %)")
-        )  # fmt: skip
+            + (
+                "is undefined (fewer than four cycles)"
+                if spread is None
+                else f"spreads by {100 * spread:.0f} % of its mean (> {100 * MAX_TURN_SPREAD:g} %)"
+            )
+        )
     return True, None
 
 
@@ -142,8 +145,11 @@ def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     # steadiness of a turn: heading drift of each of the last three cycles (needs four cycles)
     drifts = []
     if swims and t1 - 4 * period >= t[0] - 1e-9:
-        ends = [np.array([np.interp(t1 - k * period, t, com[:, i]) for i in range(2)])
-                for k in range(5) if t1 - k * period >= t[0] - 1e-9]  # fmt: skip
+        ends = [
+            np.array([np.interp(t1 - k * period, t, com[:, i]) for i in range(2)])
+            for k in range(5)
+            if t1 - k * period >= t[0] - 1e-9
+        ]
         steps = [ends[k] - ends[k + 1] for k in range(len(ends) - 1)]
         for a, b in zip(steps[1:], steps[:-1], strict=True):  # (earlier, later) cycle pairs
             drifts.append(float(math.atan2(a[0] * b[1] - a[1] * b[0], a @ b)))
@@ -151,8 +157,11 @@ def swimming_metrics(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     if len(drifts) >= 3 and abs(np.mean(drifts)) > 1e-12:
         spread = float(np.ptp(drifts) / abs(np.mean(drifts)))
     speed_drift_per_cycle, n_cycles = speed_drift(ds, config)
-    steady = (n_cycles >= 3 and speed_drift_per_cycle is not None
-              and speed_drift_per_cycle <= config.simulation.steady_tolerance)  # fmt: skip
+    steady = (
+        n_cycles >= 3
+        and speed_drift_per_cycle is not None
+        and speed_drift_per_cycle <= config.simulation.steady_tolerance
+    )
     notes: dict[str, str] = {}
     if n_cycles < 3:
         notes["steady"] = f"only {n_cycles} complete cycle(s) recorded: steadiness needs three"

@@ -58,13 +58,17 @@ def wave_analysis(
     kappa = data.values("curvature")[:, region]
     if np.min(np.ptp(kappa[in_cycle], axis=0)) < 1e-9:
         raise ValueError("the curvature does not oscillate at every joint of the region: no waves")
-    convex, concave, harmonic = (data.passage_times(("joints",), k, t0, t1)[region]
-                                 for k in ("convex", "concave", "harmonic"))  # fmt: skip
+    convex, concave, harmonic = (
+        data.passage_times(("joints",), k, t0, t1)[region]
+        for k in ("convex", "concave", "harmonic")
+    )
     # the harmonic (beyond the source): the time of maximum of each joint's first Fourier
     # harmonic, insensitive to flat-topped or double-peaked curvature maxima (which make the
     # sample maximum jump)
-    r2 = {k: fit_r2(s, v, period) for k, v in
-          (("convex", convex), ("concave", concave), ("harmonic", harmonic))}  # fmt: skip
+    r2 = {
+        k: fit_r2(s, v, period)
+        for k, v in (("convex", convex), ("concave", concave), ("harmonic", harmonic))
+    }
     c_harm = wave_speed(s, harmonic, period)
     c_convex = wave_speed(s, convex, period)
     c_concave = wave_speed(s, concave, period)
@@ -194,8 +198,9 @@ def _curvature_speed(
             _check_fit(s, times, data.period, f"{timing} curvature")
             return _regressed_speed(s, times, data.period, v.regression)
 
-        return data.memo(("curvature_speed", points, v.start, v.end, timing, t0, t1,
-                          v.regression), compute)  # fmt: skip
+        return data.memo(
+            ("curvature_speed", points, v.start, v.end, timing, t0, t1, v.regression), compute
+        )
 
     if v.timing == "harmonic":
         return speed("harmonic")

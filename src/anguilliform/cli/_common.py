@@ -42,8 +42,11 @@ SOME_FAILED = 3
 def some_failed(failed: int, total: int, what: str, where: str) -> None:
     """After everything is written: with any failure, one line on stderr and exit 3."""
     if failed:
-        err.print(f"[bold red]error:[/] {failed} of {total} {what} failed (see {plain(where)})",
-                  highlight=False, soft_wrap=True)  # fmt: skip
+        err.print(
+            f"[bold red]error:[/] {failed} of {total} {what} failed (see {plain(where)})",
+            highlight=False,
+            soft_wrap=True,
+        )
         raise typer.Exit(SOME_FAILED)
 
 

@@ -99,9 +99,15 @@ def reproduce_cmd(
         reading_overrides_for("control", reading)  # validates the name
     with interrupts():
         try:
-            res = reproduce(output, jobs=jobs, quick=quick, only=only.split(",") if only else None,
-                            progress=sys.stderr.isatty(), started=started,
-                            **({"reading": reading} if reading else {}))  # fmt: skip
+            res = reproduce(
+                output,
+                jobs=jobs,
+                quick=quick,
+                only=only.split(",") if only else None,
+                progress=sys.stderr.isatty(),
+                started=started,
+                **({"reading": reading} if reading else {}),
+            )
         except ValueError as exc:
             fail(plain(str(exc)))
         except OSError as exc:
@@ -110,14 +116,21 @@ def reproduce_cmd(
             if exc.total == 0:
                 fail(f"interrupted ({exc.signal_name}) before any run started", exc.exit_code)
             where = "while writing the report" if exc.done == exc.total else ""
-            fail(plain(f"interrupted ({exc.signal_name}){' ' + where if where else ''}: "
-                        f"{exc.done} of {exc.total} runs done, kept in {output / 'runs'}; rerun the "
-                        "same command to resume"), exc.exit_code)  # fmt: skip
+            fail(
+                plain(
+                    f"interrupted ({exc.signal_name}){' ' + where if where else ''}: "
+                    f"{exc.done} of {exc.total} runs done, kept in {output / 'runs'}; rerun the "
+                    "same command to resume"
+                ),
+                exc.exit_code,
+            )
     st = res["status"]
     failed = [k for k, v in st.items() if v.startswith("failed")]
-    out.print(f"{len(st)} runs: {sum(v == 'computed' for v in st.values())} computed, "
-              f"{sum(v == 'reused' for v in st.values())} reused, {len(failed)} failed "
-              f"in {time.perf_counter() - started:.0f} s")  # fmt: skip
+    out.print(
+        f"{len(st)} runs: {sum(v == 'computed' for v in st.values())} computed, "
+        f"{sum(v == 'reused' for v in st.values())} reused, {len(failed)} failed "
+        f"in {time.perf_counter() - started:.0f} s"
+    )
     out.print(f"wrote {output / 'report.md'}, {output / 'report.html'}, {output / 'metrics.json'}")
     some_failed(len(failed), len(st), "runs", f"{output / 'report.md'}, Failed runs")
 
@@ -153,26 +166,44 @@ def sweep_cmd(
                 sp = dataclasses.replace(
                     sp, fixed={**reading_overrides_for(sp.base, reading), **sp.fixed}
                 )
-            c = run_sweep(sp, output, jobs=jobs, scheduler=scheduler, keep_runs=keep_runs,
-                          progress=sys.stderr.isatty(), overwrite=overwrite)  # fmt: skip
+            c = run_sweep(
+                sp,
+                output,
+                jobs=jobs,
+                scheduler=scheduler,
+                keep_runs=keep_runs,
+                progress=sys.stderr.isatty(),
+                overwrite=overwrite,
+            )
         except ConfigError as exc:
             fail(plain(str(exc)))
         except OSError as exc:
             fail_write(exc, output)
         except Interrupted as exc:
             if exc.total == 0:  # before the points were counted, or while writing the table
-                fail(f"interrupted ({exc.signal_name}); every finished point is kept in "
-                     f"{output / 'journal.jsonl'}: rerun the same command to resume",
-                     exc.exit_code)  # fmt: skip
-            fail(plain(f"interrupted ({exc.signal_name}): {exc.done} of {exc.total} points done, "
-                        f"kept in {output / 'journal.jsonl'} and {output / 'results.nc'}; rerun the "
-                        "same command to resume"), exc.exit_code)  # fmt: skip
-    out.print(f"{c['total']} points: {c['computed']} computed now, {c['ok']} ok, {c['failed']} failed "
-              f"-> {output / 'results.nc'}")  # fmt: skip
+                fail(
+                    f"interrupted ({exc.signal_name}); every finished point is kept in "
+                    f"{output / 'journal.jsonl'}: rerun the same command to resume",
+                    exc.exit_code,
+                )
+            fail(
+                plain(
+                    f"interrupted ({exc.signal_name}): {exc.done} of {exc.total} points done, "
+                    f"kept in {output / 'journal.jsonl'} and {output / 'results.nc'}; rerun the "
+                    "same command to resume"
+                ),
+                exc.exit_code,
+            )
+    out.print(
+        f"{c['total']} points: {c['computed']} computed now, {c['ok']} ok, {c['failed']} failed "
+        f"-> {output / 'results.nc'}"
+    )
     if c["unsteady"]:
-        out.print(f"{c['unsteady']} of {c['ok']} ok points are not steady (transient metrics: "
-                  "column metric.steady = 0; sweep-report draws them hollow and leaves them out of "
-                  "the Sobol' indices)")  # fmt: skip
+        out.print(
+            f"{c['unsteady']} of {c['ok']} ok points are not steady (transient metrics: "
+            "column metric.steady = 0; sweep-report draws them hollow and leaves them out of "
+            "the Sobol' indices)"
+        )
     some_failed(c["failed"], c["total"], "points", f"{output / 'results.nc'}, its error column")
 
 
@@ -208,9 +239,11 @@ def sweep_report_cmd(
     out.print(f"wrote {path}")
     n, of = unsteady_count(directory)
     if n:
-        out.print(f"{n} of {of} ok points are not steady: "
-                  + ("kept in" if include_transients else "left out of")
-                  + " the Sobol' indices (a Sobol' design)")  # fmt: skip
+        out.print(
+            f"{n} of {of} ok points are not steady: "
+            + ("kept in" if include_transients else "left out of")
+            + " the Sobol' indices (a Sobol' design)"
+        )
 
 
 def readings_search_cmd(
@@ -231,10 +264,18 @@ def readings_search_cmd(
     """Recalibrate every reading of the source and hold it to the claims (fitted, not defaults)."""
     from ..experiments.readings import readings_search, search_report
 
-    c = readings_search(output, quick=quick, jobs=jobs, scheduler=scheduler, limit=limit,
-                        progress=sys.stderr.isatty())  # fmt: skip
+    c = readings_search(
+        output,
+        quick=quick,
+        jobs=jobs,
+        scheduler=scheduler,
+        limit=limit,
+        progress=sys.stderr.isatty(),
+    )
     if ship is not None:
         search_report(output, quick=quick, overlay_dir=ship)
-    out.print(f"{c['total']} readings: {c['computed']} computed now, {c['ok']} ok, "
-              f"{c['failed']} failed -> {output / 'readings.md'}")  # fmt: skip
+    out.print(
+        f"{c['total']} readings: {c['computed']} computed now, {c['ok']} ok, "
+        f"{c['failed']} failed -> {output / 'readings.md'}"
+    )
     some_failed(c["failed"], c["total"], "readings", f"{output / 'readings.md'}")

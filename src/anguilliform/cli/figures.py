@@ -26,13 +26,25 @@ def plot_cmd(
     from ..viz import plotting
 
     res = read_result(path)
-    chosen = [k for k, v in (("snapshots", snapshots), ("waves", waves), ("muscles", muscles),
-                             ("phase", phase), ("path", path_)) if v]  # fmt: skip
+    chosen = [
+        k
+        for k, v in (
+            ("snapshots", snapshots),
+            ("waves", waves),
+            ("muscles", muscles),
+            ("phase", phase),
+            ("path", path_),
+        )
+        if v
+    ]
     chosen = chosen or ["snapshots"]
     makers: dict[str, Callable[[Any], Any]] = {
-        "snapshots": plotting.plot_snapshots, "waves": plotting.plot_waves,
-        "muscles": plotting.plot_muscles, "phase": plotting.plot_phase, "path": plotting.plot_path,
-    }  # fmt: skip
+        "snapshots": plotting.plot_snapshots,
+        "waves": plotting.plot_waves,
+        "muscles": plotting.plot_muscles,
+        "phase": plotting.plot_phase,
+        "path": plotting.plot_path,
+    }
     targets = {}
     for kind in chosen:
         if output is not None and len(chosen) == 1:

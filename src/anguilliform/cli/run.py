@@ -89,8 +89,10 @@ def _check_outputs(
     if restart is not None and path.resolve() == restart.resolve():
         fail(f"-o {path}: would overwrite the restart file; choose another output")
     if output is None and not overwrite and path.exists():
-        fail(f"{str(path)!r} exists (an earlier run's result): pass --overwrite to replace it, "
-             "or -o to choose another file")  # fmt: skip
+        fail(
+            f"{str(path)!r} exists (an earlier run's result): pass --overwrite to replace it, "
+            "or -o to choose another file"
+        )
     check_writable(path, "--output")
     if plot:
         check_writable(path.with_suffix(".png"), "--plot")
@@ -146,13 +148,14 @@ def _warn_if_unsteady(metrics: dict[str, Any], config: Config) -> None:
         return
     sim = config.simulation
     drift = metrics.get("speed_drift_per_cycle")
-    measured = [] if drift is None else [
-        f"the cycle-mean swimming speed changed by {100 * drift:.3g} % over the last cycle"
-    ]  # fmt: skip
+    measured = (
+        []
+        if drift is None
+        else [f"the cycle-mean swimming speed changed by {100 * drift:.3g} % over the last cycle"]
+    )
     if "steady" in metrics.get("notes", {}):  # fewer than three complete cycles
         measured.append(metrics["notes"]["steady"])
-    how = ("the swimming speed did not settle within" if sim.stop == "steady"
-           else "the run ended at")  # fmt: skip
+    how = "the swimming speed did not settle within" if sim.stop == "steady" else "the run ended at"
     err.print(
         f"[yellow]warning:[/] not steady: {how} t_end = {sim.t_end:g} s; {'; '.join(measured)} "
         f"(steady_tolerance {100 * sim.steady_tolerance:g} %): the metrics are transient; a longer "

@@ -20,7 +20,7 @@ from .sections import (
     FluidConfig,
     MuscleConfig,
     SimulationConfig,
-)  # fmt: skip
+)
 
 __all__ = [
     "ActivationConfig",

@@ -20,7 +20,7 @@ from .sections import (
     MuscleConfig,
     SimulationConfig,
     format_errors,
-)  # fmt: skip
+)
 
 _MISSING: Any = object()
 

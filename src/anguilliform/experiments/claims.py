@@ -89,14 +89,25 @@ class Quantity:
         tol = tolerance(self.decimals)
         within = {}  # analysis variant -> within the tolerance on its own
         if self.variants is not None:
-            within = {k: abs(x - self.published) <= tol + 1e-12
-                      for k, x in self.variants(metrics).items() if x is not None}  # fmt: skip
-        return {"kind": "quantitative", "label": self.label, "experiment": self.experiment,
-                "value": v, "published": self.published, "difference": v - self.published,
-                "uncertainty": {"min": lo, "max": hi}, "tolerance": tol, "unit": self.unit,
-                "passed": part_reproduced((lo, hi), self.published, tol),
-                "passed_default": abs(v - self.published) <= tol + 1e-12,
-                "variants_within": sorted(k for k, ok in within.items() if ok)}  # fmt: skip
+            within = {
+                k: abs(x - self.published) <= tol + 1e-12
+                for k, x in self.variants(metrics).items()
+                if x is not None
+            }
+        return {
+            "kind": "quantitative",
+            "label": self.label,
+            "experiment": self.experiment,
+            "value": v,
+            "published": self.published,
+            "difference": v - self.published,
+            "uncertainty": {"min": lo, "max": hi},
+            "tolerance": tol,
+            "unit": self.unit,
+            "passed": part_reproduced((lo, hi), self.published, tol),
+            "passed_default": abs(v - self.published) <= tol + 1e-12,
+            "variants_within": sorted(k for k, ok in within.items() if ok),
+        }
 
 
 @dataclass(frozen=True)
@@ -109,8 +120,13 @@ class Criterion:
 
     def evaluate(self, metrics: Metrics) -> dict[str, Any]:
         ok, measured = self.test(metrics)
-        return {"kind": "qualitative", "label": self.label, "criterion": self.criterion,
-                "measured": measured, "passed": bool(ok)}  # fmt: skip
+        return {
+            "kind": "qualitative",
+            "label": self.label,
+            "criterion": self.criterion,
+            "measured": measured,
+            "passed": bool(ok),
+        }
 
 
 @dataclass(frozen=True)
@@ -127,18 +143,31 @@ class Claim:
         base = {"id": self.id, "experiment": self.experiment, "claim": self.claim}
         missing = sorted(n for n in need if n not in metrics)
         if missing:
-            return {**base, "verdict": "not run", "value": None, "published": None,
-                    "difference": None, "uncertainty": None, "tolerance": None,
-                    "criterion": f"missing run(s): {', '.join(missing)}", "parts": []}  # fmt: skip
+            return {
+                **base,
+                "verdict": "not run",
+                "value": None,
+                "published": None,
+                "difference": None,
+                "uncertainty": None,
+                "tolerance": None,
+                "criterion": f"missing run(s): {', '.join(missing)}",
+                "parts": [],
+            }
         parts = []
         for p in self.parts:
             try:
                 parts.append(p.evaluate(metrics))
             except (KeyError, TypeError, ValueError) as exc:  # a metric undefined for the run
-                parts.append({"kind": "qualitative" if isinstance(p, Criterion) else "quantitative",
-                              "label": p.label, "passed": False,
-                              "criterion": getattr(p, "criterion", ""),
-                              "measured": f"undefined ({type(exc).__name__}: {exc})"})  # fmt: skip
+                parts.append(
+                    {
+                        "kind": "qualitative" if isinstance(p, Criterion) else "quantitative",
+                        "label": p.label,
+                        "passed": False,
+                        "criterion": getattr(p, "criterion", ""),
+                        "measured": f"undefined ({type(exc).__name__}: {exc})",
+                    }
+                )
         quant = [p for p in parts if p["kind"] == "quantitative"]
         ok = all(p["passed"] for p in parts)
         if self.calibration:
@@ -156,10 +185,18 @@ class Claim:
             note = "only within the analysis uncertainty" + (
                 f" ({', '.join(only)})" if only else ""
             )
-        return {**base, "verdict": verdict, "note": note, "value": head.get("value"),
-                "published": head.get("published"), "difference": head.get("difference"),
-                "uncertainty": head.get("uncertainty"), "tolerance": head.get("tolerance"),
-                "criterion": crit or None, "parts": parts}  # fmt: skip
+        return {
+            **base,
+            "verdict": verdict,
+            "note": note,
+            "value": head.get("value"),
+            "published": head.get("published"),
+            "difference": head.get("difference"),
+            "uncertainty": head.get("uncertainty"),
+            "tolerance": head.get("tolerance"),
+            "criterion": crit or None,
+            "parts": parts,
+        }
 
 
 # ---- the claims ------------------------------------------------------------------------------
@@ -190,8 +227,10 @@ def _slip_interval(m: Metrics) -> tuple[float, float]:
 def _slip_variants(m: Metrics) -> dict[str, float | None]:
     c = m["control"]
     vs = c.get("wave_speed_ratio_variants") or {}
-    return {k: (c["swim_speed"] / (r * c["activation_wave_speed"]) if r else None)
-            for k, r in vs.items()}  # fmt: skip
+    return {
+        k: (c["swim_speed"] / (r * c["activation_wave_speed"]) if r else None)
+        for k, r in vs.items()
+    }
 
 
 def _p3(m: Metrics) -> tuple[bool, str]:
@@ -230,8 +269,13 @@ def _p13(m: Metrics) -> tuple[bool, str]:
     t = m["turn"]
     d, sp, rad = t["heading_drift"], t["heading_drift_spread"], t["turning_radius"]
     steady = t.get("steady", True)  # the steady-turn criterion of analysis.swimming
-    ok = (bool(steady) and d is not None and abs(d) >= MIN_TURN_DRIFT - 1e-12
-          and sp is not None and sp <= MAX_TURN_SPREAD)  # fmt: skip
+    ok = (
+        bool(steady)
+        and d is not None
+        and abs(d) >= MIN_TURN_DRIFT - 1e-12
+        and sp is not None
+        and sp <= MAX_TURN_SPREAD
+    )
     sp_txt = "undefined (fewer than four cycles)" if sp is None else f"{100 * sp:.1f} %"
     rad_txt = "–" if rad is None else f"{rad:.2f} BL"
     return ok, (
@@ -241,6 +285,8 @@ def _p13(m: Metrics) -> tuple[bool, str]:
     )
 
 
+#: The source's claims P1–P13, laid out as a table (one claim, its quantities and criteria per
+#: entry; fmt: skip keeps that layout).
 CLAIMS: tuple[Claim, ...] = (
     Claim("P1", "control", "ratio 0.78 (the calibration target)",
           (_ratio("control", "ratio", 0.78, 2),), calibration=True),
@@ -309,9 +355,12 @@ def count_calibrated(records: list[dict[str, Any]]) -> int:
 def claim_counts(records: list[dict[str, Any]]) -> dict[str, Any]:
     """The counts of paper.json: predictions (P2–P13) and those reproduced; the calibration
     targets (P1) and those met."""
-    return {"predictions": len(PREDICTIONS), "claims_reproduced": count_reproduced(records),
-            "calibration_targets": [r["id"] for r in records if r["id"] not in PREDICTIONS],
-            "claims_calibrated": count_calibrated(records)}  # fmt: skip
+    return {
+        "predictions": len(PREDICTIONS),
+        "claims_reproduced": count_reproduced(records),
+        "calibration_targets": [r["id"] for r in records if r["id"] not in PREDICTIONS],
+        "claims_calibrated": count_calibrated(records),
+    }
 
 
 def ratio_distance(metrics: Metrics) -> float:

@@ -20,13 +20,30 @@ from ..simulate import Result, simulate
 __all__ = ["EXPERIMENTS", "compare", "main", "report_section"]
 
 EXPERIMENTS = (
-    "control", "turn", "no_fluid", "stiff", "no_taper", "no_damping", "no_lv", "no_lv_half",
-    "no_length", "no_velocity", "no_length_half", "no_velocity_half", "freq_2hz",
-)  # fmt: skip
+    "control",
+    "turn",
+    "no_fluid",
+    "stiff",
+    "no_taper",
+    "no_damping",
+    "no_lv",
+    "no_lv_half",
+    "no_length",
+    "no_velocity",
+    "no_length_half",
+    "no_velocity_half",
+    "freq_2hz",
+)
 KEYS = (
-    "wave_speed_ratio", "swim_speed", "slip", "head_amplitude", "tail_amplitude", "phase_lag_24",
-    "phase_lag_76", "work_net",
-)  # fmt: skip
+    "wave_speed_ratio",
+    "swim_speed",
+    "slip",
+    "head_amplitude",
+    "tail_amplitude",
+    "phase_lag_24",
+    "phase_lag_76",
+    "work_net",
+)
 HEAD = ("ratio", "speed BL/s", "slip", "head amp", "tail amp", "lag 24 %", "lag 76 %", "work mJ")
 LAMPREY = {"phase_lag_24": 0.10, "phase_lag_76": 0.23}
 

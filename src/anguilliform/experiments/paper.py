@@ -2,8 +2,9 @@
 
 Hooks for :mod:`anguilliform.experiments.reproduce`: :func:`extra_runs` adds the runs these sections need
 (control at other c_ζ, for how the calibration moves under each analysis variant; 1-D damping and
-taper sweeps); :func:`write_paper_json` writes ``paper.json``; the ``*_section`` functions add
-report sections to a :class:`anguilliform.experiments.report.Report`.
+taper sweeps, whose section is :mod:`.paper_mechanisms`); :func:`write_paper_json` writes
+``paper.json``; the ``*_section`` functions add report sections to a
+:class:`anguilliform.experiments.report.Report`.
 """
 
 from __future__ import annotations
@@ -32,11 +33,15 @@ GAIN_FACTORS = (0.75, 0.875, 1.125, 1.25, 1.4)
 DAMPINGS = (25.0, 100.0, 200.0, 350.0, 500.0)  # N s/m², control 50, no_damping 0
 TAPERS = (0.2, 0.4, 0.6, 0.9)  # control 0.8, no_taper 0
 
-MARK = {"reproduced": "✓ **reproduced**", "not reproduced": "✗ not reproduced",
-        "calibrated": "◎ calibrated (the target, not a prediction)",
-        "calibration missed": "✗ calibration missed",
-        "qualitative: holds": "✓ **qualitative: holds**", "qualitative: fails": "✗ qualitative: fails",
-        "not run": "– not run"}  # fmt: skip
+MARK = {
+    "reproduced": "✓ **reproduced**",
+    "not reproduced": "✗ not reproduced",
+    "calibrated": "◎ calibrated (the target, not a prediction)",
+    "calibration missed": "✗ calibration missed",
+    "qualitative: holds": "✓ **qualitative: holds**",
+    "qualitative: fails": "✗ qualitative: fails",
+    "not run": "– not run",
+}
 
 
 def extra_runs(base: dict[str, Any], quick: bool = False) -> list[RunSpec]:
@@ -44,15 +49,35 @@ def extra_runs(base: dict[str, Any], quick: bool = False) -> list[RunSpec]:
     g0 = load_config("control").muscle.curvature_gain
     runs = []
     for f in GAIN_FACTORS if not quick else (0.875, 1.125):
-        runs.append(RunSpec(f"calib_gain_{f:g}", "control",
-                            {**base, "muscle.curvature_gain": round(g0 * f, 6)}, "calibration",
-                            f"c_ζ = {g0 * f:.4g}"))  # fmt: skip
+        runs.append(
+            RunSpec(
+                f"calib_gain_{f:g}",
+                "control",
+                {**base, "muscle.curvature_gain": round(g0 * f, 6)},
+                "calibration",
+                f"c_ζ = {g0 * f:.4g}",
+            )
+        )
     for d in DAMPINGS if not quick else (200.0,):
-        runs.append(RunSpec(f"mech_damping_{d:g}", "control", {**base, "body.damping": d},
-                            "mechanism", f"γ̄ = {d:g} N s/m²"))  # fmt: skip
+        runs.append(
+            RunSpec(
+                f"mech_damping_{d:g}",
+                "control",
+                {**base, "body.damping": d},
+                "mechanism",
+                f"γ̄ = {d:g} N s/m²",
+            )
+        )
     for tp in TAPERS if not quick else (0.4,):
-        runs.append(RunSpec(f"mech_taper_{tp:g}", "control", {**base, "body.taper": tp},
-                            "mechanism", f"taper {tp:g}"))  # fmt: skip
+        runs.append(
+            RunSpec(
+                f"mech_taper_{tp:g}",
+                "control",
+                {**base, "body.taper": tp},
+                "mechanism",
+                f"taper {tp:g}",
+            )
+        )
     return runs
 
 
@@ -88,11 +113,6 @@ def write_paper_json(
     return records
 
 
-def _nan_if_none(x: Any) -> float:
-    """A metric as a float, NaN where it is null (a transient or no travelling wave)."""
-    return math.nan if x is None else float(x)
-
-
 def _f(x: Any, fmt: str = "{:.3f}") -> str:
     return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else fmt.format(x)
 
@@ -109,8 +129,11 @@ def _model_cell(r: dict[str, Any]) -> str:
 
 
 def _published_cell(r: dict[str, Any]) -> str:
-    q = [f"{p['label']} {p['published']:g}" for p in r["parts"] if p["kind"] == "quantitative"
-         and "published" in p]  # fmt: skip
+    q = [
+        f"{p['label']} {p['published']:g}"
+        for p in r["parts"]
+        if p["kind"] == "quantitative" and "published" in p
+    ]
     return "; ".join(q) if q else r["claim"]
 
 
@@ -123,26 +146,51 @@ def claims_table(records: list[dict[str, Any]], compact: bool = False) -> tuple[
             q = [p for p in r["parts"] if p["kind"] == "quantitative" and "value" in p]
             if q:
                 pub = ", ".join(f"{p['published']:g}" for p in q)
-                mod = ", ".join(f"{p['value']:.3f} [{p['uncertainty']['min']:.2f}–"
-                                f"{p['uncertainty']['max']:.2f}]" for p in q)  # fmt: skip
+                mod = ", ".join(
+                    f"{p['value']:.3f} [{p['uncertainty']['min']:.2f}–"
+                    f"{p['uncertainty']['max']:.2f}]"
+                    for p in q
+                )
             else:
                 pub, mod = r["claim"][:60] + ("…" if len(r["claim"]) > 60 else ""), "see below"
             v = MARK.get(r["verdict"], r["verdict"]) + (" †" if r.get("note") else "")
             rows.append([r["id"], f"`{r['experiment']}`", pub, mod, v])
         return header, rows
-    header = ["claim", "experiment", "published", "model (default analysis) [min, max over "
-              "variants]", "difference", "tolerance", "verdict"]  # fmt: skip
+    header = [
+        "claim",
+        "experiment",
+        "published",
+        "model (default analysis) [min, max over variants]",
+        "difference",
+        "tolerance",
+        "verdict",
+    ]
     rows = []
     for r in records:
-        diff = "; ".join(f"{p['difference']:+.3f}" for p in r["parts"]
-                         if p["kind"] == "quantitative" and "difference" in p)  # fmt: skip
-        tol = "; ".join(f"±{p['tolerance']:.3f}" for p in r["parts"]
-                        if p["kind"] == "quantitative" and "tolerance" in p)  # fmt: skip
+        diff = "; ".join(
+            f"{p['difference']:+.3f}"
+            for p in r["parts"]
+            if p["kind"] == "quantitative" and "difference" in p
+        )
+        tol = "; ".join(
+            f"±{p['tolerance']:.3f}"
+            for p in r["parts"]
+            if p["kind"] == "quantitative" and "tolerance" in p
+        )
         verdict = MARK.get(r["verdict"], r["verdict"])
         if r.get("note"):
             verdict += f" ({r['note']})"
-        rows.append([r["id"], f"`{r['experiment']}`", _published_cell(r), _model_cell(r),
-                     diff or "–", tol or "criterion", verdict])  # fmt: skip
+        rows.append(
+            [
+                r["id"],
+                f"`{r['experiment']}`",
+                _published_cell(r),
+                _model_cell(r),
+                diff or "–",
+                tol or "criterion",
+                verdict,
+            ]
+        )
     return header, rows
 
 
@@ -179,28 +227,43 @@ def claims_section(doc: Report, records: list[dict[str, Any]]) -> None:
         for p in r["parts"]:
             if p["kind"] == "qualitative":
                 ok = "holds" if p["passed"] else "fails"
-                items.append(f"- **{r['id']}** ({p['label']}): {p['criterion']}. Measured: "
-                             f"{p.get('measured', '')} → {ok}.")  # fmt: skip
+                items.append(
+                    f"- **{r['id']}** ({p['label']}): {p['criterion']}. Measured: "
+                    f"{p.get('measured', '')} → {ok}."
+                )
     doc.p("\n".join(items))
 
 
 def calibration_shift(
-    specs: Sequence[Any], metrics: dict[str, dict[str, Any]], target: float = 0.78,
+    specs: Sequence[Any],
+    metrics: dict[str, dict[str, Any]],
+    target: float = 0.78,
     gain: float | None = None,
-) -> dict[str, float | None]:  # fmt: skip
+) -> dict[str, float | None]:
     """c_ζ that each analysis variant would calibrate to (ratio = target), by interpolating the
     variant's ratio over the control runs at several c_ζ; None when the target is not bracketed."""
     runs = [s for s in specs if s.group == "calibration" and s.name in metrics]
     if "control" not in metrics or not runs:
         return {}
     g0 = gain if gain is not None else load_config("control").muscle.curvature_gain
-    pts = sorted([(g0, metrics["control"]), *((s.overrides["muscle.curvature_gain"],
-                                               metrics[s.name]) for s in runs)], key=lambda p: p[0])  # fmt: skip
+    pts = sorted(
+        [
+            (g0, metrics["control"]),
+            *((s.overrides["muscle.curvature_gain"], metrics[s.name]) for s in runs),
+        ],
+        key=lambda p: p[0],
+    )
     out: dict[str, float | None] = {}
     for name in VARIANTS:
         gs = np.array([g for g, _ in pts])
-        rs = np.array([np.nan if m["wave_speed_ratio_variants"].get(name) is None
-                       else m["wave_speed_ratio_variants"][name] for _, m in pts])  # fmt: skip
+        rs = np.array(
+            [
+                np.nan
+                if m["wave_speed_ratio_variants"].get(name) is None
+                else m["wave_speed_ratio_variants"][name]
+                for _, m in pts
+            ]
+        )
         root = None
         for k in range(len(gs) - 1):  # nearest bracketing interval to g0
             r0, r1 = rs[k] - target, rs[k + 1] - target
@@ -213,9 +276,12 @@ def calibration_shift(
 
 
 def uncertainty_section(
-    doc: Report, specs: Sequence[Any], metrics: dict[str, dict[str, Any]], experiments: list[str],
+    doc: Report,
+    specs: Sequence[Any],
+    metrics: dict[str, dict[str, Any]],
+    experiments: list[str],
     gain: float | None = None,
-) -> dict[str, float | None]:  # fmt: skip
+) -> dict[str, float | None]:
     doc.h(2, "Analysis uncertainty")
     doc.p(
         "The source's analysis (spec §9) leaves choices open. The wave-speed ratio of every run "
@@ -230,8 +296,15 @@ def uncertainty_section(
     for n in names:
         v = metrics[n].get("wave_speed_ratio_variants") or {}
         lo, hi = metrics[n].get("wave_speed_ratio_min"), metrics[n].get("wave_speed_ratio_max")
-        rows.append([n, *(_f(v.get(k)) for k in VARIANTS), _f(lo), _f(hi),
-                     _f(None if lo is None or hi is None else hi - lo)])  # fmt: skip
+        rows.append(
+            [
+                n,
+                *(_f(v.get(k)) for k in VARIANTS),
+                _f(lo),
+                _f(hi),
+                _f(None if lo is None or hi is None else hi - lo),
+            ]
+        )
     doc.table(header, rows)
     shift = calibration_shift(specs, metrics, gain=gain)
     if shift:
@@ -241,119 +314,29 @@ def uncertainty_section(
             "Had the calibration used another variant, c_ζ would be (interpolated over control "
             "runs at " + ", ".join(f"{g0 * f:.3g}" for f in GAIN_FACTORS) + "):"
         )
-        doc.table(["variant", "c_ζ", "change"],
-                  [[f"`{k}`", _f(v, "{:.3f}"), "outside the runs" if v is None else
-                    f"{100 * (v / g0 - 1):+.1f} %"] for k, v in shift.items()])  # fmt: skip
+        doc.table(
+            ["variant", "c_ζ", "change"],
+            [
+                [
+                    f"`{k}`",
+                    _f(v, "{:.3f}"),
+                    "outside the runs" if v is None else f"{100 * (v / g0 - 1):+.1f} %",
+                ]
+                for k, v in shift.items()
+            ],
+        )
     return shift
 
 
-def mechanism_section(
-    doc: Report, specs: Sequence[Any], metrics: dict[str, dict[str, Any]], figs: Path,
-    save: Any, reading: str | None = None,
-) -> list[str]:  # fmt: skip
-    """Ratio vs damping, ratio vs taper, work with and without length/velocity dependence."""
-    from ..viz.reproduce import plot_mechanism
-
-    mech = {s.name: s for s in specs if s.group == "mechanism" and s.name in metrics}
-    if "control" not in metrics or not mech:
-        return []
-    doc.h(2, "Mechanism checks")
-    under = (f"the reading `{reading}` (fitted to the published ratios)" if reading
-             else "the defaults (the spec's reading)")  # fmt: skip
-    doc.p(
-        "The source concludes that passive damping, body taper and the muscles' nonlinear "
-        "(length and velocity) dependence together create the difference between the curvature "
-        f"and activation waves. Each is tested by a 1-D sweep under {under} (c_ζ fixed). "
-        "A conclusion is *supported* when removing the ingredient produces "
-        "at least half the published effect on the ratio."
-    )
-    cfg = load_config("control")
-    sweeps = [
-        _sweep(mech, metrics, "body.damping", cfg.body.damping, "no_damping",
-               "damping γ̄ (N s/m²)", 0.96, "damping"),
-        _sweep(mech, metrics, "body.taper", cfg.body.taper, "no_taper",
-               "taper (b(l) = b₀(1 − taper))", 1.0, "taper"),
-    ]  # fmt: skip
-    sentences = [_sweep_sentence(s, metrics["control"], under) for s in sweeps]
-    wk: list[str] = [
-        n for n in ("control", "no_length", "no_velocity", "no_lv", "no_lv_half") if n in metrics
-    ]
-    work = {n: {k: metrics[n][f"work_{k}"] for k in ("positive", "negative", "net")} for n in wk}
-    save(plot_mechanism(sweeps, work), "mechanism_sweeps",
-         "Mechanism checks. Left: ratio against damping γ̄ (look for the rise towards the "
-         "published 0.96 as γ̄ → 0). Middle: ratio against taper (look for the approach to 1 "
-         "without taper). Right: total muscle work per cycle with and without length/velocity "
-         "dependence (look at how much more net work the linear muscles do).",
-         "Three panels: wave-speed ratio against damping from 0 to 500 N s/m², ratio against "
-         "taper from 0 to 0.9, and bars of positive, negative and net muscle work for control, "
-         "no_length, no_velocity, no_lv and no_lv_half.")  # fmt: skip
-    if {"no_lv", "no_lv_half"} <= set(metrics):
-        sentences.append(_lv_sentence(metrics, under))
-    doc.p("\n\n".join(sentences))
-    return sentences
-
-
-def _sweep(
-    mech: dict[str, Any], metrics: dict[str, dict[str, Any]], key: str, base_val: float,
-    zero_run: str, xlabel: str, published_zero: float, name: str,
-) -> dict[str, Any]:  # fmt: skip
-    """A 1-D sweep of ``key``: the control, the sweep runs and the run without the ingredient
-    (at 0), sorted by the value; ratio and its analysis range at each."""
-    c = metrics["control"]
-    pts = [(base_val, c)] + [(s.overrides[key], metrics[n]) for n, s in mech.items()
-                             if key in s.overrides]  # fmt: skip
-    if zero_run in metrics:
-        pts.append((0.0, metrics[zero_run]))
-    pts.sort(key=lambda p: p[0])
-    return {
-        "x": np.array([p[0] for p in pts]),
-        "ratio": np.array([_nan_if_none(p[1]["wave_speed_ratio"]) for p in pts]),
-        "lo": [p[1].get("wave_speed_ratio_min") for p in pts],
-        "hi": [p[1].get("wave_speed_ratio_max") for p in pts],
-        "base": base_val, "published_zero": published_zero, "name": name, "xlabel": xlabel,
-    }  # fmt: skip
-
-
-def _sweep_sentence(s: dict[str, Any], c: dict[str, Any], under: str) -> str:
-    """Supported when removing the ingredient gives at least half the published rise of the
-    ratio (from the control's 0.78 to the published value without it)."""
-    x, y, name, pub_zero = s["x"], s["ratio"], s["name"], s["published_zero"]
-    r0 = float(y[x == 0.0][0]) if (x == 0.0).any() else math.nan
-    effect = (r0 - _nan_if_none(c["wave_speed_ratio"])) / (pub_zero - 0.78)
-    ok = effect >= 0.5
-    return (
-        f"**{name.capitalize()} is necessary for the difference: "
-        f"{'supported' if ok else 'not supported'} by the model under {under}.** Without "
-        f"{name} the ratio is {r0:.3f} (control {_nan_if_none(c['wave_speed_ratio']):.3f}; published "
-        f"{pub_zero:g}): {100 * effect:.0f} % of the published rise. Over the sweep the ratio "
-        f"spans {np.nanmin(y):.3f}–{np.nanmax(y):.3f}."
-    )
-
-
-def _lv_sentence(metrics: dict[str, dict[str, Any]], under: str) -> str:
-    """The muscles' nonlinearity: the ratio (published ≈ 1) and work without it."""
-    c, lv, half = metrics["control"], metrics["no_lv"], metrics["no_lv_half"]
-    r_lv, r_c = _nan_if_none(lv["wave_speed_ratio"]), _nan_if_none(c["wave_speed_ratio"])
-    r_eff = (r_lv - r_c) / (1.0 - 0.78)
-    ok = r_eff >= 0.5
-    return (
-        f"**The muscles' nonlinearity is necessary for the difference: "
-        f"{'supported' if ok else 'not supported'} by the model under {under}.** "
-        f"Without length and velocity dependence the ratio is {r_lv:.3f} "
-        f"({100 * r_eff:.0f} % of the published rise to ≈ 1) and the muscles do "
-        f"{lv['work_net'] / c['work_net']:.1f}× the control's net work "
-        f"({1e3 * lv['work_net']:.3f} vs {1e3 * c['work_net']:.3f} mJ per cycle); at half the "
-        f"force density (`no_lv_half`) the ratio is {half['wave_speed_ratio']:.3f}, the net "
-        f"work {half['work_net'] / c['work_net']:.2f}× and the speed "
-        f"{half['swim_speed'] / c['swim_speed']:.2f}× the control's."
-    )
-
-
 def summary(
-    doc: Report, records: list[dict[str, Any]], metrics: dict[str, dict[str, Any]],
-    shift: dict[str, float | None], quick: bool, reading: str | None = None,
+    doc: Report,
+    records: list[dict[str, Any]],
+    metrics: dict[str, dict[str, Any]],
+    shift: dict[str, float | None],
+    quick: bool,
+    reading: str | None = None,
     gain: float | None = None,
-) -> None:  # fmt: skip
+) -> None:
     """The one-screen summary: claims with verdicts, headline numbers, calibration, waves."""
     doc.begin_summary()
     doc.h(2, "Summary")
@@ -380,21 +363,27 @@ def summary(
             + "."
         )
     known = [v for v in shift.values() if v is not None]
-    cal = (f"**Calibration:** one gain, c_ζ = {g0:g}, root-found so that the control ratio is "
-           + ("0.78 under this reading (`readings-search`)" if reading else
-              "0.78 (`anguilliform calibrate`)"))  # fmt: skip
+    cal = f"**Calibration:** one gain, c_ζ = {g0:g}, root-found so that the control ratio is " + (
+        "0.78 under this reading (`readings-search`)"
+        if reading
+        else "0.78 (`anguilliform calibrate`)"
+    )
     if known:
-        cal += (f"; under the other analysis variants it would be {min(known):.2f}–"
-                f"{max(known):.2f} ({100 * (min(known) / g0 - 1):+.0f} % to "
-                f"{100 * (max(known) / g0 - 1):+.0f} %)")  # fmt: skip
+        cal += (
+            f"; under the other analysis variants it would be {min(known):.2f}–"
+            f"{max(known):.2f} ({100 * (min(known) / g0 - 1):+.0f} % to "
+            f"{100 * (max(known) / g0 - 1):+.0f} %)"
+        )
     lines.append(cal + ".")
     doc.p("  \n".join(lines))
     doc.table(*claims_table(records, compact=True))
     doc.p("† reproduced only within the analysis uncertainty. Details: *The source's claims*.")
-    doc.img("figures/control_waves.png",
-            "Control: passage of the activation (bars) and curvature (triangles) waves over the "
-            "last cycle. Look at the slopes: the curvature wave (fitted lines) is slower than "
-            "the activation wave, ratio 0.78.",
-            "Activation bars and the loci of maximal convex and concave curvature along the body "
-            "over one cycle of the control swimmer, with fitted wave-speed lines.")  # fmt: skip
+    doc.img(
+        "figures/control_waves.png",
+        "Control: passage of the activation (bars) and curvature (triangles) waves over the "
+        "last cycle. Look at the slopes: the curvature wave (fitted lines) is slower than "
+        "the activation wave, ratio 0.78.",
+        "Activation bars and the loci of maximal convex and concave curvature along the body "
+        "over one cycle of the control swimmer, with fitted wave-speed lines.",
+    )
     doc.end_summary()

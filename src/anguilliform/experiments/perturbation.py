@@ -66,9 +66,15 @@ def perturbation(
     bad = np.flatnonzero(dev > tolerance)
     recovered = bad.size == 0 or bad[-1] < dev.size - 1
     t_rec = float(cs["cycle_end"][bad[-1]] - t_push) if bad.size else 0.0
-    return {"gain": gain, "recovery_time_s": t_rec if recovered else None, "recovered": bool(recovered),
-            "tail_amplitude_unpushed": ref, "cycle_end": cs["cycle_end"],
-            "tail_amplitude": cs["tail_amplitude"], "swim_speed": cs["swim_speed"]}  # fmt: skip
+    return {
+        "gain": gain,
+        "recovery_time_s": t_rec if recovered else None,
+        "recovered": bool(recovered),
+        "tail_amplitude_unpushed": ref,
+        "cycle_end": cs["cycle_end"],
+        "tail_amplitude": cs["tail_amplitude"],
+        "swim_speed": cs["swim_speed"],
+    }
 
 
 #: Feedback gains (rad/s per unit strain) of the report's perturbation experiment.

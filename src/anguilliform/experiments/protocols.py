@@ -254,8 +254,14 @@ def write_traces(traces: Sequence[Trace], stem: Path) -> list[Path]:
         p = Path(f"{stem}_{i}.csv")
         data = np.column_stack([tr.time, tr.length / MM, tr.stimulus, tr.stress / MN_PER_MM2])
         with atomic_path(p) as tmp:
-            np.savetxt(tmp, data, delimiter=",", header="time_s,length_mm,stimulus,force_mN_per_mm2",
-                       comments="", fmt="%.10g")  # fmt: skip
+            np.savetxt(
+                tmp,
+                data,
+                delimiter=",",
+                header="time_s,length_mm,stimulus,force_mN_per_mm2",
+                comments="",
+                fmt="%.10g",
+            )
         paths.append(p)
     return paths
 
@@ -279,8 +285,15 @@ def simulate_trace(params: MuscleParameters, trace: Trace) -> np.ndarray:
     """Model stress (Pa) along a trace's time, length and stimulus."""
     spline = CubicSpline(trace.time, trace.length)
     dspline = spline.derivative()
-    ds = run_muscle(params, trace.time, lambda t: float(spline(t)), lambda t: float(dspline(t)),
-                    trace.windows(), rtol=1e-8, atol=1e-11)  # fmt: skip
+    ds = run_muscle(
+        params,
+        trace.time,
+        lambda t: float(spline(t)),
+        lambda t: float(dspline(t)),
+        trace.windows(),
+        rtol=1e-8,
+        atol=1e-11,
+    )
     return ds.stress.values
 
 
@@ -335,5 +348,13 @@ def fit_muscle(
     cov = np.linalg.pinv(jtj) * s2
     stderr = vals * np.sqrt(np.clip(np.diag(cov), 0, None))
     fitted = base.with_(**dict(zip(names, vals, strict=True)))
-    return FitResult(names, vals, stderr, float(np.linalg.norm(sol.fun) * scale), fitted,
-                     bool(sol.success), str(sol.message), int(sol.nfev))  # fmt: skip
+    return FitResult(
+        names,
+        vals,
+        stderr,
+        float(np.linalg.norm(sol.fun) * scale),
+        fitted,
+        bool(sol.success),
+        str(sol.message),
+        int(sol.nfev),
+    )

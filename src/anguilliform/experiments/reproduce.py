@@ -50,8 +50,13 @@ QUICK = {"simulation.t_end": 3.0, "simulation.stop": "t_end", "simulation.n_link
 FEEDBACK_GAINS = (-40.0, -20.0, -10.0, -5.0, -2.5, 0.0, 10.0, 20.0)
 ENTRAIN_GAINS = (0.0, 20.0, 60.0, 150.0)
 ENTRAIN_FREQS = (0.7, 0.8, 0.9, 1.1, 1.2, 1.3, 1.5)
-ENTRAIN = {"muscle.force_density": 0.0, "cpg.forcing_amplitude": 20.0, "cpg.forcing_region": 0.0,
-           "simulation.t_end": 16.0, "simulation.stop": "t_end"}  # fmt: skip
+ENTRAIN = {
+    "muscle.force_density": 0.0,
+    "cpg.forcing_amplitude": 20.0,
+    "cpg.forcing_region": 0.0,
+    "simulation.t_end": 16.0,
+    "simulation.stop": "t_end",
+}
 
 
 def plan(
@@ -93,32 +98,53 @@ def _convergence_runs(base: dict[str, Any], quick: bool) -> list[RunSpec]:
     control = load_config("control", base)
     ns = (21, 42) if quick else (21, 42, 84)
     runs = [
-        RunSpec(f"convergence_N{n}", "control", {**base, "simulation.n_links": n}, "convergence",
-                f"N = {n}")
+        RunSpec(
+            f"convergence_N{n}",
+            "control",
+            {**base, "simulation.n_links": n},
+            "convergence",
+            f"N = {n}",
+        )
         for n in ns[1:]
-    ]  # fmt: skip
-    runs.append(RunSpec("convergence_rtol_half", "control",
-                        {**base, "simulation.rtol": control.simulation.rtol / 2,
-                         "simulation.atol": control.simulation.atol / 2}, "convergence", "rtol / 2"))  # fmt: skip
+    ]
+    runs.append(
+        RunSpec(
+            "convergence_rtol_half",
+            "control",
+            {
+                **base,
+                "simulation.rtol": control.simulation.rtol / 2,
+                "simulation.atol": control.simulation.atol / 2,
+            },
+            "convergence",
+            "rtol / 2",
+        )
+    )
     return runs
 
 
 def _extension_runs(base: dict[str, Any], quick: bool) -> list[RunSpec]:
     """CPG feedback gains, and the entrainment grid (gain x forcing frequency)."""
     runs = [
-        RunSpec(f"ext_gain_{g:+g}", "cpg", {**base, "cpg.feedback_gain": g}, "extension",
-                f"gain {g:+g}")
+        RunSpec(
+            f"ext_gain_{g:+g}", "cpg", {**base, "cpg.feedback_gain": g}, "extension", f"gain {g:+g}"
+        )
         for g in (FEEDBACK_GAINS if not quick else (-20.0, 0.0, 20.0))
-    ]  # fmt: skip
+    ]
     for g in ENTRAIN_GAINS if not quick else (0.0, 60.0):
         for f in ENTRAIN_FREQS if not quick else (0.8, 1.5):
             over = {**ENTRAIN, "cpg.feedback_gain": g, "cpg.forcing_frequency": f}
             if quick:
                 over["simulation.t_end"] = 6.0
             runs.append(
-                RunSpec(f"ext_entrain_g{g:g}_f{f:g}", "cpg", over, "entrainment",
-                        f"gain {g:g}, {f:g} Hz")
-            )  # fmt: skip
+                RunSpec(
+                    f"ext_entrain_g{g:g}_f{f:g}",
+                    "cpg",
+                    over,
+                    "entrainment",
+                    f"gain {g:g}, {f:g} Hz",
+                )
+            )
     return runs
 
 
@@ -128,8 +154,12 @@ def _with_reading(runs: list[RunSpec], reading: str) -> list[RunSpec]:
     over = load_reading(reading)
     g0 = load_config("control").muscle.curvature_gain
     g_r = over.get("muscle.curvature_gain", g0)
-    runs = [RunSpec(r.name, r.preset, {**apply_reading(r.preset, over), **r.overrides}, r.group,
-                    r.label) for r in runs]  # fmt: skip
+    runs = [
+        RunSpec(
+            r.name, r.preset, {**apply_reading(r.preset, over), **r.overrides}, r.group, r.label
+        )
+        for r in runs
+    ]
     for r in runs:
         if r.group == "calibration":
             f = r.overrides["muscle.curvature_gain"] / g0

@@ -55,10 +55,31 @@ def _gains(doc: Report, gains: list[RunSpec], results: dict, metrics: dict, figs
     rows = []
     for s in gains:
         m = metrics[s.name]
-        rows.append([s.label, f"{m['wave_speed_ratio']:.3f}", f"{m['activation_wave_speed']:.3f}", f"{m['swim_speed']:.3f}",
-                     f"{m['phase_lag_24']:.3f}", f"{m['phase_lag_76']:.3f}", f"{1e3 * m['work_net']:.4f}", f"{m['cpg_frequency']:.3f}"])  # fmt: skip
-    doc.table(["feedback", "ratio", "activation wave (BL/s)", "U (BL/s)", "lag 24 %", "lag 76 %",
-               "W net (mJ)", "CPG f (Hz)"], rows)  # fmt: skip
+        rows.append(
+            [
+                s.label,
+                f"{m['wave_speed_ratio']:.3f}",
+                f"{m['activation_wave_speed']:.3f}",
+                f"{m['swim_speed']:.3f}",
+                f"{m['phase_lag_24']:.3f}",
+                f"{m['phase_lag_76']:.3f}",
+                f"{1e3 * m['work_net']:.4f}",
+                f"{m['cpg_frequency']:.3f}",
+            ]
+        )
+    doc.table(
+        [
+            "feedback",
+            "ratio",
+            "activation wave (BL/s)",
+            "U (BL/s)",
+            "lag 24 %",
+            "lag 76 %",
+            "W net (mJ)",
+            "CPG f (Hz)",
+        ],
+        rows,
+    )
     best = min(
         gains,
         key=lambda s: (
@@ -68,10 +89,15 @@ def _gains(doc: Report, gains: list[RunSpec], results: dict, metrics: dict, figs
     )
     doc.p(f"Closest to the lamprey lags (0.10 at 24 %, 0.23 at 76 %): {best.label}.")
     fig = plotting.plot_phase([results[s.name] for s in gains], labels=[s.label for s in gains])
-    save_figure(doc, figs, fig, "ext_phase_lags",
-                "Phase-lag profiles for a range of feedback gains, with the lamprey data. Look "
-                "for the gain whose profile passes closest to the lamprey points.",
-                "Phase lag against position for several CPG feedback gains.")  # fmt: skip
+    save_figure(
+        doc,
+        figs,
+        fig,
+        "ext_phase_lags",
+        "Phase-lag profiles for a range of feedback gains, with the lamprey data. Look "
+        "for the gain whose profile passes closest to the lamprey points.",
+        "Phase lag against position for several CPG feedback gains.",
+    )
 
 
 def _entrainment(doc: Report, ent: list[RunSpec], results: dict, figs: Path) -> None:
@@ -80,8 +106,9 @@ def _entrainment(doc: Report, ent: list[RunSpec], results: dict, figs: Path) -> 
 
     gs = sorted({s.overrides["cpg.feedback_gain"] for s in ent})
     fs = sorted({s.overrides["cpg.forcing_frequency"] for s in ent})
-    by_point = {(s.overrides["cpg.feedback_gain"], s.overrides["cpg.forcing_frequency"]): s
-                for s in ent}  # fmt: skip
+    by_point = {
+        (s.overrides["cpg.feedback_gain"], s.overrides["cpg.forcing_frequency"]): s for s in ent
+    }
     rows = []
     locked: dict[float, list[float]] = {}
     for g in gs:
@@ -98,10 +125,15 @@ def _entrainment(doc: Report, ent: list[RunSpec], results: dict, figs: Path) -> 
                 locked[g].append(f)
         rows.append(row)
     doc.table(["feedback gain"] + [f"forcing {f:g} Hz" for f in fs], rows)
-    save_figure(doc, figs, plot_entrainment(locked), "ext_entrainment",
-                "Entrainment range of the CPG (muscles disconnected, body bent sinusoidally) "
-                "against feedback gain. Look for the range widening with the gain.",
-                "Markers at the forcing frequencies where the CPG locks, one row per gain.")  # fmt: skip
+    save_figure(
+        doc,
+        figs,
+        plot_entrainment(locked),
+        "ext_entrainment",
+        "Entrainment range of the CPG (muscles disconnected, body bent sinusoidally) "
+        "against feedback gain. Look for the range widening with the gain.",
+        "Markers at the forcing frequencies where the CPG locks, one row per gain.",
+    )
 
 
 def _perturbation(doc: Report, figs: Path) -> None:
@@ -117,13 +149,20 @@ def _perturbation(doc: Report, figs: Path) -> None:
         "configuration and the version are unchanged)."
     )
     runs = cached_perturbations(figs.parent / "runs" / "perturbation.json")
-    rows = [[f"{r['gain']:+g}", f"{r['recovery_time_s']:.0f} s" if r["recovered"]
-             else "not recovered"] for r in runs]  # fmt: skip
+    rows = [
+        [f"{r['gain']:+g}", f"{r['recovery_time_s']:.0f} s" if r["recovered"] else "not recovered"]
+        for r in runs
+    ]
     doc.table(["feedback gain", "recovery time"], rows)
-    save_figure(doc, figs, plot_perturbation(runs), "ext_perturbation",
-                "Recovery of the tail amplitude after a lateral push, with and without "
-                "feedback. Look for how fast each curve returns to the grey 2 % band.",
-                "Tail amplitude relative to the unpushed run against time for three gains.")  # fmt: skip
+    save_figure(
+        doc,
+        figs,
+        plot_perturbation(runs),
+        "ext_perturbation",
+        "Recovery of the tail amplitude after a lateral push, with and without "
+        "feedback. Look for how fast each curve returns to the grey 2 % band.",
+        "Tail amplitude relative to the unpushed run against time for three gains.",
+    )
 
 
 def water_section(

@@ -51,14 +51,23 @@ def build(sw: Swimmer) -> CpgParams:
     cp, a = c.cpg, c.activation
     on = bool(sw.cpg and sw.n_act)
     return CpgParams(
-        on, sw.layout.block("cpg_phase").start if on else 0,
-        np.array(sw.active if sw.n_act else [], dtype=np.int64), f64(sw.arm if sw.n_act else []),
-        float(2 * np.pi * a.frequency), float(cp.coupling_descending), float(cp.coupling_ascending),
-        float(sw.phase_bias), float(cp.feedback_gain), float(cp.feedback_delay), float(a.duty),
-        float(cp.forcing_amplitude), float(2 * np.pi * cp.forcing_frequency),
-        float(cp.forcing_region * c.body.length), float(2 * np.pi / (a.wavelength * c.body.length)),
+        on,
+        sw.layout.block("cpg_phase").start if on else 0,
+        np.array(sw.active if sw.n_act else [], dtype=np.int64),
+        f64(sw.arm if sw.n_act else []),
+        float(2 * np.pi * a.frequency),
+        float(cp.coupling_descending),
+        float(cp.coupling_ascending),
+        float(sw.phase_bias),
+        float(cp.feedback_gain),
+        float(cp.feedback_delay),
+        float(a.duty),
+        float(cp.forcing_amplitude),
+        float(2 * np.pi * cp.forcing_frequency),
+        float(cp.forcing_region * c.body.length),
+        float(2 * np.pi / (a.wavelength * c.body.length)),
         f64(sw.s_joint),
-    )  # fmt: skip
+    )
 
 
 @njit(cache=True, error_model="numpy")

@@ -19,8 +19,15 @@ from .term import COS, FX, FY, JT, M11, M12, M22, OM, SIN, TAU, VX, VY, Term, f6
 if TYPE_CHECKING:
     from .swimmer import Swimmer
 
-__all__ = ["REACTIVE", "TAYLOR", "ReactiveParams", "TaylorParams", "added_mass_blocks",
-           "reactive_forces", "taylor_forces"]  # fmt: skip
+__all__ = [
+    "REACTIVE",
+    "TAYLOR",
+    "ReactiveParams",
+    "TaylorParams",
+    "added_mass_blocks",
+    "reactive_forces",
+    "taylor_forces",
+]
 
 
 class TaylorParams(NamedTuple):
@@ -39,10 +46,14 @@ def build_taylor(sw: Swimmer) -> TaylorParams:
     c = sw.config
     f = c.fluid
     return TaylorParams(
-        bool(sw.resistive), float(f.density), float(c.body.semi_height),
-        float(f.normal_coefficient), float(f.tangential_coefficient), float(f.viscosity),
+        bool(sw.resistive),
+        float(f.density),
+        float(c.body.semi_height),
+        float(f.normal_coefficient),
+        float(f.tangential_coefficient),
+        float(f.viscosity),
         0 if f.tangential_law == "normal_velocity" else 1,
-    )  # fmt: skip
+    )
 
 
 @njit(cache=True, error_model="numpy")
@@ -73,8 +84,21 @@ def taylor_term(p, t, y, dy, ctx):
     """Add Taylor's forces on the links into the context's FX, FY rows."""
     if p.on:
         kin, load = ctx.kin, ctx.load
-        taylor_forces(kin[VX], kin[VY], kin[SIN], kin[COS], ctx.h, p.rho_f, p.a, p.cn, p.ct, p.mu,
-                      p.tlaw, load[FX], load[FY])  # fmt: skip
+        taylor_forces(
+            kin[VX],
+            kin[VY],
+            kin[SIN],
+            kin[COS],
+            ctx.h,
+            p.rho_f,
+            p.a,
+            p.cn,
+            p.ct,
+            p.mu,
+            p.tlaw,
+            load[FX],
+            load[FY],
+        )
 
 
 TAYLOR = Term("taylor", TaylorParams, taylor_term, build_taylor)
@@ -147,8 +171,9 @@ def reactive_term(p, t, y, dy, ctx):
     """Add the reactive forces and torques, and the added mass into the links' inertia (R 5-7)."""
     if p.on:
         kin, load, inertia, h = ctx.kin, ctx.load, ctx.inertia, ctx.h
-        reactive_forces(kin[VX], kin[VY], kin[OM], kin[SIN], kin[COS], h, p.ma, load[FX], load[FY],
-                        load[TAU])  # fmt: skip
+        reactive_forces(
+            kin[VX], kin[VY], kin[OM], kin[SIN], kin[COS], h, p.ma, load[FX], load[FY], load[TAU]
+        )
         m11, m12, m22, Jt = added_mass_blocks(ctx.mass, inertia[JT], kin[SIN], kin[COS], h, p.ma)
         for i in range(ctx.n):
             inertia[M11, i] = m11[i]

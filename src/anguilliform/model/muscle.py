@@ -25,9 +25,16 @@ __all__ = [
 
 # Table M1 (spec §5), in the source's units: mm, s, mN/mm².
 _TABLE_M1_COMMON = dict(
-    mu_s=600.0, L0=2.7, ls0=0.234, lc0=2.6, lambda2=-2.23, alpha_m=0.40, alpha_p=1.33,
-    alpha_max=1.8, k5=100.0,
-)  # fmt: skip
+    mu_s=600.0,
+    L0=2.7,
+    ls0=0.234,
+    lc0=2.6,
+    lambda2=-2.23,
+    alpha_m=0.40,
+    alpha_p=1.33,
+    alpha_max=1.8,
+    k5=100.0,
+)
 PARAMETER_SETS: dict[str, dict[str, float]] = {
     "sine": dict(k1=10.0, k2=12.0, k3=49.0, k4=40.0, P0=72.0),
     "isometric": dict(k1=9.6, k2=5.9, k3=65.0, k4=45.0, P0=60.86),
@@ -122,9 +129,26 @@ class MuscleParameters:
         lam_c = -1.0 if self.length_dependence else self.constant_lambda
         alpha_c = -1.0 if self.velocity_dependence else self.constant_alpha
         return np.array(
-            [self.mu_s, self.ls0, self.lc0, self.lambda2, a_short, a_long, self.alpha_max,
-             self.k1, self.k2, self.k3, self.k4, self.k5, self.P0, self.C, self.S, lam_c, alpha_c]
-        )  # fmt: skip
+            [
+                self.mu_s,
+                self.ls0,
+                self.lc0,
+                self.lambda2,
+                a_short,
+                a_long,
+                self.alpha_max,
+                self.k1,
+                self.k2,
+                self.k3,
+                self.k4,
+                self.k5,
+                self.P0,
+                self.C,
+                self.S,
+                lam_c,
+                alpha_c,
+            ]
+        )
 
     def to_source_units(self) -> dict[str, float | bool | str]:
         """The parameters in the source's units (mm, s, mN/mm²), for display."""
@@ -145,11 +169,21 @@ def muscle_parameters(name: str = "sine", **overrides: float | bool | str) -> Mu
         raise ValueError(f"muscle parameter_set = {name!r}: must be one of {list(PARAMETER_SETS)}")
     t = {**_TABLE_M1_COMMON, **PARAMETER_SETS[name]}
     p = MuscleParameters(
-        mu_s=t["mu_s"] * MN_PER_MM2 / MM, L0=t["L0"] * MM, ls0=t["ls0"] * MM, lc0=t["lc0"] * MM,
-        lambda2=t["lambda2"] / MM**2, alpha_m=t["alpha_m"] / MM, alpha_p=t["alpha_p"] / MM,
-        alpha_max=t["alpha_max"], k1=t["k1"], k2=t["k2"], k3=t["k3"], k4=t["k4"], k5=t["k5"],
+        mu_s=t["mu_s"] * MN_PER_MM2 / MM,
+        L0=t["L0"] * MM,
+        ls0=t["ls0"] * MM,
+        lc0=t["lc0"] * MM,
+        lambda2=t["lambda2"] / MM**2,
+        alpha_m=t["alpha_m"] / MM,
+        alpha_p=t["alpha_p"] / MM,
+        alpha_max=t["alpha_max"],
+        k1=t["k1"],
+        k2=t["k2"],
+        k3=t["k3"],
+        k4=t["k4"],
+        k5=t["k5"],
         P0=t["P0"] * MN_PER_MM2,
-    )  # fmt: skip
+    )
     return p.with_(**overrides) if overrides else p
 
 

@@ -38,10 +38,15 @@ def build(sw: Swimmer) -> MuscleDriveParams:
     on = bool(sw.n_act) and sw.config.drive.kind != "prescribed"
     gain = sw.gain if sw.n_act else np.zeros((2, 0))
     return MuscleDriveParams(
-        on, sw.layout.block("calcium_free").start, np.array(sw.active if sw.n_act else [],
-        dtype=np.int64), f64(sw.muscle.as_array()), f64(gain), f64(sw.arm if sw.n_act else []),
-        float(sw.muscle.L0), float(sw.config.muscle.strain_scale),
-    )  # fmt: skip
+        on,
+        sw.layout.block("calcium_free").start,
+        np.array(sw.active if sw.n_act else [], dtype=np.int64),
+        f64(sw.muscle.as_array()),
+        f64(gain),
+        f64(sw.arm if sw.n_act else []),
+        float(sw.muscle.L0),
+        float(sw.config.muscle.strain_scale),
+    )
 
 
 @njit(cache=True, error_model="numpy")

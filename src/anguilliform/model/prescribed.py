@@ -34,18 +34,23 @@ def build(sw: Swimmer) -> PrescribedParams:
     d = c.drive
     kwave = float(2 * np.pi / (d.wavelength * c.body.length))
     return PrescribedParams(
-        d.kind == "prescribed", float(d.amplitude), float(2 * np.pi * d.frequency),
-        float(d.ramp_time), float(d.offset), f64(np.sin(kwave * sw.s_joint)),
+        d.kind == "prescribed",
+        float(d.amplitude),
+        float(2 * np.pi * d.frequency),
+        float(d.ramp_time),
+        float(d.offset),
+        f64(np.sin(kwave * sw.s_joint)),
         f64(np.cos(kwave * sw.s_joint)),
-    )  # fmt: skip
+    )
 
 
 @njit(cache=True, error_model="numpy")
 def prescribed_curvature(t, K, kwave, omega, ramp, offset, s_joint):
     """Preferred curvature of spec §8 at joints (1/m): offset + r(t) K sin(k s − ω t)."""
     out = np.zeros(s_joint.shape[0])
-    add_prescribed_curvature(t, K, omega, ramp, offset, np.sin(kwave * s_joint),
-                             np.cos(kwave * s_joint), out)  # fmt: skip
+    add_prescribed_curvature(
+        t, K, omega, ramp, offset, np.sin(kwave * s_joint), np.cos(kwave * s_joint), out
+    )
     return out
 
 
@@ -71,8 +76,9 @@ def add_prescribed_curvature(t, K, omega, ramp, offset, sin_ks, cos_ks, kappa):
 def prescribed_term(p, t, y, dy, ctx):
     """Add the prescribed curvature into the KAPPA row."""
     if p.on:
-        add_prescribed_curvature(t, p.K, p.omega, p.ramp, p.offset, p.sin_ks, p.cos_ks,
-                                 ctx.load[KAPPA])  # fmt: skip
+        add_prescribed_curvature(
+            t, p.K, p.omega, p.ramp, p.offset, p.sin_ks, p.cos_ks, ctx.load[KAPPA]
+        )
 
 
 PRESCRIBED = Term("prescribed", PrescribedParams, prescribed_term, build)

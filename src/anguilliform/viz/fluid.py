@@ -10,8 +10,10 @@ from .plotting import LAMPREY_PHASE_LAG
 
 __all__ = ["plot_water_phase_lag"]
 
-_STYLES = {"resistive": ("C0", "o", "resistive (Taylor)"),
-           "combined": ("C3", "^", "combined (Taylor + Lighthill added mass)")}  # fmt: skip
+_STYLES = {
+    "resistive": ("C0", "o", "resistive (Taylor)"),
+    "combined": ("C3", "^", "combined (Taylor + Lighthill added mass)"),
+}
 
 
 def plot_water_phase_lag(runs: dict[str, Result]) -> Figure:
@@ -22,14 +24,22 @@ def plot_water_phase_lag(runs: dict[str, Result]) -> Figure:
     for model, res in runs.items():
         col, mk, lab = _STYLES[model]
         w = wave_analysis(res.dataset, res.config)
-        ax.plot(w["s"] / res.config.body.length, w["phase_lag"], "-", marker=mk, ms=4, color=col,
-                label=f"control, {lab}")  # fmt: skip
+        ax.plot(
+            w["s"] / res.config.body.length,
+            w["phase_lag"],
+            "-",
+            marker=mk,
+            ms=4,
+            color=col,
+            label=f"control, {lab}",
+        )
     lx, ly = zip(*LAMPREY_PHASE_LAG, strict=True)
     ax.plot(lx, ly, "ks", ms=8, label="lamprey (0.10 → 0.23)")
     ax.set_xlabel("position s/l")
     ax.set_ylabel("phase lag, activation onset → max convex curvature (cycle)")
-    ax.set_title("Phase lag along the body: does water inertia move it towards the lamprey's?",
-                 fontsize=9)  # fmt: skip
+    ax.set_title(
+        "Phase lag along the body: does water inertia move it towards the lamprey's?", fontsize=9
+    )
     ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     return fig

@@ -104,8 +104,16 @@ def plot_waves(res: Result, ax: Any = None) -> Figure:
             act = ds["activation"].values[sel][:, side, w["region"]]
             for k, _j in enumerate(w["region"]):
                 on = act[:, k] > 0.5
-                ax.fill_between(t[sel] - t0, s[k] + dy - 0.006, s[k] + dy + 0.006, where=on, color=col,
-                                alpha=0.35, lw=0, step="mid")  # fmt: skip
+                ax.fill_between(
+                    t[sel] - t0,
+                    s[k] + dy - 0.006,
+                    s[k] + dy + 0.006,
+                    where=on,
+                    color=col,
+                    alpha=0.35,
+                    lw=0,
+                    step="mid",
+                )
     for key, mk, lab in (("t_convex", "^", "max convex"), ("t_concave", "v", "max concave")):
         tt = unwrap_times(w[key], period)
         tt -= period * np.floor((tt.min() - t0) / period)
@@ -145,8 +153,16 @@ def plot_muscles(res: Result, positions: tuple[float, ...] = (0.5, 0.9)) -> Figu
             ax.plot(t, f, color=col, label=f"{('left', 'right')[side]} force")
             ax2.plot(t, ds["muscle_length"].values[:, side, j] * 1e3, color=col, ls="--", lw=0.8)
             on = ds["activation"].values[:, side, j] > 0.5
-            ax.fill_between(t, 0, -0.05 * max(1e-12, np.nanmax(f)) * (1 + side), where=on, color=col,
-                            alpha=0.5, step="mid", lw=0)  # fmt: skip
+            ax.fill_between(
+                t,
+                0,
+                -0.05 * max(1e-12, np.nanmax(f)) * (1 + side),
+                where=on,
+                color=col,
+                alpha=0.5,
+                step="mid",
+                lw=0,
+            )
         ax.set_ylabel("force (mN)")
         ax2.set_ylabel("length (mm, dashed)")
         ax.set_title(f"joint {j + 1} (s/l = {s[j]:.2f})", fontsize=9)
@@ -226,8 +242,11 @@ def plot_sine(ds: Any) -> Figure:
     tt = (t[last] - t[last][0]) * freq
     for i in range(ds.sizes["phase"]):
         d = ds.isel(phase=i)
-        (line,) = ax.plot(tt, d.stress.values[last] / 1e3,
-                          label=f"phase {float(d.phase):.2f}: W = {float(d.work):.2f} J/m²")  # fmt: skip
+        (line,) = ax.plot(
+            tt,
+            d.stress.values[last] / 1e3,
+            label=f"phase {float(d.phase):.2f}: W = {float(d.work):.2f} J/m²",
+        )
         on = d.stimulus.values[last] > 0.5
         ax.fill_between(
             tt, -2 - 2 * i, -1 - 2 * i, where=on, color=line.get_color(), step="mid", lw=0
@@ -255,8 +274,11 @@ def plot_workloop(ds: Any, loop_phases: tuple[float, ...] = (0.2, 0.7)) -> Figur
     for ph in loop_phases:
         i = int(np.argmin(abs(ds.phase.values - ph)))
         d = ds.isel(phase=i)
-        a2.plot(d.length.values[last] * 1e3, d.stress.values[last] / 1e3,
-                label=f"phase {float(d.phase):.2f} (W = {float(d.work):.2f})")  # fmt: skip
+        a2.plot(
+            d.length.values[last] * 1e3,
+            d.stress.values[last] / 1e3,
+            label=f"phase {float(d.phase):.2f} (W = {float(d.work):.2f})",
+        )
     a2.set_xlabel("length (mm)")
     a2.set_ylabel("stress (mN/mm²)")
     a2.set_title("work loops (counter-clockwise = net positive work)", fontsize=9)

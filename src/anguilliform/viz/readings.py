@@ -37,11 +37,23 @@ def plot_readings(
         lo = [m.get(f"ratio_min.{e}") or np.nan for e in exps]
         hi = [m.get(f"ratio_max.{e}") or np.nan for e in exps]
         v = [m.get(f"ratio.{e}") or np.nan for e in exps]
-        a2.errorbar(x + 0.08 * (k + 1), v, yerr=[np.subtract(v, lo), np.subtract(hi, v)],
-                    fmt="o", ms=4, capsize=2, label=f"#{k + 1}: {m['claims_reproduced']}/13")  # fmt: skip
+        a2.errorbar(
+            x + 0.08 * (k + 1),
+            v,
+            yerr=[np.subtract(v, lo), np.subtract(hi, v)],
+            fmt="o",
+            ms=4,
+            capsize=2,
+            label=f"#{k + 1}: {m['claims_reproduced']}/13",
+        )
     if d is not None:
-        a2.plot(x - 0.08, [d["metrics"].get(f"ratio.{e}") or np.nan for e in exps], "x",
-                color="C3", label="defaults")  # fmt: skip
+        a2.plot(
+            x - 0.08,
+            [d["metrics"].get(f"ratio.{e}") or np.nan for e in exps],
+            "x",
+            color="C3",
+            label="defaults",
+        )
     a2.set_xticks(x, exps, rotation=40, fontsize=7)
     a2.set_ylabel("wave-speed ratio")
     a2.legend(fontsize=6)

@@ -33,8 +33,13 @@ def plot_perturbation(runs: Sequence[dict[str, Any]]) -> Figure:
     fig = Figure(figsize=(6, 4))
     ax = fig.subplots()
     for r in runs:
-        ax.plot(r["cycle_end"], r["tail_amplitude"] / r["tail_amplitude_unpushed"], "-o", ms=3,
-                label=f"g = {r['gain']:+g}")  # fmt: skip
+        ax.plot(
+            r["cycle_end"],
+            r["tail_amplitude"] / r["tail_amplitude_unpushed"],
+            "-o",
+            ms=3,
+            label=f"g = {r['gain']:+g}",
+        )
     ax.axhspan(0.98, 1.02, color="0.9")
     ax.set_xlabel("end of cycle (s)")
     ax.set_ylabel("tail amplitude / unpushed")

@@ -16,9 +16,15 @@ def _tick(v: Any) -> str:
 
 
 def plot_response(
-    ds: Any, params: Sequence[str], metric: str, *, design: str, log_params: Sequence[str] = (),
-    title: str = "", steady: np.ndarray | None = None,
-) -> Figure:  # fmt: skip
+    ds: Any,
+    params: Sequence[str],
+    metric: str,
+    *,
+    design: str,
+    log_params: Sequence[str] = (),
+    title: str = "",
+    steady: np.ndarray | None = None,
+) -> Figure:
     """One metric against the varied keys, successful runs only: for a 2-D grid a heat map and
     one line per value of the second key; otherwise one scatter (or line) panel per key.
 
@@ -74,8 +80,16 @@ def _grid_2d(
     fig.colorbar(im, ax=ax1, label=metric)
     bad = ok & ~steady
     if bad.any():  # unsteady cells ringed
-        ax1.plot([va.index(v) for v in ds[a].values[bad]], [vb.index(v) for v in ds[b].values[bad]],
-                 "o", ms=10, mfc="none", mec="white", ls="none", label="not steady")  # fmt: skip
+        ax1.plot(
+            [va.index(v) for v in ds[a].values[bad]],
+            [vb.index(v) for v in ds[b].values[bad]],
+            "o",
+            ms=10,
+            mfc="none",
+            mec="white",
+            ls="none",
+            label="not steady",
+        )
         ax1.legend(fontsize=6)
     xa_all, xb_all = ds[a].values, ds[b].values
     for j, xb in enumerate(vb):

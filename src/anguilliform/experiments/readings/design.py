@@ -60,12 +60,28 @@ CONTINUOUS: dict[str, tuple[str, float, float, str]] = {  # key, low, high, scal
     "damping_factor": ("body.damping", 0.2, 5.0, "log"),  # × the control γ̄ (no_damping stays 0)
 }
 #: Axes of the space-filling design (continuous ones and categorical ones thresholded at ½).
-LHS_AXES = (*CONTINUOUS, "stiffness_scaling", "damping_scaling", "damping_target", "arm",
-            "stress_scaling")  # fmt: skip
+LHS_AXES = (
+    *CONTINUOUS,
+    "stiffness_scaling",
+    "damping_scaling",
+    "damping_target",
+    "arm",
+    "stress_scaling",
+)
 
 #: Experiments each reading runs (the control is run by the calibration).
-EXPERIMENTS = ("no_fluid", "no_taper", "no_damping", "no_lv", "no_lv_half", "no_length",
-               "no_velocity", "freq_2hz", "stiff", "turn")  # fmt: skip
+EXPERIMENTS = (
+    "no_fluid",
+    "no_taper",
+    "no_damping",
+    "no_lv",
+    "no_lv_half",
+    "no_length",
+    "no_velocity",
+    "freq_2hz",
+    "stiff",
+    "turn",
+)
 
 
 def reading_points(quick: bool = False, samples: int = 150, seed: int = 2026) -> list[dict]:
@@ -75,10 +91,14 @@ def reading_points(quick: bool = False, samples: int = 150, seed: int = 2026) ->
     ``"reading.id"``, its position in the design. Quick: the readings alone and 4 LHS points.
     """
     alone = [{f"reading.{a}": v} for a, v in DISCRETE.values()]
-    pairs = [] if quick else [
-        {f"reading.{a}": v, f"reading.{b}": w}
-        for (a, v), (b, w) in itertools.combinations(DISCRETE.values(), 2)
-    ]  # fmt: skip
+    pairs = (
+        []
+        if quick
+        else [
+            {f"reading.{a}": v, f"reading.{b}": w}
+            for (a, v), (b, w) in itertools.combinations(DISCRETE.values(), 2)
+        ]
+    )
     from scipy.stats import qmc
 
     n = 4 if quick else samples
@@ -219,8 +239,11 @@ def run_reading(base: str, point: dict[str, Any], keep: str | None = None) -> di
         reading = reading_overrides(point)
         g, control, evals = calibrate_reading(reading)
     except Exception as exc:
-        row.update(status="failed", error=f"{type(exc).__name__}: {exc}",
-                   wall_time_s=time.perf_counter() - t0)  # fmt: skip
+        row.update(
+            status="failed",
+            error=f"{type(exc).__name__}: {exc}",
+            wall_time_s=time.perf_counter() - t0,
+        )
         return row
     metrics: dict[str, dict[str, Any]] = {"control": control}
     errors = []

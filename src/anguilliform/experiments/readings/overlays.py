@@ -73,7 +73,9 @@ def write_overlay(path: Path, name: str, point: dict[str, Any], row: dict[str, A
         data.setdefault(sec, {})[key] = v
     m = row["metrics"]
     data.setdefault("muscle", {})["curvature_gain"] = round(float(m["curvature_gain"]), 6)
-    desc = (f"{FITTED_LABEL.capitalize()} (readings-search): {describe(point)}; "
-            f"{int(m['claims_reproduced'])}/13 claims, RMS ratio distance {m['ratio_distance']:.3f}")  # fmt: skip
+    desc = (
+        f"{FITTED_LABEL.capitalize()} (readings-search): {describe(point)}; "
+        f"{int(m['claims_reproduced'])}/13 claims, RMS ratio distance {m['ratio_distance']:.3f}"
+    )
     head = f"description = {json.dumps(desc, ensure_ascii=False)}\n"
     write_text_atomic(path, head + "\n" + tomli_w.dumps(data))

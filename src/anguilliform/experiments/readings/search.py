@@ -30,11 +30,17 @@ def readings_search(
     points = [{"reading.id": -1.0}, *reading_points(quick)]  # the defaults first, for reference
     if limit is not None:
         points = points[:limit]
-    spec = SweepSpec(name="readings-quick" if quick else "readings", base="control",
-                     design="points", parameters={}, points_list=points,
-                     meta_prefix="reading.")  # fmt: skip
-    counts = run_sweep(spec, out, jobs=jobs, scheduler=scheduler, progress=progress,
-                       runner=run_reading)  # fmt: skip
+    spec = SweepSpec(
+        name="readings-quick" if quick else "readings",
+        base="control",
+        design="points",
+        parameters={},
+        points_list=points,
+        meta_prefix="reading.",
+    )
+    counts = run_sweep(
+        spec, out, jobs=jobs, scheduler=scheduler, progress=progress, runner=run_reading
+    )
     search_report(out, quick=quick, total=len(reading_points(quick)) + 1)
     return counts
 
@@ -49,8 +55,14 @@ def ranked_rows(out: Path) -> list[dict[str, Any]]:
     return ok + [r for r in rows if r["status"] != "ok"]
 
 
-def search_report(out: Path, *, quick: bool = False, total: int | None = None,
-                  n_overlays: int = 3, overlay_dir: Path | None = None) -> Path:  # fmt: skip
+def search_report(
+    out: Path,
+    *,
+    quick: bool = False,
+    total: int | None = None,
+    n_overlays: int = 3,
+    overlay_dir: Path | None = None,
+) -> Path:
     """Ranked table (``readings.md``, ``readings.csv``), figures, and the best readings' overlays."""
     from ...viz._save import save_png
     from ...viz.readings import plot_readings
@@ -71,8 +83,21 @@ def search_report(out: Path, *, quick: bool = False, total: int | None = None,
         "|" + "---|" * len(header),
         "| – | published | – | – | – | " + " | ".join(f"{pub[e]:.2f}" for e in exps) + " |",
     ]
-    csv = [",".join(["rank", "id", "reading", "status", "curvature_gain", "claims_reproduced",
-                     "ratio_distance", *(f"ratio_{e}" for e in exps), "error"])]  # fmt: skip
+    csv = [
+        ",".join(
+            [
+                "rank",
+                "id",
+                "reading",
+                "status",
+                "curvature_gain",
+                "claims_reproduced",
+                "ratio_distance",
+                *(f"ratio_{e}" for e in exps),
+                "error",
+            ]
+        )
+    ]
     for i, r in enumerate(rows, 1):
         label = "defaults (spec)" if r["point"].get("reading.id") == -1 else describe(r["point"])
         lines.append(_markdown_row(i, label, r, exps))
@@ -102,25 +127,37 @@ def _published_ratios() -> dict[str, float]:
     """The published wave-speed ratio of each experiment the claims quote one for."""
     from ..claims import CLAIMS, Quantity
 
-    return {p.experiment: p.published for c in CLAIMS for p in c.parts
-            if isinstance(p, Quantity) and p.label == "ratio"}  # fmt: skip
+    return {
+        p.experiment: p.published
+        for c in CLAIMS
+        for p in c.parts
+        if isinstance(p, Quantity) and p.label == "ratio"
+    }
 
 
 def _markdown_row(i: int, label: str, r: dict[str, Any], exps: list[str]) -> str:
     m = r["metrics"]
     if r["status"] != "ok":
         return f"| {i} | {label} | failed | – | – | " + " | ".join("–" for _ in exps) + " |"
-    vals = [f"{m.get(f'ratio.{e}'):.3f}" if m.get(f"ratio.{e}") is not None else "–"
-            for e in exps]  # fmt: skip
-    return (f"| {i} | {label} | {m['curvature_gain']:.3f} | {m['claims_reproduced']}/13 | "
-            f"{m['ratio_distance']:.3f} | " + " | ".join(vals) + " |")  # fmt: skip
+    vals = [f"{m.get(f'ratio.{e}'):.3f}" if m.get(f"ratio.{e}") is not None else "–" for e in exps]
+    return (
+        f"| {i} | {label} | {m['curvature_gain']:.3f} | {m['claims_reproduced']}/13 | "
+        f"{m['ratio_distance']:.3f} | " + " | ".join(vals) + " |"
+    )
 
 
 def _csv_row(i: int, label: str, r: dict[str, Any], exps: list[str]) -> str:
     m = r["metrics"]
-    return ",".join([str(i), str(int(r["point"].get("reading.id", -1))), f'"{label}"',
-                     r["status"], f"{m.get('curvature_gain', float('nan')):.6g}",
-                     str(m.get("claims_reproduced", "")),
-                     f"{m.get('ratio_distance', float('nan')):.6g}",
-                     *(f"{m.get(f'ratio.{e}') or float('nan'):.6g}" for e in exps),
-                     '"' + r["error"].replace('"', "'")[:300] + '"'])  # fmt: skip
+    return ",".join(
+        [
+            str(i),
+            str(int(r["point"].get("reading.id", -1))),
+            f'"{label}"',
+            r["status"],
+            f"{m.get('curvature_gain', float('nan')):.6g}",
+            str(m.get("claims_reproduced", "")),
+            f"{m.get('ratio_distance', float('nan')):.6g}",
+            *(f"{m.get(f'ratio.{e}') or float('nan'):.6g}" for e in exps),
+            '"' + r["error"].replace('"', "'")[:300] + '"',
+        ]
+    )

@@ -53,8 +53,15 @@ log = logging.getLogger(__name__)
 
 
 #: The fields every journal line has, and their types.
-_ROW: dict[str, type | tuple[type, ...]] = {"key": str, "index": int, "point": dict, "status": str, "error": str, "metrics": dict,
-        "wall_time_s": (int, float)}  # fmt: skip
+_ROW: dict[str, type | tuple[type, ...]] = {
+    "key": str,
+    "index": int,
+    "point": dict,
+    "status": str,
+    "error": str,
+    "metrics": dict,
+    "wall_time_s": (int, float),
+}
 
 
 class Journal:
@@ -79,15 +86,22 @@ class Journal:
             try:
                 r = json.loads(line)
             except json.JSONDecodeError:
-                log.warning("%s line %d: not valid JSON (a torn write?), skipped; that run is redone",
-                            self.path, n)  # fmt: skip
+                log.warning(
+                    "%s line %d: not valid JSON (a torn write?), skipped; that run is redone",
+                    self.path,
+                    n,
+                )
                 continue
             bad = [
                 k for k, t in _ROW.items() if not isinstance(r, dict) or not isinstance(r.get(k), t)
             ]
             if bad:
-                log.warning("%s line %d: no valid %s, skipped; that run is redone",
-                            self.path, n, ", ".join(bad))  # fmt: skip
+                log.warning(
+                    "%s line %d: no valid %s, skipped; that run is redone",
+                    self.path,
+                    n,
+                    ", ".join(bad),
+                )
                 continue
             self.rows[r["key"]] = r
 
@@ -137,8 +151,11 @@ class Journal:
         data["error"] = ("run", np.array([r["error"] for r in rows], dtype=object))
         data["wall_time_s"] = ("run", np.array([r["wall_time_s"] for r in rows], dtype=float))
         data["index"] = ("run", np.array([r["index"] for r in rows], dtype=int))
-        ds = xr.Dataset(data, coords={"run": np.array([r["key"] for r in rows], dtype=object)},
-                        attrs=dict(attrs or {}))  # fmt: skip
+        ds = xr.Dataset(
+            data,
+            coords={"run": np.array([r["key"] for r in rows], dtype=object)},
+            attrs=dict(attrs or {}),
+        )
         target = self.out / "results.nc"
         with atomic_path(target) as tmp:
             ds.to_netcdf(tmp, engine="h5netcdf")

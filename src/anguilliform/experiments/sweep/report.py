@@ -74,8 +74,15 @@ def sweep_report(
     lines = _summary(spec, ds, ok) + _unsteady_section(ds, ok, steady, include_transients)
     figs = []
     for m in metrics:
-        fig = plot_response(ds, params, m, design=spec.design, log_params=log_params,
-                            title=f"{spec.name}: {m}", steady=steady)  # fmt: skip
+        fig = plot_response(
+            ds,
+            params,
+            m,
+            design=spec.design,
+            log_params=log_params,
+            title=f"{spec.name}: {m}",
+            steady=steady,
+        )
         save_png(fig, out / f"response_{m}.png", dpi=100)
         figs.append(f"response_{m}.png")
     if spec.design == "sobol":
@@ -115,9 +122,12 @@ def _chosen_metrics(out: Path, ds: Any, metrics: Sequence[str] | None) -> list[s
 
 def _summary(spec: SweepSpec, ds: Any, ok: np.ndarray) -> list[str]:
     """The report's heading, run counts and the table of failed runs."""
-    lines = [f"# Sweep `{spec.name}`\n", f"base `{spec.base}`, design `{spec.design}`, seed {spec.seed}, "
-             f"{ds.sizes['run']} runs: {int(ok.sum())} ok, {int((~ok).sum())} failed; total run time "
-             f"{float(ds.wall_time_s.sum()):.0f} s.\n"]  # fmt: skip
+    lines = [
+        f"# Sweep `{spec.name}`\n",
+        f"base `{spec.base}`, design `{spec.design}`, seed {spec.seed}, "
+        f"{ds.sizes['run']} runs: {int(ok.sum())} ok, {int((~ok).sum())} failed; total run time "
+        f"{float(ds.wall_time_s.sum()):.0f} s.\n",
+    ]
     if (~ok).any():
         lines.append("| failed run | error |\n|---|---|")
         lines += [
@@ -138,17 +148,24 @@ def _unsteady_section(
             "Steadiness not recorded in this table (a sweep made before `steady` was a metric).\n"
         ]
     where = "included in" if include_transients else "excluded from"
-    lines = [f"**{int(bad.sum())} of {int(ok.sum())} successful runs are not steady** (the cycle-mean "
-             "speed still changed by more than `simulation.steady_tolerance` between the last two "
-             "cycles, or fewer than three cycles): their metrics are transients; hollow markers in "
-             f"the figures; {where} the Sobol' indices"
-             f"{'' if include_transients else ' (sweep-report --include-transients keeps them)'}.\n"]  # fmt: skip
+    lines = [
+        f"**{int(bad.sum())} of {int(ok.sum())} successful runs are not steady** (the cycle-mean "
+        "speed still changed by more than `simulation.steady_tolerance` between the last two "
+        "cycles, or fewer than three cycles): their metrics are transients; hollow markers in "
+        f"the figures; {where} the Sobol' indices"
+        f"{'' if include_transients else ' (sweep-report --include-transients keeps them)'}.\n"
+    ]
     if bad.any():
-        drift = (ds["metric.speed_drift_per_cycle"].values if "metric.speed_drift_per_cycle" in ds
-                 else np.full(ds.sizes["run"], np.nan))  # fmt: skip
+        drift = (
+            ds["metric.speed_drift_per_cycle"].values
+            if "metric.speed_drift_per_cycle" in ds
+            else np.full(ds.sizes["run"], np.nan)
+        )
         lines.append("| unsteady run | speed drift per cycle |\n|---|---|")
-        lines += [f"| {int(i)} | {d:.3g} |"
-                  for i, d in list(zip(ds["index"].values[bad], drift[bad], strict=True))[:50]]  # fmt: skip
+        lines += [
+            f"| {int(i)} | {d:.3g} |"
+            for i, d in list(zip(ds["index"].values[bad], drift[bad], strict=True))[:50]
+        ]
         lines.append("")
     return lines
 
@@ -162,9 +179,14 @@ def _saltelli_blocks(use: np.ndarray, n_params: int) -> np.ndarray:
 
 
 def _sobol_section(
-    out: Path, spec: SweepSpec, ds: Any, ok: np.ndarray, use: np.ndarray,
-    metrics: Sequence[str], figs: list[str],
-) -> list[str]:  # fmt: skip
+    out: Path,
+    spec: SweepSpec,
+    ds: Any,
+    ok: np.ndarray,
+    use: np.ndarray,
+    metrics: Sequence[str],
+    figs: list[str],
+) -> list[str]:
     """The indices table (and figure, appended to ``figs``); none when a run failed, since the
     Saltelli estimators need every point of the design. Runs not in ``use`` (unsteady) or with a
     null metric leave out their whole Saltelli block (:func:`_saltelli_blocks`)."""
@@ -186,8 +208,10 @@ def _sobol_section(
         keep = _saltelli_blocks(use & np.isfinite(y), len(prob["names"]))
         kept = int(keep.sum()) // (len(prob["names"]) + 2)
         if kept < n_blocks:
-            skipped.append(f"{m}: {n_blocks - kept} of {n_blocks} base samples left out "
-                           f"({int((~keep).sum())} runs; unsteady or null)")  # fmt: skip
+            skipped.append(
+                f"{m}: {n_blocks - kept} of {n_blocks} base samples left out "
+                f"({int((~keep).sum())} runs; unsteady or null)"
+            )
         if kept < 2:
             continue
         indices[m] = sobol_indices(prob, y[keep], spec.seed)

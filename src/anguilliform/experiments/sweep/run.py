@@ -44,8 +44,12 @@ def run_point(base: str, overrides: dict[str, Any], keep: str | None = None) -> 
             "wall_time_s": time.perf_counter() - t0,
         }
     except Exception as exc:
-        return {"status": "failed", "error": f"{type(exc).__name__}: {exc}", "metrics": {},
-                "wall_time_s": time.perf_counter() - t0}  # fmt: skip
+        return {
+            "status": "failed",
+            "error": f"{type(exc).__name__}: {exc}",
+            "metrics": {},
+            "wall_time_s": time.perf_counter() - t0,
+        }
 
 
 def _spec_diff(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
@@ -166,8 +170,10 @@ def run_sweep(
                     _clear(out)
                 write_text_atomic(out / "spec.json", json.dumps(record_, indent=1, default=str))
             except OSError as exc:
-                raise ConfigError(f"output directory {str(out)!r}: cannot write "
-                                  f"{str(exc.filename or out)!r} ({exc.strerror or exc})") from None  # fmt: skip
+                raise ConfigError(
+                    f"output directory {str(out)!r}: cannot write "
+                    f"{str(exc.filename or out)!r} ({exc.strerror or exc})"
+                ) from None
             return _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner)
     finally:
         if client is not None and client is not scheduler:
@@ -189,8 +195,10 @@ def _locked(out: Path) -> Iterator[None]:
             "it to finish, or choose another output directory"
         ) from None
     except OSError as exc:
-        raise ConfigError(f"output directory {str(out)!r}: cannot write "
-                          f"{str(exc.filename or out)!r} ({exc.strerror or exc})") from None  # fmt: skip
+        raise ConfigError(
+            f"output directory {str(out)!r}: cannot write "
+            f"{str(exc.filename or out)!r} ({exc.strerror or exc})"
+        ) from None
     try:
         yield
     finally:
@@ -229,8 +237,14 @@ def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> 
         if client is not None:
             _run_dask(client, todo, args_of, record, runner)
         else:
-            _run_local(max(1, jobs or os.cpu_count() or 1), todo, args_of, record, runner,
-                       spec.max_worker_deaths)  # fmt: skip
+            _run_local(
+                max(1, jobs or os.cpu_count() or 1),
+                todo,
+                args_of,
+                record,
+                runner,
+                spec.max_worker_deaths,
+            )
     except KeyboardInterrupt as exc:
         interrupted = exc
     finally:
@@ -240,10 +254,14 @@ def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> 
     rows = [journal.rows[k] for k in keys if k in journal.rows]
     if interrupted is not None:
         raise _workers.as_interrupted(interrupted, len(rows), len(points)) from None
-    return {"total": len(points), "done": len(rows), "ok": sum(r["status"] == "ok" for r in rows),
-            "failed": sum(r["status"] != "ok" for r in rows), "computed": len(todo),
-            "unsteady": sum(r["status"] == "ok" and r["metrics"].get("steady") is False
-                            for r in rows)}  # fmt: skip
+    return {
+        "total": len(points),
+        "done": len(rows),
+        "ok": sum(r["status"] == "ok" for r in rows),
+        "failed": sum(r["status"] != "ok" for r in rows),
+        "computed": len(todo),
+        "unsteady": sum(r["status"] == "ok" and r["metrics"].get("steady") is False for r in rows),
+    }
 
 
 GRACE_S = 0.5  # on an interrupt, how long finished runs in transit from the workers are awaited
@@ -268,8 +286,9 @@ def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
             pending = set(futs)
             harvested: set = set()
 
-            def harvest(done: set, futs: dict = futs, suspects: list = suspects,
-                        harvested: set = harvested) -> None:  # fmt: skip
+            def harvest(
+                done: set, futs: dict = futs, suspects: list = suspects, harvested: set = harvested
+            ) -> None:
                 for f in done:
                     item = futs[f]
                     try:
@@ -277,8 +296,15 @@ def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
                     except BrokenProcessPool:
                         suspects.append(item)
                     except Exception as exc:
-                        record(*item, {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
-                                       "metrics": {}, "wall_time_s": 0.0})  # fmt: skip
+                        record(
+                            *item,
+                            {
+                                "status": "failed",
+                                "error": f"{type(exc).__name__}: {exc}",
+                                "metrics": {},
+                                "wall_time_s": 0.0,
+                            },
+                        )
                     harvested.add(f)
 
             try:
@@ -306,8 +332,15 @@ def _run_local(jobs, todo, args_of, record, runner, max_deaths) -> None:
                     except BrokenProcessPool:
                         deaths[k] = deaths.get(k, 0) + 1
                         if deaths[k] >= max_deaths:
-                            record(*item, {"status": "failed", "metrics": {}, "wall_time_s": 0.0,
-                                           "error": f"worker process died {deaths[k]} times running this point"})  # fmt: skip
+                            record(
+                                *item,
+                                {
+                                    "status": "failed",
+                                    "metrics": {},
+                                    "wall_time_s": 0.0,
+                                    "error": f"worker process died {deaths[k]} times running this point",
+                                },
+                            )
                             break
 
 
@@ -327,8 +360,15 @@ def _run_dask(client, todo, args_of, record, runner) -> None:
             try:
                 record(*item, f.result())
             except Exception as exc:
-                record(*item, {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
-                               "metrics": {}, "wall_time_s": 0.0})  # fmt: skip
+                record(
+                    *item,
+                    {
+                        "status": "failed",
+                        "error": f"{type(exc).__name__}: {exc}",
+                        "metrics": {},
+                        "wall_time_s": 0.0,
+                    },
+                )
     except BaseException:
         client.cancel(list(futs))
         raise
@@ -340,9 +380,14 @@ class _SweepProgress:
     def __init__(self, total: int, already: int):
         self.failed = 0
         self.n = 0
-        self.bar = ProgressBar("sweep", total, completed=already,
-                               columns=("{task.fields[failed]} failed, {task.fields[rate]}",),
-                               failed=0, rate="")  # fmt: skip
+        self.bar = ProgressBar(
+            "sweep",
+            total,
+            completed=already,
+            columns=("{task.fields[failed]} failed, {task.fields[rate]}",),
+            failed=0,
+            rate="",
+        )
 
     def update(self, ok: bool) -> None:
         self.n += 1

@@ -269,8 +269,12 @@ class SweepSpec:
         )
         out = []
         for row in x:
-            out.append({k: (float(10**v) if p.get("scale") == "log" else float(v))
-                        for (k, p), v in zip(self.parameters.items(), row, strict=True)})  # fmt: skip
+            out.append(
+                {
+                    k: (float(10**v) if p.get("scale") == "log" else float(v))
+                    for (k, p), v in zip(self.parameters.items(), row, strict=True)
+                }
+            )
         return out
 
     def resolve(self) -> tuple[list[dict[str, Any]], list[str]]:
@@ -312,8 +316,12 @@ class SweepSpec:
 
     def record(self, keys: Sequence[str]) -> dict[str, Any]:
         """What ``spec.json`` holds: the specification and the identity of its points."""
-        return {**{f.name: getattr(self, f.name) for f in fields(self)}, **provenance(self._base_toml()),
-                "points_sha256": _digest(keys), "n_points": len(keys)}  # fmt: skip
+        return {
+            **{f.name: getattr(self, f.name) for f in fields(self)},
+            **provenance(self._base_toml()),
+            "points_sha256": _digest(keys),
+            "n_points": len(keys),
+        }
 
     def _base_toml(self) -> str | None:
         """The resolved configuration every point starts from (the base with ``[fixed]``)."""
@@ -371,8 +379,18 @@ def load_sweep(path: str | Path) -> SweepSpec:
     if f.design in RANGED:
         for k, p in f.parameters.items():
             params[k]["scale"] = p.scale
-    spec = SweepSpec(name, f.base, f.design, params, dict(f.fixed), [dict(p) for p in f.points],
-                     f.samples, f.seed, f.max_worker_deaths, f.description)  # fmt: skip
+    spec = SweepSpec(
+        name,
+        f.base,
+        f.design,
+        params,
+        dict(f.fixed),
+        [dict(p) for p in f.points],
+        f.samples,
+        f.seed,
+        f.max_worker_deaths,
+        f.description,
+    )
     try:
         spec.resolve()  # validates every point's keys and ranges before any work
     except ConfigError as exc:
