@@ -286,7 +286,7 @@ def _p13(m: Metrics) -> tuple[bool, str]:
 
 
 #: The source's claims P1–P13, laid out as a table (one claim, its quantities and criteria per
-#: entry; fmt: skip keeps that layout).
+#: entry; the marker on its closing line keeps that layout).
 CLAIMS: tuple[Claim, ...] = (
     Claim("P1", "control", "ratio 0.78 (the calibration target)",
           (_ratio("control", "ratio", 0.78, 2),), calibration=True),
