@@ -1,4 +1,4 @@
-"""The compiled IMEX integrator 'ark4' (ARK4(3)6L[2]SA, issue 15): its tables' order conditions,
+"""The compiled IMEX integrator 'ark4' (ARK4(3)6L[2]SA): its tables' order conditions,
 order of convergence on the stiff swimmer, agreement with dopri5 at tight tolerance for both drives,
 error control, the step cap."""
 
@@ -56,13 +56,20 @@ def _swimming_start(n, t0=1.3, t1=0.1):
     # order whenever a link's normal velocity changes sign; started from a swimming state, so the
     # stiff modes sit on their slow manifold (no initial layer)
     over = {"simulation.n_links": n, "fluid.enabled": False}
-    warm = simulate(load_config("prescribed", {**over, "simulation.t_end": t0,
-                                               "simulation.stop": "t_end"}))  # fmt: skip
+    warm = simulate(
+        load_config("prescribed", {**over, "simulation.t_end": t0, "simulation.stop": "t_end"})
+    )
     sw = Swimmer.from_config(load_config("prescribed", over))
     y0 = warm.dataset["state_final"].values.copy()
     args = sw.kernel_args(np.zeros(0))
-    ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (t0, t0 + t1), y0, method="DOP853",
-                    rtol=1e-13, atol=1e-16).y[:, -1]  # fmt: skip
+    ref = solve_ivp(
+        lambda t, y: K.rhs_kernel(t, y, args),
+        (t0, t0 + t1),
+        y0,
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-16,
+    ).y[:, -1]
     return sw, args, y0, ref
 
 
@@ -82,9 +89,9 @@ def _fixed_step_error(n, h, t0=1.3, t1=0.1):
 def test_order_of_convergence(n, vel_lo):
     # angles and positions: order 4 at N = 21 and at N = 100 (rho ~ 3e4 /s, h rho = 20..300, far
     # beyond the explicit stability bound: the stiff part is implicit, and the prescribed
-    # curvature's change joins it; measured fitted slopes 3.93 and 3.77; with that forcing explicit
-    # they fell towards 3). Their rates keep order 4 at N = 21 (3.80) but at N = 100, where the
-    # stiff bending modes are unresolved, only the ESDIRK's stage order 2 is guaranteed (measured
+    # curvature's change joins it; fitted slopes 3.93 and 3.77; with that forcing explicit they
+    # fall towards 3). Their rates keep order 4 at N = 21 (3.80) but at N = 100, where the
+    # stiff bending modes are unresolved, only the ESDIRK's stage order 2 is guaranteed (fitted
     # 2.54, local slopes 3.05 -> 2.24). Not for the muscle drive: its rhs has kinks (the clamps and
     # two branches of alpha(v_c), S 29-31); it is held to dopri5 at tight tolerance below
     hs = 0.1 / np.array([10, 20, 40, 80, 160])
@@ -95,13 +102,25 @@ def test_order_of_convergence(n, vel_lo):
     assert vel_lo < slope_v < 4.4, (slope_v, errs)
 
 
-@pytest.mark.parametrize(("preset", "n"), [("prescribed", 21), ("prescribed", 84),
-                                           ("control", 21), ("control", 84),
-                                           pytest.param("prescribed", 200, marks=pytest.mark.slow),
-                                           pytest.param("control", 200, marks=pytest.mark.slow)])  # fmt: skip
+@pytest.mark.parametrize(
+    ("preset", "n"),
+    [
+        ("prescribed", 21),
+        ("prescribed", 84),
+        ("control", 21),
+        ("control", 84),
+        pytest.param("prescribed", 200, marks=pytest.mark.slow),
+        pytest.param("control", 200, marks=pytest.mark.slow),
+    ],
+)
 def test_agrees_with_dopri5_at_tight_tolerance(preset, n):
-    base = {"simulation.n_links": n, "simulation.t_end": 1.0, "simulation.rtol": 1e-8,
-            "simulation.atol": 1e-11, "simulation.stop": "t_end"}  # fmt: skip
+    base = {
+        "simulation.n_links": n,
+        "simulation.t_end": 1.0,
+        "simulation.rtol": 1e-8,
+        "simulation.atol": 1e-11,
+        "simulation.stop": "t_end",
+    }
     a = simulate(load_config(preset, {**base, "simulation.method": "ark4"}))
     b = simulate(load_config(preset, {**base, "simulation.method": "dopri5"}))
     pa, pb = a.dataset.phi.values, b.dataset.phi.values
@@ -112,12 +131,24 @@ def test_agrees_with_dopri5_at_tight_tolerance(preset, n):
 
 def test_error_control_follows_rtol():
     base = {"simulation.n_links": 21, "simulation.t_end": 1.0}
-    ref = simulate(load_config("prescribed", {**base, "simulation.method": "DOP853",
-                                              "simulation.rtol": 1e-11, "simulation.atol": 1e-14}))  # fmt: skip
+    ref = simulate(
+        load_config(
+            "prescribed",
+            {
+                **base,
+                "simulation.method": "DOP853",
+                "simulation.rtol": 1e-11,
+                "simulation.atol": 1e-14,
+            },
+        )
+    )
     errs, nfev = [], []
     for rtol in (1e-4, 1e-6):
-        r = simulate(load_config("prescribed", {**base, "simulation.method": "ark4",
-                                                "simulation.rtol": rtol}))  # fmt: skip
+        r = simulate(
+            load_config(
+                "prescribed", {**base, "simulation.method": "ark4", "simulation.rtol": rtol}
+            )
+        )
         errs.append(np.max(abs(r.dataset.phi.values - ref.dataset.phi.values)))
         nfev.append(r.nfev)
     assert errs[1] < errs[0] / 20
@@ -136,20 +167,37 @@ def test_dense_output_between_steps_converges_with_the_steps():
     for k in (20, 40):
         h = (t1 - t0) / k
         mid = t0 + h * (np.arange(k) + 0.5)
-        ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (t0, t1), y0, method="DOP853",
-                        t_eval=mid, rtol=1e-13, atol=1e-16).y  # fmt: skip
+        ref = solve_ivp(
+            lambda t, y: K.rhs_kernel(t, y, args),
+            (t0, t1),
+            y0,
+            method="DOP853",
+            t_eval=mid,
+            rtol=1e-13,
+            atol=1e-16,
+        ).y
         big = np.full(y0.size, 1e6)
         Y, _, _, _, status, _ = I.ark4(t0, t1, y0, mid, 1e3, big, h, h, args)
         assert status == 0
         errs.append(np.max(abs(Y[:n2] - ref[:n2])))
-    assert errs[0] / errs[1] > 10, errs  # measured 14.1 (and 15.1 from 40 to 80 steps)
+    assert errs[0] / errs[1] > 10, errs  # 14.1 here (and 15.1 from 40 to 80 steps)
 
 
 def test_step_cap_ends_the_loop():
     sw = Swimmer.from_config(load_config("prescribed"))
     y0 = sw.initial_state()
-    out = I.ark4(0.0, 1.0, y0, np.array([1.0]), 1e-6, sw.atol_vector(), 1e-3, 1e-4,
-                 sw.kernel_args(np.zeros(0)), 10)  # fmt: skip
+    out = I.ark4(
+        0.0,
+        1.0,
+        y0,
+        np.array([1.0]),
+        1e-6,
+        sw.atol_vector(),
+        1e-3,
+        1e-4,
+        sw.kernel_args(np.zeros(0)),
+        10,
+    )
     assert out[4] == I.TOO_MANY_STEPS
     assert 0.0 < out[5] < 1.0
 
@@ -163,14 +211,17 @@ def test_ark4_reproduces_golden_metrics_within_tolerance(name):
 def test_ark4_with_cpg_drive_converges_to_dopri5():
     # the CPG's stimulus switches with the oscillator phases, inside steps (docs/cpg.md): at such a
     # jump an embedded estimate underestimates the error, more so for this pair's weights than for
-    # dopri5's (measured against DOP853 at rtol 1e-10: 1.3e-4 rad at rtol 1e-6, dopri5 3e-5; at
+    # dopri5's (errors against DOP853 at rtol 1e-10: 1.3e-4 rad at rtol 1e-6, dopri5 3e-5; at
     # 1e-8: 1.2e-6 and 4.9e-7). It converges with rtol to the same trajectory
     base = {"simulation.t_end": 2.0, "simulation.stop": "t_end", "simulation.rtol": 1e-8}
     ref = simulate(load_config("cpg_feedback", {**base, "simulation.method": "dopri5"}))
     errs = []
     for rtol in (1e-6, 1e-8):
-        r = simulate(load_config("cpg_feedback", {**base, "simulation.method": "ark4",
-                                                  "simulation.rtol": rtol}))  # fmt: skip
+        r = simulate(
+            load_config(
+                "cpg_feedback", {**base, "simulation.method": "ark4", "simulation.rtol": rtol}
+            )
+        )
         errs.append(np.max(abs(r.dataset.phi.values - ref.dataset.phi.values)))
     assert errs[1] < 1e-5
     assert errs[1] < errs[0] / 20
@@ -180,8 +231,12 @@ def test_ark4_with_cpg_drive_converges_to_dopri5():
 def test_ark4_agrees_with_dopri5_beyond_the_split(preset):
     # terms T does not hold: an undamped body (oscillatory stiff modes, which an L-stable method
     # would damp if it did not resolve them) and Lighthill's added mass (docs/fluid.md), explicit
-    base = {"simulation.t_end": 1.0, "simulation.stop": "t_end", "simulation.rtol": 1e-8,
-            "simulation.atol": 1e-11}  # fmt: skip
+    base = {
+        "simulation.t_end": 1.0,
+        "simulation.stop": "t_end",
+        "simulation.rtol": 1e-8,
+        "simulation.atol": 1e-11,
+    }
     a = simulate(load_config(preset, {**base, "simulation.method": "ark4"}))
     b = simulate(load_config(preset, {**base, "simulation.method": "dopri5"}))
     pa, pb = a.dataset.phi.values, b.dataset.phi.values

@@ -21,24 +21,10 @@ from . import _workers
 from .fluid_study import EXPERIMENTS as WATER_EXPERIMENTS
 from .paper import extra_runs
 from .readings import apply_reading, load_reading
-from .reproduce_extension import cpg_frequency
-from .reproduce_report import LAMPREY, PUBLISHED, TABLE_KEYS, write_report
+from .reproduce_report import write_report
 from .runs import INTERPRETATION_BASES, RunSpec, experiment_names
 
-# INTERPRETATION_BASES, LAMPREY, TABLE_KEYS, cpg_frequency and write_report lived here: re-exported
-__all__ = [
-    "INTERPRETATIONS",
-    "INTERPRETATION_BASES",
-    "LAMPREY",
-    "PUBLISHED",
-    "TABLE_KEYS",
-    "RunSpec",
-    "cpg_frequency",
-    "plan",
-    "reproduce",
-    "run_all",
-    "write_report",
-]
+__all__ = ["INTERPRETATIONS", "plan", "reproduce", "run_all"]
 
 #: Named alternatives of spec §10, one at a time (label, overrides).
 INTERPRETATIONS: list[tuple[str, dict[str, Any]]] = [
@@ -59,13 +45,18 @@ INTERPRETATIONS: list[tuple[str, dict[str, Any]]] = [
 ]
 QUICK = {"simulation.t_end": 3.0, "simulation.stop": "t_end", "simulation.n_links": 21}
 
-#: Extension (issue 8): CPG feedback gains, and the entrainment experiment (isolated-notochord
+#: Extension (docs/cpg.md): CPG feedback gains, and the entrainment experiment (isolated-notochord
 #: analogue: muscles disconnected, the body bent sinusoidally, the CPG sensing it through feedback).
 FEEDBACK_GAINS = (-40.0, -20.0, -10.0, -5.0, -2.5, 0.0, 10.0, 20.0)
 ENTRAIN_GAINS = (0.0, 20.0, 60.0, 150.0)
 ENTRAIN_FREQS = (0.7, 0.8, 0.9, 1.1, 1.2, 1.3, 1.5)
-ENTRAIN = {"muscle.force_density": 0.0, "cpg.forcing_amplitude": 20.0, "cpg.forcing_region": 0.0,
-           "simulation.t_end": 16.0, "simulation.stop": "t_end"}  # fmt: skip
+ENTRAIN = {
+    "muscle.force_density": 0.0,
+    "cpg.forcing_amplitude": 20.0,
+    "cpg.forcing_region": 0.0,
+    "simulation.t_end": 16.0,
+    "simulation.stop": "t_end",
+}
 
 
 def plan(
@@ -85,11 +76,11 @@ def plan(
         for i, (label, over) in enumerate(INTERPRETATIONS)
     ]
     runs += _extension_runs(base, quick)
-    runs += [  # the water-inertia study (issue 14, docs/fluid.md)
+    runs += [  # the water-inertia study (docs/fluid.md)
         RunSpec(f"combined_{exp}", exp, {**base, "fluid.model": "combined"}, "water", exp)
         for exp in WATER_EXPERIMENTS
     ]
-    runs += extra_runs(base, quick)  # calibration sensitivity, mechanism sweeps (issue 13)
+    runs += extra_runs(base, quick)  # calibration sensitivity, mechanism sweeps (paper.py)
     if only:
         unknown = set(only) - {r.name for r in runs}
         if unknown:
@@ -107,32 +98,53 @@ def _convergence_runs(base: dict[str, Any], quick: bool) -> list[RunSpec]:
     control = load_config("control", base)
     ns = (21, 42) if quick else (21, 42, 84)
     runs = [
-        RunSpec(f"convergence_N{n}", "control", {**base, "simulation.n_links": n}, "convergence",
-                f"N = {n}")
+        RunSpec(
+            f"convergence_N{n}",
+            "control",
+            {**base, "simulation.n_links": n},
+            "convergence",
+            f"N = {n}",
+        )
         for n in ns[1:]
-    ]  # fmt: skip
-    runs.append(RunSpec("convergence_rtol_half", "control",
-                        {**base, "simulation.rtol": control.simulation.rtol / 2,
-                         "simulation.atol": control.simulation.atol / 2}, "convergence", "rtol / 2"))  # fmt: skip
+    ]
+    runs.append(
+        RunSpec(
+            "convergence_rtol_half",
+            "control",
+            {
+                **base,
+                "simulation.rtol": control.simulation.rtol / 2,
+                "simulation.atol": control.simulation.atol / 2,
+            },
+            "convergence",
+            "rtol / 2",
+        )
+    )
     return runs
 
 
 def _extension_runs(base: dict[str, Any], quick: bool) -> list[RunSpec]:
     """CPG feedback gains, and the entrainment grid (gain x forcing frequency)."""
     runs = [
-        RunSpec(f"ext_gain_{g:+g}", "cpg", {**base, "cpg.feedback_gain": g}, "extension",
-                f"gain {g:+g}")
+        RunSpec(
+            f"ext_gain_{g:+g}", "cpg", {**base, "cpg.feedback_gain": g}, "extension", f"gain {g:+g}"
+        )
         for g in (FEEDBACK_GAINS if not quick else (-20.0, 0.0, 20.0))
-    ]  # fmt: skip
+    ]
     for g in ENTRAIN_GAINS if not quick else (0.0, 60.0):
         for f in ENTRAIN_FREQS if not quick else (0.8, 1.5):
             over = {**ENTRAIN, "cpg.feedback_gain": g, "cpg.forcing_frequency": f}
             if quick:
                 over["simulation.t_end"] = 6.0
             runs.append(
-                RunSpec(f"ext_entrain_g{g:g}_f{f:g}", "cpg", over, "entrainment",
-                        f"gain {g:g}, {f:g} Hz")
-            )  # fmt: skip
+                RunSpec(
+                    f"ext_entrain_g{g:g}_f{f:g}",
+                    "cpg",
+                    over,
+                    "entrainment",
+                    f"gain {g:g}, {f:g} Hz",
+                )
+            )
     return runs
 
 
@@ -142,8 +154,12 @@ def _with_reading(runs: list[RunSpec], reading: str) -> list[RunSpec]:
     over = load_reading(reading)
     g0 = load_config("control").muscle.curvature_gain
     g_r = over.get("muscle.curvature_gain", g0)
-    runs = [RunSpec(r.name, r.preset, {**apply_reading(r.preset, over), **r.overrides}, r.group,
-                    r.label) for r in runs]  # fmt: skip
+    runs = [
+        RunSpec(
+            r.name, r.preset, {**apply_reading(r.preset, over), **r.overrides}, r.group, r.label
+        )
+        for r in runs
+    ]
     for r in runs:
         if r.group == "calibration":
             f = r.overrides["muscle.curvature_gain"] / g0
