@@ -26,6 +26,7 @@ import numpy as np
 
 from anguilliform import load_config, simulate
 from anguilliform.model import Swimmer
+from anguilliform.numerics.policy import solver_method
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))  # elastica_rod (imported only when the comparison runs)
@@ -172,9 +173,9 @@ def main() -> None:
             rho = Swimmer.from_config(
                 load_config(preset, {"simulation.n_links": n})
             ).stiffness_estimate()
-            auto = Swimmer.from_config(
-                load_config(preset, {"simulation.n_links": n})
-            ).solver_method()
+            auto = solver_method(
+                Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
+            )
             row = {"n_links": n, "preset": preset, "spectral_radius": rho, "auto": auto}
             methods = {"old": old_auto(preset, n), "rosw": "rosw"}
             over = {"simulation.n_links": n, "simulation.t_end": 2.0}

@@ -24,6 +24,7 @@ import numpy as np
 
 from anguilliform import load_config, simulate
 from anguilliform.model import Swimmer
+from anguilliform.numerics.policy import solver_method
 from run import old_auto  # the 'auto' rule before issue 15 (benchmarks/run.py)
 
 OUT = Path(__file__).parent / "results"
@@ -45,7 +46,7 @@ def rows(sizes: list[int], repeats: int, t_end: float) -> list[dict]:
             sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
             methods = {"old auto": old_auto(preset, n), "rosw": "rosw", "ark4": "ark4"}
             r: dict = {"preset": preset, "n_links": n, "spectral_radius": sw.stiffness_estimate(),
-                       "auto": sw.solver_method(), "methods": {}}  # fmt: skip
+                       "auto": solver_method(sw), "methods": {}}  # fmt: skip
             over = {"simulation.n_links": n, "simulation.t_end": t_end, "simulation.stop": "t_end"}
             for label, method in methods.items():  # warm-up: compiled code loaded
                 simulate(load_config(preset, {**over, "simulation.t_end": 1.0,

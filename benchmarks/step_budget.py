@@ -86,7 +86,7 @@ def main() -> None:
         blocks += ["calcium_free", "calcium_bound", "stress"]
     print("share of the squared error norm by block: " + ", ".join(
         f"{b} {acc[lay.block(b)].sum() / total:.3f}" for b in blocks))  # fmt: skip
-    labels = lay.labels(sw.active if sw.n_act else None)
+    labels = lay.labels()
     print("largest entries: " + ", ".join(
         f"{labels[i]} {acc[i] / total:.3f}" for i in np.argsort(acc)[::-1][: a.top]))  # fmt: skip
 

@@ -10,6 +10,7 @@ from scipy.integrate import solve_ivp
 from anguilliform import Swimmer, load_config, simulate
 from anguilliform.model import rhs as K
 from anguilliform.numerics import integrate as I
+from anguilliform.numerics import policy
 from anguilliform.numerics import wsolve as W
 
 from .golden import assert_within_solver_tolerance
@@ -159,4 +160,4 @@ def test_rosw_with_cpg_drive_agrees_with_dopri5():
 def test_auto_picks_the_method_measured_fastest(preset, n, method):
     # docs/performance.md: the scaling table, both drives, methods interleaved
     sw = Swimmer.from_config(load_config(preset, {"simulation.n_links": n}))
-    assert sw.solver_method() == method
+    assert policy.solver_method(sw) == method

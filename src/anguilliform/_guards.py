@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from .model.swimmer import Swimmer, state_labels
+from .numerics import policy
 from .results import FAILED, SimulationError
 
 # right-hand-side evaluations allowed to the rerun that locates a failure (about a second)
@@ -76,10 +77,11 @@ def check_initial(sw: Swimmer, t0: float, y: np.ndarray, fun: Callable) -> None:
 
 
 def solver_method(sw: Swimmer, t0: float) -> str:
-    """``Swimmer.solver_method`` with a failed stiffness estimate turned into a SimulationError."""
+    """:func:`anguilliform.numerics.policy.solver_method` with a failed stiffness estimate turned
+    into a SimulationError."""
     try:
         with np.errstate(all="ignore"):
-            return sw.solver_method()
+            return policy.solver_method(sw)
     except (np.linalg.LinAlgError, ValueError) as exc:
         msg = (
             f"simulation.method = 'auto': the stiffness estimate at t = {t0:.6g} s failed ({exc}); "

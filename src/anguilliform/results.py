@@ -25,7 +25,8 @@ from ._io import atomic_path
 from ._version import __version__, provenance
 from .analysis.metrics import METRIC_UNITS, RunAnalysis, compute_metrics, per_joint_arrays
 from .config import Config, _build
-from .model.muscle_drive import side_geometry
+from .model.chain import midpoint_kinematics
+from .model.rhs import sample_states, term_variables
 from .model.state import FINAL_STATE
 from .model.swimmer import Swimmer
 
@@ -221,8 +222,6 @@ def cf_global_attributes(title: str, what: str) -> dict[str, str]:
 def build_dataset(sw: Swimmer, T: np.ndarray, Y: np.ndarray, attrs: dict[str, Any]) -> xr.Dataset:
     """Labelled arrays of a run: T (n_t,) output times (s), Y (n_state, n_t) states (SI units)."""
     data = _body_variables(sw, T, Y)
-    if sw.muscle_driven:
-        data.update(_muscle_variables(sw, T, Y))
     ds = xr.Dataset(data, coords=_coordinates(sw, T))
     title = f"anguilliform run {sw.config.name!r}: {sw.config.description or 'custom'}"
     ds.attrs.update(
@@ -244,29 +243,19 @@ def _var(dims: tuple[str, ...], values: Any, units: str, long_name: str) -> tupl
 
 
 def _body_variables(sw: Swimmer, T: np.ndarray, Y: np.ndarray) -> dict[str, Any]:
-    """Positions, velocities, angles, curvature and energies of the links (time, link|joint)."""
+    """Positions, velocities, angles, curvature and energies of the links (time, link|joint), and
+    the variables of every force term (``Term.variables``: elastic energy, muscles, CPG, ...)."""
     h = sw.h
     st = sw.unpack(Y)
     phi, om = st["phi"].T, st["omega"].T  # (n_t, N)
-    c, s = np.cos(phi), np.sin(phi)
-    zeros = np.zeros((phi.shape[0], 1))
-
-    def chain(first: np.ndarray, steps: np.ndarray) -> np.ndarray:
-        """Midpoint quantities along the chain: link 1's plus the summed half-link steps."""
-        return first[:, None] + np.concatenate([zeros, np.cumsum(steps, axis=1)], axis=1)
-
     # midpoints r_{i+1} = r_i + (h/2)(t_i + t_{i+1}) and their time derivatives (spec S 1-4)
-    x = chain(st["x1"], 0.5 * h * (c[:, :-1] + c[:, 1:]))
-    y = chain(st["y1"], 0.5 * h * (s[:, :-1] + s[:, 1:]))
-    vx = chain(st["vx1"], -0.5 * h * (s[:, :-1] * om[:, :-1] + s[:, 1:] * om[:, 1:]))
-    vy = chain(st["vy1"], 0.5 * h * (c[:, :-1] * om[:, :-1] + c[:, 1:] * om[:, 1:]))
+    x, y, vx, vy = midpoint_kinematics(st["x1"], st["y1"], st["vx1"], st["vy1"], phi, om, h, axis=1)
+    samples = sample_states(sw, T, Y, vx, vy)
     m = sw.mass
     psi = np.diff(phi, axis=1)
     # curvature by cubic spline of the link angles (spec §9)
     curv = CubicSpline(sw.s_link, phi, axis=1)(sw.s_joint, 1) if sw.n >= 4 else psi / h
-    kappa_pref = sw.preferred_curvature_series(T, Y)
     kinetic = 0.5 * ((m * (vx**2 + vy**2)).sum(1) + (sw.inertia * om**2).sum(1))
-    elastic = (sw.EI / (2 * h) * (psi - h * kappa_pref) ** 2).sum(1)
     ang_mom = (m * (x * vy - y * vx)).sum(1) + (sw.inertia * om).sum(1)  # about the origin
     tl, tj, t_ = ("time", "link"), ("time", "joint"), ("time",)
     final = "full state vector at the last sample, SI units per entry (restart; anguilliform.model.state)"
@@ -280,17 +269,17 @@ def _body_variables(sw: Swimmer, T: np.ndarray, Y: np.ndarray) -> dict[str, Any]
         "joint_angle": _var(tj, psi, "rad", "joint angle phi[j+1] - phi[j]"),
         "curvature": _var(tj, curv, "1/m", "spline dphi/ds"),
         "preferred_curvature": _var(
-            tj, kappa_pref, "1/m", "preferred curvature kappa (spec §8, §9)"
+            tj, samples.kappa, "1/m", "preferred curvature kappa (spec §8, §9)"
         ),
         "com_x": _var(t_, (m * x).sum(1) / m.sum(), "m", "centre of mass x"),
         "com_y": _var(t_, (m * y).sum(1) / m.sum(), "m", "centre of mass y"),
         "kinetic_energy": _var(t_, kinetic, "J", "kinetic energy"),
-        "elastic_energy": _var(t_, elastic, "J", "elastic energy"),
         "momentum_x": _var(t_, (m * vx).sum(1), "kg m/s", "linear momentum x"),
         "momentum_y": _var(t_, (m * vy).sum(1), "kg m/s", "linear momentum y"),
         "angular_momentum": _var(t_, ang_mom, "kg m^2/s", "angular momentum about the origin"),
         "half_width": _var(("link",), sw.b_link, "m", "half-width b at link midpoint"),
         "bending_stiffness": _var(("joint",), sw.EI, "N m^2", "bending stiffness EI at joint"),
+        **term_variables(sw, samples),
         FINAL_STATE: _var(("state",), Y[:, -1], "1", final),
     }
 
@@ -304,73 +293,8 @@ def _coordinates(sw: Swimmer, T: np.ndarray) -> dict[str, Any]:
         "joint": _var(("joint",), np.arange(1, n), "1", "joint index (j joins links j and j+1)"),
         "s_link": _var(("link",), sw.s_link, "m", "arc length of link midpoint"),
         "s_joint": _var(("joint",), sw.s_joint, "m", "arc length of joint"),
-        "state": ("state", sw.layout.labels(sw.active), {"long_name": "state vector entry"}),
+        "state": ("state", sw.layout.labels(), {"long_name": "state vector entry"}),
     }
     if sw.muscle_driven:
         coords["side"] = ("side", ["left", "right"], {"long_name": "body side of the muscle"})
     return coords
-
-
-def _muscle_variables(sw: Swimmer, T: np.ndarray, Y: np.ndarray) -> dict[str, Any]:
-    """Stimulus, calcium, stress, length, lengthening rate and force of every muscle (time, side,
-    joint), zero at joints without muscles."""
-    st = sw.unpack(Y)
-    psi = np.diff(st["phi"].T, axis=1)  # joint angles (rad), (n_t, N-1)
-    dpsi = np.diff(st["omega"].T, axis=1)  # their rates (rad/s)
-    nt, nj = psi.shape
-    act = sw.active
-    full = lambda: np.zeros((nt, 2, nj))
-    ca, caf, p, stim, lm, vm, force = (full() for _ in range(7))
-    if sw.n_act:
-        ca[:, :, act] = np.moveaxis(st["calcium_free"], -1, 0)
-        caf[:, :, act] = np.moveaxis(st["calcium_bound"], -1, 0)
-        p[:, :, act] = np.moveaxis(st["stress"], -1, 0)
-        if sw.cpg:
-            cyc = st["cpg_phase"].T / (2 * np.pi)  # (n_t, n_act)
-            d = sw.config.activation.duty
-            for side, shift in ((0, 0.0), (1, 0.5)):
-                c = cyc - shift
-                stim[:, side, act] = ((c >= 0) & (c - np.floor(c) < d)).astype(float)
-        else:
-            stim[:, :, act] = sw.activation.stimulus(T)
-        # force that produces each side's share of the preferred curvature (spec §9)
-        force[:, :, act] = (sw.EI[act] / sw.arm) * sw.gain * p[:, :, act]
-    # (S 36) mapped onto the preparation (spec §5), vectorised over time
-    w = sw.b_joint / 2.0 if sw.config.muscle.arm == "half_width" else sw.b_joint.copy()
-    L0, scale, h = sw.muscle.L0, sw.config.muscle.strain_scale, sw.h
-    ch, sh = np.cos(0.5 * psi), np.sin(0.5 * psi)
-    for side in (0, 1):  # the compiled term's own formula, evaluated by numpy over (n_t, N-1)
-        lm[:, side], vm[:, side] = side_geometry.py_func(h, w, ch, sh, dpsi, side, L0, scale)
-    dims = ("time", "side", "joint")
-    flags = {
-        "long_name": "joint carries muscles",
-        "flag_values": np.array([0, 1], np.int8),
-        "flag_meanings": "no_muscle muscle",
-    }
-    return {
-        "activation": _var(dims, stim, "1", "stimulus on (1) / off (0)"),
-        "calcium_free": _var(dims, ca, "1", "free calcium Ca"),
-        "calcium_bound": _var(dims, caf, "1", "filament-bound calcium Caf"),
-        "stress": _var(dims, p, "Pa", "muscle stress P"),
-        "muscle_length": _var(dims, lm, "m", "length mapped onto the preparation"),
-        "muscle_velocity": _var(dims, vm, "m/s", "lengthening rate (preparation)"),
-        "muscle_force": _var(dims, force, "N", "muscle force f_X of spec §9"),
-        "has_muscle": (("joint",), np.isin(np.arange(nj), act).astype(np.int8), flags),
-        **_cpg_variables(sw, st, nt, nj),
-    }
-
-
-def _cpg_variables(sw: Swimmer, st: dict[str, np.ndarray], nt: int, nj: int) -> dict[str, Any]:
-    """The oscillators' phase (rad) and filtered strain fed back to them (time, joint)."""
-    if not sw.cpg:
-        return {}
-    ph = np.zeros((nt, nj))
-    ph[:, sw.active] = st["cpg_phase"].T
-    sigma = np.zeros((nt, nj))
-    sigma[:, sw.active] = st["cpg_strain"].T
-    return {
-        "cpg_phase": _var(("time", "joint"), ph, "rad", "oscillator phase (0 without muscle)"),
-        "cpg_strain": _var(
-            ("time", "joint"), sigma, "1", "filtered left-side strain fed back to the CPG"
-        ),
-    }

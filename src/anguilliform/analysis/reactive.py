@@ -2,7 +2,9 @@
 "Reactive forces", (R 1)-(R 9)).
 
 Everything is recomputed from the saved dataset (link angles, midpoint velocities, preferred
-curvature), so the budgets of a result file are those of the run. Time series have shape (n_t,).
+curvature), so the budgets of a result file are those of the run. The force laws are the terms'
+own (``Term.budget``: the elastic moments, Taylor's forces, the water's momentum, energy and tail
+term); this module only gathers them. Time series have shape (n_t,).
 """
 
 from __future__ import annotations
@@ -13,40 +15,30 @@ import numpy as np
 import xarray as xr
 
 from ..config import Config
-from ..model import fluid as K
+from ..model.rhs import term_budgets
+from ..model.state import X1, Y1, mechanics_offsets
 from ..model.swimmer import Swimmer
+from ..model.term import Samples
 
 __all__ = ["budgets", "mechanical_states"]
 
 
 def mechanical_states(ds: xr.Dataset, sw: Swimmer) -> np.ndarray:
     """The mechanical part of the state, (n_state, n_t) with zero muscle entries, from a dataset."""
-    n = sw.n
+    phi, vx1, vy1, om, end = mechanics_offsets(sw.n)
     Y = np.zeros((sw.n_state, ds.sizes["time"]))
-    Y[0], Y[1] = ds["x"].values[:, 0], ds["y"].values[:, 0]
-    Y[2 : n + 2] = ds["phi"].values.T
-    Y[n + 2], Y[n + 3] = ds["vx"].values[:, 0], ds["vy"].values[:, 0]
-    Y[n + 4 : 2 * n + 4] = ds["omega"].values.T
+    Y[X1], Y[Y1] = ds["x"].values[:, 0], ds["y"].values[:, 0]
+    Y[phi:vx1] = ds["phi"].values.T
+    Y[vx1], Y[vy1] = ds["vx"].values[:, 0], ds["vy"].values[:, 0]
+    Y[om:end] = ds["omega"].values.T
     return Y
 
 
-def internal_torques(ds: xr.Dataset, sw: Swimmer) -> np.ndarray:
-    """tau (n_t, N): generalised internal torque on each link angle, tau_k = M_k - M_{k-1} (S 12-14)."""
-    h = sw.h
-    psi = ds["joint_angle"].values
-    dpsi = np.diff(ds["omega"].values, axis=1)
-    kappa = ds["preferred_curvature"].values
-    mom = sw.EI * (psi / h - kappa)
-    joint = sw.config.body.damping_target == "joint"
-    if joint:
-        mom = mom + sw.delta * dpsi / h
-    nt = psi.shape[0]
-    tau = np.zeros((nt, sw.n))
-    tau[:, :-1] += mom
-    tau[:, 1:] -= mom
-    if not joint:
-        tau -= sw.delta_link * ds["omega"].values / h
-    return tau
+def dataset_samples(ds: xr.Dataset, sw: Swimmer) -> Samples:
+    """The :class:`~anguilliform.model.term.Samples` of a dataset (its mechanics and curvature)."""
+    Y = mechanical_states(ds, sw)
+    return Samples(ds["time"].values, Y, sw.unpack(Y), ds["phi"].values, ds["omega"].values,
+                   ds["vx"].values, ds["vy"].values, ds["preferred_curvature"].values)  # fmt: skip
 
 
 def budgets(ds: xr.Dataset, config: Config) -> dict[str, Any]:
@@ -61,43 +53,25 @@ def budgets(ds: xr.Dataset, config: Config) -> dict[str, Any]:
     rate at which kinetic energy is shed into the wake), ``body_kinetic_energy`` and
     ``water_energy`` (J), so that d/dt(body + water kinetic energy) = internal + resistive + tail
     power (R 9) (internal_power contains the elastic, damping and active parts of the moment).
+    Every other budget entry a term declares (``Term.budget``) is returned as well.
     """
     sw = Swimmer.from_config(config)
-    Y = mechanical_states(ds, sw)
-    n, h = sw.n, sw.h
-    vx, vy = ds["vx"].values, ds["vy"].values
-    phi = ds["phi"].values
-    nt = phi.shape[0]
-    fres = np.zeros((2, nt))
-    pres = np.zeros(nt)
-    if sw.resistive:
-        f = config.fluid
-        tl = 0 if f.tangential_law == "normal_velocity" else 1
-        fx, fy = np.empty(n), np.empty(n)
-        sin_phi, cos_phi = np.sin(phi), np.cos(phi)
-        for k in range(nt):
-            fx[:] = 0.0  # taylor_forces adds into them
-            fy[:] = 0.0
-            K.taylor_forces(vx[k], vy[k], sin_phi[k], cos_phi[k], h, f.density,
-                            config.body.semi_height, f.normal_coefficient,
-                            f.tangential_coefficient, f.viscosity, tl, fx, fy)  # fmt: skip
-            fres[:, k] = fx.sum(), fy.sum()
-            pres[k] = fx @ vx[k] + fy @ vy[k]
-    tail = sw.tail_shedding(Y)
+    samples = dataset_samples(ds, sw)
+    terms = term_budgets(sw, samples)
     m = sw.mass
-    tau = internal_torques(ds, sw)
-    om = ds["omega"].values
-    return {
-        "time": ds["time"].values,
+    vx, vy = samples.vx, samples.vy
+    out = {
+        "time": samples.T,
         "body_momentum": np.array([(m * vx).sum(1), (m * vy).sum(1)]),
-        "water_momentum": sw.water_momentum(Y),
-        "tail_force": np.array([tail["fx"], tail["fy"]]),
-        "resistive_force": fres,
-        "internal_power": (tau * om).sum(1),
-        "resistive_power": pres,
-        "tail_power": tail["power"],
-        "tail_normal_velocity": tail["w"],
-        "tail_tangential_velocity": tail["u"],
+        "water_momentum": terms.pop("water_momentum"),
+        "tail_force": terms.pop("tail_force"),
+        "resistive_force": terms.pop("resistive_force"),
+        "internal_power": (terms.pop("internal_torque") * samples.omega).sum(1),
+        "resistive_power": terms.pop("resistive_power"),
+        "tail_power": terms.pop("tail_power"),
+        "tail_normal_velocity": terms.pop("tail_normal_velocity"),
+        "tail_tangential_velocity": terms.pop("tail_tangential_velocity"),
         "body_kinetic_energy": ds["kinetic_energy"].values,
-        "water_energy": sw.water_energy(Y),
+        "water_energy": terms.pop("water_energy"),
     }
+    return {**out, **terms}

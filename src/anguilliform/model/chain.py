@@ -14,12 +14,13 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numba import njit
 
+from .state import mechanics_offsets
 from .term import f64
 
 if TYPE_CHECKING:
     from .swimmer import Swimmer
 
-__all__ = ["ChainParams", "chain_accelerations", "midpoint_velocities"]
+__all__ = ["ChainParams", "chain_accelerations", "midpoint_kinematics", "midpoint_velocities"]
 
 
 class ChainParams(NamedTuple):
@@ -35,9 +36,41 @@ def build(sw: Swimmer) -> ChainParams:
     return ChainParams(int(sw.n), float(sw.h), f64(sw.mass), f64(sw.inertia))
 
 
+def midpoint_kinematics(
+    x1: np.ndarray, y1: np.ndarray, vx1: np.ndarray, vy1: np.ndarray, phi: np.ndarray,
+    om: np.ndarray, h: float, axis: int = 0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """Midpoint positions and velocities x, y, vx, vy (m, m/s) from (S 9) and its derivative.
+
+    The one numpy form, for one state or for sampled states: ``phi``, ``om`` with the links along
+    ``axis`` ((N,), (N, n_t) with axis 0, or the dataset's (n_t, N) with axis 1), the head's
+    ``x1, y1, vx1, vy1`` () or (n_t,). r_{i+1} = r_i + (h/2)(t_i + t_{i+1}), summed as cumulative
+    sums (the dataset's and the budgets' arithmetic); the rhs's compiled recursion
+    :func:`midpoint_velocities` is the same law, summed link by link.
+    """
+    c, s = np.cos(phi), np.sin(phi)
+    hh = 0.5 * h
+    lo = (slice(None),) * axis + (slice(None, -1),)
+    hi = (slice(None),) * axis + (slice(1, None),)
+    zero = np.zeros((*phi.shape[:axis], 1, *phi.shape[axis + 1 :]))
+
+    def along(first: np.ndarray, steps: np.ndarray) -> np.ndarray:
+        """Link 1's quantity plus the summed half-link steps."""
+        return np.expand_dims(first, axis) + np.concatenate(
+            [zero, np.cumsum(steps, axis=axis)], axis=axis
+        )
+
+    x = along(x1, hh * (c[lo] + c[hi]))
+    y = along(y1, hh * (s[lo] + s[hi]))
+    vx = along(vx1, -hh * (s[lo] * om[lo] + s[hi] * om[hi]))
+    vy = along(vy1, hh * (c[lo] * om[lo] + c[hi] * om[hi]))
+    return x, y, vx, vy
+
+
 @njit(cache=True, error_model="numpy")
 def midpoint_velocities(vx1, vy1, s, c, om, h, vx, vy):
-    """Midpoint velocities (m/s) from the head's and the angular velocities: (S 9) differentiated."""
+    """Midpoint velocities (m/s) from the head's and the angular velocities: (S 9) differentiated
+    (the compiled recursion of the rhs; :func:`midpoint_kinematics` is its numpy form)."""
     vx[0] = vx1
     vy[0] = vy1
     for i in range(om.shape[0] - 1):
@@ -57,11 +90,13 @@ def chain_accelerations(n, h, m, m11, m12, m22, J, s, c, om, fx, fy, tau, dy):
     constraint rows are
     (P_k - Q_k) lam_{k-1} + (Q_k + Q_{k+1} + P_k + P_{k+1}) lam_k + (P_{k+1} - Q_{k+1}) lam_{k+1}
     = b_{k+1}^- - b_k^+, solved by block (2x2) forward elimination and back substitution.
-    Writes a_1 into dy[n+2], dy[n+3] and the angular accelerations into dy[n+4 : 2n+4].
+    Writes a_1 into dy's vx1, vy1 entries and the angular accelerations into its omega block
+    (:func:`~.state.mechanics_offsets`).
     With m12 all zero (isotropic links, no reactive fluid) Q F is evaluated as F / m, so that the
     resistive model's arithmetic, and its results, are those of the scalar-mass recursion.
     """
     nj = n - 1
+    _, ivx1, ivy1, iom, _ = mechanics_offsets(n)
     aniso = False
     for i in range(n):
         if m12[i] != 0.0 or m11[i] != m22[i]:
@@ -140,11 +175,11 @@ def chain_accelerations(n, h, m, m11, m12, m22, J, s, c, om, fx, fy, tau, dy):
         gx0 += lx[0]
         gy0 += ly[0]
     if aniso:
-        dy[n + 2] = m11[0] * gx0 + m12[0] * gy0
-        dy[n + 3] = m12[0] * gx0 + m22[0] * gy0
+        dy[ivx1] = m11[0] * gx0 + m12[0] * gy0
+        dy[ivy1] = m12[0] * gx0 + m22[0] * gy0
     else:
-        dy[n + 2] = gx0 / m[0]
-        dy[n + 3] = gy0 / m[0]
+        dy[ivx1] = gx0 / m[0]
+        dy[ivy1] = gy0 / m[0]
     for i in range(n):
         tx = 0.0
         ty = 0.0
@@ -154,4 +189,4 @@ def chain_accelerations(n, h, m, m11, m12, m22, J, s, c, om, fx, fy, tau, dy):
         if i > 0:
             tx += lx[i - 1]
             ty += ly[i - 1]
-        dy[n + 4 + i] = (tau[i] + ux[i] * tx + uy[i] * ty) / J[i]
+        dy[iom + i] = (tau[i] + ux[i] * tx + uy[i] * ty) / J[i]

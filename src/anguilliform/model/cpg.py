@@ -17,12 +17,13 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numba import njit
 
-from .term import KAPPA, PSI, Term, f64
+from .state import StateBlock
+from .term import KAPPA, PSI, Samples, Term, f64
 
 if TYPE_CHECKING:
     from .swimmer import Swimmer
 
-__all__ = ["CPG", "CpgParams", "cpg_stimulus"]
+__all__ = ["CPG", "CpgParams", "cpg_stimulus", "stimulus_series"]
 
 
 class CpgParams(NamedTuple):
@@ -104,4 +105,75 @@ def cpg_term(p, t, y, dy, ctx):
                 kappa[j] += p.f_amp * np.sin(p.f_omega * t - p.f_k * s_joint[j])
 
 
-CPG = Term("cpg", CpgParams, cpg_term, build)
+def state(sw: Swimmer) -> tuple[StateBlock, ...]:
+    """The phases theta and filtered strains sigma, (n_act,) each, with the CPG drive.
+
+    Initial phases: the locked travelling wave theta_k = -2 pi s_k / lambda_a (so that the first
+    onsets are those of the square-wave drive), or uniform random phases in that cycle. Their
+    tolerance is scaled by P0 like the stresses before them (as since issue 8: kept so that results
+    are unchanged; docs/solvers.md).
+    """
+    if not sw.cpg:
+        return ()
+    m = sw.n_act
+    joints = [int(j) + 1 for j in sw.active[:m]]
+    th = None
+    if m:
+        lam = sw.config.activation.wavelength * sw.config.body.length
+        th = -2 * np.pi * sw.s_joint[sw.active] / lam
+        if sw.config.cpg.initial_phase == "random":
+            th = -2 * np.pi * np.random.default_rng(sw.config.cpg.seed).random(m)
+    p0 = sw.muscle.P0
+    return (
+        StateBlock("cpg_phase", (m,), tuple(f"cpg_phase[joint {j}]" for j in joints), p0, th),
+        StateBlock("cpg_strain", (m,), tuple(f"cpg_strain[joint {j}]" for j in joints), p0),
+    )
+
+
+def stimulus_series(sw: Swimmer, theta: np.ndarray) -> np.ndarray:
+    """The stimulus (n_t, 2, n_act) of sampled phases theta (n_act, n_t): :func:`cpg_stimulus`."""
+    cyc = theta.T / (2 * np.pi)  # (n_t, n_act)
+    d = sw.config.activation.duty
+    out = np.zeros((cyc.shape[0], 2, cyc.shape[1]))
+    for side, shift in ((0, 0.0), (1, 0.5)):
+        c = cyc - shift
+        out[:, side] = ((c >= 0) & (c - np.floor(c) < d)).astype(float)
+    return out
+
+
+def curvature(sw: Swimmer, samples: Samples) -> np.ndarray | None:
+    """The tail forcing's curvature (n_t, N-1) (1/m) at the sampled times, None without it."""
+    cp = sw.config.cpg
+    if not sw.cpg or cp.forcing_amplitude == 0.0:
+        return None
+    T = samples.T
+    lam = sw.config.activation.wavelength * sw.config.body.length
+    sel = sw.s_joint >= cp.forcing_region * sw.config.body.length
+    arg = 2 * np.pi * cp.forcing_frequency * T[:, None] - 2 * np.pi * sw.s_joint[None, sel] / lam
+    kappa = np.zeros((T.size, sw.n - 1))
+    kappa[:, sel] += cp.forcing_amplitude * np.sin(arg)
+    return kappa
+
+
+def variables(sw: Swimmer, samples: Samples) -> dict[str, tuple]:
+    """The oscillators' phase (rad) and filtered strain fed back to them (time, joint)."""
+    if not sw.cpg:
+        return {}
+    nt, nj = samples.T.size, sw.n - 1
+    ph = np.zeros((nt, nj))
+    ph[:, sw.active] = samples.state["cpg_phase"].T
+    sigma = np.zeros((nt, nj))
+    sigma[:, sw.active] = samples.state["cpg_strain"].T
+    dims = ("time", "joint")
+    strain = "filtered left-side strain fed back to the CPG"
+    return {
+        "cpg_phase": (
+            dims,
+            ph,
+            {"units": "rad", "long_name": "oscillator phase (0 without muscle)"},
+        ),
+        "cpg_strain": (dims, sigma, {"units": "1", "long_name": strain}),
+    }
+
+
+CPG = Term("cpg", CpgParams, cpg_term, build, state=state, curvature=curvature, variables=variables)

@@ -14,12 +14,12 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numba import njit
 
-from .term import DPSI, KAPPA, OM, PSI, TAU, Term, f64
+from .term import DPSI, KAPPA, OM, PSI, TAU, Samples, Term, f64
 
 if TYPE_CHECKING:
     from .swimmer import Swimmer
 
-__all__ = ["ELASTICITY", "ElasticParams"]
+__all__ = ["ELASTICITY", "ElasticParams", "internal_torques"]
 
 
 class ElasticParams(NamedTuple):
@@ -54,4 +54,39 @@ def elastic_term(p, t, y, dy, ctx):
             tau[i] -= delta_link[i] * om[i] / h
 
 
-ELASTICITY = Term("elasticity", ElasticParams, elastic_term, build)
+def internal_torques(sw: Swimmer, samples: Samples) -> np.ndarray:
+    """tau (n_t, N): the joints' torque on each link angle, tau_k = M_k - M_{k-1} (S 12-14),
+    numpy over the samples (needs ``samples.kappa``): the kernel's law."""
+    h = sw.h
+    if samples.kappa is None:
+        raise ValueError("internal_torques needs the samples' preferred curvature (kappa)")
+    psi = np.diff(samples.phi, axis=1)
+    dpsi = np.diff(samples.omega, axis=1)
+    mom = sw.EI * (psi / h - samples.kappa)
+    joint = sw.config.body.damping_target == "joint"
+    if joint:
+        mom = mom + sw.delta * dpsi / h
+    tau = np.zeros((psi.shape[0], sw.n))
+    tau[:, :-1] += mom
+    tau[:, 1:] -= mom
+    if not joint:
+        tau -= sw.delta_link * samples.omega / h
+    return tau
+
+
+def variables(sw: Swimmer, samples: Samples) -> dict[str, tuple]:
+    """The elastic energy sum_j EI_j (psi_j - h kappa_j)^2 / (2 h) (J), (time,)."""
+    if samples.kappa is None:
+        raise ValueError("the elastic energy needs the samples' preferred curvature (kappa)")
+    psi = np.diff(samples.phi, axis=1)
+    elastic = (sw.EI / (2 * sw.h) * (psi - sw.h * samples.kappa) ** 2).sum(1)
+    return {"elastic_energy": (("time",), elastic, {"units": "J", "long_name": "elastic energy"})}
+
+
+def budget(sw: Swimmer, samples: Samples) -> dict[str, np.ndarray]:
+    """``internal_torque`` (n_t, N) in N m: elastic, damping and active moments (S 12-14)."""
+    return {"internal_torque": internal_torques(sw, samples)}
+
+
+ELASTICITY = Term("elasticity", ElasticParams, elastic_term, build, variables=variables,
+                  budget=budget)  # fmt: skip

@@ -14,7 +14,8 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numba import njit
 
-from .term import COS, FX, FY, JT, M11, M12, M22, OM, SIN, TAU, VX, VY, Term, f64
+from .chain import midpoint_kinematics
+from .term import COS, FX, FY, JT, M11, M12, M22, OM, SIN, TAU, VX, VY, Samples, Term, f64
 
 if TYPE_CHECKING:
     from .swimmer import Swimmer
@@ -77,7 +78,28 @@ def taylor_term(p, t, y, dy, ctx):
                       p.tlaw, load[FX], load[FY])  # fmt: skip
 
 
-TAYLOR = Term("taylor", TaylorParams, taylor_term, build_taylor)
+def taylor_budget(sw: Swimmer, samples: Samples) -> dict[str, np.ndarray]:
+    """``resistive_force`` (2, n_t), the summed Taylor force (N), and ``resistive_power`` (n_t,),
+    sum_i h W_i . v_i (W, <= 0): the kernel's :func:`taylor_forces` at every sample."""
+    vx, vy, phi = samples.vx, samples.vy, samples.phi
+    nt, n = phi.shape
+    fres = np.zeros((2, nt))
+    pres = np.zeros(nt)
+    if sw.resistive:
+        p = build_taylor(sw)
+        fx, fy = np.empty(n), np.empty(n)
+        sin_phi, cos_phi = np.sin(phi), np.cos(phi)
+        for k in range(nt):
+            fx[:] = 0.0  # taylor_forces adds into them
+            fy[:] = 0.0
+            taylor_forces(vx[k], vy[k], sin_phi[k], cos_phi[k], sw.h, p.rho_f, p.a, p.cn, p.ct,
+                          p.mu, p.tlaw, fx, fy)  # fmt: skip
+            fres[:, k] = fx.sum(), fy.sum()
+            pres[k] = fx @ vx[k] + fy @ vy[k]
+    return {"resistive_force": fres, "resistive_power": pres}
+
+
+TAYLOR = Term("taylor", TaylorParams, taylor_term, build_taylor, budget=taylor_budget)
 
 
 class ReactiveParams(NamedTuple):
@@ -157,4 +179,32 @@ def reactive_term(p, t, y, dy, ctx):
             inertia[JT, i] = Jt[i]
 
 
-REACTIVE = Term("reactive", ReactiveParams, reactive_term, build_reactive)
+def reactive_budget(sw: Swimmer, samples: Samples) -> dict[str, np.ndarray]:
+    """The water's entries of the budgets (R 2), (R 7), (R 8-9), numpy over the samples (links
+    first): ``water_momentum`` sum_i m_a h w_i n_i (2, n_t) (kg m/s), ``water_energy``
+    sum_i (m_a h w_i^2 + m_a h^3 omega_i^2 / 12) / 2 (J), and Lighthill's tail term ``tail_force``
+    F_tail (2, n_t) (N), ``tail_power`` F_tail . v_tail = m_a u w^2 / 2 (W; with u = v.t < 0 when
+    the tail moves head first, minus the kinetic energy shed into the wake per unit time), and its
+    velocities ``tail_tangential_velocity`` u and ``tail_normal_velocity`` w (m/s)."""
+    st, h = samples.state, sw.h
+    phi, om = st["phi"], st["omega"]  # (N, n_t)
+    _, _, vx, vy = midpoint_kinematics(st["x1"], st["y1"], st["vx1"], st["vy1"], phi, om, h)
+    s, c = np.sin(phi), np.cos(phi)
+    mu = (sw.added_mass * h)[:, None]
+    w = -s * vx + c * vy
+    momentum = np.array([np.sum(-mu * w * s, axis=0), np.sum(mu * w * c, axis=0)])
+    energy = 0.5 * np.sum(mu * (w**2 + h**2 * om**2 / 12.0), axis=0)
+    st_, ct_ = s[-1], c[-1]
+    u = ct_ * vx[-1] + st_ * vy[-1]
+    wt = -st_ * vx[-1] + ct_ * vy[-1] + 0.5 * h * om[-1]
+    ma = sw.added_mass[-1]
+    fn, ft = ma * u * wt, -0.5 * ma * wt * wt
+    return {
+        "water_momentum": momentum, "water_energy": energy,
+        "tail_force": np.array([-fn * st_ + ft * ct_, fn * ct_ + ft * st_]),
+        "tail_power": 0.5 * ma * u * wt * wt, "tail_normal_velocity": wt,
+        "tail_tangential_velocity": u,
+    }  # fmt: skip
+
+
+REACTIVE = Term("reactive", ReactiveParams, reactive_term, build_reactive, budget=reactive_budget)

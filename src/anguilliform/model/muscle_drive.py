@@ -7,13 +7,15 @@ segment (square-wave drive, spec §6) or from the CPG term, which runs before th
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numba import njit
 
+from . import cpg
 from .muscle import _muscle_point
-from .term import DPSI, KAPPA, PSI, Term, f64
+from .state import StateBlock
+from .term import DPSI, KAPPA, PSI, Samples, Term, f64
 
 if TYPE_CHECKING:
     from .swimmer import Swimmer
@@ -92,4 +94,80 @@ def muscle_term(p, t, y, dy, ctx):
         )
 
 
-MUSCLES = Term("muscles", MuscleDriveParams, muscle_term, build)
+_BLOCKS = ("calcium_free", "calcium_bound", "stress")
+
+
+def state(sw: Swimmer) -> tuple[StateBlock, ...]:
+    """Ca, Caf and P (2, n_act) each, row 0 left (empty without muscles); the stresses' tolerance
+    is scaled by P0 (Pa)."""
+    m = sw.n_act
+    joints = [int(j) + 1 for j in sw.active[:m]] if m else []
+    return tuple(
+        StateBlock(name, (2, m), tuple(f"{name}[{side}, joint {j}]" for side in ("left", "right")
+                                       for j in joints), sw.muscle.P0 if name == "stress" else 1.0)
+        for name in _BLOCKS
+    )  # fmt: skip
+
+
+def curvature(sw: Swimmer, samples: Samples) -> np.ndarray | None:
+    """The muscles' curvature kappa_j = gain_R P_R - gain_L P_L (S 37), (n_t, N-1) (1/m)."""
+    if not sw.n_act:
+        return None
+    p = samples.state["stress"]  # (2, n_act, n_t)
+    kappa = np.zeros((samples.T.size, sw.n - 1))
+    kappa[:, sw.active] = (sw.gain[1][:, None] * p[1] - sw.gain[0][:, None] * p[0]).T
+    return kappa
+
+
+def variables(sw: Swimmer, samples: Samples) -> dict[str, tuple]:
+    """Stimulus, calcium, stress, length, lengthening rate and force of every muscle (time, side,
+    joint), zero at joints without muscles."""
+    if not sw.muscle_driven:
+        return {}
+    st = samples.state
+    psi = np.diff(samples.phi, axis=1)  # joint angles (rad), (n_t, N-1)
+    dpsi = np.diff(samples.omega, axis=1)  # their rates (rad/s)
+    nt, nj = psi.shape
+    act = sw.active
+    full = lambda: np.zeros((nt, 2, nj))
+    ca, caf, p, stim, lm, vm, force = (full() for _ in range(7))
+    if sw.n_act:
+        ca[:, :, act] = np.moveaxis(st["calcium_free"], -1, 0)
+        caf[:, :, act] = np.moveaxis(st["calcium_bound"], -1, 0)
+        p[:, :, act] = np.moveaxis(st["stress"], -1, 0)
+        if sw.cpg:
+            stim[:, :, act] = cpg.stimulus_series(sw, st["cpg_phase"])
+        else:
+            stim[:, :, act] = sw.activation.stimulus(samples.T)
+        # force that produces each side's share of the preferred curvature (spec §9)
+        force[:, :, act] = (sw.EI[act] / sw.arm) * sw.gain * p[:, :, act]
+    # (S 36) mapped onto the preparation (spec §5), vectorised over time
+    w = sw.b_joint / 2.0 if sw.config.muscle.arm == "half_width" else sw.b_joint.copy()
+    L0, scale, h = sw.muscle.L0, sw.config.muscle.strain_scale, sw.h
+    ch, sh = np.cos(0.5 * psi), np.sin(0.5 * psi)
+    for side in (0, 1):  # the compiled term's own formula, evaluated by numpy over (n_t, N-1)
+        lm[:, side], vm[:, side] = side_geometry.py_func(h, w, ch, sh, dpsi, side, L0, scale)
+    dims = ("time", "side", "joint")
+    flags = {
+        "long_name": "joint carries muscles",
+        "flag_values": np.array([0, 1], np.int8),
+        "flag_meanings": "no_muscle muscle",
+    }
+
+    def var(values: Any, units: str, long_name: str) -> tuple:
+        return (dims, values, {"units": units, "long_name": long_name})
+
+    return {
+        "activation": var(stim, "1", "stimulus on (1) / off (0)"),
+        "calcium_free": var(ca, "1", "free calcium Ca"),
+        "calcium_bound": var(caf, "1", "filament-bound calcium Caf"),
+        "stress": var(p, "Pa", "muscle stress P"),
+        "muscle_length": var(lm, "m", "length mapped onto the preparation"),
+        "muscle_velocity": var(vm, "m/s", "lengthening rate (preparation)"),
+        "muscle_force": var(force, "N", "muscle force f_X of spec §9"),
+        "has_muscle": (("joint",), np.isin(np.arange(nj), act).astype(np.int8), flags),
+    }
+
+
+MUSCLES = Term("muscles", MuscleDriveParams, muscle_term, build, state=state, curvature=curvature,
+               variables=variables)  # fmt: skip

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numba import njit
 
-from .term import KAPPA, Term, f64
+from .term import KAPPA, Samples, Term, f64
 
 if TYPE_CHECKING:
     from .swimmer import Swimmer
@@ -75,4 +75,18 @@ def prescribed_term(p, t, y, dy, ctx):
                                  ctx.load[KAPPA])  # fmt: skip
 
 
-PRESCRIBED = Term("prescribed", PrescribedParams, prescribed_term, build)
+def curvature(sw: Swimmer, samples: Samples) -> np.ndarray | None:
+    """The prescribed curvature (spec §8) at the sampled times, (n_t, N-1) (1/m), by the direct
+    formula offset + r(t) K sin(k s - omega t) (the kernel's sine addition agrees to rounding)."""
+    d = sw.config.drive
+    if d.kind != "prescribed":
+        return None
+    T = samples.T
+    k, om = 2 * np.pi / (d.wavelength * sw.config.body.length), 2 * np.pi * d.frequency
+    r = np.ones_like(T)
+    if d.ramp_time > 0:
+        r = np.where(T < d.ramp_time, 0.5 * (1 - np.cos(np.pi * T / d.ramp_time)), 1.0)
+    return d.offset + r[:, None] * d.amplitude * np.sin(k * sw.s_joint[None, :] - om * T[:, None])
+
+
+PRESCRIBED = Term("prescribed", PrescribedParams, prescribed_term, build, curvature=curvature)

@@ -18,12 +18,13 @@ import numpy as np
 from numba import njit
 
 from . import chain
-from .chain import ChainParams, chain_accelerations, midpoint_velocities
+from .chain import ChainParams, chain_accelerations, midpoint_kinematics, midpoint_velocities
 from .cpg import CPG
 from .elasticity import ELASTICITY
 from .fluid import REACTIVE, TAYLOR
 from .muscle_drive import MUSCLES
 from .prescribed import PRESCRIBED
+from .state import X1, Y1, StateBlock, mechanics_offsets
 from .term import (
     COS,
     DPSI,
@@ -41,6 +42,7 @@ from .term import (
     VX,
     VY,
     Context,
+    Samples,
     Term,
     apply_terms,
 )
@@ -48,12 +50,17 @@ from .term import (
 if TYPE_CHECKING:
     from .swimmer import Swimmer
 
-__all__ = ["REGISTRY", "SwimmerParams", "Terms", "build_params", "rhs_kernel"]
+__all__ = ["REGISTRY", "SwimmerParams", "Terms", "build_params", "preferred_curvature", "rhs_kernel",
+           "sample_states", "state_blocks", "term_budgets", "term_variables"]  # fmt: skip
 
 #: The force terms, in the order they run: link forces, then the sources of preferred curvature
 #: (the CPG before the muscles it stimulates), then the joints that turn curvature into moments,
 #: then the reactive fluid, whose added mass changes the links' inertia.
 REGISTRY: tuple[Term, ...] = (TAYLOR, PRESCRIBED, CPG, MUSCLES, ELASTICITY, REACTIVE)
+
+#: The order of the terms' state blocks after the mechanics: the registry's, except that the
+#: muscles' blocks precede the CPG's (the layout of saved states, restarted from result files).
+STATE_ORDER: tuple[Term, ...] = (TAYLOR, PRESCRIBED, MUSCLES, CPG, ELASTICITY, REACTIVE)
 
 #: The parameters of every registered term, by name (``p.terms.elasticity``, ...).
 Terms = namedtuple("Terms", [term.name for term in REGISTRY], module=__name__)  # type: ignore[misc]
@@ -76,14 +83,67 @@ def build_params(sw: Swimmer, stim: np.ndarray) -> SwimmerParams:
     return SwimmerParams(chain.build(sw), stim, terms)
 
 
+def state_blocks(sw: Swimmer) -> tuple[StateBlock, ...]:
+    """The state blocks the registered terms declare (after the mechanics), in the order of
+    :data:`STATE_ORDER`, then of any other registered term."""
+    order = [t for t in STATE_ORDER if t in REGISTRY] + [
+        t for t in REGISTRY if t not in STATE_ORDER
+    ]
+    return tuple(b for term in order if term.state is not None for b in term.state(sw))
+
+
+def sample_states(
+    sw: Swimmer, T: np.ndarray, Y: np.ndarray, vx: np.ndarray | None = None,
+    vy: np.ndarray | None = None,
+) -> Samples:  # fmt: skip
+    """:class:`Samples` of states Y (n_state, n_t) at times T (n_t,), with their preferred
+    curvature; the midpoint velocities (n_t, N) are computed from (S 9) unless given."""
+    st = sw.layout.unpack(Y)
+    if vx is None or vy is None:
+        kin = midpoint_kinematics(st["x1"], st["y1"], st["vx1"], st["vy1"], st["phi"],
+                                  st["omega"], sw.h)  # fmt: skip
+        vx, vy = np.ascontiguousarray(kin[2].T), np.ascontiguousarray(kin[3].T)
+    samples = Samples(T, Y, st, st["phi"].T, st["omega"].T, vx, vy)
+    return samples._replace(kappa=preferred_curvature(sw, samples))
+
+
+def preferred_curvature(sw: Swimmer, samples: Samples) -> np.ndarray:
+    """kappa (n_t, N-1) in 1/m: the sum of the terms' curvature at the samples (spec §8, (S 37))."""
+    kappa = np.zeros((samples.T.size, sw.n - 1))
+    for term in REGISTRY:
+        part = None if term.curvature is None else term.curvature(sw, samples)
+        if part is not None:
+            kappa += part
+    return kappa
+
+
+def term_variables(sw: Swimmer, samples: Samples) -> dict[str, tuple]:
+    """The dataset variables of every term (name -> (dims, values, attrs)), in registry order."""
+    out: dict[str, tuple] = {}
+    for term in REGISTRY:
+        if term.variables is not None:
+            out.update(term.variables(sw, samples))
+    return out
+
+
+def term_budgets(sw: Swimmer, samples: Samples) -> dict[str, np.ndarray]:
+    """The budget entries of every term (name -> array), in registry order."""
+    out: dict[str, np.ndarray] = {}
+    for term in REGISTRY:
+        if term.budget is not None:
+            out.update(term.budget(sw, samples))
+    return out
+
+
 @njit(cache=True, error_model="numpy")
 def rhs_kernel(t, y, p):
     """dy/dt (same shape as y) for the whole swimmer at time t (s), parameters p (SwimmerParams)."""
     ch = p.chain
     n, h = ch.n, ch.h
     dy = np.empty_like(y)
-    phi = y[2 : 2 + n]
-    om = y[n + 4 : 2 * n + 4]
+    iphi, ivx1, ivy1, iom, iend = mechanics_offsets(n)
+    phi = y[iphi : iphi + n]
+    om = y[iom:iend]
     # explicit loops, not array expressions: each of those allocated a temporary (1 us per call at
     # N = 21 in all, benchmarks/rhs_call.py)
     kin = np.empty((8, n))
@@ -103,15 +163,15 @@ def rhs_kernel(t, y, p):
         kin[DPSI, i] = om[i + 1] - om[i]
     kin[PSI, n - 1] = 0.0
     kin[DPSI, n - 1] = 0.0
-    midpoint_velocities(y[n + 2], y[n + 3], kin[SIN], kin[COS], om, h, kin[VX], kin[VY])
+    midpoint_velocities(y[ivx1], y[ivy1], kin[SIN], kin[COS], om, h, kin[VX], kin[VY])
     load = np.zeros((4, n))
     ctx = Context(n, h, kin, load, inertia, p.stim.copy(), ch.m)
     apply_terms(p.terms, t, y, dy, ctx)  # one inlined call per registered term, in order
-    # O(N) Newton-Euler solve (S 10-14) for the accelerations; writes dy[n+2 : 2n+4]
+    # O(N) Newton-Euler solve (S 10-14) for the accelerations; writes dy[ivx1 : iend]
     chain_accelerations(n, h, ch.m, inertia[M11], inertia[M12], inertia[M22], inertia[JT],
                         kin[SIN], kin[COS], om, load[FX], load[FY], load[TAU], dy)  # fmt: skip
-    dy[0] = y[n + 2]
-    dy[1] = y[n + 3]
+    dy[X1] = y[ivx1]
+    dy[Y1] = y[ivy1]
     for i in range(n):
-        dy[2 + i] = om[i]
+        dy[iphi + i] = om[i]
     return dy

@@ -1,35 +1,62 @@
 """The one layout of the swimmer's state vector: offsets, views, labels, tolerances, restore.
 
-Layout (length ``2 N + 4 + 6 n_act``, plus ``2 n_act`` for the CPG drive)::
+The mechanical block comes first and is the chain's (spec §3); after it come the blocks that the
+force terms declare (:attr:`anguilliform.model.term.Term.state`), in the order of ``rhs.REGISTRY``::
 
     y = [x1, y1, phi_1..phi_N, vx1, vy1, omega_1..omega_N,        # mechanics (spec §3)
-         Ca (2, n_act), Caf (2, n_act), P (2, n_act),               # muscles (spec §5), row 0 left
-         theta (n_act), sigma (n_act)]                              # CPG phases, filtered strains
+         Ca (2, n_act), Caf (2, n_act), P (2, n_act),               # muscles term (spec §5)
+         theta (n_act), sigma (n_act)]                              # CPG term (docs/cpg.md)
 
 Units: m, rad, m/s, rad/s; calcium dimensionless; stress Pa; phase rad; strain dimensionless.
-The compiled terms (``model.rhs``) get their blocks' offsets from it (``MuscleDriveParams.off``,
-``CpgParams.off``); the chain's block is fixed at the front.
+The offsets of the mechanical block are named once, in :func:`mechanics_offsets` (compiled and
+plain Python alike); a term reads its own block's offset from :meth:`StateLayout.block`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import xarray as xr
+from numba import njit
 
-__all__ = ["FINAL_STATE", "StateLayout"]
+__all__ = ["FINAL_STATE", "PHI", "X1", "Y1", "StateBlock", "StateLayout", "mechanics_offsets"]
 
 FINAL_STATE = "state_final"  # dataset variable holding the full state at the last sample
 
+#: Offsets of the head's midpoint x1, y1 and of the first link angle phi_1 (any N).
+X1, Y1, PHI = 0, 1, 2
 
-@dataclass(frozen=True)
+
+@njit(cache=True, error_model="numpy", inline="always")
+def mechanics_offsets(n):
+    """Offsets (phi_1, vx1, vy1, omega_1, end) of the mechanical block for ``n`` links:
+    q = [x1, y1, phi] fills ``[0, n + 2)``, its rates [vx1, vy1, omega] ``[n + 2, 2 n + 4)``."""
+    return PHI, n + 2, n + 3, n + 4, 2 * n + 4
+
+
+@dataclass(frozen=True, eq=False)
+class StateBlock:
+    """A block of the state vector that a force term declares (its own state variables)."""
+
+    name: str  # the key of StateLayout.block and StateLayout.unpack
+    shape: tuple[int, ...]  # shape of one state's block, e.g. (2, n_act) or (n_act,)
+    labels: tuple[str, ...]  # a name per entry, row-major (error messages, dataset coordinate)
+    atol_scale: float = 1.0  # factor on simulation.atol for this block (e.g. P0 for stresses, Pa)
+    initial: np.ndarray | None = field(default=None)  # initial values, flat; None: zeros
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape, dtype=int))
+
+
+@dataclass(frozen=True, eq=False)
 class StateLayout:
-    """Where each block of the state vector lives, for ``n_links`` links and ``n_act`` muscles."""
+    """Where each block of the state vector lives: the mechanics of ``n_links`` links, then the
+    terms' ``blocks``."""
 
     n_links: int
-    n_act: int = 0
-    cpg: bool = False
+    blocks: tuple[StateBlock, ...] = ()
 
     # ---- offsets ------------------------------------------------------------------------------
     @property
@@ -39,68 +66,75 @@ class StateLayout:
 
     @property
     def size(self) -> int:
-        return self.mechanics + (8 if self.cpg else 6) * self.n_act
+        return self.mechanics + sum(b.size for b in self.blocks)
+
+    def _slices(self) -> dict[str, slice]:
+        phi, vx1, vy1, om, end = mechanics_offsets(self.n_links)
+        out = {
+            "x1": slice(X1, X1 + 1), "y1": slice(Y1, Y1 + 1), "phi": slice(phi, vx1),
+            "vx1": slice(vx1, vx1 + 1), "vy1": slice(vy1, vy1 + 1), "omega": slice(om, end),
+        }  # fmt: skip
+        start = end
+        for b in self.blocks:
+            out[b.name] = slice(start, start + b.size)
+            start += b.size
+        return out
 
     def block(self, name: str) -> slice:
         """Slice of one named block of the state vector."""
-        n, m, b = self.n_links, self.n_act, self.mechanics
-        blocks = {
-            "x1": slice(0, 1), "y1": slice(1, 2), "phi": slice(2, n + 2),
-            "vx1": slice(n + 2, n + 3), "vy1": slice(n + 3, n + 4), "omega": slice(n + 4, b),
-            "calcium_free": slice(b, b + 2 * m), "calcium_bound": slice(b + 2 * m, b + 4 * m),
-            "stress": slice(b + 4 * m, b + 6 * m),
-        }  # fmt: skip
-        if self.cpg:
-            blocks["cpg_phase"] = slice(b + 6 * m, b + 7 * m)
-            blocks["cpg_strain"] = slice(b + 7 * m, b + 8 * m)
+        blocks = self._slices()
         if name not in blocks:
             raise KeyError(f"state block {name!r}: expected one of {sorted(blocks)}")
         return blocks[name]
+
+    def has(self, name: str) -> bool:
+        """Whether the layout has a block ``name``."""
+        return name in self._slices()
 
     # ---- views --------------------------------------------------------------------------------
     def unpack(self, y: np.ndarray) -> dict[str, np.ndarray]:
         """Named views of a state ``(size,)`` or of states stacked along the last axis ``(size, n_t)``.
 
-        Scalars (x1, y1, vx1, vy1) come out as ``()`` or ``(n_t,)``; the muscle blocks as
-        ``(2, n_act, ...)`` (row 0 left, row 1 right); the others as ``(n_block, ...)``.
+        Scalars (x1, y1, vx1, vy1) come out as ``()`` or ``(n_t,)``; the mechanical vectors as
+        ``(N, ...)``; each term's block in its declared shape, e.g. the muscles' ``(2, n_act, ...)``
+        (row 0 left, row 1 right).
         """
         if y.shape[0] != self.size:
             raise ValueError(f"state has {y.shape[0]} entries: expected {self.size}")
-        out = {k: y[self.block(k).start] for k in ("x1", "y1", "vx1", "vy1")}
-        out["phi"] = y[self.block("phi")]
-        out["omega"] = y[self.block("omega")]
-        shape = (2, self.n_act, *y.shape[1:])
-        for k in ("calcium_free", "calcium_bound", "stress"):
-            out[k] = y[self.block(k)].reshape(shape)
-        if self.cpg:
-            out["cpg_phase"] = y[self.block("cpg_phase")]
-            out["cpg_strain"] = y[self.block("cpg_strain")]
+        sl = self._slices()
+        out = {k: y[sl[k].start] for k in ("x1", "y1", "vx1", "vy1")}
+        out["phi"] = y[sl["phi"]]
+        out["omega"] = y[sl["omega"]]
+        for b in self.blocks:
+            out[b.name] = y[sl[b.name]].reshape((*b.shape, *y.shape[1:]))
         return out
 
-    def labels(self, active: np.ndarray | None = None) -> list[str]:
-        """A name for every entry (error messages, the dataset's ``state`` coordinate).
-
-        ``active``: (n_act,) 0-based joint indices of the muscles (labels use 1-based joints).
-        """
-        n, m = self.n_links, self.n_act
+    def labels(self) -> list[str]:
+        """A name for every entry (error messages, the dataset's ``state`` coordinate)."""
+        n = self.n_links
         labels = ["x1", "y1"] + [f"phi[link {i + 1}]" for i in range(n)]
         labels += ["vx1", "vy1"] + [f"omega[link {i + 1}]" for i in range(n)]
-        joints = list(np.asarray(active)[:m] + 1) if m and active is not None else range(1, m + 1)
-        for name in ("calcium_free", "calcium_bound", "stress"):
-            for side in ("left", "right"):
-                labels += [f"{name}[{side}, joint {j}]" for j in joints]
-        if self.cpg:
-            labels += [f"cpg_phase[joint {j}]" for j in joints]
-            labels += [f"cpg_strain[joint {j}]" for j in joints]
+        for b in self.blocks:
+            labels += list(b.labels)
         return labels
 
-    def atol(self, atol: float, stress_scale: float) -> np.ndarray:
-        """Absolute tolerances (size,): ``atol`` everywhere, times ``stress_scale`` (Pa) from the
-        stress block on. (The CPG blocks after it share the scaled tolerance, as since issue 8:
-        kept so that results are unchanged; docs/solvers.md.)"""
+    def atol(self, atol: float) -> np.ndarray:
+        """Absolute tolerances (size,): ``atol`` everywhere, times each block's ``atol_scale``."""
         out = np.full(self.size, atol)
-        out[self.block("stress").start :] *= stress_scale
+        sl = self._slices()
+        for b in self.blocks:
+            if b.atol_scale != 1.0:
+                out[sl[b.name]] *= b.atol_scale
         return out
+
+    def initial(self) -> np.ndarray:
+        """Zeros, with each block's declared initial values (the chain's are the swimmer's)."""
+        y = np.zeros(self.size)
+        sl = self._slices()
+        for b in self.blocks:
+            if b.initial is not None:
+                y[sl[b.name]] = b.initial
+        return y
 
     # ---- restore ------------------------------------------------------------------------------
     def from_dataset(self, ds: xr.Dataset) -> np.ndarray:
@@ -112,9 +146,10 @@ class StateLayout:
             )
         y = np.asarray(ds[FINAL_STATE].values, dtype=float)
         if y.shape != (self.size,):
+            blocks = ", ".join(f"{b.name} {b.size}" for b in self.blocks) or "none"
             raise ValueError(
                 f"the result's state has {y.shape[0]} entries, this configuration needs "
-                f"{self.size} (n_links = {self.n_links}, muscles = {self.n_act}, "
-                f"cpg = {self.cpg}): restart with the configuration of the file"
+                f"{self.size} (n_links = {self.n_links}; blocks of the terms: {blocks}): "
+                "restart with the configuration of the file"
             )
         return y.copy()

@@ -17,9 +17,10 @@ from ..config import Config
 from ..units import STRESS_UNIT, WIDTH_UNIT
 from . import rhs as _rhs
 from .activation import Activation
+from .chain import midpoint_kinematics
 from .muscle import MuscleParameters, muscle_parameters
 from .rhs import SwimmerParams, build_params
-from .state import StateLayout
+from .state import X1, StateLayout
 
 __all__ = ["Swimmer", "state_labels"]
 
@@ -125,8 +126,9 @@ class Swimmer:
 
     @cached_property
     def layout(self) -> StateLayout:
-        """The state-vector layout (:mod:`anguilliform.model.state`)."""
-        return StateLayout(self.n, self.n_act, self.cpg)
+        """The state-vector layout (:mod:`anguilliform.model.state`): the mechanics, then the blocks
+        the registered terms declare."""
+        return StateLayout(self.n, _rhs.state_blocks(self))
 
     @property
     def n_state(self) -> int:
@@ -140,24 +142,15 @@ class Swimmer:
         return 2 * np.pi * self.h / lam if pb is None else pb
 
     def initial_state(self) -> np.ndarray:
-        """Straight, at rest, head at the origin, tail along +x, muscles at rest (spec §5).
-
-        CPG phases: the locked travelling wave theta_k = -2 pi s_k / lambda_a (so that the first
-        onsets are those of the square-wave drive), or uniform random phases in that cycle.
-        """
-        y = np.zeros(self.n_state)
-        y[0] = self.s_link[0]
-        if self.cpg and self.n_act:
-            lam = self.config.activation.wavelength * self.config.body.length
-            th = -2 * np.pi * self.s_joint[self.active] / lam
-            if self.config.cpg.initial_phase == "random":
-                th = -2 * np.pi * np.random.default_rng(self.config.cpg.seed).random(self.n_act)
-            y[self.layout.block("cpg_phase")] = th
+        """Straight, at rest, head at the origin, tail along +x; the terms' blocks at their declared
+        initial values (muscles at rest, spec §5; the CPG's phases, docs/cpg.md)."""
+        y = self.layout.initial()
+        y[X1] = self.s_link[0]
         return y
 
     def atol_vector(self) -> np.ndarray:
-        """Absolute tolerances: ``simulation.atol`` for mechanics and calcium, scaled by P0 for stress."""
-        return self.layout.atol(self.config.simulation.atol, self.muscle.P0)
+        """Absolute tolerances: ``simulation.atol``, scaled per block (by P0 for stress)."""
+        return self.layout.atol(self.config.simulation.atol)
 
     # ---- fluid -------------------------------------------------------------------------------
     @property
@@ -183,61 +176,6 @@ class Swimmer:
         f, a = self.config.fluid, self.config.body.semi_height
         value = f.added_mass_coefficient * f.density * np.pi * a**2 if self.reactive else 0.0
         return np.full(self.n, value)
-
-    def water_momentum(self, y: np.ndarray) -> np.ndarray:
-        """Slice momentum of the water, sum_i m_a h w_i n_i (kg m/s), (R 2); y one state or (n_state, n_t)."""
-        vx, vy = self._midpoint_velocities(y)
-        phi = self.unpack(y)["phi"]
-        s, c = np.sin(phi), np.cos(phi)
-        mu = (self.added_mass * self.h)[:, None] if np.ndim(y) > 1 else self.added_mass * self.h
-        w = -s * vx + c * vy
-        return np.array([np.sum(-mu * w * s, axis=0), np.sum(mu * w * c, axis=0)])
-
-    def water_energy(self, y: np.ndarray) -> np.ndarray:
-        """Kinetic energy of the water slices (J), sum_i (m_a h w_i^2 + m_a h^3 omega_i^2 / 12) / 2."""
-        vx, vy = self._midpoint_velocities(y)
-        st = self.unpack(y)
-        s, c, om = np.sin(st["phi"]), np.cos(st["phi"]), st["omega"]
-        mu = (self.added_mass * self.h)[:, None] if np.ndim(y) > 1 else self.added_mass * self.h
-        w = -s * vx + c * vy
-        return 0.5 * np.sum(mu * (w**2 + self.h**2 * om**2 / 12.0), axis=0)
-
-    def tail_shedding(self, y: np.ndarray) -> dict[str, np.ndarray]:
-        """Lighthill's tail term (R 7): force F_tail (N), and its power F_tail . v_tail (W) = m_a u w^2 / 2.
-
-        With u = v.t < 0 when the tail moves head first, -power = m_a w^2 (-u) / 2 is the kinetic
-        energy shed into the wake per unit time.
-        """
-        vx, vy = self._midpoint_velocities(y)
-        st = self.unpack(y)
-        phi, om = st["phi"][-1], st["omega"][-1]
-        s, c = np.sin(phi), np.cos(phi)
-        u = c * vx[-1] + s * vy[-1]
-        w = -s * vx[-1] + c * vy[-1] + 0.5 * self.h * om
-        ma = self.added_mass[-1]
-        fn, ft = ma * u * w, -0.5 * ma * w * w
-        return {
-            "fx": -fn * s + ft * c, "fy": fn * c + ft * s, "u": u, "w": w,
-            "power": 0.5 * ma * u * w * w,
-        }  # fmt: skip
-
-    def _midpoint_velocities(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Midpoint velocities vx, vy, (N,) or (N, n_t), of one state or of states (n_state, n_t)."""
-        if np.ndim(y) == 1:
-            _x, _y, vx1, vy1 = self.kinematics(y)
-            return vx1, vy1
-        st = self.unpack(y)
-        phi, om = st["phi"], st["omega"]
-        c, s = np.cos(phi), np.sin(phi)
-        hh = 0.5 * self.h
-        zero = np.zeros((1, phi.shape[1]))
-        vx = st["vx1"] - np.concatenate(
-            [zero, np.cumsum(hh * (s[:-1] * om[:-1] + s[1:] * om[1:]), 0)]
-        )
-        vy = st["vy1"] + np.concatenate(
-            [zero, np.cumsum(hh * (c[:-1] * om[:-1] + c[1:] * om[1:]), 0)]
-        )
-        return vx, vy
 
     # ---- right-hand side ----------------------------------------------------------------------
     def kernel_args(self, stim: np.ndarray) -> SwimmerParams:
@@ -286,33 +224,6 @@ class Swimmer:
         """Spectral radius (1/s) of :meth:`spectrum`."""
         return float(np.abs(self.spectrum()).max())
 
-    def solver_method(self) -> str:
-        """The integrator to use: ``simulation.method``, with 'auto' resolved.
-
-        'auto' (by measurement, docs/solvers.md and docs/performance.md): the compiled explicit
-        'dopri5', unless the problem is stiff with its stiff eigenvalues on the negative real axis
-        (largest imaginary part below 5 % of the radius: damped bending modes). Then, above a
-        spectral radius of 3000/s (N > 35), the IMEX pair 'ark4' for the prescribed and the
-        square-wave muscle drives (stiff part implicit, O(N) per step, order 4: fewer steps than
-        'rosw' and 'rkc' at every N measured); for the CPG drive 'rkc' above 10000/s and 'rosw'
-        above 2e5/s (its switches, inside steps, cost the IMEX pair accuracy). Undamped bodies
-        (imaginary stiff eigenvalues) stay with dopri5.
-        """
-        method = self.config.simulation.method
-        if method != "auto":
-            return method
-        ev = self.spectrum()
-        rho = float(np.abs(ev).max())
-        if float(np.abs(ev.imag).max()) >= 0.05 * rho:
-            return "dopri5"
-        if self.config.drive.kind != "cpg":
-            return "ark4" if rho > 3000.0 else "dopri5"
-        if rho > 2.0e5:
-            return "rosw"
-        if rho > 10000.0:
-            return "rkc"
-        return "dopri5"
-
     # ---- derived quantities of a state --------------------------------------------------------
     def unpack(self, y: np.ndarray) -> dict[str, np.ndarray]:
         """Named views of a state (or of states stacked along the last axis): StateLayout.unpack."""
@@ -321,50 +232,11 @@ class Swimmer:
     def kinematics(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
         """Midpoint positions and velocities of one state from (S 9): x, y, vx, vy, each (N,)."""
         st = self.unpack(y)
-        phi, om = st["phi"], st["omega"]
-        c, s = np.cos(phi), np.sin(phi)
-        hh = 0.5 * self.h
-        x = st["x1"] + np.concatenate([[0.0], np.cumsum(hh * (c[:-1] + c[1:]))])
-        yy = st["y1"] + np.concatenate([[0.0], np.cumsum(hh * (s[:-1] + s[1:]))])
-        vx = st["vx1"] - np.concatenate(
-            [[0.0], np.cumsum(hh * (s[:-1] * om[:-1] + s[1:] * om[1:]))]
+        return midpoint_kinematics(
+            st["x1"], st["y1"], st["vx1"], st["vy1"], st["phi"], st["omega"], self.h
         )
-        vy = st["vy1"] + np.concatenate(
-            [[0.0], np.cumsum(hh * (c[:-1] * om[:-1] + c[1:] * om[1:]))]
-        )
-        return x, yy, vx, vy
-
-    def preferred_curvature(self, t: float, y: np.ndarray) -> np.ndarray:
-        """kappa_j (1/m) at every joint, (N-1,), for state y at time t."""
-        return self.preferred_curvature_series(np.array([float(t)]), y[:, None])[0]
-
-    def preferred_curvature_series(self, T: np.ndarray, Y: np.ndarray) -> np.ndarray:
-        """kappa (n_t, N-1) in 1/m for states Y (n_state, n_t) at times T (n_t,)."""
-        d = self.config.drive
-        if d.kind == "prescribed":
-            k, om = 2 * np.pi / (d.wavelength * self.config.body.length), 2 * np.pi * d.frequency
-            r = np.ones_like(T)
-            if d.ramp_time > 0:
-                r = np.where(T < d.ramp_time, 0.5 * (1 - np.cos(np.pi * T / d.ramp_time)), 1.0)
-            return d.offset + r[:, None] * d.amplitude * np.sin(
-                k * self.s_joint[None, :] - om * T[:, None]
-            )
-        kappa = np.zeros((T.size, self.n - 1))
-        cp = self.config.cpg
-        if self.cpg and cp.forcing_amplitude != 0.0:
-            lam = self.config.activation.wavelength * self.config.body.length
-            sel = self.s_joint >= cp.forcing_region * self.config.body.length
-            arg = (
-                2 * np.pi * cp.forcing_frequency * T[:, None]
-                - 2 * np.pi * self.s_joint[None, sel] / lam
-            )
-            kappa[:, sel] += cp.forcing_amplitude * np.sin(arg)
-        if self.n_act:
-            p = self.unpack(Y)["stress"]  # (2, n_act, n_t)
-            kappa[:, self.active] = (self.gain[1][:, None] * p[1] - self.gain[0][:, None] * p[0]).T
-        return kappa
 
 
 def state_labels(swimmer: Swimmer) -> list[str]:
     """A name for every entry of the state vector (used in error messages)."""
-    return swimmer.layout.labels(swimmer.active)
+    return swimmer.layout.labels()

@@ -27,6 +27,22 @@ named by this module's constants):
 Terms run in the order of ``rhs.REGISTRY``: sources of curvature before the joint term that turns
 curvature into moments. Every term adds into the load rows (never overwrites), so terms that only
 add forces may run in any order.
+
+Besides its kernel, a :class:`Term` declares the rest of itself, so that no other module writes its
+law again (each hook optional):
+
+- ``state(swimmer)``: its blocks of the state vector (:class:`~.state.StateBlock`: name, shape,
+  labels, tolerance scale, initial values); :class:`~.state.StateLayout` is built from them;
+- ``curvature(swimmer, samples)``: its preferred curvature at sampled states, numpy, (n_t, N-1)
+  (1/m) or None: summed over the terms into the dataset's ``preferred_curvature``;
+- ``variables(swimmer, samples)``: its dataset variables (name -> (dims, values, attrs));
+- ``budget(swimmer, samples)``: its entries of the momentum and energy budgets
+  (``analysis.reactive.budgets``), numpy arrays by name;
+- ``implicit``: its part of the implicit operator of the W-methods (an :class:`Implicit`; declared
+  interface, not yet called by numerics/: docs/architecture.md).
+
+``samples`` is a :class:`Samples`: the sampled states of a run, or of a dataset (then only the
+mechanical block is known and ``Y``'s other entries are zero).
 """
 
 from __future__ import annotations
@@ -39,9 +55,10 @@ import numpy as np
 from numba.extending import overload
 
 if TYPE_CHECKING:
+    from .state import StateBlock
     from .swimmer import Swimmer
 
-__all__ = ["Context", "Term", "apply_terms", "contribute", "f64"]
+__all__ = ["Context", "Implicit", "Samples", "Term", "apply_terms", "contribute", "f64"]
 
 
 def f64(a: Any) -> np.ndarray:
@@ -76,18 +93,57 @@ class Context(NamedTuple):
     mass: np.ndarray  # (N,) bare link masses (kg), read-only
 
 
+class Samples(NamedTuple):
+    """Sampled states for the numpy evaluation of the terms (time first, like the dataset)."""
+
+    T: np.ndarray  # (n_t,) times (s)
+    Y: np.ndarray  # (n_state, n_t) states (StateLayout; zero outside the mechanics from a dataset)
+    state: dict[str, np.ndarray]  # StateLayout.unpack(Y): named blocks, time last
+    phi: np.ndarray  # (n_t, N) link angles (rad)
+    omega: np.ndarray  # (n_t, N) angular velocities (rad/s)
+    vx: np.ndarray  # (n_t, N) midpoint velocities (m/s), (S 9)
+    vy: np.ndarray  # (n_t, N)
+    kappa: np.ndarray | None = None  # (n_t, N-1) preferred curvature of all terms (1/m)
+
+
+class Implicit(NamedTuple):
+    """A term's part of the implicit operator T of the W-methods (docs/architecture.md).
+
+    ``factor(params, y, hg, work)`` and ``solve(params, hg, work, b)`` are compiled functions: the
+    first, once per step, linearises the term at ``y`` into its ``work`` array (of ``size(p)``
+    entries) for a step of ``hg`` = h gamma; the second adds the term's part to the solve of
+    (I - hg T) u = b. Declared so that the terms, not numerics/, own these linearisations; the
+    integrators do not call it yet (numerics/wsolve.py still knows the elastic and muscle terms).
+    """
+
+    size: Callable[[Any], int]
+    factor: Any  # numba dispatcher
+    solve: Any  # numba dispatcher
+
+
 _KERNELS: dict[type, Any] = {}
+
+Curvature = Callable[["Swimmer", Samples], "np.ndarray | None"]
+Variables = Callable[["Swimmer", Samples], dict[str, tuple]]
+Budget = Callable[["Swimmer", Samples], dict[str, np.ndarray]]
 
 
 @dataclass(frozen=True)
 class Term:
     """A registered force term: its name (the field of ``rhs.Terms``), its parameter type, its
-    compiled kernel and the builder of its parameters from a swimmer."""
+    compiled kernel and the builder of its parameters from a swimmer; optionally its state blocks,
+    its numpy evaluation (curvature, dataset variables, budget entries) and its implicit part (see
+    the module docstring)."""
 
     name: str
     params: type
     kernel: Any  # numba dispatcher: kernel(params, t, y, dy, ctx) -> None
     build: Callable[[Swimmer], Any]
+    state: Callable[[Swimmer], tuple[StateBlock, ...]] | None = None
+    curvature: Curvature | None = None
+    variables: Variables | None = None
+    budget: Budget | None = None
+    implicit: Implicit | None = None
 
     def __post_init__(self) -> None:
         _KERNELS[self.params] = self.kernel
