@@ -55,11 +55,10 @@ def perturbation(
     before = simulate(load_config("cpg", {**over, "simulation.t_end": t_push}))
     sw = Swimmer.from_config(before.config)
     y = sw.layout.from_dataset(before.dataset)
-    n = sw.n
     front = np.flatnonzero(sw.s_link < head_fraction * before.config.body.length)
     cfg = load_config("cpg", {**over, "simulation.t_end": t_end})
     unpushed = cycle_series(simulate(cfg, initial=before))  # exact restart: its own reference
-    y[n + 4 + front] += yaw_kick
+    y[sw.layout.block("omega").start + front] += yaw_kick
     cs = cycle_series(simulate(cfg, initial_state=y, t_start=t_push))
     ref = unpushed["tail_amplitude"]
     dev = np.abs(cs["tail_amplitude"] / ref - 1)
