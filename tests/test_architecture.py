@@ -212,7 +212,7 @@ def test_every_compiled_kernel_uses_numpy_error_model():
     # integrators' finiteness checks report with the time and the quantity (issue 8).
     kernels = _compiled_kernels()
     assert {"anguilliform.model.rhs.rhs_kernel", "anguilliform.model.muscle._muscle_point",
-            "anguilliform.numerics.dopri5._rms"} <= set(kernels)  # fmt: skip
+            "anguilliform.numerics.control.rms_norm"} <= set(kernels)  # fmt: skip
     python_model = sorted(
         name for name, k in kernels.items() if k.targetoptions.get("error_model") != "numpy"
     )

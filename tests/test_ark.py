@@ -1,6 +1,6 @@
 """The compiled IMEX integrator 'ark4' (ARK4(3)6L[2]SA, issue 15): its tables' order conditions,
-order of convergence on the stiff swimmer, agreement with dopri5 at tight tolerance for both drives,
-error control, the step cap."""
+its dense output, the CPG drive and the terms outside its split. Its order of convergence,
+agreement with dopri5, error control, step cap and golden metrics: tests/test_integrators.py."""
 
 import functools
 import itertools
@@ -14,8 +14,6 @@ from anguilliform import Swimmer, load_config, simulate
 from anguilliform.model import rhs as K
 from anguilliform.numerics import ark
 from anguilliform.numerics import integrate as I
-
-from .golden import assert_within_solver_tolerance
 
 
 def _tables():
@@ -66,65 +64,6 @@ def _swimming_start(n, t0=1.3, t1=0.1):
     return sw, args, y0, ref
 
 
-def _fixed_step_error(n, h, t0=1.3, t1=0.1):
-    """Max errors of the angles and positions (rad, m) and of their rates after fixed steps h."""
-    sw, args, y0, ref = _swimming_start(n, t0, t1)
-    # huge tolerances: every step is accepted, max_step makes it exactly h
-    big = np.full(y0.size, 1e6)
-    end = np.array([t0 + t1])
-    _, y1, _, _, status, _ = I.ark4(t0, t0 + t1, y0, end, 1e3, big, h, h, args)
-    assert status == 0
-    n2 = sw.n + 2  # the positions x1, y1 (m) and link angles (rad), then their rates
-    return np.max(abs(y1[:n2] - ref[:n2])), np.max(abs(y1[n2 : 2 * n2] - ref[n2 : 2 * n2]))
-
-
-@pytest.mark.parametrize(("n", "vel_lo"), [(21, 3.6), (100, 2.0)])
-def test_order_of_convergence(n, vel_lo):
-    # angles and positions: order 4 at N = 21 and at N = 100 (rho ~ 3e4 /s, h rho = 20..300, far
-    # beyond the explicit stability bound: the stiff part is implicit, and the prescribed
-    # curvature's change joins it; measured fitted slopes 3.93 and 3.77; with that forcing explicit
-    # they fell towards 3). Their rates keep order 4 at N = 21 (3.80) but at N = 100, where the
-    # stiff bending modes are unresolved, only the ESDIRK's stage order 2 is guaranteed (measured
-    # 2.54, local slopes 3.05 -> 2.24). Not for the muscle drive: its rhs has kinks (the clamps and
-    # two branches of alpha(v_c), S 29-31); it is held to dopri5 at tight tolerance below
-    hs = 0.1 / np.array([10, 20, 40, 80, 160])
-    errs = np.array([_fixed_step_error(n, h) for h in hs])
-    slope_q = np.polyfit(np.log(hs), np.log(errs[:, 0]), 1)[0]
-    slope_v = np.polyfit(np.log(hs), np.log(errs[:, 1]), 1)[0]
-    assert 3.6 < slope_q < 4.4, (slope_q, errs)
-    assert vel_lo < slope_v < 4.4, (slope_v, errs)
-
-
-@pytest.mark.parametrize(("preset", "n"), [("prescribed", 21), ("prescribed", 84),
-                                           ("control", 21), ("control", 84),
-                                           pytest.param("prescribed", 200, marks=pytest.mark.slow),
-                                           pytest.param("control", 200, marks=pytest.mark.slow)])  # fmt: skip
-def test_agrees_with_dopri5_at_tight_tolerance(preset, n):
-    base = {"simulation.n_links": n, "simulation.t_end": 1.0, "simulation.rtol": 1e-8,
-            "simulation.atol": 1e-11, "simulation.stop": "t_end"}  # fmt: skip
-    a = simulate(load_config(preset, {**base, "simulation.method": "ark4"}))
-    b = simulate(load_config(preset, {**base, "simulation.method": "dopri5"}))
-    pa, pb = a.dataset.phi.values, b.dataset.phi.values
-    assert np.max(abs(pa - pb)) < 1e-5 * np.max(abs(pb))
-    ma, mb = a.metrics(), b.metrics()
-    assert math.isclose(ma["swim_speed"], mb["swim_speed"], rel_tol=1e-5)
-
-
-def test_error_control_follows_rtol():
-    base = {"simulation.n_links": 21, "simulation.t_end": 1.0}
-    ref = simulate(load_config("prescribed", {**base, "simulation.method": "DOP853",
-                                              "simulation.rtol": 1e-11, "simulation.atol": 1e-14}))  # fmt: skip
-    errs, nfev = [], []
-    for rtol in (1e-4, 1e-6):
-        r = simulate(load_config("prescribed", {**base, "simulation.method": "ark4",
-                                                "simulation.rtol": rtol}))  # fmt: skip
-        errs.append(np.max(abs(r.dataset.phi.values - ref.dataset.phi.values)))
-        nfev.append(r.nfev)
-    assert errs[1] < errs[0] / 20
-    assert errs[1] < 100 * 1e-6
-    assert nfev[1] > nfev[0]
-
-
 def test_dense_output_between_steps_converges_with_the_steps():
     # fixed steps h, samples in the middle of every step: cubic Hermite on (y_n, f_n, y_n+1, f_n+1)
     # has an interpolation error O(h^4), the method's own O(h^4) too; halving h must divide the
@@ -138,26 +77,11 @@ def test_dense_output_between_steps_converges_with_the_steps():
         mid = t0 + h * (np.arange(k) + 0.5)
         ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (t0, t1), y0, method="DOP853",
                         t_eval=mid, rtol=1e-13, atol=1e-16).y  # fmt: skip
-        big = np.full(y0.size, 1e6)
-        Y, _, _, _, status, _ = I.ark4(t0, t1, y0, mid, 1e3, big, h, h, args)
-        assert status == 0
-        errs.append(np.max(abs(Y[:n2] - ref[:n2])))
+        opts = I.Options(1e3, np.full(y0.size, 1e6), h, h, 10**6)
+        out = I.ark4(t0, t1, y0, mid, opts, np.zeros(0), args)
+        assert out.status == I.Status.OK
+        errs.append(np.max(abs(out.Y[:n2] - ref[:n2])))
     assert errs[0] / errs[1] > 10, errs  # measured 14.1 (and 15.1 from 40 to 80 steps)
-
-
-def test_step_cap_ends_the_loop():
-    sw = Swimmer.from_config(load_config("prescribed"))
-    y0 = sw.initial_state()
-    out = I.ark4(0.0, 1.0, y0, np.array([1.0]), 1e-6, sw.atol_vector(), 1e-3, 1e-4,
-                 sw.kernel_args(np.zeros(0)), 10)  # fmt: skip
-    assert out[4] == I.TOO_MANY_STEPS
-    assert 0.0 < out[5] < 1.0
-
-
-@pytest.mark.parametrize("name", ["prescribed", "control"])
-def test_ark4_reproduces_golden_metrics_within_tolerance(name):
-    got = simulate(load_config(name, {"simulation.method": "ark4"})).metrics()
-    assert_within_solver_tolerance(name, got)
 
 
 def test_ark4_with_cpg_drive_converges_to_dopri5():

@@ -1,5 +1,6 @@
 """Numerics against independent implementations: the compiled rhs against the numpy reference at
-random states, one compiled DOPRI5 step against scipy's RK45, and RKC's order of convergence."""
+random states and one compiled DOPRI5 step against scipy's RK45 (the integrators' suite:
+tests/test_integrators.py)."""
 
 import numpy as np
 import pytest
@@ -7,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from anguilliform import Swimmer, load_config
-from anguilliform.numerics.integrate import dopri5, rkc
+from anguilliform.numerics.integrate import Options, Status, dopri5
 from anguilliform.numerics.reference import reference_rhs
 
 
@@ -74,38 +75,12 @@ def test_one_dopri5_step_equals_scipy_rk45(name):
     ref = RK45(fun, 0.25, y0, t_bound=0.25 + h, first_step=h, rtol=rtol, atol=atol)
     ref.step()
     assert ref.t == pytest.approx(0.25 + h, abs=1e-15)
-    Y, n_eval, y1, t, _, _, nfev, n_steps, status = dopri5(
-        0.25, 0.25 + h, y0, np.array([0.25 + h]), rtol, atol, h, np.inf, 10, np.zeros(0),
-        sw.kernel_args(stim),
-    )  # fmt: skip
-    assert status == 0 and n_steps == 1 and n_eval == 1 and t == 0.25 + h
-    assert nfev == 7  # one step: six stages + the FSAL stage
-    np.testing.assert_allclose(y1, ref.y, rtol=1e-12, atol=1e-12 * np.abs(ref.y).max())
-    np.testing.assert_allclose(Y[:, 0], ref.y, rtol=1e-12, atol=1e-12 * np.abs(ref.y).max())
-
-
-def test_rkc_is_second_order():
-    """Fixed steps (every step accepted: huge tolerance, max_step = h) on the damped prescribed
-    swimmer; the error against a tight DOP853 solution falls as h^2."""
-    from scipy.integrate import solve_ivp
-
-    sw = Swimmer.from_config(load_config("prescribed", {"simulation.n_links": 11}))
-    y0 = sw.initial_state()
-    t0, t1 = 0.0, 0.2
-    args = sw.kernel_args(np.zeros(0))
-    ref = solve_ivp(sw.rhs_segment(np.zeros(0)), (t0, t1), y0, method="DOP853", rtol=1e-13,
-                    atol=1e-15).y[:, -1]  # fmt: skip
-    steps = np.array([4e-3, 2e-3, 1e-3, 5e-4])
-    errs = []
-    for h in steps:
-        _, _, y1, t, _, _, _, _, status = rkc(
-            t0, t1, y0, np.array([t1]), 0.9, np.full(y0.size, 1e3), h, h, 10**6,
-            np.zeros(y0.size + 2), args,
-        )  # fmt: skip
-        assert status == 0 and t == t1
-        errs.append(np.abs(y1 - ref).max())
-    slope = np.polyfit(np.log(steps), np.log(errs), 1)[0]
-    assert 1.8 < slope < 2.3, (slope, errs)
+    out = dopri5(0.25, 0.25 + h, y0, np.array([0.25 + h]), Options(rtol, atol, h, np.inf, 10),
+                 np.zeros(0), sw.kernel_args(stim))  # fmt: skip
+    assert out.status == Status.OK and out.n_steps == 1 and out.n_eval == 1 and out.t == 0.25 + h
+    assert out.nfev == 7  # one step: six stages + the FSAL stage
+    np.testing.assert_allclose(out.y, ref.y, rtol=1e-12, atol=1e-12 * np.abs(ref.y).max())
+    np.testing.assert_allclose(out.Y[:, 0], ref.y, rtol=1e-12, atol=1e-12 * np.abs(ref.y).max())
 
 
 def test_kernel_parameters_refuse_a_stimulus_of_the_wrong_length():

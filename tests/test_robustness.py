@@ -296,16 +296,16 @@ def test_chunked_integration_is_exact(monkeypatch, preset, method):
 
 def test_compiled_integrators_return_on_a_nan_step():
     from anguilliform import Swimmer
-    from anguilliform.numerics.integrate import NON_FINITE, dopri5, rkc
+    from anguilliform.numerics.integrate import Options, Status, dopri5, rkc
 
     sw = Swimmer.from_config(load_config("prescribed"))
     y0 = sw.initial_state()
     args = sw.kernel_args(np.zeros(0))
     atol = sw.atol_vector()
     for stepper in (dopri5, rkc):
-        out = stepper(0.0, 1.0, y0, np.array([0.5, 1.0]), 1e-6, atol, np.nan, np.inf, 10**9,
-                      np.zeros(y0.size + 2), args)  # fmt: skip
-        assert out[-1] == NON_FINITE and out[1] == 0
+        opts = Options(1e-6, atol, np.nan, np.inf, 10**9)
+        out = stepper(0.0, 1.0, y0, np.array([0.5, 1.0]), opts, np.zeros(y0.size + 2), args)
+        assert out.status == Status.NON_FINITE and out.n_eval == 0
 
 
 # ---- interrupts -----------------------------------------------------------------------------------

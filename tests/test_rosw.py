@@ -1,18 +1,14 @@
 """The compiled Rosenbrock-W integrator 'rosw' (issue 15): its O(N) linear solve against dense
-linear algebra, order of convergence, agreement with the explicit methods, error control."""
-
-import math
+linear algebra, the CPG drive, the method auto picks. Its order of convergence, agreement with
+dopri5, error control, step cap and golden metrics: tests/test_integrators.py."""
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from anguilliform import Swimmer, load_config, simulate
 from anguilliform.model import rhs as K
 from anguilliform.numerics import integrate as I
 from anguilliform.numerics import wsolve as W
-
-from .golden import assert_within_solver_tolerance
 
 
 def _w_matrix(sw, y, hg, stim):
@@ -71,74 +67,6 @@ def test_w_matrix_holds_the_muscle_stress_coupling():
         scale = np.abs(jac[rows]).max(axis=1, keepdims=True)
         assert np.max(abs(T[rows][:, cols] - jac[rows][:, cols]) / scale) < 1e-5
     assert np.abs(jac[stress][:, calcium[nm:]]).max() > 0  # the Caf -> P coupling is there
-
-
-def _fixed_step_error(n, h, t1=0.1):
-    cfg = load_config("prescribed", {"simulation.n_links": n})
-    sw = Swimmer.from_config(cfg)
-    args = sw.kernel_args(np.zeros(0))
-    y0 = sw.initial_state()
-    ref = solve_ivp(lambda t, y: K.rhs_kernel(t, y, args), (0.0, t1), y0, method="DOP853",
-                    rtol=1e-13, atol=1e-15).y[:, -1]  # fmt: skip
-    # huge tolerances: every step is accepted, max_step makes it exactly h
-    big = np.full(y0.size, 1e6)
-    _, y1, _, _, status, _ = I.rosw(0.0, t1, y0, np.array([t1]), 1e3, big, h, h, args)
-    assert status == 0
-    n2 = sw.n + 2
-    return np.max(abs(y1[:n2] - ref[:n2]))
-
-
-@pytest.mark.parametrize("n", [21, 60])
-def test_order_of_convergence_is_three(n):
-    # N = 60: h rho = 0.6..5 (rho ~ 1e4 /s), far beyond the explicit stability bound for the
-    # largest steps: the stiff part is integrated implicitly without loss of order
-    hs = 0.1 / np.array([20, 40, 80, 160])
-    errs = [_fixed_step_error(n, h) for h in hs]
-    slope = np.polyfit(np.log(hs), np.log(errs), 1)[0]
-    assert 2.7 < slope < 3.5, (slope, errs)
-
-
-@pytest.mark.parametrize("n", [21, 84, pytest.param(200, marks=pytest.mark.slow)])
-def test_agrees_with_dopri5_at_tight_tolerance(n):
-    base = {"simulation.n_links": n, "simulation.t_end": 1.0, "simulation.rtol": 1e-8,
-            "simulation.atol": 1e-11}  # fmt: skip
-    a = simulate(load_config("prescribed", {**base, "simulation.method": "rosw"}))
-    b = simulate(load_config("prescribed", {**base, "simulation.method": "dopri5"}))
-    pa, pb = a.dataset.phi.values, b.dataset.phi.values
-    assert np.max(abs(pa - pb)) < 1e-5 * np.max(abs(pb))
-    ma, mb = a.metrics(), b.metrics()
-    assert math.isclose(ma["swim_speed"], mb["swim_speed"], rel_tol=1e-5)
-
-
-def test_error_control_follows_rtol():
-    base = {"simulation.n_links": 21, "simulation.t_end": 1.0}
-    ref = simulate(load_config("prescribed", {**base, "simulation.method": "DOP853",
-                                              "simulation.rtol": 1e-11, "simulation.atol": 1e-14}))  # fmt: skip
-    errs, nfev = [], []
-    for rtol in (1e-4, 1e-6):
-        r = simulate(load_config("prescribed", {**base, "simulation.method": "rosw",
-                                                "simulation.rtol": rtol}))  # fmt: skip
-        errs.append(np.max(abs(r.dataset.phi.values - ref.dataset.phi.values)))
-        nfev.append(r.nfev)
-    # order 3 with an order-2 estimate: error ~ rtol (to within the global accumulation)
-    assert errs[1] < errs[0] / 20
-    assert errs[1] < 100 * 1e-6
-    assert nfev[1] > nfev[0]
-
-
-def test_step_cap_ends_the_loop():
-    sw = Swimmer.from_config(load_config("prescribed"))
-    y0 = sw.initial_state()
-    out = I.rosw(0.0, 1.0, y0, np.array([1.0]), 1e-6, sw.atol_vector(), 1e-3, 1e-4,
-                 sw.kernel_args(np.zeros(0)), 10)  # fmt: skip
-    assert out[4] == I.TOO_MANY_STEPS
-    assert 0.0 < out[5] < 1.0
-
-
-@pytest.mark.parametrize("name", ["prescribed", "control"])
-def test_rosw_reproduces_golden_metrics_within_tolerance(name):
-    got = simulate(load_config(name, {"simulation.method": "rosw"})).metrics()
-    assert_within_solver_tolerance(name, got)
 
 
 def test_rosw_with_cpg_drive_agrees_with_dopri5():

@@ -4,14 +4,20 @@ and so the same results (tests/test_drive.py)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from ._guards import Signals
 from ._io import ProgressBar
 from ._runstate import RunState, cycle_end, failed
-from ._segments import EvalLayout, Plan, Segment, eval_layout, implicit_segment
+from ._segments import EvalLayout, Plan, Segment, eval_layout, implicit_segment, result_status
 from .model.swimmer import Swimmer
-from .results import INTERRUPTED, STEP_CAP
+from .numerics.status import Status
+from .results import FINISHED, INTERRUPTED
+
+if TYPE_CHECKING:
+    from .numerics.contract import Cursor, Options, SegmentPlan
 
 
 def integrate_dopri5_batched(
@@ -21,33 +27,32 @@ def integrate_dopri5_batched(
     (``numerics.drive.dopri5_segments``: the same dopri5 calls as the per-segment loop, so the
     same results), back in Python every ``chunk`` step attempts for the interrupt flag
     and the step cap, and at every cycle boundary for its speed (stop='steady')."""
+    from .numerics.contract import Cursor
     from .numerics.drive import dopri5_segments
-    from .numerics.integrate import BUDGET, OK
 
     sim = sw.config.simulation
     lay = eval_layout(plan.t_out, plan.starts, plan.breaks, 1.0 / sw.config.frequency)
     p = sw.kernel_args(plan.stims[0])  # its stimulus is overwritten segment by segment
-    h = _first_step(sw, plan, run)
-    i, t, y, steps, n_done = 0, run.t0, run.y, 0, 0
+    segs, opts = _plan_records(plan, lay, sim)
+    at = Cursor(0, run.t0, run.y, _first_step(sw, plan, run), 0, 0)
+    i = 0
     while i < plan.breaks.size:
         i_stop, base = int(lay.stop[i]), int(lay.off[i])
         Y_out = np.empty((run.y.size, int(lay.off[i_stop]) - base))
         while i < i_stop:
-            if steps == 0 and signals.signum:  # between segments (and before the first)
+            if at.steps == 0 and signals.signum:  # between segments (and before the first)
                 run.status = INTERRUPTED
                 return
-            i_new, t, y, h, steps, n_done, nfev, status = dopri5_segments(
-                i, i_stop, plan.breaks, plan.stims, lay.t, lay.off, base, t, y, h, steps, n_done,
-                sim.rtol, plan.atol, sim.max_step, sim.max_steps, chunk, Y_out, p,
-            )  # fmt: skip
-            run.stats["nfev"] += nfev
-            record_batch(run, plan, lay, Y_out, base, i, i_new, bar)
-            i = i_new
-            if status == OK:
-                run.h_prev = h
-            elif status != BUDGET or steps >= sim.max_steps or signals.signum:
-                batch_failed(sw, plan, run, lay, Y_out[:, int(lay.off[i]) - base :], i, t, h,
-                              steps, n_done, status, signals)  # fmt: skip
+            out = dopri5_segments(segs, at, i_stop, base, opts, chunk, Y_out, p)
+            at = out.at
+            run.stats["nfev"] += out.nfev
+            record_batch(run, plan, lay, Y_out, base, i, at.i_seg, bar)
+            i = at.i_seg
+            if out.status == Status.OK:
+                run.h_prev = at.h
+            elif out.status != Status.BUDGET or at.steps >= sim.max_steps or signals.signum:
+                batch_failed(sw, plan, run, lay, Y_out[:, int(lay.off[i]) - base :], at,
+                             out.status, signals)  # fmt: skip
                 return
         if cycle_end(sw, run, float(plan.breaks[i - 1])):
             return
@@ -61,14 +66,15 @@ def integrate_ark4_batched(
     results), back in Python after ``6 chunk`` evaluations for the interrupt flag and at
     every cycle boundary for its speed. A segment that fails inside a batch is recorded (and
     diagnosed) from its ark4 call as the per-segment loop records it."""
-    from .numerics.drive import BAD_SAMPLE, ark4_segments
-    from .numerics.integrate import OK
+    from .numerics.contract import Cursor
+    from .numerics.drive import ark4_segments
 
     sim = sw.config.simulation
     lay = eval_layout(plan.t_out, plan.starts, plan.breaks, 1.0 / sw.config.frequency)
     p = sw.kernel_args(plan.stims[0])  # its stimulus is overwritten segment by segment
-    h = _first_step(sw, plan, run)
-    i, t, y = 0, run.t0, run.y
+    segs, opts = _plan_records(plan, lay, sim)
+    at = Cursor(0, run.t0, run.y, _first_step(sw, plan, run), 0, 0)
+    i = 0
     while i < plan.breaks.size:
         i_stop, base = int(lay.stop[i]), int(lay.off[i])
         Y_out = np.empty((run.y.size, int(lay.off[i_stop]) - base))
@@ -76,20 +82,18 @@ def integrate_ark4_batched(
             if signals.signum:  # between segments (and before the first)
                 run.status = INTERRUPTED
                 return
-            i_new, t, y, h, nfev, status, fail = ark4_segments(
-                i, i_stop, plan.breaks, plan.stims, lay.t, lay.off, base, t, y, h, sim.rtol,
-                plan.atol, sim.max_step, sim.max_steps, 6 * chunk, Y_out, p,
-            )  # fmt: skip
-            run.stats["nfev"] += nfev
-            record_batch(run, plan, lay, Y_out, base, i, i_new, bar)
-            i = i_new
-            run.h_prev = h
-            if status != OK:  # segment i failed: recorded as by the per-segment loop
-                Y, h_last, nf, t_fail = fail
+            out = ark4_segments(segs, at, i_stop, base, opts, 6 * chunk, Y_out, p)
+            at = out.at
+            run.stats["nfev"] += out.nfev
+            record_batch(run, plan, lay, Y_out, base, i, at.i_seg, bar)
+            i = at.i_seg
+            run.h_prev = at.h
+            if out.status != Status.OK:  # segment i failed: recorded as by the per-segment loop
+                last = out.last
                 t_eval = lay.t[int(lay.off[i]) : int(lay.off[i + 1])]
                 t1 = float(plan.breaks[i])
-                code = OK if status == BAD_SAMPLE else status
-                seg = implicit_segment(sw, code, Y, run.t0, t1, t_eval, nf, h_last, t_fail)
+                seg = implicit_segment(sw, out.status, last.Y, run.t0, t1, t_eval, last.nfev,
+                                       last.h_last, last.t)  # fmt: skip
                 _record_failed(sw, plan, run, seg, i, t1, t_eval.size - 1, signals)
                 return
         if cycle_end(sw, run, float(plan.breaks[i - 1])):
@@ -118,34 +122,44 @@ def record_batch(
 
 
 def batch_failed(
-    sw: Swimmer, plan: Plan, run: RunState, lay: EvalLayout, Y: np.ndarray, i: int, t: float,
-    h: float, steps: int, n_done: int, status: int, signals: Signals,
+    sw: Swimmer, plan: Plan, run: RunState, lay: EvalLayout, Y: np.ndarray, at: Cursor,
+    status: int, signals: Signals,
 ) -> None:  # fmt: skip
-    """Record segment i of a compiled batch, stopped at t (s) with step h (s) after ``steps``
-    attempts and ``n_done`` samples (the first columns of Y): the step cap or an interrupt
-    (status BUDGET), a step-size underflow or a non-finite sample (BAD_SAMPLE); the same
-    records as the per-segment loop's."""
-    from .numerics.drive import BAD_SAMPLE
-    from .numerics.integrate import BUDGET
-
+    """Record segment ``at.i_seg`` of a compiled batch, stopped at at.t (s) with step at.h (s)
+    after ``at.steps`` attempts and ``at.n_done`` samples (the first columns of Y): the step cap
+    or an interrupt (status BUDGET), a step-size underflow or a non-finite sample (BAD_SAMPLE);
+    the same records as the per-segment loop's."""
     sim = sw.config.simulation
+    i, t, h, steps, n_done = at.i_seg, at.t, at.h, at.steps, at.n_done
     t_eval = lay.t[int(lay.off[i]) : int(lay.off[i + 1])]
     t0, t1 = float(plan.starts[i]), float(plan.breaks[i])
     Y = Y[:, :n_done]
-    if status == BAD_SAMPLE:
-        seg = Segment(t_eval, Y, 0, "ok", 0, h_last=h, t_stop=t1)
-    elif status == BUDGET and steps >= sim.max_steps:
+    code = result_status(status, capped=steps >= sim.max_steps)
+    if status == Status.BAD_SAMPLE:
+        seg = Segment(t_eval, Y, FINISHED, "ok", 0, h_last=h, t_stop=t1)
+    elif status == Status.BUDGET and steps >= sim.max_steps:
         msg = (
             f"simulation.max_steps = {sim.max_steps} solver steps used in the segment "
             f"{t0:.6g} s -> {t1:.6g} s, stopped at t = {t:.6g} s (step {h:.3g} s): "
             "the problem is too stiff or unstable for these parameters"
         )
-        seg = Segment(t_eval[:n_done], Y, STEP_CAP, msg, 0, t_stop=t)
-    elif status == BUDGET:
-        seg = Segment(t_eval[:n_done], Y, INTERRUPTED, f"interrupted at t = {t:.6g} s", 0, t_stop=t)
+        seg = Segment(t_eval[:n_done], Y, code, msg, 0, t_stop=t)
+    elif status == Status.BUDGET:
+        seg = Segment(t_eval[:n_done], Y, code, f"interrupted at t = {t:.6g} s", 0, t_stop=t)
     else:
-        seg = Segment(t_eval[:n_done], Y, -1, f"step size underflow at t = {t:.6g} s", 0, t_stop=t)
+        seg = Segment(
+            t_eval[:n_done], Y, code, f"step size underflow at t = {t:.6g} s", 0, t_stop=t
+        )
     _record_failed(sw, plan, run, seg, i, t1, t_eval.size - 1, signals)
+
+
+def _plan_records(plan: Plan, lay: EvalLayout, sim: Any) -> tuple[SegmentPlan, Options]:
+    """The drivers' :class:`SegmentPlan` of a run and its step options (the first step is the
+    cursor's, ``h0`` unused)."""
+    from .numerics.contract import Options, SegmentPlan
+
+    segs = SegmentPlan(plan.breaks, plan.stims, lay.t, lay.off)
+    return segs, Options(sim.rtol, plan.atol, 0.0, sim.max_step, sim.max_steps)
 
 
 def _first_step(sw: Swimmer, plan: Plan, run: RunState) -> float:

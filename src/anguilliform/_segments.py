@@ -18,9 +18,29 @@ import numpy as np
 
 from ._guards import Abort, Signals, check_initial, solver_method
 from .model.swimmer import Swimmer
-from .results import INTERRUPTED, STEP_CAP, Result
+from .numerics.status import Status
+from .results import FAILED, FINISHED, INTERRUPTED, STEP_CAP, Result
 
 _COMPILED = ("dopri5", "rkc", "rosw", "ark4")  # the compiled integrators of ``numerics.integrate``
+
+
+# the run status (``results``) of a segment whose integrator call ended with a numerics Status
+_RESULT_STATUS = {
+    Status.OK: FINISHED,
+    Status.BAD_SAMPLE: FINISHED,  # the samples are kept; the non-finite one ends the run
+    Status.NON_FINITE: FAILED,
+    Status.STEP_TOO_SMALL: FAILED,
+    Status.TOO_MANY_STEPS: STEP_CAP,
+}
+
+
+def result_status(status: int, capped: bool = False) -> int:
+    """The run status of a segment whose compiled call ended with ``status`` (a
+    :class:`~anguilliform.numerics.status.Status`): BUDGET is the step cap if ``capped`` (the
+    segment used ``simulation.max_steps``), else an interrupt; the one map of the two."""
+    if status == Status.BUDGET:
+        return STEP_CAP if capped else INTERRUPTED
+    return _RESULT_STATUS[Status(status)]
 
 
 @dataclass
@@ -157,7 +177,7 @@ def segment_chunked(
 ) -> Segment:  # fmt: skip
     """One segment with dopri5 or rkc, in chunks of at most ``chunk_steps`` step attempts,
     resumed exactly; between chunks the interrupt flag and ``simulation.max_steps`` are checked."""
-    from .numerics.integrate import BUDGET, dopri5, initial_step, rkc
+    from .numerics.integrate import Options, dopri5, initial_step, rkc
 
     sim = sw.config.simulation
     stepper = dopri5 if method == "dopri5" else rkc
@@ -172,14 +192,14 @@ def segment_chunked(
     chunk = chunk_steps if method == "dopri5" else max(1, chunk_steps // 25)
     while True:
         budget = min(chunk, sim.max_steps - steps)
-        Y, n_eval, y, t, h_last, h, nf, ns, status = stepper(
-            t, t1, y, t_eval[n_done:], sim.rtol, atol, h, sim.max_step, budget, work, args
-        )  # fmt: skip
-        cols.append(Y[:, :n_eval])
-        n_done += n_eval
-        nfev += nf
-        steps += ns
-        if status != BUDGET:
+        out = stepper(t, t1, y, t_eval[n_done:], Options(sim.rtol, atol, h, sim.max_step, budget),
+                      work, args)  # fmt: skip
+        y, t, h_last, h = out.y, out.t, out.h_last, out.h_next
+        cols.append(out.Y[:, : out.n_eval])
+        n_done += out.n_eval
+        nfev += out.nfev
+        steps += out.n_steps
+        if out.status != Status.BUDGET:
             break
         if steps >= sim.max_steps:
             msg = (
@@ -187,16 +207,17 @@ def segment_chunked(
                 f"{t0:.6g} s -> {t1:.6g} s, stopped at t = {t:.6g} s (step {h:.3g} s): "
                 "the problem is too stiff or unstable for these parameters"
             )
-            return Segment(t_eval[:n_done], np.hstack(cols), STEP_CAP, msg, nfev, t_stop=t)
+            code = result_status(out.status, capped=True)
+            return Segment(t_eval[:n_done], np.hstack(cols), code, msg, nfev, t_stop=t)
         if signals.signum:
             msg = f"interrupted at t = {t:.6g} s"
-            return Segment(t_eval[:n_done], np.hstack(cols), INTERRUPTED, msg, nfev, t_stop=t)
+            code = result_status(out.status)
+            return Segment(t_eval[:n_done], np.hstack(cols), code, msg, nfev, t_stop=t)
     Yall = np.hstack(cols)
-    if status != 0:
-        return Segment(
-            t_eval[:n_done], Yall, -1, f"step size underflow at t = {t:.6g} s", nfev, t_stop=t
-        )
-    return Segment(t_eval, Yall, 0, "ok", nfev, h_last=h_last, t_stop=t1)
+    if out.status != Status.OK:
+        msg = f"step size underflow at t = {t:.6g} s"
+        return Segment(t_eval[:n_done], Yall, result_status(out.status), msg, nfev, t_stop=t)
+    return Segment(t_eval, Yall, FINISHED, "ok", nfev, h_last=h_last, t_stop=t1)
 
 
 def segment_scipy(
@@ -248,17 +269,16 @@ def segment_implicit(
     """One segment with a compiled linearly implicit method (the Rosenbrock-W 'rosw' or the IMEX
     'ark4'), in one call capped at ``simulation.max_steps`` attempted steps (no chunked resume: an
     interrupt is seen at the next segment, i.e. within one activation cycle)."""
-    from .numerics.integrate import ark4, initial_step, rosw
+    from .numerics.integrate import Options, ark4, initial_step, rosw
 
     sim = sw.config.simulation
     if h_prev <= 0.0:
         with np.errstate(all="ignore"):
             h_prev = initial_step(fun or sw.rhs_segment(stim), t0, y0, sim.rtol, atol)
     stepper = ark4 if method == "ark4" else rosw
-    Y, _, h_last, nfev, status, t_fail = stepper(
-        t0, t1, y0, t_eval, sim.rtol, atol, h_prev, sim.max_step, args, sim.max_steps
-    )
-    return implicit_segment(sw, status, Y, t0, t1, t_eval, nfev, h_last, t_fail)
+    opts = Options(sim.rtol, atol, h_prev, sim.max_step, sim.max_steps)
+    out = stepper(t0, t1, y0, t_eval, opts, np.zeros(0), args)
+    return implicit_segment(sw, out.status, out.Y, t0, t1, t_eval, out.nfev, out.h_last, out.t)
 
 
 def implicit_segment(
@@ -267,22 +287,20 @@ def implicit_segment(
 ) -> Segment:  # fmt: skip
     """The :class:`Segment` of one rosw or ark4 call t0 -> t1 (s) that returned ``status``, the
     samples Y at t_eval, and, when it failed, the time t_fail (s) it stopped at."""
-    from .numerics.integrate import TOO_MANY_STEPS
-
     sim = sw.config.simulation
-    if status == TOO_MANY_STEPS:
+    if status == Status.TOO_MANY_STEPS:
         msg = (
             f"simulation.max_steps = {sim.max_steps} solver steps used in the segment "
             f"{t0:.6g} s -> {t1:.6g} s, stopped at t = {t_fail:.6g} s: the problem is too stiff "
             "or unstable for these parameters"
         )
         n_ok = int(np.searchsorted(t_eval, t_fail, side="right"))
-        return Segment(t_eval[:n_ok], Y[:, :n_ok], STEP_CAP, msg, nfev, t_stop=t_fail)
-    if status != 0:
+        return Segment(t_eval[:n_ok], Y[:, :n_ok], result_status(status), msg, nfev, t_stop=t_fail)
+    if status not in (Status.OK, Status.BAD_SAMPLE):
         n_ok = int(np.searchsorted(t_eval, t_fail, side="right"))
         msg = f"step size underflow at t = {t_fail:.6g} s"
-        return Segment(t_eval[:n_ok], Y[:, :n_ok], -1, msg, nfev, t_stop=t_fail)
-    return Segment(t_eval, Y, 0, "ok", nfev, h_last=h_last, t_stop=t1)
+        return Segment(t_eval[:n_ok], Y[:, :n_ok], result_status(status), msg, nfev, t_stop=t_fail)
+    return Segment(t_eval, Y, FINISHED, "ok", nfev, h_last=h_last, t_stop=t1)
 
 
 def integrate_segment(

@@ -13,8 +13,9 @@ from numba import njit
 
 from ..model.prescribed import add_prescribed_curvature
 from ..model.rhs import rhs_kernel
-from .dopri5 import NON_FINITE, OK, STEP_TOO_SMALL, _rms
-from .rosw import STEP_LIMIT, TOO_MANY_STEPS
+from .contract import Outcome
+from .control import ARK4, accepted, grow, rms_norm, shrink, too_small
+from .status import Status
 from .wsolve import chain_solve, w_factor, w_workspace
 
 _GAMMA = 0.25
@@ -71,7 +72,7 @@ def _hermite(th, h, y0, f0, y1, f1, out):
 
 
 @njit(cache=True, error_model="numpy")
-def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
+def ark4(t0, t1, y0, t_eval, opts, work, p):
     """ARK4(3)6L[2]SA with the split f(t, y) = [f(t, y) - f_I(t, y)] + f_I(t, y) in each step,
     f_I(t, y) = T (y - y_n + d(t)).
 
@@ -87,20 +88,22 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     (z_i - r_i) / (h / 4): no product with T. Since both tables share b, y_{n+1} = y_n + h sum_i b_i
     f(Y_i); f(y_{n+1}), needed for the dense output (cubic Hermite on y_n, f(y_n), y_{n+1},
     f(y_{n+1})), is reused as the first stage of the next step.
-    Returns (Y, y(t1), h_last, nfev, status, t_fail) as :func:`.rosw.rosw`, h_last the step to start
-    the next call with (the last accepted one, or, if that was cut short to end on t1, the step the
-    controller had chosen; rosw returns the step taken); status -3 (TOO_MANY_STEPS) after
-    ``max_steps`` attempted steps in one call.
+    The arguments and the :class:`.contract.Outcome` of every method (``work`` unused), h_last
+    the step to start the next call with (the last accepted one, or, if that was cut short to end
+    on t1, the step the controller had chosen; rosw returns the step taken); status
+    TOO_MANY_STEPS after ``opts.max_steps`` attempted steps (not resumable), NON_FINITE or
+    STEP_TOO_SMALL.
     """
-    return ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps)
+    return ark4_steps(t0, t1, y0, t_eval, opts, p)
 
 
 # Inlined (numba IR) into each caller, as dopri5_steps: ark4 above and the multi-segment driver
 # (numerics/drive.py) get the same step loop, and a run that uses only the driver compiles it once
 # (with a call of the separately compiled ark4 the first ark4 run took 20.3 s instead of 16.9).
 @njit(inline="always", error_model="numpy")
-def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
-    """:func:`ark4` with every argument given (the same returns)."""
+def ark4_steps(t0, t1, y0, t_eval, opts, p):
+    """:func:`ark4` without its unused ``work`` argument (the same returns)."""
+    rtol, atol, max_step, max_steps = opts.rtol, opts.atol, opts.max_step, opts.max_steps
     n_s = y0.shape[0]
     n = p.chain.n
     ab, xw, coef, cj, ej = w_workspace(p)
@@ -122,7 +125,7 @@ def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
     forced = pr.on
     hl = p.chain.h
     t = t0
-    h = h0
+    h = opts.h0
     h_last = h
     nfev = 0
     i_eval = 0
@@ -139,7 +142,7 @@ def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
         while True:
             attempts += 1
             if attempts > max_steps:
-                return Y, y, h_last, nfev, TOO_MANY_STEPS, t
+                return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.TOO_MANY_STEPS)
             hg = h * _GAMMA
             w_factor(t, y, p, hg, not rejected and since % _REFRESH == 0, ab, coef, cj, ej)
             if forced:
@@ -187,19 +190,19 @@ def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
                 for i in range(n_s):
                     y_new[i] += cb * Fj[i]
                     err[i] += ce * Fj[i]
-            en = _rms(err, y, y_new, rtol, atol)
+            en = rms_norm(err, y, y_new, rtol, atol)
             if not np.isfinite(en):
-                if h < 1e-12 * max(1.0, abs(t)):
-                    return Y, y, h_last, nfev, NON_FINITE, t
-                h *= 0.2
+                if too_small(h, t, 1e-12):
+                    return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.NON_FINITE)
+                h *= ARK4.nan_factor
                 rejected = True
                 continue
-            if en <= 1.0:
+            if accepted(en, ARK4):
                 break
-            h *= max(0.2, 0.9 * en ** (-0.25))
+            h = shrink(h, en, ARK4)
             rejected = True
-            if h < 1e-14 * max(1.0, abs(t)):
-                return Y, y, h_last, nfev, STEP_TOO_SMALL, t
+            if too_small(h, t, 1e-14):
+                return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.STEP_TOO_SMALL)
         t_new = t + h if t + h < t1 else t1
         inside = i_eval < t_eval.shape[0] and t_eval[i_eval] < t_new - 1e-14
         if t_new < t1 or inside:
@@ -218,8 +221,5 @@ def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
         y[:] = y_new
         F[0] = f_new
         since += 1
-        factor = 5.0 if en == 0.0 else min(5.0, 0.9 * en ** (-0.25))
-        if rejected:
-            factor = min(1.0, factor)
-        h *= factor
-    return Y, y, h_last, nfev, OK, t
+        h = grow(h, en, rejected, ARK4)
+    return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.OK)

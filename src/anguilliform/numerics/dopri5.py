@@ -9,6 +9,9 @@ import numpy as np
 from numba import njit
 
 from ..model.rhs import rhs_kernel
+from .contract import Outcome
+from .control import DOPRI5, accepted, grow, rms_norm, shrink, too_small
+from .status import Status
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
 _A = np.array(
@@ -35,35 +38,21 @@ _P = np.array(
     ]
 )
 
-# Status of a call of dopri5/rkc. BUDGET: max_steps attempts made before t1; the caller may resume
-# from (t, y) with h_next (and the same ``work`` array), which continues the same step sequence.
-OK, BUDGET, NON_FINITE, STEP_TOO_SMALL = 0, 1, -1, -2
-
 
 @njit(cache=True, error_model="numpy")
-def _rms(err, y, y_new, rtol, atol):
-    acc = 0.0
-    for i in range(err.shape[0]):
-        sc = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
-        acc += (err[i] / sc) ** 2
-    return np.sqrt(acc / err.shape[0])
+def dopri5(t0, t1, y0, t_eval, opts, work, p):
+    """Integrate dy/dt = rhs_kernel(t, y, p) from t0 to t1 with the :class:`.contract.Options`
+    ``opts`` (first step ``opts.h0`` > 0, see :func:`initial_step`), making at most
+    ``opts.max_steps`` step attempts (accepted or rejected), so that no call can run forever.
+    ``work`` is unused (the one signature of every method, :mod:`.contract`).
 
-
-@njit(cache=True, error_model="numpy")
-def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
-    """Integrate dy/dt = rhs_kernel(t, y, p) from t0 to t1, starting with step h0 (> 0; see
-    :func:`initial_step`), making at most ``max_steps`` step attempts (accepted or rejected), so
-    that no call can run forever. ``work`` is unused (the same signature as :func:`rkc`).
-
-    Returns (Y (n, len(t_eval)), n_eval, y, t, h_last, h_next, nfev, n_steps, status): the first
-    n_eval columns of Y hold y at t_eval[:n_eval] ⊂ (t0, t], y the state at t (t1 unless stopped),
-    h_last the last accepted step, h_next the proposed next step. status: 0 ok, 1 step budget
-    used up (resume from (t, y) with h_next: the same steps follow), -1 non-finite error estimate
-    at the smallest step (or a non-finite step), -2 step too small.
+    Returns an :class:`.contract.Outcome`; status OK, BUDGET (resume from (t, y) with h_next:
+    the same steps follow), NON_FINITE (non-finite error estimate at the smallest step, or a
+    non-finite step) or STEP_TOO_SMALL.
     The right-hand side is called from one place only (stage loop, FSAL), which keeps the compiled
     code, and the compile time, small.
     """
-    return dopri5_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, p)
+    return dopri5_steps(t0, t1, y0, t_eval, opts, p)
 
 
 # Inlined (numba IR) into each caller: dopri5 above and the multi-segment driver (numerics/drive.py)
@@ -71,15 +60,16 @@ def dopri5(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
 # (a call of a separately compiled dopri5 from the driver made LLVM optimise both again: +8-12 s
 # of cold start).
 @njit(inline="always", error_model="numpy")
-def dopri5_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, p):
+def dopri5_steps(t0, t1, y0, t_eval, opts, p):
     """:func:`dopri5` without its unused ``work`` argument (the same returns)."""
+    rtol, atol, max_step, max_steps = opts.rtol, opts.atol, opts.max_step, opts.max_steps
     n = y0.shape[0]
     K = np.empty((7, n))
     Y = np.empty((n, t_eval.shape[0]))
     y = y0.copy()
     t = t0
     nfev = 0
-    h = h0
+    h = opts.h0
     h_last = h
     i_eval = 0
     y_new = np.empty(n)
@@ -89,10 +79,10 @@ def dopri5_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, p):
     n_steps = 0
     while t < t1:
         if n_steps >= max_steps:
-            return Y, i_eval, y, t, h_last, h, nfev, n_steps, BUDGET
+            return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, Status.BUDGET)
         h = min(h, max_step)
         if not (h > 0.0 and h < np.inf):  # a NaN step would never shrink below the limits
-            return Y, i_eval, y, t, h_last, h, nfev, n_steps, NON_FINITE
+            return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, Status.NON_FINITE)
         if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
             h = t1 - t
         rejected = False
@@ -125,19 +115,19 @@ def dopri5_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, p):
                 for j in range(7):
                     acc += _E[j] * K[j, i]
                 err[i] = h * acc
-            en = _rms(err, y, y_new, rtol, atol)
+            en = rms_norm(err, y, y_new, rtol, atol)
             if not np.isfinite(en):
-                if h < 1e-12 * max(1.0, abs(t)):
-                    return Y, i_eval, y, t, h_last, h, nfev, n_steps, NON_FINITE
-                h *= 0.2
+                if too_small(h, t, 1e-12):
+                    return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, Status.NON_FINITE)
+                h *= DOPRI5.nan_factor
                 rejected = True
                 continue
-            if en < 1.0:
+            if accepted(en, DOPRI5):
                 break
-            h *= max(0.2, 0.9 * en ** (-0.2))
+            h = shrink(h, en, DOPRI5)
             rejected = True
-            if h < 1e-14 * max(1.0, abs(t)):
-                return Y, i_eval, y, t, h_last, h, nfev, n_steps, STEP_TOO_SMALL
+            if too_small(h, t, 1e-14):
+                return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, Status.STEP_TOO_SMALL)
         # dense output for the requested times in (t, t + h]
         t_new = t + h if t + h < t1 else t1
         while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
@@ -153,11 +143,8 @@ def dopri5_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, p):
         t = t_new
         y[:] = y_new
         K[0] = K[6]
-        factor = 10.0 if en == 0.0 else min(10.0, 0.9 * en ** (-0.2))
-        if rejected:
-            factor = min(1.0, factor)
-        h *= factor
-    return Y, i_eval, y, t, h_last, h, nfev, n_steps, OK
+        h = grow(h, en, rejected, DOPRI5)
+    return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, Status.OK)
 
 
 def initial_step(fun, t0: float, y0: np.ndarray, rtol: float, atol: np.ndarray) -> float:

@@ -8,25 +8,29 @@ import numpy as np
 from numba import njit
 
 from ..model.rhs import rhs_kernel
-from .dopri5 import BUDGET, NON_FINITE, OK, STEP_TOO_SMALL
+from .contract import Outcome
+from .control import RKC, rkc_grow, rkc_shrink, rms_norm, too_small
 from .jacobian import spectral_radius
+from .status import Status
 
 _RKC_HRHO_MAX = 1e8  # 1.54 h rho bound: s = 1 + sqrt(1 + 1.54 h rho) <= 10^4 stages
 
 
 @njit(cache=True, error_model="numpy")
-def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
+def rkc(t0, t1, y0, t_eval, opts, work, p):
     """Second-order Runge–Kutta–Chebyshev method (Sommeijer, Shampine & Verwer 1997, J Comput
     Appl Math 88:315) for problems whose stiff eigenvalues lie near the negative real axis, such
     as the Kelvin–Voigt damping of the bending modes (overdamped above ω = 2 EI/δ).
 
     Stages s = 1 + sqrt(1 + 1.54 h ρ) with ρ from :func:`spectral_radius` (every 25 steps);
     damping ε = 2/13; local error estimate 0.8 (y_n − y_{n+1}) + 0.4 h (F_n + F_{n+1}).
-    Output at t_eval by cubic Hermite interpolation. Same arguments and returns as
-    :func:`dopri5`; ``work`` (n + 2,) carries ρ, the steps since its estimate and the power
+    Output at t_eval by cubic Hermite interpolation. The arguments and the
+    :class:`.contract.Outcome` of every method; ``opts.h0`` <= 0 chooses the first step from ρ;
+    ``work`` (n + 2,) carries ρ, the steps since its estimate and the power
     iteration's direction between calls (ρ = 0 on the first call: estimated here), so that a
     resumed call continues the same step sequence.
     """
+    rtol, atol, max_step, max_steps = opts.rtol, opts.atol, opts.max_step, opts.max_steps
     n = y0.shape[0]
     Y = np.empty((n, t_eval.shape[0]))
     y = y0.copy()
@@ -42,7 +46,7 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
         rho, v = spectral_radius(t, y, f, p, v, 20)
         nfev += 20
         steps_since_rho = 0
-    h = h0
+    h = opts.h0
     if h <= 0.0:
         h = min(max_step, 0.1 / max(rho, 1.0) * 10.0, 1e-3)
     i_eval = 0
@@ -50,11 +54,12 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
     yjm1 = np.empty(n)
     yjm2 = np.empty(n)
     yj = np.empty(n)
+    e = np.empty(n)
     h_last = h
-    status = OK
+    status = Status.OK
     while t < t1:
         if n_steps >= max_steps:
-            status = BUDGET
+            status = Status.BUDGET
             break
         if steps_since_rho >= 25:
             rho, v = spectral_radius(t, y, f, p, v, 10)
@@ -62,7 +67,7 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
             steps_since_rho = 0
         h = min(h, max_step)
         if not (h > 0.0 and h < np.inf and np.isfinite(rho)):
-            status = NON_FINITE
+            status = Status.NON_FINITE
             break
         if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
             h = t1 - t
@@ -125,24 +130,21 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
             y_new = yjm1.copy()
             f_new = rhs_kernel(t + h, y_new, p)
             nfev += 1
-            acc = 0.0
             for i in range(n):
-                e = 0.8 * (y[i] - y_new[i]) + 0.4 * h * (f[i] + f_new[i])
-                sc = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
-                acc += (e / sc) ** 2
-            err = np.sqrt(acc / n)
+                e[i] = 0.8 * (y[i] - y_new[i]) + 0.4 * h * (f[i] + f_new[i])
+            err = rms_norm(e, y, y_new, rtol, atol)
             if not np.isfinite(err):
-                if h < 1e-12 * max(1.0, abs(t)):
-                    status = NON_FINITE
+                if too_small(h, t, 1e-12):
+                    status = Status.NON_FINITE
                     failed = True
                     break
-                h *= 0.1
+                h *= RKC.nan_factor
                 continue
             if err <= 1.0:
                 break
-            h *= max(0.1, 0.8 / err ** (1.0 / 3.0))
-            if h < 1e-14 * max(1.0, abs(t)):
-                status = STEP_TOO_SMALL
+            h = rkc_shrink(h, err, RKC)
+            if too_small(h, t, 1e-14):
+                status = Status.STEP_TOO_SMALL
                 failed = True
                 break
         if failed:
@@ -163,9 +165,8 @@ def rkc(t0, t1, y0, t_eval, rtol, atol, h0, max_step, max_steps, work, p):
         f = f_new
         steps_since_rho += 1
         # step-size proposal of RKC (with the previous error)
-        fac = 0.8 * (1.0 / max(err, 1e-10)) ** (1.0 / 3.0)
-        h *= min(10.0, max(0.1, fac))
+        h = rkc_grow(h, err, RKC)
     work[0] = rho
     work[1] = steps_since_rho
     work[2:] = v
-    return Y, i_eval, y, t, h_last, h, nfev, n_steps, status
+    return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, status)

@@ -7,7 +7,9 @@ import numpy as np
 from numba import njit
 
 from ..model.rhs import rhs_kernel
-from .dopri5 import NON_FINITE, OK, STEP_TOO_SMALL, _rms
+from .contract import Outcome
+from .control import ROSW, accepted, grow, rms_norm, shrink, too_small
+from .status import Status
 from .wsolve import chain_solve, w_factor, w_workspace
 
 # ---- linearly implicit Rosenbrock-W method with the O(N) chain solve --------------------------
@@ -52,12 +54,10 @@ _RW_ET = (_RW_B - _RW_BHAT) @ _RW_GI
 _RW_DT = _RW_THETA.T @ _RW_GI
 _RW_ALPHA = _RW_A.sum(axis=1)
 _REFRESH = 4  # muscle rows of T recomputed every 4 steps (a W-method needs no exact Jacobian)
-STEP_LIMIT = 1_000_000  # default cap on attempted steps per call of :func:`rosw`: the loop ends
-TOO_MANY_STEPS = -3
 
 
 @njit(cache=True, error_model="numpy")
-def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
+def rosw(t0, t1, y0, t_eval, opts, work, p):
     """Linearly implicit Rosenbrock-W method ROS34PW2 with the stiff linear part of the chain
     implicit: T = [[0, I], [-M(q_n)^{-1} K, -M(q_n)^{-1} D]] (joint stiffness and Kelvin-Voigt
     damping mapped through the mass matrix at the step's start), zero for the CPG states.
@@ -68,9 +68,11 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     per step attempt. With muscles, T also holds each muscle's own rates and the stress's coupling
     to its joint (:func:`muscle_partials`, refreshed every ``_REFRESH`` steps), folded into the
     same banded system.
-    Returns (Y, y(t1), h_last, nfev, status, t_fail), the form dopri5 had before its chunked
-    resume; status -3 (TOO_MANY_STEPS) after ``max_steps`` attempted steps in one call.
+    The arguments and the :class:`.contract.Outcome` of every method (``work`` unused); status
+    TOO_MANY_STEPS after ``opts.max_steps`` attempted steps (the call is not resumable),
+    NON_FINITE or STEP_TOO_SMALL.
     """
+    rtol, atol, max_step, max_steps = opts.rtol, opts.atol, opts.max_step, opts.max_steps
     n_s = y0.shape[0]
     ab, xw, coef, cj, ej = w_workspace(p)
     since = 0  # steps since the muscle partials were computed
@@ -82,7 +84,7 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     y_new = np.empty(n_s)
     err = np.empty(n_s)
     t = t0
-    h = h0
+    h = opts.h0
     h_last = h
     nfev = 0
     i_eval = 0
@@ -97,7 +99,7 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
         while True:
             attempts += 1
             if attempts > max_steps:
-                return Y, y, h_last, nfev, TOO_MANY_STEPS, t
+                return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.TOO_MANY_STEPS)
             hg = h * _RW_GAMMA
             w_factor(t, y, p, hg, not rejected and since % _REFRESH == 0, ab, coef, cj, ej)
             for s in range(4):
@@ -125,19 +127,19 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
                     a2 += _RW_ET[j] * U[j, i]
                 y_new[i] = a1
                 err[i] = a2
-            en = _rms(err, y, y_new, rtol, atol)
+            en = rms_norm(err, y, y_new, rtol, atol)
             if not np.isfinite(en):
-                if h < 1e-12 * max(1.0, abs(t)):
-                    return Y, y, h_last, nfev, NON_FINITE, t
-                h *= 0.2
+                if too_small(h, t, 1e-12):
+                    return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.NON_FINITE)
+                h *= ROSW.nan_factor
                 rejected = True
                 continue
-            if en <= 1.0:
+            if accepted(en, ROSW):
                 break
-            h *= max(0.2, 0.9 * en ** (-1.0 / 3.0))
+            h = shrink(h, en, ROSW)
             rejected = True
-            if h < 1e-14 * max(1.0, abs(t)):
-                return Y, y, h_last, nfev, STEP_TOO_SMALL, t
+            if too_small(h, t, 1e-14):
+                return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.STEP_TOO_SMALL)
         t_new = t + h if t + h < t1 else t1
         while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
             th = (t_eval[i_eval] - t) / h
@@ -155,8 +157,5 @@ def rosw(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
         if t < t1:
             f0 = rhs_kernel(t, y, p)
             nfev += 1
-        factor = 5.0 if en == 0.0 else min(5.0, 0.9 * en ** (-1.0 / 3.0))
-        if rejected:
-            factor = min(1.0, factor)
-        h *= factor
-    return Y, y, h_last, nfev, OK, t
+        h = grow(h, en, rejected, ROSW)
+    return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.OK)

@@ -1,0 +1,87 @@
+"""The error norm and the step-size controllers, written once for every method.
+
+:func:`rms_norm` is the weighted RMS norm of scipy's ``solve_ivp`` (every method).
+:class:`Controller` holds the constants of the elementary (integral) controller
+h_new = h min(max_factor, max(min_factor, safety err^exponent)) (Hairer, Nørsett & Wanner I,
+§II.4), used by dopri5, rosw and ark4 with their own constants (``DOPRI5``, ``ROSW``, ``ARK4``);
+rkc uses the form of the RKC code (Sommeijer, Shampine & Verwer 1998), :func:`rkc_shrink` and
+:func:`rkc_grow`, with its constants ``RKC``. The operations and their order are those each method had, so that its
+steps are unchanged bit for bit.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+
+class Controller(NamedTuple):
+    """Constants of the step-size controller of one method."""
+
+    safety: float  # factor on the optimal step
+    min_factor: float  # smallest factor after a rejected step
+    max_factor: float  # largest factor after an accepted step
+    exponent: float  # -1 / (k + 1), k the order of the error estimate
+    nan_factor: float  # factor after a non-finite error estimate
+    strict: bool  # accept only err < 1 (scipy's RK45), else err <= 1
+
+
+DOPRI5 = Controller(0.9, 0.2, 10.0, -0.2, 0.2, True)  # scipy's RK45
+ROSW = Controller(0.9, 0.2, 5.0, -1.0 / 3.0, 0.2, False)  # embedded order 2
+ARK4 = Controller(0.9, 0.2, 5.0, -0.25, 0.2, False)  # embedded order 3
+RKC = Controller(0.8, 0.1, 10.0, -1.0 / 3.0, 0.1, False)  # the RKC code, order 2
+
+
+@njit(cache=True, error_model="numpy")
+def rms_norm(err, y, y_new, rtol, atol):
+    """sqrt(mean((err_i / (atol_i + rtol max(|y_i|, |y_new_i|)))^2)) over the state (n,)."""
+    acc = 0.0
+    for i in range(err.shape[0]):
+        sc = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
+        acc += (err[i] / sc) ** 2
+    return np.sqrt(acc / err.shape[0])
+
+
+@njit(inline="always", error_model="numpy")
+def accepted(en, c):
+    """Whether a step with the error norm ``en`` is accepted."""
+    return en < 1.0 if c.strict else en <= 1.0
+
+
+@njit(inline="always", error_model="numpy")
+def shrink(h, en, c):
+    """The step (s) to retry with after a step h (s) rejected with the finite error norm en."""
+    return h * max(c.min_factor, c.safety * en**c.exponent)
+
+
+@njit(inline="always", error_model="numpy")
+def grow(h, en, rejected, c):
+    """The next step (s) after an accepted step h (s) with the error norm en; no growth when the
+    step was retried (``rejected``)."""
+    factor = c.max_factor if en == 0.0 else min(c.max_factor, c.safety * en**c.exponent)
+    if rejected:
+        factor = min(1.0, factor)
+    return h * factor
+
+
+@njit(inline="always", error_model="numpy")
+def too_small(h, t, eps):
+    """Whether the step h (s) is below ``eps`` relative to the time t (s) (at least to 1 s)."""
+    return h < eps * max(1.0, abs(t))
+
+
+@njit(inline="always", error_model="numpy")
+def rkc_shrink(h, err, c):
+    """RKC's retry step (s) after a step h (s) rejected with the error norm err: as
+    :func:`shrink`, with err^exponent written 1 / err^-exponent."""
+    return h * max(c.min_factor, c.safety / err ** (-c.exponent))
+
+
+@njit(inline="always", error_model="numpy")
+def rkc_grow(h, err, c):
+    """RKC's next step (s) after an accepted step h (s) with the error norm err (floored at
+    1e-10), bounded on both sides, also after a rejection."""
+    fac = c.safety * (1.0 / max(err, 1e-10)) ** (-c.exponent)
+    return h * min(c.max_factor, max(c.min_factor, fac))
