@@ -166,10 +166,10 @@ _TWICE = {
     "factor2": (_FACTOR, _FACTOR + _FACTOR),
 }  # fmt: skip
 _TABLE_START, _TABLE_END = "_GAMMA = 0.25\n", "_E = _B - _BHAT\n"
-_NORM = "            en = _rms(err, y, y_new, rtol, atol)\n"
+_NORM = "            en = rms_norm(err, y, y_new, rtol, atol)\n"
 _FILTERED = (
     "            chain_solve(p, hg, coef, cj, ej, ab, xw, err, z)\n"
-    "            en = _rms(z, y, y_new, rtol, atol)\n"
+    "            en = rms_norm(z, y, y_new, rtol, atol)\n"
 )
 
 
@@ -184,13 +184,15 @@ def _tables(pair: Pair) -> str:
     return (
         f"_GAMMA = {float(pair.gamma)!r}\n_C = {vec(pair.c)}\n_AE = {arr(_full(pair, pair.ae))}\n"
         f"_AI = {arr(_full(pair, pair.ai))}\n_B = {vec(pair.b)}\n_BHAT = {vec(pair.bh)}\n"
+        # the controller's exponent -1 / (embedded order + 1)
+        f"_CTL = ARK4._replace(exponent=-{1 / pair.p!r})\n"
     )
 
 
 def variant(name: str):
     """The ``ark4`` function of a patched, freshly compiled copy of numerics/ark.py."""
     anchors = [_NORM, _TABLE_START, _TABLE_END, "(6, n_s)", "range(1, 6)", "range(6)",
-               "en ** (-0.25)", _ALLOC, _RHS, _SOLVE, _FACTOR]  # fmt: skip
+               ", ARK4)", _ALLOC, _RHS, _SOLVE, _FACTOR]  # fmt: skip
     src = ark_source(anchors, "ark_variants.py")
     if name == "filtered":
         src = src.replace(_NORM, _FILTERED)
@@ -200,10 +202,7 @@ def variant(name: str):
         i, j = src.index(_TABLE_START), src.index(_TABLE_END)
         src = src[:i] + _tables(pair) + src[j:]
         src = src.replace("(6, n_s)", f"({st}, n_s)").replace("range(1, 6)", f"range(1, {st})")
-        # the controller's exponent 1 / (embedded order + 1)
-        src = src.replace("range(6)", f"range({st})").replace(
-            "en ** (-0.25)", f"en ** (-{1 / pair.p!r})"
-        )
+        src = src.replace("range(6)", f"range({st})").replace(", ARK4)", ", _CTL)")
     elif name in _TWICE:
         old, new = _TWICE[name]
         src = src.replace(old, new).replace(

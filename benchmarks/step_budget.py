@@ -22,7 +22,7 @@ from anguilliform.model import Swimmer
 
 SIM = sys.modules["anguilliform.simulate"]
 
-_ANCHOR = "            en = _rms(err, y, y_new, rtol, atol)\n"
+_ANCHOR = "            en = rms_norm(err, y, y_new, rtol, atol)\n"
 _PROBE = """            stats[0] += 1
             if en > 1.0:
                 stats[1] += 1
@@ -36,12 +36,10 @@ def instrumented_ark4():
     """ark4's step loop with two more arguments, acc (n_state,) and stats (2,), compiled from a
     copy of its source (the package's file, so the copy follows any change to it)."""
     sig = (
-        '@njit(inline="always", error_model="numpy")\n'
-        "def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):"
+        '@njit(inline="always", error_model="numpy")\ndef ark4_steps(t0, t1, y0, t_eval, opts, p):'
     )
     probe_sig = (
-        '@njit(error_model="numpy")\n'
-        "def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps, acc, stats):"
+        '@njit(error_model="numpy")\ndef ark4_steps(t0, t1, y0, t_eval, opts, p, acc, stats):'
     )
     return patched([(_ANCHOR, _ANCHOR + _PROBE), (sig, probe_sig)], "ark_probe",
                    "step_budget.py").ark4_steps  # fmt: skip
@@ -67,8 +65,8 @@ def main() -> None:
     acc, stats = np.zeros(sw.n_state), np.zeros(2)
     probe = instrumented_ark4()
 
-    def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
-        return probe(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps, acc, stats)
+    def ark4(t0, t1, y0, t_eval, opts, work, p):
+        return probe(t0, t1, y0, t_eval, opts, p, acc, stats)
 
     import anguilliform.numerics.integrate as integrate
 

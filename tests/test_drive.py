@@ -143,7 +143,7 @@ def test_ark4_batches_return_every_chunk(monkeypatch):
 
     def counted(*args):
         out = real(*args)
-        calls.append(out[0] - args[0])  # segments finished by this call
+        calls.append(out.at.i_seg - args[1].i_seg)  # segments finished by this call
         return out
 
     monkeypatch.setattr(SIM, "_CHUNK_STEPS", 1)
