@@ -217,3 +217,23 @@ def test_every_compiled_kernel_uses_numpy_error_model():
         name for name, k in kernels.items() if k.targetoptions.get("error_model") != "numpy"
     )
     assert python_model == []
+
+
+# hot inner kernels of the W-solve, called per stage from inside the step loops: their workspace
+# arrays are separate arguments (a tuple of arrays costs a reference-count pair per call)
+_MANY_ARGS = {"anguilliform.numerics.wsolve.w_factor", "anguilliform.numerics.wsolve.chain_solve"}
+
+
+def test_compiled_numerics_take_at_most_eight_arguments():
+    # the integrators' contract (numerics/contract.py): options and results as records, so that
+    # no compiled call of numerics/ takes more than 8 positional arguments (docs/architecture.md)
+    many = sorted(
+        name
+        for name, k in _compiled_kernels().items()
+        if name.startswith("anguilliform.numerics.")
+        and k.py_func.__code__.co_argcount > 8
+        and name not in _MANY_ARGS
+    )
+    assert many == []
+    assert {"anguilliform.numerics.drive.dopri5_segments",
+            "anguilliform.numerics.dopri5.dopri5"} <= set(_compiled_kernels())  # fmt: skip
