@@ -165,7 +165,8 @@ _TWICE = {
     "solve2": (_SOLVE, _SOLVE + "                chain_solve(p, hg, coef, cj, ej, ab, xw, r, zx)\n"),
     "factor2": (_FACTOR, _FACTOR + _FACTOR),
 }  # fmt: skip
-_TABLE_START, _TABLE_END = "_GAMMA = 0.25\n", "_E = _B - _BHAT\n"
+_TABLE_START = "_GAMMA, _C, _AE, _AI, _B, _BHAT = ARK436L2SA[:6]"
+_TABLE_END = "_E = _B - _BHAT\n"
 _NORM = "            en = rms_norm(err, y, y_new, rtol, atol)\n"
 _FILTERED = (
     "            chain_solve(p, hg, coef, cj, ej, ab, xw, err, z)\n"

@@ -1,5 +1,6 @@
 """The compiled integrators as one suite over the methods (numerics/contract.py): the one
-signature and result, the status enumeration, fixed-step order of convergence per method,
+signature and result, the status enumeration, the order conditions of the explicit and additive
+tables, fixed-step order of convergence per method,
 agreement with dopri5 at tight tolerance, error control, the step cap and the golden metrics.
 Method-specific properties stay in tests/test_ark.py (its tables, dense output, the CPG drive),
 tests/test_rosw.py (the W-matrix) and tests/test_numerics.py (one step against scipy's RK45)."""
@@ -16,6 +17,7 @@ from anguilliform import results as R
 from anguilliform._segments import result_status
 from anguilliform.model import rhs as K
 from anguilliform.numerics import integrate as I
+from anguilliform.numerics import tableaux as T
 from anguilliform.numerics.status import Status
 
 from .golden import assert_within_solver_tolerance
@@ -53,6 +55,74 @@ def test_every_method_returns_the_one_outcome(method):
     assert out.n_eval == 2 and out.Y.shape == (y0.size, 2) and out.t == 0.01
     assert out.nfev > 0 and out.n_steps > 0 and out.h_last > 0 and out.h_next > 0
     np.testing.assert_allclose(out.Y[:, -1], out.y, rtol=1e-10, atol=1e-12)
+
+
+def _trees(order):
+    """The rooted trees with ``order`` nodes, each as the sorted tuple of its subtrees."""
+    if order == 1:
+        return [()]
+    found = set()
+
+    def forests(nodes, smallest):  # multisets of trees with ``nodes`` nodes in all
+        if nodes == 0:
+            yield ()
+            return
+        for k in range(1, nodes + 1):
+            for t in _trees(k):
+                if (k, t) >= smallest:
+                    for rest in forests(nodes - k, (k, t)):
+                        yield (t, *rest)
+
+    for f in forests(order - 1, (0, ())):
+        found.add(tuple(sorted(f)))
+    return sorted(found)
+
+
+def _size(t):
+    return 1 + sum(_size(u) for u in t)
+
+
+def _density(t):
+    return _size(t) * math.prod(_density(u) for u in t)
+
+
+def _weights(a, t):
+    """The elementary weight vector of tree t: the product over subtrees u of a @ weights(u)."""
+    out = np.ones(a.shape[0])
+    for u in t:
+        out = out * (a @ _weights(a, u))
+    return out
+
+
+def _explicit_tables():
+    dp, ark = T.DORMAND_PRINCE, T.ARK436L2SA
+    a6 = np.zeros((6, 6))
+    a6[:, :5] = dp.a
+    a7 = np.zeros((7, 7))  # with the first-same-as-last stage, its row b
+    a7[:6, :6], a7[6, :6] = a6, dp.b
+    b_hat = np.r_[dp.b, 0.0] + dp.e
+    ai = ark.ai + np.diag(np.r_[0.0, np.full(5, ark.gamma)])  # ESDIRK: explicit first stage
+    return {
+        "dopri5": (a6, dp.c, dp.b, dp.order),
+        "dopri5 embedded": (a7, np.r_[dp.c, 1.0], b_hat, dp.error_order),
+        "ark4 explicit": (ark.ae, ark.c, ark.b, ark.order),
+        "ark4 implicit": (ai, ark.c, ark.b, ark.order),
+        "ark4 explicit embedded": (ark.ae, ark.c, ark.b_hat, ark.error_order),
+        "ark4 implicit embedded": (ai, ark.c, ark.b_hat, ark.error_order),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_explicit_tables()))
+def test_tables_satisfy_the_order_conditions(name):
+    # Butcher's conditions b . Phi(t) = 1 / gamma(t) for every rooted tree up to the order (1, 1,
+    # 2, 4, 9 trees), and not all of them at the next order (the order is not higher)
+    a, c, b, order = _explicit_tables()[name]
+    assert np.allclose(a.sum(axis=1), c, atol=1e-14)
+    assert [len(_trees(k)) for k in range(1, 6)] == [1, 1, 2, 4, 9]
+    for k in range(1, order + 1):
+        for t in _trees(k):
+            assert abs(b @ _weights(a, t) - 1 / _density(t)) < 1e-13, (k, t)
+    assert max(abs(b @ _weights(a, t) - 1 / _density(t)) for t in _trees(order + 1)) > 1e-6
 
 
 @functools.cache

@@ -10,39 +10,14 @@ from ..model.rhs import rhs_kernel
 from .contract import Outcome
 from .control import ROSW, accepted, grow, rms_norm, shrink, too_small
 from .status import Status
+from .tableaux import ROS34PW2
 from .wsolve import chain_solve, w_factor, w_workspace
 
 # ---- linearly implicit Rosenbrock-W method with the O(N) chain solve --------------------------
 # ROS34PW2 (Rang & Angermann 2005, BIT 45:761, Table 4.3): 4 stages, W-order 3 for *any* matrix T
 # in the stage equations, embedded order 2, L-stable, stiffly accurate; coefficients as tabulated
 # for PETSc's TSROSWRA34PW2, with its order-3 dense output.
-_RW_GAMMA = 0.43586652150845900
-_RW_A = np.array(
-    [
-        [0.0, 0.0, 0.0, 0.0],
-        [0.87173304301691801, 0.0, 0.0, 0.0],
-        [0.84457060015369423, -0.11299064236484185, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-    ]
-)
-_RW_G = np.array(
-    [
-        [_RW_GAMMA, 0.0, 0.0, 0.0],
-        [-0.87173304301691801, _RW_GAMMA, 0.0, 0.0],
-        [-0.90338057013044082, 0.054180672388095326, _RW_GAMMA, 0.0],
-        [0.24212380706095346, -1.2232505839045147, 0.54526025533510214, _RW_GAMMA],
-    ]
-)
-_RW_B = np.array([0.24212380706095346, -1.2232505839045147, 1.5452602553351020, _RW_GAMMA])
-_RW_BHAT = np.array([0.37810903145819369, -0.096042292212423178, 0.5, 0.21793326075422950])
-_RW_THETA = np.array(
-    [
-        [1.0564298455794094, -1.3864882699759573, 0.5721822314575016],
-        [2.296429974281067, -8.262611700275677, 4.742931142090097],
-        [-1.307599564525376, 7.250979895056055, -4.398120075195578],
-        [-1.045260255335102, 2.398120075195581, -0.9169932983520199],
-    ]
-)
+_RW_GAMMA, _RW_A, _RW_G, _RW_B, _RW_BHAT, _RW_THETA = ROS34PW2[:6]  # numerics/tableaux.py
 # Transformed variables u_i = sum_j G_ij k_j (Hairer & Wanner II, §IV.7, (7.25)): no product with T
 #   (I - h g T) u_i = h g f(t + alpha_i h, y + sum_j AT_ij u_j) + sum_{j<i} CT_ij u_j,
 #   y1 = y + sum MT_j u_j, error = sum ET_j u_j, y(t + th h) = y + sum_p th^(p+1) sum_j DT_pj u_j.
