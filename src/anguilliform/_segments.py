@@ -45,8 +45,9 @@ def result_status(status: int, capped: bool = False) -> int:
 
 @dataclass
 class Segment:
-    """Samples t (n,) s and y (n_state, n) of a segment, its status (0 ok, or a Result status),
-    message, solver counts, last step h_last (s) and the time t_stop (s) it reached."""
+    """Samples t (n,) s and y (n_state, n) of a segment, its run status (``results``: FINISHED,
+    or a failure's; see :func:`result_status`), message, solver counts, last step h_last (s)
+    and the time t_stop (s) it reached."""
 
     t: np.ndarray
     y: np.ndarray

@@ -14,7 +14,7 @@ from numba import njit
 from ..model.prescribed import add_prescribed_curvature
 from ..model.rhs import rhs_kernel
 from .contract import Outcome
-from .control import ARK4, accepted, grow, rms_norm, shrink, too_small
+from .control import ARK4, accepted, grow, rms_norm, shrink, step_end, to_end, too_small
 from .status import Status
 from .tableaux import ARK436L2SA
 from .wsolve import chain_solve, w_factor, w_workspace
@@ -100,8 +100,7 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
     while t < t1:
         h = min(h, max_step)
         h_want = h  # the controller's step, before it is cut to end on t1
-        if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
-            h = t1 - t
+        h = to_end(t, h, t1)
         rejected = False
         while True:
             attempts += 1
@@ -167,7 +166,7 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
             rejected = True
             if too_small(h, t, 1e-14):
                 return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.STEP_TOO_SMALL)
-        t_new = t + h if t + h < t1 else t1
+        t_new = step_end(t, h, t1)
         inside = i_eval < t_eval.shape[0] and t_eval[i_eval] < t_new - 1e-14
         if t_new < t1 or inside:
             f_new[:] = rhs_kernel(t_new, y_new, p)

@@ -5,8 +5,9 @@
 h_new = h min(max_factor, max(min_factor, safety err^exponent)) (Hairer, Nørsett & Wanner I,
 §II.4), used by dopri5, rosw and ark4 with their own constants (``DOPRI5``, ``ROSW``, ``ARK4``);
 rkc uses the form of the RKC code (Sommeijer, Shampine & Verwer 1998), :func:`rkc_shrink` and
-:func:`rkc_grow`, with its constants ``RKC``. The operations and their order are those each method had, so that its
-steps are unchanged bit for bit.
+:func:`rkc_grow`, with its constants ``RKC``. :func:`to_end` and :func:`step_end` clip the last
+step of a call to its end. The functions are inlined into each step loop, the constants compiled
+in: changing a method's constants here changes its steps (tests/test_integrators.py).
 """
 
 from __future__ import annotations
@@ -85,3 +86,18 @@ def rkc_grow(h, err, c):
     1e-10), bounded on both sides, also after a rejection."""
     fac = c.safety * (1.0 / max(err, 1e-10)) ** (-c.exponent)
     return h * min(c.max_factor, max(c.min_factor, fac))
+
+
+@njit(inline="always", error_model="numpy")
+def to_end(t, h, t1):
+    """The step (s) from t towards t1: h, or t1 - t if t + h reaches t1 or stops short of it by
+    less than 1e-12 (relative, at least to 1 s), so that no sliver of a step is left."""
+    if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
+        return t1 - t
+    return h
+
+
+@njit(inline="always", error_model="numpy")
+def step_end(t, h, t1):
+    """The time (s) an accepted step h from t ends at: exactly t1 for the last one."""
+    return t + h if t + h < t1 else t1

@@ -10,7 +10,7 @@ from numba import njit
 
 from ..model.rhs import rhs_kernel
 from .contract import Outcome
-from .control import DOPRI5, accepted, grow, rms_norm, shrink, too_small
+from .control import DOPRI5, accepted, grow, rms_norm, shrink, step_end, to_end, too_small
 from .status import Status
 from .tableaux import DORMAND_PRINCE
 
@@ -61,8 +61,7 @@ def dopri5_steps(t0, t1, y0, t_eval, opts, p):
         h = min(h, max_step)
         if not (h > 0.0 and h < np.inf):  # a NaN step would never shrink below the limits
             return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, Status.NON_FINITE)
-        if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
-            h = t1 - t
+        h = to_end(t, h, t1)
         rejected = False
         while True:
             n_steps += 1
@@ -107,7 +106,7 @@ def dopri5_steps(t0, t1, y0, t_eval, opts, p):
             if too_small(h, t, 1e-14):
                 return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, Status.STEP_TOO_SMALL)
         # dense output for the requested times in (t, t + h]
-        t_new = t + h if t + h < t1 else t1
+        t_new = step_end(t, h, t1)
         while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
             th = (t_eval[i_eval] - t) / h
             out = y.copy()

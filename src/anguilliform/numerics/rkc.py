@@ -9,7 +9,7 @@ from numba import njit
 
 from ..model.rhs import rhs_kernel
 from .contract import Outcome
-from .control import RKC, rkc_grow, rkc_shrink, rms_norm, too_small
+from .control import RKC, rkc_grow, rkc_shrink, rms_norm, step_end, to_end, too_small
 from .jacobian import spectral_radius
 from .status import Status
 
@@ -69,8 +69,7 @@ def rkc(t0, t1, y0, t_eval, opts, work, p):
         if not (h > 0.0 and h < np.inf and np.isfinite(rho)):
             status = Status.NON_FINITE
             break
-        if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
-            h = t1 - t
+        h = to_end(t, h, t1)
         failed = False
         while True:
             n_steps += 1
@@ -149,7 +148,7 @@ def rkc(t0, t1, y0, t_eval, opts, work, p):
                 break
         if failed:
             break
-        t_new = t + h if t + h < t1 else t1
+        t_new = step_end(t, h, t1)
         while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
             th = (t_eval[i_eval] - t) / h
             h00 = (1 + 2 * th) * (1 - th) ** 2

@@ -8,7 +8,7 @@ from numba import njit
 
 from ..model.rhs import rhs_kernel
 from .contract import Outcome
-from .control import ROSW, accepted, grow, rms_norm, shrink, too_small
+from .control import ROSW, accepted, grow, rms_norm, shrink, step_end, to_end, too_small
 from .status import Status
 from .tableaux import ROS34PW2
 from .wsolve import chain_solve, w_factor, w_workspace
@@ -68,8 +68,7 @@ def rosw(t0, t1, y0, t_eval, opts, work, p):
     nfev += 1
     while t < t1:
         h = min(h, max_step)
-        if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
-            h = t1 - t
+        h = to_end(t, h, t1)
         rejected = False
         while True:
             attempts += 1
@@ -115,7 +114,7 @@ def rosw(t0, t1, y0, t_eval, opts, work, p):
             rejected = True
             if too_small(h, t, 1e-14):
                 return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.STEP_TOO_SMALL)
-        t_new = t + h if t + h < t1 else t1
+        t_new = step_end(t, h, t1)
         while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
             th = (t_eval[i_eval] - t) / h
             th1, th2, th3 = th, th * th, th * th * th
