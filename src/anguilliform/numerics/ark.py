@@ -13,48 +13,13 @@ from numba import njit
 
 from ..model.prescribed import add_prescribed_curvature
 from ..model.rhs import rhs_kernel
-from .dopri5 import NON_FINITE, OK, STEP_TOO_SMALL, _rms
-from .rosw import STEP_LIMIT, TOO_MANY_STEPS
+from .contract import Outcome
+from .control import ARK4, accepted, grow, rms_norm, shrink, step_end, to_end, too_small
+from .status import Status
+from .tableaux import ARK436L2SA
 from .wsolve import chain_solve, w_factor, w_workspace
 
-_GAMMA = 0.25
-_C = np.array([0.0, 0.5, 83.0 / 250.0, 31.0 / 50.0, 17.0 / 20.0, 1.0])
-_AE = np.zeros((6, 6))  # explicit table (Kennedy & Carpenter 2003, Table 5)
-_AE[1, 0] = 0.5
-_AE[2, :2] = [13861.0 / 62500.0, 6889.0 / 62500.0]
-_AE[3, :3] = [
-    -116923316275.0 / 2393684061468.0,
-    -2731218467317.0 / 15368042101831.0,
-    9408046702089.0 / 11113171139209.0,
-]
-_AE[4, :4] = [
-    -451086348788.0 / 2902428689909.0,
-    -2682348792572.0 / 7519795681897.0,
-    12662868775082.0 / 11960479115383.0,
-    3355817975965.0 / 11060851509271.0,
-]
-_AE[5, :5] = [
-    647845179188.0 / 3216320057751.0,
-    73281519250.0 / 8382639484533.0,
-    552539513391.0 / 3454668386233.0,
-    3354512671639.0 / 8306763924573.0,
-    4040.0 / 17871.0,
-]
-_AI = np.zeros((6, 6))  # implicit ESDIRK table, strictly lower part (the diagonal is _GAMMA)
-_AI[1, 0] = 0.25
-_AI[2, :2] = [8611.0 / 62500.0, -1743.0 / 31250.0]
-_AI[3, :3] = [5012029.0 / 34652500.0, -654441.0 / 2922500.0, 174375.0 / 388108.0]
-_AI[4, :4] = [
-    15267082809.0 / 155376265600.0,
-    -71443401.0 / 120774400.0,
-    730878875.0 / 902184768.0,
-    2285395.0 / 8070912.0,
-]
-_AI[5, :5] = [82889.0 / 524892.0, 0.0, 15625.0 / 83664.0, 69875.0 / 102672.0, -2260.0 / 8211.0]
-_B = np.array([82889.0 / 524892.0, 0.0, 15625.0 / 83664.0, 69875.0 / 102672.0, -2260.0 / 8211.0,
-               0.25])  # fmt: skip
-_BHAT = np.array([4586570599.0 / 29645900160.0, 0.0, 178811875.0 / 945068544.0,
-                  814220225.0 / 1159782912.0, -3700637.0 / 11593932.0, 61727.0 / 225920.0])  # fmt: skip
+_GAMMA, _C, _AE, _AI, _B, _BHAT = ARK436L2SA[:6]  # the tables (numerics/tableaux.py)
 _E = _B - _BHAT
 _REFRESH = 4  # muscle rows of T recomputed every 4 steps, as in rosw (every step: -5 % steps, +6 % per step)
 
@@ -71,7 +36,7 @@ def _hermite(th, h, y0, f0, y1, f1, out):
 
 
 @njit(cache=True, error_model="numpy")
-def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
+def ark4(t0, t1, y0, t_eval, opts, work, p):
     """ARK4(3)6L[2]SA with the split f(t, y) = [f(t, y) - f_I(t, y)] + f_I(t, y) in each step,
     f_I(t, y) = T (y - y_n + d(t)).
 
@@ -87,20 +52,22 @@ def ark4(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps=STEP_LIMIT):
     (z_i - r_i) / (h / 4): no product with T. Since both tables share b, y_{n+1} = y_n + h sum_i b_i
     f(Y_i); f(y_{n+1}), needed for the dense output (cubic Hermite on y_n, f(y_n), y_{n+1},
     f(y_{n+1})), is reused as the first stage of the next step.
-    Returns (Y, y(t1), h_last, nfev, status, t_fail) as :func:`.rosw.rosw`, h_last the step to start
-    the next call with (the last accepted one, or, if that was cut short to end on t1, the step the
-    controller had chosen; rosw returns the step taken); status -3 (TOO_MANY_STEPS) after
-    ``max_steps`` attempted steps in one call.
+    The arguments and the :class:`.contract.Outcome` of every method (``work`` unused), h_last
+    the step to start the next call with (the last accepted one, or, if that was cut short to end
+    on t1, the step the controller had chosen; rosw returns the step taken); status
+    TOO_MANY_STEPS after ``opts.max_steps`` attempted steps (not resumable), NON_FINITE or
+    STEP_TOO_SMALL.
     """
-    return ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps)
+    return ark4_steps(t0, t1, y0, t_eval, opts, p)
 
 
 # Inlined (numba IR) into each caller, as dopri5_steps: ark4 above and the multi-segment driver
 # (numerics/drive.py) get the same step loop, and a run that uses only the driver compiles it once
 # (with a call of the separately compiled ark4 the first ark4 run took 20.3 s instead of 16.9).
 @njit(inline="always", error_model="numpy")
-def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
-    """:func:`ark4` with every argument given (the same returns)."""
+def ark4_steps(t0, t1, y0, t_eval, opts, p):
+    """:func:`ark4` without its unused ``work`` argument (the same returns)."""
+    rtol, atol, max_step, max_steps = opts.rtol, opts.atol, opts.max_step, opts.max_steps
     n_s = y0.shape[0]
     n = p.chain.n
     ab, xw, coef, cj, ej = w_workspace(p)
@@ -122,7 +89,7 @@ def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
     forced = pr.on
     hl = p.chain.h
     t = t0
-    h = h0
+    h = opts.h0
     h_last = h
     nfev = 0
     i_eval = 0
@@ -133,13 +100,12 @@ def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
     while t < t1:
         h = min(h, max_step)
         h_want = h  # the controller's step, before it is cut to end on t1
-        if t + h >= t1 or t1 - (t + h) < 1e-12 * max(1.0, abs(t1)):
-            h = t1 - t
+        h = to_end(t, h, t1)
         rejected = False
         while True:
             attempts += 1
             if attempts > max_steps:
-                return Y, y, h_last, nfev, TOO_MANY_STEPS, t
+                return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.TOO_MANY_STEPS)
             hg = h * _GAMMA
             w_factor(t, y, p, hg, not rejected and since % _REFRESH == 0, ab, coef, cj, ej)
             if forced:
@@ -187,20 +153,20 @@ def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
                 for i in range(n_s):
                     y_new[i] += cb * Fj[i]
                     err[i] += ce * Fj[i]
-            en = _rms(err, y, y_new, rtol, atol)
+            en = rms_norm(err, y, y_new, rtol, atol)
             if not np.isfinite(en):
-                if h < 1e-12 * max(1.0, abs(t)):
-                    return Y, y, h_last, nfev, NON_FINITE, t
-                h *= 0.2
+                if too_small(h, t, 1e-12):
+                    return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.NON_FINITE)
+                h *= ARK4.nan_factor
                 rejected = True
                 continue
-            if en <= 1.0:
+            if accepted(en, ARK4):
                 break
-            h *= max(0.2, 0.9 * en ** (-0.25))
+            h = shrink(h, en, ARK4)
             rejected = True
-            if h < 1e-14 * max(1.0, abs(t)):
-                return Y, y, h_last, nfev, STEP_TOO_SMALL, t
-        t_new = t + h if t + h < t1 else t1
+            if too_small(h, t, 1e-14):
+                return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.STEP_TOO_SMALL)
+        t_new = step_end(t, h, t1)
         inside = i_eval < t_eval.shape[0] and t_eval[i_eval] < t_new - 1e-14
         if t_new < t1 or inside:
             f_new[:] = rhs_kernel(t_new, y_new, p)
@@ -218,8 +184,5 @@ def ark4_steps(t0, t1, y0, t_eval, rtol, atol, h0, max_step, p, max_steps):
         y[:] = y_new
         F[0] = f_new
         since += 1
-        factor = 5.0 if en == 0.0 else min(5.0, 0.9 * en ** (-0.25))
-        if rejected:
-            factor = min(1.0, factor)
-        h *= factor
-    return Y, y, h_last, nfev, OK, t
+        h = grow(h, en, rejected, ARK4)
+    return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.OK)
