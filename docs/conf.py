@@ -18,7 +18,7 @@ from anguilliform import __version__  # noqa: E402
 
 project = "anguilliform"
 author = "the anguilliform developers"
-copyright = "2024–2026, the anguilliform developers"  # noqa: A001
+copyright = "2024–2026, the anguilliform developers"
 release = version = __version__
 
 extensions = [

@@ -23,7 +23,6 @@ from anguilliform.config.sections import SECTIONS
 from anguilliform.config.symbols import parameter_rows
 
 
-
 def _cell(text: object) -> str:
     """A markdown table cell: pipes escaped, empty as a dash."""
     s = str(text).replace("|", "\\|")
@@ -45,10 +44,20 @@ def parameters_markdown() -> str:
     for section, model in SECTIONS.items():
         doc = inspect.cleandoc(model.__doc__ or "").splitlines()[0]
         lines += ["", f"## `[{section}]`", "", doc, ""]
-        lines += ["| key | symbol | unit | default | allowed | description |", "|---|---|---|---|---|---|"]
+        lines += [
+            "| key | symbol | unit | default | allowed | description |",
+            "|---|---|---|---|---|---|",
+        ]
         for r in rows:
             if r.key.split(".")[0] == section:
-                cells = [f"`{r.key}`", r.symbol, r.unit, _default(r.default), r.allowed, r.description]
+                cells = [
+                    f"`{r.key}`",
+                    r.symbol,
+                    r.unit,
+                    _default(r.default),
+                    r.allowed,
+                    r.description,
+                ]
                 lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -4,7 +4,7 @@ Exit status: 0 success, 1 simulation failure (partial results are written), 2 in
 output that cannot be written), 3 some runs of sweep, reproduce or readings-search failed
 (everything else written), 130 (SIGINT) or 143 (SIGTERM): interrupted (partial results written).
 
-The commands live in ``run`` (run, presets), ``figures`` (plot, animate), ``experiments``
+The commands live in ``run`` (run, presets), ``config`` (the ``config`` group: show), ``figures`` (plot, animate), ``experiments``
 (calibrate, reproduce, sweep, sweep-report, readings-search) and ``muscle`` (the ``muscle``
 group); ``_common`` holds what they share. They are registered here, in the order --help lists
 them.
@@ -32,6 +32,7 @@ from ._common import (
     read_result,
     reading_overrides_for,
 )
+from .config import config_app, config_show
 from .experiments import (
     calibrate_cmd,
     readings_search_cmd,
@@ -53,6 +54,8 @@ __all__ = [
     "app",
     "calibrate_cmd",
     "check_writable",
+    "config_app",
+    "config_show",
     "err",
     "fail",
     "muscle_app",
@@ -103,6 +106,7 @@ def _main(
 
 app.command("run", cls=Command)(run)
 app.command("presets", cls=Command)(presets)
+app.add_typer(config_app, name="config")
 app.command("plot", cls=Command)(plot_cmd)
 app.add_typer(muscle_app, name="muscle")
 app.command("calibrate", cls=Command)(calibrate_cmd)

@@ -13,14 +13,18 @@ from __future__ import annotations
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import annotated_types
+import tomli_w
 from pydantic.fields import FieldInfo
 
 from .sections import SECTIONS
 
-__all__ = ["SYMBOLS", "ParameterRow", "parameter_rows", "unit_of"]
+if TYPE_CHECKING:
+    from .core import Config
+
+__all__ = ["SYMBOLS", "ParameterRow", "annotated_toml", "parameter_rows", "unit_of"]
 
 #: Dotted key -> the paper's symbol (docs/model.md; S n: the supplement's equation n).
 SYMBOLS: dict[str, str] = {
@@ -106,8 +110,8 @@ def _allowed(info: FieldInfo) -> str:
         return "true or false"
     if lo or hi:
         return " ".join(x for x in (lo, "x", hi) if x)
-    kind = {int: "any integer", float: "any finite number", str: "any text"}
-    return kind.get(ann, "a number, or absent")  # type: ignore[call-overload]
+    kind: dict[Any, str] = {int: "any integer", float: "any finite number", str: "any text"}
+    return kind.get(ann, "a number, or absent")
 
 
 def parameter_rows() -> Iterator[ParameterRow]:
@@ -121,3 +125,37 @@ def parameter_rows() -> Iterator[ParameterRow]:
             yield ParameterRow(
                 key, SYMBOLS.get(key, ""), unit, info.default, _allowed(info), description
             )
+
+
+def _comment(row: ParameterRow) -> str:
+    """``Pa (E)``: the unit and the paper's symbol of a key, what it has of them."""
+    parts = [row.unit] if row.unit else []
+    if row.symbol:
+        parts.append(f"({row.symbol})")
+    return "  # " + " ".join(parts) if parts else ""
+
+
+def annotated_toml(config: Config, header: str = "") -> str:
+    """``config`` as TOML, every key with its unit and paper symbol as a trailing comment.
+
+    ``load_config`` of the text (written to a ``.toml`` file) equals ``config``: the comments are
+    TOML comments, and a key that is absent (None: its default rule) is written as a comment.
+    """
+    data = config.to_dict()
+    rows = {r.key: r for r in parameter_rows()}
+    lines = [f"# {line}" for line in header.splitlines()]
+    lines += [f"{k} = {_value(data[k])}" for k in ("name", "description") if k in data]
+    for section in SECTIONS:
+        lines += ["", f"[{section}]"]
+        for name in type(getattr(config, section)).model_fields:
+            row = rows[f"{section}.{name}"]
+            if name in data[section]:
+                lines.append(f"{name} = {_value(data[section][name])}{_comment(row)}")
+            else:
+                lines.append(f"# {name}: absent, {row.description}")
+    return "\n".join(lines) + "\n"
+
+
+def _value(value: Any) -> str:
+    """One TOML value as tomli-w writes it (strings quoted, inf as inf, booleans lower case)."""
+    return tomli_w.dumps({"v": value}).removeprefix("v = ").strip()
