@@ -16,10 +16,12 @@ from ._common import (
     LocalJobsOpt,
     ReadingOpt,
     SchedulerOpt,
+    SetOpt,
     fail,
     fail_write,
     flag,
     out,
+    parse_sets,
     plain,
     ranged,
     reading_overrides_for,
@@ -31,39 +33,71 @@ OutDirOpt = Annotated[Path, typer.Option("-o", "--output", help="output director
 
 
 def calibrate_cmd(
+    preset: Annotated[
+        str, typer.Argument(help="preset name or TOML file whose c_zeta to find")
+    ] = "control",
+    set_: SetOpt = None,
+    n_links: Annotated[
+        int | None, ranged("--n-links", lo=2, hi=2000, kind=int, help="number of links N")
+    ] = None,
     target: Annotated[
         float, ranged("--target", lo=0.01, hi=10.0, help="control wave-speed ratio to reach")
     ] = 0.78,
     lo: Annotated[float, typer.Option(help="lower end of the c_zeta bracket")] = 5.0,
     hi: Annotated[float, typer.Option(help="upper end of the c_zeta bracket")] = 60.0,
 ) -> None:
-    """Find the curvature gain c_zeta that gives the control ratio (spec §7), by root finding."""
+    """Find the curvature gain c_zeta that gives the control ratio (spec §7), by root finding.
+
+    Without arguments: the control case, as shipped. With a preset, --set or --n-links: c_zeta
+    recalibrated for a modified body or a finer chain (the same target ratio).
+    """
     from ..experiments.calibrate import calibrate
 
     if not 0 < lo < hi:
         fail(f"--lo = {lo}, --hi = {hi}: need 0 < lo < hi")
+    overrides = _calibration_overrides(preset, set_, n_links)
+    shipped = load_config(preset, overrides).muscle.curvature_gain
     try:
-        res = calibrate(target=target, bracket=(lo, hi))
+        res = calibrate(preset, target=target, bracket=(lo, hi), overrides=overrides or None)
     except ValueError as exc:
         fail(str(exc))
     m = res.metrics
-    shipped = load_config("control").muscle.curvature_gain
     out.print(f"c_zeta = {res.curvature_gain:.6g}  (shipped default: {shipped:.6g})")
     out.print(
-        f"control: ratio {m['wave_speed_ratio']:.4f}, swim speed {m['swim_speed']:.4f} BL/s "
-        f"(published 0.40), slip {m['slip']:.4f} (published 0.51), {len(res.evaluations)} runs"
+        f"{preset}: ratio {m['wave_speed_ratio']:.4f}, swim speed {m['swim_speed']:.4f} BL/s "
+        f"(published 0.40), slip {m['slip']:.4f} (published 0.51), {len(res.evaluations)} runs",
+        highlight=False,
     )
+    given = "".join(f" --set {k}={v}" for k, v in overrides.items())
     out.print(
-        f"To use it: anguilliform run control --set muscle.curvature_gain={res.curvature_gain:.6g}",
+        f"To use it: anguilliform run {preset}{given} --set muscle.curvature_gain={res.curvature_gain:.6g}",
         markup=False,
         highlight=False,
     )
-    out.print(
-        f"To ship it, set `curvature_gain = {res.curvature_gain:.6g}` in the [muscle] section of "
-        "src/anguilliform/presets/control.toml (every experiment preset extends control).",
-        markup=False,
-        highlight=False,
-    )
+    if preset == "control" and not overrides:
+        out.print(
+            f"To ship it, set `curvature_gain = {res.curvature_gain:.6g}` in the [muscle] section of "
+            "src/anguilliform/presets/control.toml (every experiment preset extends control).",
+            markup=False,
+            highlight=False,
+        )
+
+
+def _calibration_overrides(
+    preset: str, sets: list[str] | None, n_links: int | None
+) -> dict[str, object]:
+    """The --set and --n-links overrides, checked now (exit 2 before any run); c_zeta itself is
+    what calibrate finds, never given."""
+    overrides: dict[str, object] = dict(parse_sets(sets))
+    if n_links is not None:
+        overrides["simulation.n_links"] = n_links
+    if "muscle.curvature_gain" in overrides:
+        fail("--set muscle.curvature_gain: that is what calibrate finds; leave it out")
+    try:
+        load_config(preset, overrides)
+    except ConfigError as exc:
+        fail(str(exc))
+    return overrides
 
 
 def _process_start() -> float:

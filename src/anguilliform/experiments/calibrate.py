@@ -3,6 +3,9 @@
 (S 37) as printed is not dimensionally consistent; the spec writes it with one dimensionless gain
 c_ζ, fixed once on the control case and the default interpretations, by root finding on the
 curvature/activation wave-speed ratio. Nothing else is calibrated, and nothing per experiment.
+
+``calibrate(preset, overrides=...)`` (``anguilliform calibrate PRESET --set k=v --n-links N``)
+recalibrates c_ζ for a modified body or a finer chain: the same target, another configuration.
 """
 
 from __future__ import annotations
@@ -36,7 +39,12 @@ def calibrate(
     xtol: float = 1e-4,
     overrides: dict[str, Any] | None = None,
 ) -> CalibrationResult:
-    """Find c_ζ in ``bracket`` with wave_speed_ratio(c_ζ) = target, by Brent's method."""
+    """Find c_ζ in ``bracket`` with wave_speed_ratio(c_ζ) = target, by Brent's method.
+
+    ``preset`` (a name or a TOML file) with ``overrides`` (``{"section.key": value}``, as
+    ``load_config``; e.g. ``{"simulation.n_links": 84}``) is the configuration calibrated; each
+    evaluation sets ``muscle.curvature_gain`` on top of it.
+    """
     evals: list[tuple[float, float]] = []
 
     def ratio(g: float) -> float:
