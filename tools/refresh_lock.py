@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 LOCK = ROOT / "requirements.lock"
 README = ROOT / "README.md"
 COMPILE = ["uv", "pip", "compile", "pyproject.toml", "--extra", "dev", "--extra", "bench",
-           "--generate-hashes", "--universal", "--python-version", "3.11",
+           "--extra", "docs", "--generate-hashes", "--universal", "--python-version", "3.11",
            "-o", "requirements.lock"]  # fmt: skip
 
 
