@@ -20,6 +20,7 @@ from .sections import (
     MuscleConfig,
     SimulationConfig,
     format_errors,
+    resolved_tolerances,
 )
 
 _MISSING: Any = object()
@@ -39,6 +40,26 @@ class Config(BaseModel):
     activation: ActivationConfig = ActivationConfig()
     muscle: MuscleConfig = MuscleConfig()
     cpg: CpgConfig = CpgConfig()
+
+    @model_validator(mode="after")
+    def _tolerances(self) -> Config:
+        """``simulation.rtol`` and ``atol``, where not given, from ``simulation.accuracy`` and the
+        drive (:data:`~.sections.TOLERANCES`). A given one is kept, each key on its own; which were
+        given stays in the section's ``model_fields_set``, so that :meth:`replace` re-resolves the
+        others (a changed drive or accuracy level changes them)."""
+        sim = self.simulation
+        given = sim.model_fields_set
+        if {"rtol", "atol"} <= given:
+            return self
+        rtol, atol = resolved_tolerances(sim.accuracy, self.drive.kind)
+        values = {
+            **dict(sim),
+            "rtol": sim.rtol if "rtol" in given else rtol,
+            "atol": sim.atol if "atol" in given else atol,
+        }
+        resolved = SimulationConfig.model_construct(_fields_set=set(given), **values)
+        object.__setattr__(self, "simulation", resolved)  # frozen: set once, while validating
+        return self
 
     @model_validator(mode="after")
     def _cross_checks(self) -> Config:
@@ -75,8 +96,19 @@ class Config(BaseModel):
         return self.drive.kind in ("muscle", "cpg")
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain nested dict (TOML-serialisable)."""
+        """Plain nested dict (TOML-serialisable), with the resolved ``simulation.rtol`` and
+        ``atol``: a result file's configuration reloads to the same run, whatever the defaults."""
         return self.model_dump(exclude_none=True)  # TOML has no null: None means "default"
+
+    def _given(self) -> dict[str, Any]:
+        """:meth:`to_dict` without the tolerances resolved from ``simulation.accuracy`` (not
+        given), the base of :meth:`replace` and :meth:`model_copy`."""
+        data = self.to_dict()
+        given = self.simulation.model_fields_set
+        data["simulation"] = {
+            k: v for k, v in data["simulation"].items() if k not in ("rtol", "atol") or k in given
+        }
+        return data
 
     def to_toml(self) -> str:
         """The full configuration as TOML text (stored in every result file)."""
@@ -94,7 +126,7 @@ class Config(BaseModel):
             overrides = {overrides: value}
         elif value is not _MISSING:
             raise TypeError("replace(mapping, value): give a mapping or a key and a value")
-        return _build(_apply_overrides(self.to_dict(), overrides), source=self.name)
+        return _build(_apply_overrides(self._given(), overrides), source=self.name)
 
     def model_copy(self, *, update: Mapping[str, Any] | None = None, deep: bool = False) -> Self:
         """A copy with ``update`` applied, validated (pydantic's own copy skips validation).
@@ -104,8 +136,17 @@ class Config(BaseModel):
         """
         if not update:
             return super().model_copy(deep=deep)
-        over = {k: v.model_dump() if isinstance(v, BaseModel) else v for k, v in update.items()}
-        return _build(_merge(self.to_dict(), over), source=self.name)  # type: ignore[return-value]
+        over = {k: _section_dict(v) if isinstance(v, BaseModel) else v for k, v in update.items()}
+        return _build(_merge(self._given(), over), source=self.name)  # type: ignore[return-value]
+
+
+def _section_dict(section: BaseModel) -> dict[str, Any]:
+    """A section's keys; a simulation section's tolerances only where given (not resolved)."""
+    data = section.model_dump()
+    if isinstance(section, SimulationConfig):
+        given = section.model_fields_set
+        data = {k: v for k, v in data.items() if k not in ("rtol", "atol") or k in given}
+    return data
 
 
 def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:

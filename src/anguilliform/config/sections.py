@@ -27,11 +27,43 @@ class _Section(BaseModel):
         an invalid value raises :class:`ConfigError` naming the key, the value and the range."""
         if not update:
             return super().model_copy(deep=deep)
+        # the given keys only: a tolerance resolved from simulation.accuracy stays unresolved
+        given = {k: v for k, v in self.model_dump().items() if k in self.model_fields_set}
         try:
-            return type(self).model_validate({**self.model_dump(), **update})
+            return type(self).model_validate({**given, **update})
         except ValidationError as exc:
             name = next((k for k, v in SECTIONS.items() if v is type(self)), None)
             raise ConfigError(format_errors(exc, prefix=(name,) if name else ())) from None
+
+
+#: The error budget each ``simulation.accuracy`` level names: the largest error of a headline metric
+#: (relative; phase lags half of it in cycles, heading drift in rad/cycle), against a converged run.
+ACCURACY_BUDGETS: dict[str, float] = {"publication": 2e-5, "default": 2e-4, "exploration": 2e-3}
+
+#: (rtol, atol) per accuracy level and drive: the loosest candidate tolerance at which every
+#: headline metric of every preset of that drive, at N = 21 (dopri5) and N = 100 (ark4; ark4 for
+#: the CPG's reference, rkc for its run), stays within the level's budget
+#: (``python benchmarks/error_budget.py``, benchmarks/results/error_budget.json;
+#: docs/performance.md, "Error budget"). An explicit ``simulation.rtol`` or ``simulation.atol``
+#: (file, ``--set``, ``replace``) overrides its entry, each key on its own.
+TOLERANCES: dict[str, dict[str, tuple[float, float]]] = {
+    "publication": {"muscle": (1e-6, 1e-9), "prescribed": (1e-6, 1e-9), "cpg": (1e-6, 1e-9)},
+    "default": {"muscle": (1e-6, 1e-9), "prescribed": (1e-6, 1e-9), "cpg": (1e-6, 1e-9)},
+    "exploration": {"muscle": (1e-6, 1e-9), "prescribed": (1e-6, 1e-9), "cpg": (1e-6, 1e-9)},
+}
+DEFAULT_RTOL, DEFAULT_ATOL = TOLERANCES["default"]["muscle"]  # of a section built on its own
+
+
+def resolved_tolerances(accuracy: str, drive: str) -> tuple[float, float]:
+    """(rtol, atol) of accuracy level ``accuracy`` for drive kind ``drive`` (:data:`TOLERANCES`)."""
+    try:
+        by_drive = TOLERANCES[accuracy]
+    except KeyError:
+        allowed = ", ".join(repr(k) for k in TOLERANCES)
+        raise ConfigError(
+            f"simulation.accuracy = {accuracy!r}: unknown level (allowed: {allowed})"
+        ) from None
+    return by_drive[drive]
 
 
 class SimulationConfig(_Section):
@@ -47,9 +79,24 @@ class SimulationConfig(_Section):
         "auto",
         description="'dopri5', 'rkc', 'rosw' or 'ark4' (compiled), a solve_ivp method, or 'auto' (by stiffness; docs/solvers.md)",
     )
-    rtol: float = Field(1e-6, gt=0, lt=1, description="relative tolerance")
+    accuracy: Literal["publication", "default", "exploration"] = Field(
+        "default",
+        description="error budget of the headline metrics: 'publication' (2e-5 relative), "
+        "'default' (2e-4) or 'exploration' (2e-3); sets rtol and atol per drive (TOLERANCES) "
+        "unless they are given",
+    )
+    rtol: float = Field(
+        DEFAULT_RTOL,
+        gt=0,
+        lt=1,
+        description="relative tolerance; if not given, from accuracy and the drive (TOLERANCES)",
+    )
     atol: float = Field(
-        1e-9, gt=0, lt=1, description="absolute tolerance (m, rad, m/s; stress scaled by P0)"
+        DEFAULT_ATOL,
+        gt=0,
+        lt=1,
+        description="absolute tolerance (m, rad, m/s; stress scaled by P0); if not given, from "
+        "accuracy and the drive (TOLERANCES)",
     )
     output_interval: float = Field(0.01, gt=0, description="spacing of output samples (s)")
     max_step: float = Field(
