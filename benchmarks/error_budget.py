@@ -110,7 +110,16 @@ def main() -> None:
     ap.add_argument("--ref-atol", type=float, default=1e-13)
     ap.add_argument("--t-end-cap", type=float, default=8.0, help="t_end cap at N > 21 (s)")
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/error_budget.json"))
+    ap.add_argument(
+        "--summarise", action="store_true", help="only print the table of an existing --out"
+    )
     a = ap.parse_args()
+    if a.summarise:
+        rows = json.loads(a.out.read_text())["rows"]
+        table = summary(rows, sorted({r["rtol"] for r in rows}))
+        print(table)
+        a.out.with_suffix(".txt").write_text(table + "\n")
+        return
     presets = a.presets or list_presets()
     rows = []
     for preset in presets:
@@ -169,34 +178,42 @@ def main() -> None:
     a.out.with_suffix(".txt").write_text(table + "\n")
 
 
+#: the accuracy levels of simulation.accuracy: each a multiple of BUDGET (default 2e-4 relative)
+LEVELS = {"publication": 0.1, "default": 1.0, "exploration": 10.0}
+
+
+def worst(row: dict, scale: float) -> float:
+    """The row's largest error over ``scale`` times its budget (pass: <= 1)."""
+    errs = [e for e in row["errors_over_budget"].values() if e is not None]
+    return max(errs) / scale
+
+
 def summary(rows: list[dict], rtols: list[float]) -> str:
-    """Per preset and N, the worst error over its budget at each rtol (pass: <= 1), and the
-    loosest passing rtol per (drive, N, method)."""
-    head = "| preset | N | " + " | ".join(f"{r:.0e}" for r in rtols) + " | loosest passing |"
-    lines = [head, "|" + "---|" * (len(rtols) + 3)]
+    """Per preset and N, the worst error over the default budget at each rtol (pass: <= 1); then
+    per accuracy level the loosest rtol passing for every preset of a (drive, N, method)."""
+    head = "| preset | N | " + " | ".join(f"{r:.0e}" for r in rtols) + " |"
+    lines = [head, "|" + "---|" * (len(rtols) + 2)]
     keys = sorted({(r["preset"], r["n_links"]) for r in rows}, key=lambda k: (k[1], k[0]))
-    loosest: dict[tuple[str, int, str], float] = {}
+    loosest: dict[str, dict[tuple[str, int, str], float]] = {lv: {} for lv in LEVELS}
     for preset, n in keys:
         sel = {r["rtol"]: r for r in rows if r["preset"] == preset and r["n_links"] == n}
-        cells = [f"{sel[r]['worst']:.2f}" if r in sel else "–" for r in rtols]
+        cells = [f"{worst(sel[r], 1.0):.2f}" if r in sel else "–" for r in rtols]
+        lines.append(f"| {preset} | {n} | " + " | ".join(cells) + " |")
         ok = [r for r in sorted(rtols) if r in sel]
-        passing = None
-        for r in ok:  # the loosest rtol such that it and every tighter one pass
-            if sel[r]["worst"] <= 1:
-                passing = r
-            else:
-                break
-        lines.append(
-            f"| {preset} | {n} | " + " | ".join(cells) + f" | {passing:.0e} |"
-            if passing
-            else f"| {preset} | {n} | " + " | ".join(cells) + " | none |"
-        )
         kind = (sel[ok[0]]["drive"], n, sel[ok[0]]["method"])
-        loosest[kind] = min(loosest.get(kind, 1.0), passing or 0.0)
+        for level, scale in LEVELS.items():
+            passing = 0.0
+            for r in ok:  # the loosest rtol such that it and every tighter one pass
+                if worst(sel[r], scale) > 1:
+                    break
+                passing = r
+            loosest[level][kind] = min(loosest[level].get(kind, 1.0), passing)
     lines.append("")
-    lines.append("loosest rtol passing for every preset, by (drive, N, method):")
-    for (drive, n, method), r in sorted(loosest.items()):
-        lines.append(f"  {drive:10s} N={n:<4d} {method:6s} {r:.0e}")
+    lines.append("(worst error over the default budget; <= 1 passes)")
+    lines.append("loosest rtol passing for every preset, by level and (drive, N, method):")
+    for level in LEVELS:
+        for (drive, n, method), r in sorted(loosest[level].items()):
+            lines.append(f"  {level:12s} {drive:10s} N={n:<4d} {method:6s} {r:.0e}")
     return "\n".join(lines)
 
 
