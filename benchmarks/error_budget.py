@@ -113,7 +113,15 @@ def main() -> None:
     ap.add_argument(
         "--summarise", action="store_true", help="only print the table of an existing --out"
     )
+    ap.add_argument(
+        "--markdown",
+        action="store_true",
+        help="print the per-metric table of an existing --out at the old and the new default",
+    )
     a = ap.parse_args()
+    if a.markdown:
+        print(markdown(json.loads(a.out.read_text())["rows"]))
+        return
     if a.summarise:
         rows = json.loads(a.out.read_text())["rows"]
         table = summary(rows, sorted({r["rtol"] for r in rows}))
@@ -214,6 +222,57 @@ def summary(rows: list[dict], rtols: list[float]) -> str:
     for level in LEVELS:
         for (drive, n, method), r in sorted(loosest[level].items()):
             lines.append(f"  {level:12s} {drive:10s} N={n:<4d} {method:6s} {r:.0e}")
+    return "\n".join(lines)
+
+
+#: metric groups of the published table (docs/performance.md, "Error budget"): the largest error
+#: of the group, in its form (relative; work over the gross work; cycles; rad/cycle)
+GROUPS = {
+    "ratio": ("wave_speed_ratio",),
+    "variants": ("wave_speed_ratio_variants.",),
+    "speed": ("swim_speed",),
+    "slip": ("slip",),
+    "head amp.": ("head_amplitude",),
+    "tail amp.": ("tail_amplitude",),
+    "lags (cycle)": CYCLES,
+    "work": WORK,
+    "drift (rad/cycle)": RADIANS_PER_CYCLE,
+}
+
+
+def _group_error(row: dict, keys: tuple[str, ...]) -> float | None:
+    errs = [
+        e
+        for k, e in row["raw_errors"].items()
+        if e is not None and (k in keys or any(k.startswith(p) for p in keys if p.endswith(".")))
+    ]
+    return max(errs) if errs else None
+
+
+def markdown(rows: list[dict]) -> str:
+    """Per preset and N: each metric group's largest error at the old default (rtol 1e-6,
+    atol 1e-9) and at the new one (``TOLERANCES["default"]`` of the preset's drive), and the rhs
+    calls at both; a single value where the two tolerances are the same."""
+    from anguilliform.config.sections import TOLERANCES
+
+    def cell(v: float | None) -> str:
+        return "–" if v is None else ("∞" if math.isinf(v) else f"{v:.1e}")
+
+    head = "| preset | N | method | " + " | ".join(GROUPS) + " | rhs calls |"
+    lines = [head, "|" + "---|" * (len(GROUPS) + 4)]
+    keys = sorted({(r["preset"], r["n_links"]) for r in rows}, key=lambda k: (k[1], k[0]))
+    for preset, n in keys:
+        sel = {r["rtol"]: r for r in rows if r["preset"] == preset and r["n_links"] == n}
+        old = sel[1e-6]
+        new = sel[TOLERANCES["default"][old["drive"]][0]]
+        cells = []
+        for keys_ in GROUPS.values():
+            a, b = _group_error(old, keys_), _group_error(new, keys_)
+            same = old is new or (a is None and b is None)
+            cells.append(cell(a) if same else f"{cell(a)} → {cell(b)}")
+        calls = f"{old['nfev']}" if old is new else f"{old['nfev']} → {new['nfev']}"
+        method = old["method"] if old["method"] == new["method"] else f"{old['method']}/{new['method']}"
+        lines.append(f"| {preset} | {n} | {method} | " + " | ".join(cells) + f" | {calls} |")
     return "\n".join(lines)
 
 

@@ -47,7 +47,7 @@ ACCURACY_BUDGETS: dict[str, float] = {"publication": 2e-5, "default": 2e-4, "exp
 #: docs/performance.md, "Error budget"). An explicit ``simulation.rtol`` or ``simulation.atol``
 #: (file, ``--set``, ``replace``) overrides its entry, each key on its own.
 TOLERANCES: dict[str, dict[str, tuple[float, float]]] = {
-    "publication": {"muscle": (1e-6, 1e-9), "prescribed": (3e-5, 3e-8), "cpg": (1e-6, 1e-9)},
+    "publication": {"muscle": (3e-7, 3e-10), "prescribed": (3e-5, 3e-8), "cpg": (3e-7, 3e-10)},
     "default": {"muscle": (1e-6, 1e-9), "prescribed": (3e-4, 3e-7), "cpg": (1e-6, 1e-9)},
     "exploration": {"muscle": (1e-5, 1e-8), "prescribed": (1e-3, 1e-6), "cpg": (1e-3, 1e-6)},
 }
