@@ -271,7 +271,9 @@ def markdown(rows: list[dict]) -> str:
             same = old is new or (a is None and b is None)
             cells.append(cell(a) if same else f"{cell(a)} → {cell(b)}")
         calls = f"{old['nfev']}" if old is new else f"{old['nfev']} → {new['nfev']}"
-        method = old["method"] if old["method"] == new["method"] else f"{old['method']}/{new['method']}"
+        method = (
+            old["method"] if old["method"] == new["method"] else f"{old['method']}/{new['method']}"
+        )
         lines.append(f"| {preset} | {n} | {method} | " + " | ".join(cells) + f" | {calls} |")
     return "\n".join(lines)
 

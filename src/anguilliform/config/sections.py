@@ -40,12 +40,15 @@ class _Section(BaseModel):
 #: (relative; phase lags half of it in cycles, heading drift in rad/cycle), against a converged run.
 ACCURACY_BUDGETS: dict[str, float] = {"publication": 2e-5, "default": 2e-4, "exploration": 2e-3}
 
-#: (rtol, atol) per accuracy level and drive: the loosest candidate tolerance at which every
-#: headline metric of every preset of that drive, at N = 21 (dopri5) and N = 100 (ark4; ark4 for
-#: the CPG's reference, rkc for its run), stays within the level's budget
-#: (``python benchmarks/error_budget.py``, benchmarks/results/error_budget.json;
-#: docs/performance.md, "Error budget"). An explicit ``simulation.rtol`` or ``simulation.atol``
-#: (file, ``--set``, ``replace``) overrides its entry, each key on its own.
+#: (rtol, atol) per accuracy level and drive: the loosest candidate (atol = 1e-3 rtol) at which
+#: every headline metric of every preset of that drive, at N = 21 and N = 100 with the method
+#: ``auto`` picks (dopri5; ark4, rkc for the CPG, dopri5 for stiff and no_damping), stays within
+#: the level's budget against rtol 1e-10, and so does every tighter candidate: the minimum over N
+#: and methods, since the method is picked in the driver (``python benchmarks/error_budget.py``,
+#: benchmarks/results/error_budget.json; docs/performance.md, "Error budget"). Limiting: muscle
+#: 1e-6 by stiff and no_damping at N = 100 (dopri5), CPG 1e-6 by cpg_feedback at N = 21, prescribed
+#: 3e-4 by prescribed at N = 100. An explicit ``simulation.rtol`` or ``simulation.atol`` (file,
+#: ``--set``, ``replace``) overrides its entry, each key on its own.
 TOLERANCES: dict[str, dict[str, tuple[float, float]]] = {
     "publication": {"muscle": (3e-7, 3e-10), "prescribed": (3e-5, 3e-8), "cpg": (3e-7, 3e-10)},
     "default": {"muscle": (1e-6, 1e-9), "prescribed": (3e-4, 3e-7), "cpg": (1e-6, 1e-9)},
