@@ -26,7 +26,6 @@ to the range of phi_ref, and the relative deviation of the swim speed.
 from __future__ import annotations
 
 import argparse
-import sys
 from fractions import Fraction as Fr
 from typing import NamedTuple
 
@@ -34,8 +33,7 @@ import numpy as np
 
 from _ark_copy import ark_source, compile_copy
 from anguilliform import load_config, simulate
-
-SIM = sys.modules["anguilliform.simulate"]
+from anguilliform.driver import loop as SIM  # the integration loop: which methods run batched
 
 
 def _q(a: int, b: int) -> Fr:

@@ -10,7 +10,6 @@ warm-up (JIT cache loaded). The wrappers cost ~1 us per call.
 from __future__ import annotations
 
 import argparse
-import importlib
 import statistics
 import time
 from collections import defaultdict
@@ -18,11 +17,10 @@ from collections.abc import Callable
 from typing import Any
 
 from anguilliform import load_config, simulate
-from anguilliform import results as _results
+from anguilliform.driver import result as _results
+from anguilliform.driver import simulation as _simulate
 from anguilliform.model import swimmer as _swimmer
 from anguilliform.numerics import integrate as _integrate
-
-_simulate = importlib.import_module("anguilliform.simulate")  # the module, not the function
 
 TIMES: dict[str, float] = defaultdict(float)
 CALLS: dict[str, int] = defaultdict(int)
@@ -42,11 +40,10 @@ def _timed(name: str, fn: Callable) -> Callable:
 
 # (module, attribute, label): the phases, outermost first; "compiled" is every call of a compiled
 # integrator (or driver) from Python, unboxing of its arguments included
-_PLAN = "make_plan" if hasattr(_simulate, "make_plan") else "_plan"  # (before issue 15: _plan)
 PHASES = [
-    (_simulate, _PLAN, "plan (checks, stiffness estimate, segments)"),
+    (_simulate, "make_plan", "plan (checks, stiffness estimate, segments)"),
     (_swimmer.Swimmer, "kernel_args", "kernel parameters (build_params)"),
-    (_simulate, "_integrate", "integration (all)"),
+    (_simulate, "integrate", "integration (all)"),
     (_integrate, "dopri5", "compiled"),
     (_integrate, "rkc", "compiled"),
     (_integrate, "rosw", "compiled"),

@@ -12,15 +12,13 @@ that carry most of it: the state entries whose accuracy sets the step.
 from __future__ import annotations
 
 import argparse
-import sys
 
 import numpy as np
 
 from _ark_copy import patched
 from anguilliform import load_config, simulate
+from anguilliform.driver import loop as SIM  # the integration loop: which methods run batched
 from anguilliform.model import Swimmer
-
-SIM = sys.modules["anguilliform.simulate"]
 
 _ANCHOR = "            en = rms_norm(err, y, y_new, rtol, atol)\n"
 _PROBE = """            stats[0] += 1

@@ -4,12 +4,19 @@ import pytest
 from hypothesis import settings
 
 from anguilliform import load_config
+from anguilliform.numerics.kernel_cache import drop_stale_kernels
 
 # the same examples on every run, so that a CI result is reproducible (HYPOTHESIS_PROFILE=explore
 # draws new ones)
 settings.register_profile("ci", derandomize=True, database=None)
 settings.register_profile("explore", derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def pytest_configure(config):
+    """Before any test compiles a kernel: an edited term must not run through a stale cached rhs
+    (runs do this themselves; tests that call the kernels directly need it here)."""
+    drop_stale_kernels()
 
 
 @pytest.fixture

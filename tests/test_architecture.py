@@ -15,7 +15,7 @@ LAYERS = [
     {"model"},
     {"numerics"},
     {"analysis"},
-    {"simulate", "results", "_guards", "_segments", "_batched", "_runstate"},
+    {"driver"},
     {"viz"},
     {"experiments"},
     {"cli", "__init__", "__main__"},

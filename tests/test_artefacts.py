@@ -13,7 +13,7 @@ import pytest
 import xarray as xr
 from typer.testing import CliRunner
 
-from anguilliform import ConfigError, load_config, simulate
+from anguilliform import ConfigError, driver, load_config, simulate
 from anguilliform._io import directory_lock
 from anguilliform._version import config_hash, lock_hash, provenance
 from anguilliform.cli import app
@@ -91,8 +91,7 @@ def test_run_json_and_result_file_carry_the_provenance(tmp_path):
 def test_run_refuses_to_replace_its_default_output_without_overwrite(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "prescribed.nc").write_text("a 10-s result")
-    sim = sys.modules["anguilliform.simulate"]
-    monkeypatch.setattr(sim, "simulate", lambda *a, **k: pytest.fail("work started"))
+    monkeypatch.setattr(driver, "simulate", lambda *a, **k: pytest.fail("work started"))
     r = _cli("run", "prescribed", "--t-end", "1", "--n-links", "8")
     assert r.exit_code == 2
     assert "'prescribed.nc' exists" in _one_line(r) and "--overwrite" in r.stderr

@@ -5,22 +5,19 @@ uninterrupted run's samples."""
 
 import os
 import signal
-import sys
 
 import numpy as np
 import pytest
 
-from anguilliform import load_config, simulate
+from anguilliform import SimulationError, SimulationInterrupted, load_config, simulate
+from anguilliform.driver import loop as LOOP  # which methods run batched, the chunk size
 from anguilliform.numerics import drive
-from anguilliform.simulate import SimulationError, SimulationInterrupted
-
-SIM = sys.modules["anguilliform.simulate"]  # the module (the package's `simulate` is the function)
 
 
 def _both(monkeypatch, cfg, **kw):
     """The run batched (the default) and with the per-segment loop."""
     batched = simulate(cfg, **kw)
-    monkeypatch.setattr(SIM, "_BATCHED", ())
+    monkeypatch.setattr(LOOP, "_BATCHED", ())
     looped = simulate(cfg, **kw)
     monkeypatch.undo()
     return batched, looped
@@ -53,9 +50,9 @@ def test_batched_run_is_the_per_segment_run(monkeypatch, preset, over):
 
 def test_batched_run_resumed_every_three_attempts(monkeypatch):
     cfg = load_config("control", {"simulation.t_end": 1.0, "simulation.stop": "t_end"})
-    monkeypatch.setattr(SIM, "_CHUNK_STEPS", 3)
+    monkeypatch.setattr(LOOP, "_CHUNK_STEPS", 3)
     batched = simulate(cfg)
-    monkeypatch.setattr(SIM, "_BATCHED", ())
+    monkeypatch.setattr(LOOP, "_BATCHED", ())
     looped = simulate(cfg)
     _same(batched, looped)
 
@@ -72,7 +69,7 @@ def _step_cap_both(monkeypatch, cfg):
     errors = []
     for batched in (True, False):
         if not batched:
-            monkeypatch.setattr(SIM, "_BATCHED", ())
+            monkeypatch.setattr(LOOP, "_BATCHED", ())
         cap = cfg.simulation.max_steps
         with pytest.raises(SimulationError, match=rf"simulation\.max_steps = {cap}") as info:
             simulate(cfg)
@@ -148,11 +145,11 @@ def test_ark4_batches_return_every_chunk(monkeypatch):
         calls.append(out.at.i_seg - args[1].i_seg)  # segments finished by this call
         return out
 
-    monkeypatch.setattr(SIM, "_CHUNK_STEPS", 1)
+    monkeypatch.setattr(LOOP, "_CHUNK_STEPS", 1)
     monkeypatch.setattr(drive, "ark4_segments", counted)
     batched = simulate(cfg)
     assert max(calls) == 1 and len(calls) == batched.dataset.attrs["n_segments"]
-    monkeypatch.setattr(SIM, "_BATCHED", ())
+    monkeypatch.setattr(LOOP, "_BATCHED", ())
     _same(batched, simulate(cfg))
 
 
@@ -164,7 +161,7 @@ def test_ark4_batched_step_cap_gives_the_same_partial_result(monkeypatch):
 
 def test_ark4_interrupt_inside_a_batch_stops_at_a_segment_boundary(monkeypatch):
     cfg = load_config("control", {**_ARK, "simulation.t_end": 2.0})
-    monkeypatch.setattr(SIM, "_CHUNK_STEPS", 20)
+    monkeypatch.setattr(LOOP, "_CHUNK_STEPS", 20)
     exc, n, n_full, calls = _interrupted_after_two_calls(monkeypatch, cfg, "ark4_segments")
     # inside the first cycle: the flag is seen after a chunk, not only at a cycle boundary
     assert 0 < exc.time < 1.0 and 1 < n < n_full

@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 
 from anguilliform import Swimmer, load_config, simulate
 from anguilliform import results as R
-from anguilliform._segments import result_status
+from anguilliform.driver.errors import result_status
 from anguilliform.model import rhs as K
 from anguilliform.numerics import integrate as I
 from anguilliform.numerics import tableaux as T

@@ -2,7 +2,8 @@
 
 import pytest
 
-from anguilliform._io import atomic_path, drop_stale_kernel_cache, write_text_atomic
+from anguilliform._io import atomic_path, write_text_atomic
+from anguilliform.numerics.kernel_cache import drop_stale_kernel_cache
 
 
 def test_atomic_path_replaces_on_success_and_leaves_nothing_on_error(tmp_path):

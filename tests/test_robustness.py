@@ -20,13 +20,13 @@ from anguilliform import (
     ConfigError,
     SimulationError,
     SimulationInterrupted,
+    driver,
     load_config,
     open_result,
     simulate,
 )
 from anguilliform.cli import app
-
-SIM = sys.modules["anguilliform.simulate"]  # the module (the package's `simulate` is the function)
+from anguilliform.driver import loop
 
 
 def _float_fields():
@@ -262,7 +262,7 @@ def test_large_output_warned_before_starting(tmp_path):
     r = CliRunner().invoke(app, [*args, "-o", str(tmp_path / "big.nc")])
     assert "MB" in r.stderr and "simulation.output_interval" in r.stderr
     assert r.exit_code == 1 and "max_steps" in r.stderr  # stopped at once by the tiny cap
-    assert SIM.output_size(load_config("prescribed", {"simulation.t_end": 3000})) > 2e8
+    assert driver.output_size(load_config("prescribed", {"simulation.t_end": 3000})) > 2e8
 
 
 UNITS_BANNED = ("per", "cycle", "BL")
@@ -324,9 +324,9 @@ def test_step_cap_stops_with_status_and_partial_result(tmp_path, method):
     with pytest.raises(SimulationError, match=r"simulation\.max_steps = 20") as info:
         simulate(cfg, output=out)
     assert time.perf_counter() - t0 < 300  # generous: a cold numba cache compiles first
-    assert info.value.partial is not None and info.value.partial.status == SIM.STEP_CAP
+    assert info.value.partial is not None and info.value.partial.status == driver.STEP_CAP
     res = open_result(out)
-    assert res.status == SIM.STEP_CAP and "max_steps" in res.message
+    assert res.status == driver.STEP_CAP and "max_steps" in res.message
 
 
 def test_step_cap_through_the_cli_exit_1_with_partial(tmp_path):
@@ -337,7 +337,7 @@ def test_step_cap_through_the_cli_exit_1_with_partial(tmp_path):
     assert r.exit_code == 1
     assert "simulation.max_steps = 10" in r.stderr and "partial result written" in r.stderr
     assert "Traceback" not in r.stderr
-    assert open_result(out).status == SIM.STEP_CAP
+    assert open_result(out).status == driver.STEP_CAP
 
 
 @pytest.mark.parametrize("preset, method", [("prescribed", "dopri5"), ("stiff", "rkc")])
@@ -346,7 +346,7 @@ def test_chunked_integration_is_exact(monkeypatch, preset, method):
         preset, {"simulation.t_end": 1.0, "simulation.method": method, "simulation.stop": "t_end"}
     )
     ref = simulate(cfg).dataset
-    monkeypatch.setattr(SIM, "_CHUNK_STEPS", 3)  # resume after every 3 step attempts
+    monkeypatch.setattr(loop, "_CHUNK_STEPS", 3)  # resume after every 3 step attempts
     again = simulate(cfg).dataset
     assert again.attrs["nfev"] > ref.attrs["nfev"]  # really resumed (one evaluation per resume)
     np.testing.assert_array_equal(again["phi"].values, ref["phi"].values)
@@ -383,7 +383,7 @@ def test_library_interrupt_is_a_keyboard_interrupt_with_partial(tmp_path):
     exc = info.value
     assert isinstance(exc, SimulationInterrupted) and not isinstance(exc, SimulationError)
     assert exc.signum == signal.SIGINT and 0 < exc.time < 500
-    assert exc.partial.status == SIM.INTERRUPTED
+    assert exc.partial.status == driver.INTERRUPTED
     assert open_result(tmp_path / "i.nc").dataset["time"].values[-1] == pytest.approx(exc.time)
     assert signal.getsignal(signal.SIGINT) is before
 
@@ -416,4 +416,4 @@ def test_cli_run_interrupted_writes_partial_and_exits_128_plus_signal(tmp_path, 
     assert "Traceback" not in rest
     assert f"partial result written to {out}" in rest and "interrupted at t = " in rest
     res = open_result(out)
-    assert res.status == SIM.INTERRUPTED and 0 < float(res.dataset.time[-1]) < 2000
+    assert res.status == driver.INTERRUPTED and 0 < float(res.dataset.time[-1]) < 2000

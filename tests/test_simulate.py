@@ -133,21 +133,30 @@ def test_the_reference_oracle_is_not_imported_on_the_production_path():
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
 
 
-def test_moved_names_stay_importable_from_simulate():
+def test_the_public_names_are_the_drivers():
+    import anguilliform
+    from anguilliform import driver
+    from anguilliform.driver import dataset, errors, netcdf, result, simulation
+
+    assert anguilliform.simulate is driver.simulate is simulation.simulate
+    assert anguilliform.Result is driver.Result is result.Result
+    assert anguilliform.open_result is result.open_result
+    assert anguilliform.SimulationError is errors.SimulationError
+    assert anguilliform.SimulationInterrupted is errors.SimulationInterrupted
+    assert driver.build_dataset is dataset.build_dataset
+    assert driver.cf_global_attributes is dataset.cf_global_attributes
+    assert driver.output_size is netcdf.output_size
+    assert driver.STEP_CAP is errors.STEP_CAP
+
+
+def test_importing_the_package_leaves_the_kernel_cache_alone():
+    """The stale-kernel check is the driver's (and the command line's) first act, not an import's."""
+    import subprocess
     import sys
 
-    import anguilliform.results as results
-
-    sim = sys.modules["anguilliform.simulate"]  # the package's `simulate` is the function
-
-    for name in (
-        "Result",
-        "SimulationError",
-        "SimulationInterrupted",
-        "open_result",
-        "build_dataset",
-        "output_size",
-        "cf_global_attributes",
-        "STEP_CAP",
-    ):
-        assert getattr(sim, name) is getattr(results, name)
+    code = (
+        "import sys, anguilliform, anguilliform.cli, anguilliform.experiments.sweep; "
+        "from anguilliform.numerics.kernel_cache import drop_stale_kernels; "
+        "sys.exit(drop_stale_kernels.cache_info().misses)"
+    )
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

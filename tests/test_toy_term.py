@@ -9,9 +9,9 @@ from numba import njit
 
 from anguilliform import Swimmer, load_config
 from anguilliform.analysis.reactive import budgets
+from anguilliform.driver import build_dataset
 from anguilliform.model import rhs
 from anguilliform.model.state import mechanics_offsets
-from anguilliform.results import build_dataset
 
 from . import toy_current as toy
 

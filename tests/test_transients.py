@@ -11,14 +11,13 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from anguilliform import load_config, simulate
+from anguilliform import load_config, open_result, simulate
 from anguilliform.analysis.metrics import METRIC_UNITS
 from anguilliform.analysis.passage import fit_r2
 from anguilliform.analysis.swimming import MIN_TURN_DRIFT, speed_drift
 from anguilliform.analysis.waves import MIN_WAVE_R2
 from anguilliform.cli import app
 from anguilliform.experiments.sweep import Journal, SweepSpec
-from anguilliform.simulate import open_result
 
 WIDE = {"COLUMNS": "200"}
 

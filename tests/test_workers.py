@@ -65,7 +65,7 @@ def test_no_fork_while_another_thread_runs(monkeypatch):
 
 def test_progress_bar_runs_no_thread():
     """The sweep's and the run's bars redraw on update, without a refresh thread (fork rule)."""
-    from anguilliform._io import ProgressBar
+    from anguilliform.driver import ProgressBar
 
     before = threading.active_count()
     bar = ProgressBar("sweep", 10)

@@ -4,7 +4,7 @@ speeds in BL/s.
 
 Steady swimming (docs/metrics.md): the cycle-mean speed changed by at most
 ``simulation.steady_tolerance`` (relative) between the last two complete cycles, with at least three
-complete cycles recorded — the criterion of the steady stop (``_runstate.cycle_end``), measured on
+complete cycles recorded — the criterion of the steady stop (``driver.runstate.RunState.cycle_end``), measured on
 the saved dataset under either stop rule. A steady turn (the only path with a turning radius):
 steady swimming whose heading changes by at least :data:`MIN_TURN_DRIFT` per cycle, by the same
 amount (spread at most :data:`MAX_TURN_SPREAD` of the mean) in each of the last three cycles.

@@ -99,6 +99,9 @@ def _main(
     ] = False,
 ) -> None:
     """Neuromechanical anguilliform swimmer."""
+    from ..numerics.kernel_cache import drop_stale_kernels
+
+    drop_stale_kernels()  # before any command compiles a kernel (the muscle protocols, a run)
 
 
 app.command("run", cls=Command)(run)

@@ -241,7 +241,7 @@ def check_writable(path: Path, option: str) -> None:
 
 def read_result(path: Path) -> Any:
     """open_result, with a missing, non-NetCDF or truncated file a one-line error (exit 2)."""
-    from ..simulate import open_result
+    from ..driver import open_result
 
     if not path.exists():
         fail(f"result file {str(path)!r} does not exist")

@@ -46,7 +46,7 @@ def _save_protocol(ds: Any, output: Path, csv: bool, fig: Any) -> None:
         paths = write_traces(dataset_traces(ds), output.with_suffix(""))
         out.print("wrote " + ", ".join(map(str, paths)))
     else:
-        from ..simulate import cf_global_attributes
+        from ..driver import cf_global_attributes
 
         title = f"anguilliform muscle {ds.attrs.get('protocol', 'protocol')}"
         ds.attrs.update(cf_global_attributes(title, f"muscle {ds.attrs.get('protocol', '')}"))

@@ -43,7 +43,7 @@ def _json_default(o: Any) -> Any:
 
 def _restart_from(restart: Path, t_end: float | None, overrides: dict[str, Any]) -> Any:
     """The result to continue from; without --t-end the run extends it by its own duration."""
-    from ..simulate import open_result
+    from ..driver import open_result
 
     if not restart.exists():
         fail(f"--restart {str(restart)!r}: file does not exist")
@@ -101,7 +101,7 @@ def _check_outputs(
 
 def _warn_if_large(config: Config, path: Path) -> None:
     """Warn before a run whose samples (held in memory, then written) exceed LARGE_OUTPUT_BYTES."""
-    from ..simulate import output_size
+    from ..driver import output_size
 
     size = output_size(config)
     if size <= LARGE_OUTPUT_BYTES:
@@ -121,7 +121,7 @@ def _integrate(
     config: Config, path: Path, previous: Any, restart: Path | None, progress: bool
 ) -> Any:
     """simulate(), its failures as exit codes: 1 failed (partial written), 2 refused, 128+signal."""
-    from ..simulate import SimulationError, SimulationInterrupted, simulate
+    from ..driver import SimulationError, SimulationInterrupted, simulate
 
     try:
         return simulate(config, progress=progress, output=path, initial=previous)

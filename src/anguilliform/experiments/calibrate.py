@@ -13,7 +13,7 @@ from typing import Any
 from scipy.optimize import brentq
 
 from ..config import load_config
-from ..simulate import simulate
+from ..driver import simulate
 
 __all__ = ["TARGET_RATIO", "CalibrationResult", "calibrate"]
 

@@ -15,7 +15,7 @@ from typing import Any
 
 from .._io import write_text_atomic
 from ..config import load_config
-from ..simulate import Result, simulate
+from ..driver import Result, simulate
 
 __all__ = ["EXPERIMENTS", "compare", "main", "report_section"]
 

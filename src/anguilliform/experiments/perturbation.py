@@ -14,8 +14,8 @@ from .._io import write_text_atomic
 from .._version import __version__
 from ..analysis.swimming import swimming_metrics
 from ..config import load_config
+from ..driver import Result, simulate
 from ..model.swimmer import Swimmer
-from ..simulate import Result, simulate
 
 __all__ = ["REPORT_GAINS", "cached_perturbations", "cycle_series", "perturbation"]
 

@@ -14,9 +14,9 @@ from concurrent.futures import as_completed
 from pathlib import Path
 from typing import Any
 
-from .._io import ProgressBar
 from .._version import __version__
 from ..config import Config, load_config
+from ..driver import ProgressBar
 from . import _workers
 from .fluid_study import EXPERIMENTS as WATER_EXPERIMENTS
 from .paper import extra_runs
@@ -185,7 +185,7 @@ def _is_current(path: Path, cfg: Config) -> bool:
 
 
 def _execute(spec: RunSpec, path: str) -> tuple[str, str]:
-    from ..simulate import SimulationError, simulate
+    from ..driver import SimulationError, simulate
 
     try:
         simulate(spec.config(), output=path)

@@ -139,7 +139,7 @@ def _load_runs(
     specs: Sequence[RunSpec], out: Path, status: dict[str, str]
 ) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
     """The results and metrics of every run computed or reused (failed runs left out)."""
-    from ..simulate import open_result
+    from ..driver import open_result
 
     results = {}
     metrics: dict[str, dict[str, Any]] = {}

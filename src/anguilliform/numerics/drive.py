@@ -8,7 +8,7 @@ as the integration of a short segment. :func:`dopri5_segments` instead runs, seg
 segment, the step loop of :func:`.dopri5.dopri5` (``dopri5_steps``, inlined) with the arguments
 the Python loop gave dopri5 (the same t0, t1, initial step, output times and step budgets), so its
 results are bit-identical to it. :func:`ark4_segments` does the same with whole calls of
-:func:`.ark.ark4`, one per segment, as ``_segments.segment_implicit`` made them.
+:func:`.ark.ark4`, one per segment, as ``driver.segments.segment_implicit`` makes them.
 """
 
 from __future__ import annotations

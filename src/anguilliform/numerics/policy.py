@@ -3,7 +3,7 @@ spectrum of the mechanical Jacobian (docs/solvers.md, docs/performance.md).
 
 The policy belongs to the integrators, not to the model: the model gives the spectrum
 (:meth:`anguilliform.model.swimmer.Swimmer.spectrum`), the driver asks this module which method to
-run (``_guards.solver_method``).
+run (``driver.guards.solver_method``).
 """
 
 from __future__ import annotations

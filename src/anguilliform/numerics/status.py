@@ -1,8 +1,8 @@
 """The status of a compiled integrator call, one enumeration for every method and driver.
 
-Its values are positive, distinct from the statuses of a run (``results.FINISHED``, ``FAILED``,
+Its values are positive, distinct from the statuses of a run (``driver.errors.FINISHED``, ``FAILED``,
 ``STEP_CAP``, ``INTERRUPTED``: 0 and below); the driver maps one to the other in one place
-(``_segments.result_status``). numba compiles the members as integer constants.
+(``driver.errors.result_status``). numba compiles the members as integer constants.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ from __future__ import annotations
 from matplotlib.figure import Figure
 
 from ..analysis.waves import wave_analysis
-from ..simulate import Result
+from ..driver import Result
 from .plotting import LAMPREY_PHASE_LAG
 
 __all__ = ["plot_water_phase_lag"]

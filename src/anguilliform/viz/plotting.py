@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 from ..analysis.passage import unwrap_times
 from ..analysis.swimming import last_cycle
 from ..analysis.waves import wave_analysis
-from ..simulate import Result
+from ..driver import Result
 
 __all__ = [
     "LAMPREY_PHASE_LAG",

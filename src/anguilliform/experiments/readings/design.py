@@ -174,7 +174,7 @@ def calibrate_reading(
 ) -> tuple[float, dict[str, Any], list[tuple[float, float]]]:
     """c_ζ with the reading's control ratio = target: secant steps from the shipped value, then
     bisection once bracketed. Raises ValueError when it fails (recorded by the search)."""
-    from ...simulate import simulate
+    from ...driver import simulate
 
     evals: list[tuple[float, float]] = []
     cache: dict[float, dict[str, Any]] = {}
@@ -230,7 +230,7 @@ def run_reading(base: str, point: dict[str, Any], keep: str | None = None) -> di
 
     Never raises: a failed calibration or run is the row's status and error.
     """
-    from ...simulate import simulate
+    from ...driver import simulate
     from ..claims import count_calibrated, count_reproduced, evaluate_claims, ratio_distance
 
     t0 = time.perf_counter()

@@ -13,9 +13,10 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
-from ..._io import DirectoryLocked, ProgressBar, directory_lock, write_text_atomic
+from ..._io import DirectoryLocked, directory_lock, write_text_atomic
 from ..._version import provenance
 from ...config import ConfigError, load_config
+from ...driver import ProgressBar
 from .. import _workers
 from .journal import Journal
 from .spec import RANGED, SweepDirectoryError, SweepSpec
@@ -30,7 +31,7 @@ _OUTPUTS = ("journal.jsonl", "results.nc", "spec.json", "report.md", "sobol_indi
 
 def run_point(base: str, overrides: dict[str, Any], keep: str | None = None) -> dict[str, Any]:
     """Run one point; never raises for a model failure (the error is the row's message)."""
-    from ...simulate import simulate
+    from ...driver import simulate
 
     t0 = time.perf_counter()
     try:
