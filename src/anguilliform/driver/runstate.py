@@ -7,16 +7,18 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..model.swimmer import Swimmer
 from .errors import FAILED, FINISHED, INTERRUPTED, STEP_CAP, SimulationError
 from .guards import diagnose
-from .plan import EvalLayout, Plan
-from .segments import Segment
-from .signals import Signals
+
+if TYPE_CHECKING:
+    from ..model.swimmer import Swimmer
+    from .plan import EvalLayout, Plan
+    from .segments import Segment
+    from .signals import Signals
 
 
 @dataclass
