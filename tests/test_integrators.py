@@ -13,7 +13,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from anguilliform import Swimmer, load_config, simulate
-from anguilliform import results as R
+from anguilliform.driver import errors as R
 from anguilliform.driver.errors import result_status
 from anguilliform.model import rhs as K
 from anguilliform.numerics import integrate as I
