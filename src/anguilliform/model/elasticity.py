@@ -14,12 +14,14 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numba import njit
 
+from .state import mechanics_offsets
 from .term import DPSI, KAPPA, OM, PSI, TAU, Samples, Term, f64
 
 if TYPE_CHECKING:
     from .swimmer import Swimmer
 
-__all__ = ["ELASTICITY", "ElasticParams", "internal_torques"]
+__all__ = ["ELASTICITY", "ElasticParams", "elastic_joint_coefficients", "elastic_link_coefficient",
+           "elastic_link_moments", "elastic_moments", "internal_torques"]  # fmt: skip
 
 
 class ElasticParams(NamedTuple):
@@ -52,6 +54,53 @@ def elastic_term(p, t, y, dy, ctx):
     if damp_abs:
         for i in range(om.shape[0]):
             tau[i] -= delta_link[i] * om[i] / h
+
+
+# ---- the joints' part of the W-methods' implicit operator T (numerics/wsolve.py) ----------------
+# The moment M_j = EI_j (psi_j/h - kappa_j) + delta_j dpsi_j/h linearised: dM_j/dpsi_j = EI_j/h,
+# dM_j/dpsi'_j = delta_j/h (or, damp_abs, -delta_link_i/h on each link's own rate), (S 13), (S 21).
+@njit(cache=True, error_model="numpy", inline="always")
+def elastic_joint_coefficients(p, h, hg, cj):
+    """C_j = hg (hg EI_j + delta_j)/h of each joint (N-1) into cj (the delta term only with joint
+    damping): the joint's share of S = A^T diag(C) A in (M + S) w = g (numerics/wsolve.py)."""
+    EI, delta = p.EI, p.delta
+    for j in range(EI.shape[0]):
+        cj[j] = hg * hg * EI[j] / h
+        if not p.damp_abs:
+            cj[j] += hg * delta[j] / h
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def elastic_link_coefficient(p, h, hg, i):
+    """The diagonal entry hg delta_link_i / h of link i with damping on absolute rates, else 0."""
+    if p.damp_abs:
+        return hg * p.delta_link[i] / h
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def elastic_moments(p, n, h, hg, cj, b, tau):
+    """Add the joint moments hg/h EI_j du_psi + C_j du_psi' of a right-hand side b of
+    (I - hg T) u = b (u_q = b_q + hg u_v eliminated) to the torques tau (N) on the link angles;
+    cj the joints' coefficients with every term's share."""
+    iphi, _, _, iom, _ = mechanics_offsets(n)
+    EI = p.EI
+    hgh = hg / h
+    for j in range(n - 1):
+        mom = hgh * EI[j] * (b[iphi + j + 1] - b[iphi + j]) + cj[j] * (b[iom + j + 1] - b[iom + j])
+        tau[j] += mom
+        tau[j + 1] -= mom
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def elastic_link_moments(p, n, h, hg, b, tau):
+    """With damping on absolute rates, add -hg/h delta_link_i b_omega_i to the torques tau (N)."""
+    if p.damp_abs:
+        iom = mechanics_offsets(n)[3]
+        delta_link = p.delta_link
+        hgh = hg / h
+        for i in range(n):
+            tau[i] -= hgh * delta_link[i] * b[iom + i]
 
 
 def internal_torques(sw: Swimmer, samples: Samples) -> np.ndarray:

@@ -14,13 +14,17 @@ from numba import njit
 
 from . import cpg
 from .muscle import _muscle_point
-from .state import StateBlock
+from .state import StateBlock, mechanics_offsets
 from .term import DPSI, KAPPA, PSI, Samples, Term, f64
 
 if TYPE_CHECKING:
     from .swimmer import Swimmer
 
-__all__ = ["MUSCLES", "MuscleDriveParams", "side_geometry"]
+__all__ = ["MUSCLES", "N_COEF", "N_EJ", "MuscleDriveParams", "muscle_joint_coefficients",
+           "muscle_moments", "muscle_partials", "muscle_update", "side_geometry"]  # fmt: skip
+
+N_COEF = 8  # rows of the muscle partials (muscle_partials)
+N_EJ = 6  # rows of the per-muscle elimination coefficients (muscle_joint_coefficients)
 
 
 class MuscleDriveParams(NamedTuple):
@@ -92,6 +96,140 @@ def muscle_term(p, t, y, dy, ctx):
         kappa[act[k]] += (
             gain[1, k] * y[base + 2 * nm + nact + k] - gain[0, k] * y[base + 2 * nm + k]
         )
+
+
+# ---- the muscles' part of the W-methods' implicit operator T (numerics/wsolve.py) ---------------
+@njit(cache=True, error_model="numpy")
+def muscle_partials(t, y, p, coef):
+    """Partial derivatives of each muscle's rates at (t, y), by forward differences, into coef
+    (N_COEF, 2 n_act): dCa'/dCa, dCaf'/dCaf, dP'/dP, dP'/dpsi, dP'/dpsi' (psi: its joint's angle),
+    dCa'/dCaf, dCaf'/dCa, dP'/dCaf; ``p`` the whole SwimmerParams (the chain, the segment's
+    stimulus, or the CPG's).
+
+    They are the muscle rows of the W-matrix T: the series elastic element makes the stress a stiff
+    spring on the joint while the muscle is active ((S 27-35) through (S 36)); the calcium pair
+    (S 33-34) and its drive of the stress (S 29-32) complete the chain calcium -> stress -> joint
+    moment (S 37), so that the stress reaching the stiff joints is implicit in every stage.
+    """
+    ms = p.terms.muscles
+    n, h, act, stim, mpar, w, L0, scale = (
+        p.chain.n, p.chain.h, ms.act, p.stim, ms.mpar, ms.w, ms.L0, ms.scale,
+    )  # fmt: skip
+    iphi, _, _, iom, _ = mechanics_offsets(n)
+    nact = act.shape[0]
+    nm = 2 * nact
+    base = ms.off
+    if p.terms.cpg.on:  # the stimulus is a function of the oscillator phases (docs/cpg.md)
+        stim = np.empty(nm)
+        off = p.terms.cpg.off
+        cpg.cpg_stimulus(y[off : off + nact], p.terms.cpg.duty, stim)
+    eps = 1e-7
+    for k in range(nact):
+        j = act[k]
+        psi = y[iphi + j + 1] - y[iphi + j]
+        dpsi = y[iom + j + 1] - y[iom + j]
+        ch = np.cos(0.5 * psi)
+        sh = np.sin(0.5 * psi)
+        for side in range(2):
+            sg = 1.0 if side == 0 else -1.0  # left: L = h cos + 2 w sin (S 36); right: minus
+            arm = -0.5 * h * sh + sg * w[k] * ch
+            lx = L0 + scale * L0 * ((h * ch + sg * 2.0 * w[k] * sh) / h - 1.0)
+            vx = scale * L0 * arm * dpsi / h
+            dl_dpsi = scale * L0 * arm / h
+            dv_dpsi = scale * L0 * (-0.25 * h * ch - 0.5 * sg * w[k] * sh) * dpsi / h
+            i = side * nact + k
+            ca, caf, pp = y[base + i], y[base + nm + i], y[base + 2 * nm + i]
+            st = stim[i]
+            r0, r1, r2 = _muscle_point(ca, caf, pp, lx, vx, st, mpar)
+            dca = eps * max(1.0, abs(ca))
+            q0, q1, _ = _muscle_point(ca + dca, caf, pp, lx, vx, st, mpar)
+            coef[0, i] = (q0 - r0) / dca
+            coef[6, i] = (q1 - r1) / dca
+            dcf = eps * max(1.0, abs(caf))
+            q0, q1, q2 = _muscle_point(ca, caf + dcf, pp, lx, vx, st, mpar)
+            coef[1, i] = (q1 - r1) / dcf
+            coef[5, i] = (q0 - r0) / dcf
+            coef[7, i] = (q2 - r2) / dcf
+            dp = eps * max(mpar[12], abs(pp))  # P0
+            coef[2, i] = (_muscle_point(ca, caf, pp + dp, lx, vx, st, mpar)[2] - r2) / dp
+            dlx = eps * max(1e-3, abs(lx))
+            p_l = (_muscle_point(ca, caf, pp, lx + dlx, vx, st, mpar)[2] - r2) / dlx
+            dvx = eps * max(1e-3, abs(vx))
+            p_v = (_muscle_point(ca, caf, pp, lx, vx + dvx, st, mpar)[2] - r2) / dvx
+            coef[3, i] = p_l * dl_dpsi + p_v * dv_dpsi
+            coef[4, i] = p_v * dl_dpsi
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def muscle_joint_coefficients(p, EI, hg, coef, cj, ej):
+    """Per muscle, ej (N_EJ, 2 n_act): its moment per unit stress e (the joint's moment
+    EI_j (psi_j/h - kappa_j), ``EI`` the elastic term's, with kappa from (S 37)), 1/(1 - hg dP'/dP),
+    and the inverse of the calcium pair's 2 x 2 block I - hg [[dCa'/dCa, dCa'/dCaf], [dCaf'/dCa,
+    dCaf'/dCaf]] (rows 2-5: i00, i01, i10, i11); each active muscle's share added to its joint's
+    coefficient cj (after the elastic share)."""
+    act, gain = p.act, p.gain
+    nact = act.shape[0]
+    for k in range(nact):
+        j = act[k]
+        for side in range(2):
+            i = side * nact + k
+            e = EI[j] * gain[0, k] if side == 0 else -EI[j] * gain[1, k]
+            ej[0, i] = e
+            ej[1, i] = 1.0 / (1.0 - hg * coef[2, i])
+            a00 = 1.0 - hg * coef[0, i]
+            a01 = -hg * coef[5, i]
+            a10 = -hg * coef[6, i]
+            a11 = 1.0 - hg * coef[1, i]
+            rdet = 1.0 / (a00 * a11 - a01 * a10)
+            ej[2, i] = a11 * rdet
+            ej[3, i] = -a01 * rdet
+            ej[4, i] = -a10 * rdet
+            ej[5, i] = a00 * rdet
+            cj[j] += hg * e * hg * (hg * coef[3, i] + coef[4, i]) * ej[1, i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def muscle_moments(p, n, hg, coef, ej, b, tau):
+    """Add the joint moments of the muscles' eliminated stresses, for a right-hand side b of
+    (I - hg T) u = b, to the torques tau (N) on the link angles (the calcium pair solved first)."""
+    iphi = mechanics_offsets(n)[0]
+    act, base = p.act, p.off
+    nact = act.shape[0]
+    nm = 2 * nact
+    for k in range(nact):
+        j = act[k]
+        dq = b[iphi + j + 1] - b[iphi + j]
+        mom = 0.0
+        for side in range(2):
+            i = side * nact + k
+            ucf = ej[4, i] * b[base + i] + ej[5, i] * b[base + nm + i]  # calcium pair first
+            bp = b[base + 2 * nm + i] + hg * coef[7, i] * ucf
+            mom += hg * ej[0, i] * (bp + hg * coef[3, i] * dq) * ej[1, i]
+        tau[j] += mom
+        tau[j + 1] -= mom
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def muscle_update(p, n, hg, coef, ej, b, u):
+    """The muscles' entries of u = (I - hg T)^{-1} b once u's mechanics are known: the calcium pair,
+    then the stress u_P = (b_P + hg (P_Caf u_Caf + P_psi du_q + P_psi' du_v)) / (1 - hg P_P)."""
+    iphi, _, _, iom, _ = mechanics_offsets(n)
+    act, base = p.act, p.off
+    nact = act.shape[0]
+    nm = 2 * nact
+    for k in range(nact):
+        j = act[k]
+        dq = u[iphi + j + 1] - u[iphi + j]
+        dv = u[iom + j + 1] - u[iom + j]
+        for side in range(2):
+            i = side * nact + k
+            ip = base + 2 * nm + i
+            bca, bcf = b[base + i], b[base + nm + i]
+            u[base + i] = ej[2, i] * bca + ej[3, i] * bcf
+            ucf = ej[4, i] * bca + ej[5, i] * bcf
+            u[base + nm + i] = ucf
+            bp = b[ip] + hg * coef[7, i] * ucf
+            u[ip] = (bp + hg * (coef[3, i] * dq + coef[4, i] * dv)) * ej[1, i]
 
 
 _BLOCKS = ("calcium_free", "calcium_bound", "stress")

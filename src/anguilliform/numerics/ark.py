@@ -13,6 +13,7 @@ from numba import njit
 
 from ..model.prescribed import add_prescribed_curvature
 from ..model.rhs import rhs_kernel
+from ..model.state import mechanics_offsets
 from .contract import Outcome
 from .control import ARK4, accepted, grow, rms_norm, shrink, step_end, to_end, too_small
 from .status import Status
@@ -70,6 +71,7 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
     rtol, atol, max_step, max_steps = opts.rtol, opts.atol, opts.max_step, opts.max_steps
     n_s = y0.shape[0]
     n = p.chain.n
+    iphi = mechanics_offsets(n)[0]
     ab, xw, coef, cj, ej = w_workspace(p)
     since = 0
     F = np.empty((6, n_s))  # f(Y_i), the full right-hand side at the stages
@@ -131,7 +133,7 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
                     add_prescribed_curvature(t + _C[s] * h, pr.K, pr.omega, pr.ramp, pr.offset,
                                              pr.sin_ks, pr.cos_ks, kap)  # fmt: skip
                     for j in range(n - 1):
-                        d[3 + j] = d[2 + j] - hl * (kap[j] - kap0[j])
+                        d[iphi + j + 1] = d[iphi + j] - hl * (kap[j] - kap0[j])
                     for i in range(n_s):
                         r[i] += d[i]
                 chain_solve(p, hg, coef, cj, ej, ab, xw, r, z)

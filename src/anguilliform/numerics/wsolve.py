@@ -6,11 +6,24 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..model.cpg import cpg_stimulus
-from ..model.muscle import _muscle_point
+from ..model.elasticity import (
+    elastic_joint_coefficients,
+    elastic_link_coefficient,
+    elastic_link_moments,
+    elastic_moments,
+)
+from ..model.muscle_drive import (
+    N_COEF,
+    N_EJ,
+    muscle_joint_coefficients,
+    muscle_moments,
+    muscle_partials,
+    muscle_update,
+)
+from ..model.state import mechanics_offsets
 
-N_COEF = 8  # rows of the muscle partials (muscle_partials)
-N_EJ = 6  # rows of the per-muscle elimination coefficients (_joint_coefficients)
+__all__ = ["N_COEF", "N_EJ", "chain_factor", "chain_solve", "muscle_partials", "w_factor",
+           "w_workspace"]  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
@@ -30,99 +43,17 @@ def w_factor(t, y, p, hg, refresh, ab, coef, cj, ej):
     rows of T are recomputed first (:func:`muscle_partials`), else the last ones are reused."""
     if refresh and p.terms.muscles.on:
         muscle_partials(t, y, p, coef)
-    chain_factor(p, y[2 : p.chain.n + 2], hg, coef, cj, ej, ab)
-
-
-@njit(cache=True, error_model="numpy")
-def muscle_partials(t, y, p, coef):
-    """Partial derivatives of each muscle's rates at (t, y), by forward differences, into coef
-    (N_COEF, 2 n_act): dCa'/dCa, dCaf'/dCaf, dP'/dP, dP'/dpsi, dP'/dpsi' (psi: its joint's angle),
-    dCa'/dCaf, dCaf'/dCa, dP'/dCaf.
-
-    They are the muscle rows of the W-matrix T: the series elastic element makes the stress a stiff
-    spring on the joint while the muscle is active ((S 27-35) through (S 36)); the calcium pair
-    (S 33-34) and its drive of the stress (S 29-32) complete the chain calcium -> stress -> joint
-    moment (S 37), so that the stress reaching the stiff joints is implicit in every stage.
-    """
-    ms = p.terms.muscles
-    n, h, act, stim, mpar, w, L0, scale = (
-        p.chain.n, p.chain.h, ms.act, p.stim, ms.mpar, ms.w, ms.L0, ms.scale,
-    )  # fmt: skip
-    nact = act.shape[0]
-    nm = 2 * nact
-    base = ms.off
-    if p.terms.cpg.on:  # the stimulus is a function of the oscillator phases (docs/cpg.md)
-        stim = np.empty(nm)
-        off = p.terms.cpg.off
-        cpg_stimulus(y[off : off + nact], p.terms.cpg.duty, stim)
-    eps = 1e-7
-    for k in range(nact):
-        j = act[k]
-        psi = y[3 + j] - y[2 + j]
-        dpsi = y[n + 5 + j] - y[n + 4 + j]
-        ch = np.cos(0.5 * psi)
-        sh = np.sin(0.5 * psi)
-        for side in range(2):
-            sg = 1.0 if side == 0 else -1.0  # left: L = h cos + 2 w sin (S 36); right: minus
-            arm = -0.5 * h * sh + sg * w[k] * ch
-            lx = L0 + scale * L0 * ((h * ch + sg * 2.0 * w[k] * sh) / h - 1.0)
-            vx = scale * L0 * arm * dpsi / h
-            dl_dpsi = scale * L0 * arm / h
-            dv_dpsi = scale * L0 * (-0.25 * h * ch - 0.5 * sg * w[k] * sh) * dpsi / h
-            i = side * nact + k
-            ca, caf, pp = y[base + i], y[base + nm + i], y[base + 2 * nm + i]
-            st = stim[i]
-            r0, r1, r2 = _muscle_point(ca, caf, pp, lx, vx, st, mpar)
-            dca = eps * max(1.0, abs(ca))
-            q0, q1, _ = _muscle_point(ca + dca, caf, pp, lx, vx, st, mpar)
-            coef[0, i] = (q0 - r0) / dca
-            coef[6, i] = (q1 - r1) / dca
-            dcf = eps * max(1.0, abs(caf))
-            q0, q1, q2 = _muscle_point(ca, caf + dcf, pp, lx, vx, st, mpar)
-            coef[1, i] = (q1 - r1) / dcf
-            coef[5, i] = (q0 - r0) / dcf
-            coef[7, i] = (q2 - r2) / dcf
-            dp = eps * max(mpar[12], abs(pp))  # P0
-            coef[2, i] = (_muscle_point(ca, caf, pp + dp, lx, vx, st, mpar)[2] - r2) / dp
-            dlx = eps * max(1e-3, abs(lx))
-            p_l = (_muscle_point(ca, caf, pp, lx + dlx, vx, st, mpar)[2] - r2) / dlx
-            dvx = eps * max(1e-3, abs(vx))
-            p_v = (_muscle_point(ca, caf, pp, lx, vx + dvx, st, mpar)[2] - r2) / dvx
-            coef[3, i] = p_l * dl_dpsi + p_v * dv_dpsi
-            coef[4, i] = p_v * dl_dpsi
+    iphi, ivx1, _, _, _ = mechanics_offsets(p.chain.n)
+    chain_factor(p, y[iphi:ivx1], hg, coef, cj, ej, ab)
 
 
 @njit(cache=True, error_model="numpy")
 def _joint_coefficients(p, hg, coef, cj, ej):
-    """Per joint: C_j of (M + A^T diag(C) A) w = g (see :func:`chain_solve`); per muscle, ej (N_EJ,
-    2 n_act): its moment per unit stress e (mom_j = EI_j (psi_j/h - kappa_j), kappa from (S 37)),
-    1/(1 - hg dP'/dP), and the inverse of the calcium pair's 2 x 2 block I - hg [[dCa'/dCa,
-    dCa'/dCaf], [dCaf'/dCa, dCaf'/dCaf]] (rows 2-5: i00, i01, i10, i11)."""
-    n, h, EI, delta, damp_abs, act, gain = (
-        p.chain.n, p.chain.h, p.terms.elasticity.EI, p.terms.elasticity.delta, p.terms.elasticity.damp_abs, p.terms.muscles.act, p.terms.muscles.gain,
-    )  # fmt: skip
-    for j in range(n - 1):
-        cj[j] = hg * hg * EI[j] / h
-        if not damp_abs:
-            cj[j] += hg * delta[j] / h
-    nact = act.shape[0]
-    for k in range(nact):
-        j = act[k]
-        for side in range(2):
-            i = side * nact + k
-            e = EI[j] * gain[0, k] if side == 0 else -EI[j] * gain[1, k]
-            ej[0, i] = e
-            ej[1, i] = 1.0 / (1.0 - hg * coef[2, i])
-            a00 = 1.0 - hg * coef[0, i]
-            a01 = -hg * coef[5, i]
-            a10 = -hg * coef[6, i]
-            a11 = 1.0 - hg * coef[1, i]
-            rdet = 1.0 / (a00 * a11 - a01 * a10)
-            ej[2, i] = a11 * rdet
-            ej[3, i] = -a01 * rdet
-            ej[4, i] = -a10 * rdet
-            ej[5, i] = a00 * rdet
-            cj[j] += hg * e * hg * (hg * coef[3, i] + coef[4, i]) * ej[1, i]
+    """Per joint: C_j of (M + A^T diag(C) A) w = g (see :func:`chain_solve`), the elastic share
+    first, then the active muscles' (with their elimination coefficients ej)."""
+    el = p.terms.elasticity
+    elastic_joint_coefficients(el, p.chain.h, hg, cj)
+    muscle_joint_coefficients(p.terms.muscles, el.EI, hg, coef, cj, ej)
 
 
 @njit(cache=True, error_model="numpy")
@@ -139,14 +70,7 @@ def chain_factor(p, phi, hg, coef, cj, ej, ab):
     is well defined. ab (3N - 2, 7): row r, column r + k - 3 at ab[r, k] (the diagonal of U stored
     as its reciprocal).
     """
-    n, h, m, J, damp_abs, delta_link = (
-        p.chain.n,
-        p.chain.h,
-        p.chain.m,
-        p.chain.J,
-        p.terms.elasticity.damp_abs,
-        p.terms.elasticity.delta_link,
-    )
+    n, h, m, J, el = p.chain.n, p.chain.h, p.chain.m, p.chain.J, p.terms.elasticity
     _joint_coefficients(p, hg, coef, cj, ej)
     ab[:, :] = 0.0
     nj = n - 1
@@ -160,9 +84,7 @@ def chain_factor(p, phi, hg, coef, cj, ej, ab):
             uy1 = 0.5 * h * np.cos(phi[i + 1])
             rm1 = 1.0 / m[i + 1]
         r = 3 * i
-        dg = J[i]
-        if damp_abs:
-            dg += hg * delta_link[i] / h
+        dg = J[i] + elastic_link_coefficient(el, h, hg, i)  # + 0.0 without absolute damping
         if i < nj:
             dg += cj[i]
             ab[r, 6] = -cj[i]
@@ -210,39 +132,15 @@ def chain_solve(p, hg, coef, cj, ej, ab, x, b, u):
     P_psi' du_v)) / (1 - hg P_P) leaves (M + S) w = g for w = u_v - b_v, with g a generalised force on the link
     angles (torques of joint moments, (S 12-14)); ab from :func:`chain_factor`, x (3N - 2,) workspace.
     """
-    n, h, EI, damp_abs, delta_link, act = (
-        p.chain.n,
-        p.chain.h,
-        p.terms.elasticity.EI,
-        p.terms.elasticity.damp_abs,
-        p.terms.elasticity.delta_link,
-        p.terms.muscles.act,
-    )
-    nq = n + 2
+    n, h = p.chain.n, p.chain.h
+    _, ivx1, ivy1, iom, _ = mechanics_offsets(n)
     nu = ab.shape[0]
-    nact = act.shape[0]
-    nm = 2 * nact
-    base = p.terms.muscles.off
+    el, ms = p.terms.elasticity, p.terms.muscles
     x[:] = 0.0
-    hgh = hg / h
-    for j in range(n - 1):
-        mom = hgh * EI[j] * (b[3 + j] - b[2 + j]) + cj[j] * (b[nq + 3 + j] - b[nq + 2 + j])
-        x[3 * j] += mom
-        x[3 * j + 3] -= mom
-    for k in range(nact):
-        j = act[k]
-        dq = b[3 + j] - b[2 + j]
-        mom = 0.0
-        for side in range(2):
-            i = side * nact + k
-            ucf = ej[4, i] * b[base + i] + ej[5, i] * b[base + nm + i]  # calcium pair first
-            bp = b[base + 2 * nm + i] + hg * coef[7, i] * ucf
-            mom += hg * ej[0, i] * (bp + hg * coef[3, i] * dq) * ej[1, i]
-        x[3 * j] += mom
-        x[3 * j + 3] -= mom
-    if damp_abs:
-        for i in range(n):
-            x[3 * i] -= hgh * delta_link[i] * b[nq + 2 + i]
+    tau = x[::3]  # the rows of the link angles' equations: the torques g on them
+    elastic_moments(el, n, h, hg, cj, b, tau)
+    muscle_moments(ms, n, hg, coef, ej, b, tau)
+    elastic_link_moments(el, n, h, hg, b, tau)
     # band substitutions row by row, the three neighbours carried in registers (the same
     # operations in the same order as column by column, without a store-load chain through x)
     xm3 = xm2 = xm1 = 0.0  # x[k-3], x[k-2], x[k-1]
@@ -270,22 +168,10 @@ def chain_solve(p, hg, coef, cj, ej, ab, x, b, u):
         xp3, xp2, xp1 = xp2, xp1, v
     u[:] = b
     m0 = p.chain.m[0]
-    u[nq] += x[1] / m0  # head link: m_1 a_1 = lambda_1 (S 10-11, S 14)
-    u[nq + 1] += x[2] / m0
+    u[ivx1] += x[1] / m0  # head link: m_1 a_1 = lambda_1 (S 10-11, S 14)
+    u[ivy1] += x[2] / m0
     for i in range(n):
-        u[nq + 2 + i] += x[3 * i]
-    for i in range(nq):
-        u[i] = b[i] + hg * u[nq + i]
-    for k in range(nact):
-        j = act[k]
-        dq = u[3 + j] - u[2 + j]
-        dv = u[nq + 3 + j] - u[nq + 2 + j]
-        for side in range(2):
-            i = side * nact + k
-            ip = base + 2 * nm + i
-            bca, bcf = b[base + i], b[base + nm + i]
-            u[base + i] = ej[2, i] * bca + ej[3, i] * bcf
-            ucf = ej[4, i] * bca + ej[5, i] * bcf
-            u[base + nm + i] = ucf
-            bp = b[ip] + hg * coef[7, i] * ucf
-            u[ip] = (bp + hg * (coef[3, i] * dq + coef[4, i] * dv)) * ej[1, i]
+        u[iom + i] += x[3 * i]
+    for i in range(ivx1):  # q = (x1, y1, phi) and its rates (vx1, vy1, omega) in the same order
+        u[i] = b[i] + hg * u[ivx1 + i]
+    muscle_update(ms, n, hg, coef, ej, b, u)
