@@ -41,6 +41,8 @@ SWIMMERS = {
         ),
         # reactive and resistive fluid with muscles
         "control_combined": ("control_combined", {"simulation.n_links": 11}),
+        # the CPG's rates and stimulus: in the reference by its kernel's own law
+        "cpg": ("cpg", {"simulation.n_links": 11}),
     }.items()
 }
 

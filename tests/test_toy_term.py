@@ -11,6 +11,7 @@ from anguilliform import Swimmer, load_config
 from anguilliform.analysis.reactive import budgets
 from anguilliform.model import rhs
 from anguilliform.model.state import mechanics_offsets
+from anguilliform.numerics.reference import reference_rhs
 from anguilliform.results import build_dataset
 
 from . import toy_current as toy
@@ -62,3 +63,27 @@ def test_toy_term_in_the_dataset_and_budgets(registered):
     b = budgets(ds, cfg)
     power = (fx * ds["vx"].values + fy * ds["vy"].values).sum(1)
     assert np.allclose(b["current_power"], power, rtol=1e-13, atol=1e-300)
+
+
+def test_toy_term_against_the_reference(registered, monkeypatch):
+    # the reference evaluates the registered terms it does not write itself by their own laws:
+    # the compiled rhs with the toy term equals the dense Lagrange reference at a random state,
+    # with water and muscles, and the toy's drag is in the reference (it differs without it)
+    cfg = load_config("control_combined", {"simulation.n_links": 9})
+    sw = Swimmer.from_config(cfg)
+    rng = np.random.default_rng(5)
+    y = sw.initial_state()
+    phi, ivx1, ivy1, iom, end = mechanics_offsets(sw.n)
+    y[phi:ivx1] = np.cumsum(rng.normal(0, 0.3, sw.n))
+    y[ivx1], y[ivy1] = rng.normal(0, 0.1, 2)
+    y[iom:end] = rng.normal(0, 2.0, sw.n)
+    stim = rng.integers(0, 2, 2 * sw.n_act).astype(float)
+    fast = registered(0.3, y, rhs.build_params(sw, stim))
+    ref = reference_rhs(sw, stim)(0.3, y)
+    scale = np.abs(ref).max()
+    np.testing.assert_allclose(fast, ref, rtol=1e-9, atol=1e-11 * scale)
+    default = rhs.REGISTRY[:-1]  # the reference without the toy term
+    monkeypatch.setattr(rhs, "REGISTRY", default)
+    monkeypatch.setattr(rhs, "Terms", namedtuple("Terms", [t.name for t in default]))
+    without = reference_rhs(sw, stim)(0.3, y)
+    assert np.abs(without[ivx1:end] - ref[ivx1:end]).max() > 1e-6 * scale

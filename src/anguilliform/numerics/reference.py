@@ -3,7 +3,10 @@
 It uses the *dense Lagrange* form of the chain (spec §3): M(q) q'' = Q with
 M = [[m_tot I, B], [B^T, G∘cos(phi_k − phi_l) + diag J]], solved with ``numpy.linalg.solve``, whereas
 the compiled kernel uses the O(N) Newton–Euler joint-force recursion. Agreement of the two is a check
-of both. Muscles and fluid are re-implemented with numpy array operations.
+of both. Muscles, joints, drive and fluid are re-implemented with numpy array operations
+(:data:`INDEPENDENT`); every other registered term (``model.rhs.REGISTRY``: the CPG, a new term)
+is evaluated by its own law, its kernel's Python function (``kernel.py_func``) on a numpy
+:class:`~anguilliform.model.term.Context`, so that the reference sees every term.
 """
 
 from __future__ import annotations
@@ -29,9 +32,16 @@ from ..model.muscle import (
     _I_P0,
     _I_S,
 )
+from ..model import rhs
+from ..model.state import X1, Y1, mechanics_offsets
 from ..model.swimmer import Swimmer
+from ..model.term import COS, DPSI, FX, FY, JT, KAPPA, M11, M22, OM, PHI, PSI, SIN, TAU, VX, VY
+from ..model.term import Context
 
-__all__ = ["reference_rhs"]
+__all__ = ["INDEPENDENT", "reference_rhs"]
+
+#: The terms this module writes again, independently of their kernels.
+INDEPENDENT = frozenset({"taylor", "prescribed", "muscles", "elasticity", "reactive"})
 
 
 def _pdot(A, kP, V, mu, a_sh, a_ln, a_max):
@@ -55,8 +65,8 @@ def reference_rhs(sw: Swimmer, stim: np.ndarray) -> _Reference:
 
 
 class _Reference:
-    """The dense Lagrange right-hand side, one method per physical term (the terms of
-    ``model.rhs.REGISTRY`` except the CPG, written independently)."""
+    """The dense Lagrange right-hand side, one method per physical term of :data:`INDEPENDENT`,
+    written independently; the other registered terms through their kernels (:meth:`_terms`)."""
 
     def __init__(self, sw: Swimmer, stim: np.ndarray) -> None:
         self.sw = sw
@@ -73,27 +83,56 @@ class _Reference:
         self.stim = np.asarray(stim, float).reshape(2, self.nact) if self.nact else np.zeros((2, 0))
         self.mu = sw.added_mass * h  # (R 1): added mass of each link (kg)
         self.Dt = D[-1] + np.eye(n)[-1] * h / 2  # tail point: x_tail = x_1 + Dt cos(phi)
+        self.params = rhs.build_params(sw, self.stim.ravel())  # the registered terms' parameters
 
     def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
         sw, n = self.sw, self.sw.n
-        phi = y[2 : n + 2]
-        vx1, vy1 = y[n + 2], y[n + 3]
-        om = y[n + 4 : 2 * n + 4]
+        iphi, ivx1, ivy1, iom, end = mechanics_offsets(n)
+        phi = y[iphi:ivx1]
+        vx1, vy1 = y[ivx1], y[ivy1]
+        om = y[iom:end]
         s, co = np.sin(phi), np.cos(phi)
         vx = vx1 - self.D @ (s * om)
         vy = vy1 + self.D @ (co * om)
-        fx, fy = self._taylor(s, co, vx, vy)
         psi, dpsi = np.diff(phi), np.diff(om)
-        dy = np.empty_like(y)
-        kappa = self._curvature(t, y, psi, dpsi, dy)
-        tau = self._joint_torques(psi, dpsi, om, kappa)
+        dy = np.zeros_like(y)
+        load, stim = self._terms(t, y, dy, phi, om, vx, vy)
+        fx, fy = self._taylor(s, co, vx, vy)
+        fx, fy = fx + load[FX], fy + load[FY]
+        kappa = self._curvature(t, y, psi, dpsi, dy, stim) + load[KAPPA, : n - 1]
+        tau = self._joint_torques(psi, dpsi, om, kappa) + load[TAU]
         M, Q = self._lagrange(phi, om, fx, fy, tau)
         if sw.reactive:
             M, Q = self._reactive(M, Q, phi, vx1, vy1, om)
-        dy[0], dy[1] = vx1, vy1
-        dy[2 : n + 2] = om
-        dy[n + 2 : 2 * n + 4] = np.linalg.solve(M, Q)
+        dy[X1], dy[Y1] = vx1, vy1
+        dy[iphi:ivx1] = om
+        dy[ivx1:end] = np.linalg.solve(M, Q)
         return dy
+
+    def _terms(self, t, y, dy, phi, om, vx, vy):
+        """The registered terms outside :data:`INDEPENDENT`, in registry order, by their kernels'
+        Python functions on a numpy context of the state (their state rates into dy); returns the
+        load rows they add (4, N) and the muscle stimulus after them (2, n_act). A term that
+        changes the links' inertia (added mass) must be written here independently."""
+        sw, n = self.sw, self.sw.n
+        kin = np.zeros((8, n))
+        kin[PHI], kin[OM], kin[SIN], kin[COS], kin[VX], kin[VY] = (
+            phi, om, np.sin(phi), np.cos(phi), vx, vy,
+        )  # fmt: skip
+        kin[PSI, : n - 1], kin[DPSI, : n - 1] = np.diff(phi), np.diff(om)
+        inertia = np.zeros((4, n))
+        inertia[M11] = inertia[M22] = 1.0 / sw.mass
+        inertia[JT] = sw.inertia
+        bare = inertia.copy()
+        ctx = Context(n, sw.h, kin, np.zeros((4, n)), inertia, self.stim.ravel().copy(), sw.mass)
+        for term, params in zip(rhs.REGISTRY, self.params.terms, strict=True):
+            if term.name not in INDEPENDENT:
+                term.kernel.py_func(params, t, y, dy, ctx)
+        if not np.array_equal(ctx.inertia, bare):
+            raise NotImplementedError(
+                "a term changes the links' inertia: write it in the reference"
+            )
+        return ctx.load, ctx.stim.reshape(2, self.nact)
 
     def _taylor(self, s, co, vx, vy):
         """Taylor's resistive force on each link, h W (N), (S 6-8)."""
@@ -116,9 +155,9 @@ class _Reference:
         )
         return -h * (-fn * s + ft * co), -h * (fn * co + ft * s)
 
-    def _curvature(self, t, y, psi, dpsi, dy):
-        """Preferred curvature (1/m) of the drive: prescribed (spec §8) or muscles (S 37); the
-        muscles' rates go into dy."""
+    def _curvature(self, t, y, psi, dpsi, dy, stim):
+        """Preferred curvature (1/m) of the drive: prescribed (spec §8) or muscles (S 37) under the
+        stimulus stim (2, n_act); the muscles' rates go into dy."""
         sw = self.sw
         d, L = sw.config.drive, sw.config.body.length
         if d.kind == "prescribed":
@@ -133,18 +172,18 @@ class _Reference:
             )
         kappa = np.zeros(sw.n - 1)
         if self.nact:
-            p = self._muscles(y, psi, dpsi, dy)
+            p = self._muscles(y, psi, dpsi, dy, stim)
             kappa[sw.active] = sw.gain[1] * p[1] - sw.gain[0] * p[0]
         return kappa
 
-    def _muscles(self, y, psi, dpsi, dy):
+    def _muscles(self, y, psi, dpsi, dy, stim):
         """Calcium and stress rates (S 22-35) into dy; returns the stresses (2, n_act) (Pa)."""
         sw, nact, h = self.sw, self.nact, self.sw.h
         par = sw.muscle.as_array()
-        base = 2 * sw.n + 4
-        ca = y[base : base + 2 * nact].reshape(2, nact)
-        caf = y[base + 2 * nact : base + 4 * nact].reshape(2, nact)
-        p = y[base + 4 * nact :].reshape(2, nact)
+        lay = sw.layout
+        ca = y[lay.block("calcium_free")].reshape(2, nact)
+        caf = y[lay.block("calcium_bound")].reshape(2, nact)
+        p = y[lay.block("stress")].reshape(2, nact)
         w = sw.arm
         ps, dps = psi[sw.active], dpsi[sw.active]
         ch, sh = np.cos(ps / 2), np.sin(ps / 2)
@@ -155,7 +194,7 @@ class _Reference:
         V = np.vstack([sc * L0 * vl / h, sc * L0 * vr / h])
         flux = (par[_I_K4] * caf - par[_I_K3] * ca) * (1 - caf)
         dca = flux + np.where(
-            self.stim > 0.5,
+            stim > 0.5,
             par[_I_K1] * (par[_I_C] - ca - caf),
             par[_I_K2] * ca * (par[_I_C] - par[_I_S] - ca - caf),
         )
@@ -169,7 +208,9 @@ class _Reference:
             dp = _pdot(A, par[_I_K5] * p, V, par[_I_MU], par[_I_ASH], par[_I_ALN], par[_I_AMAX])
         else:
             dp = A * par[_I_ALPC] - par[_I_K5] * p
-        dy[base:] = np.concatenate([dca.ravel(), -flux.ravel(), dp.ravel()])
+        dy[lay.block("calcium_free")] = dca.ravel()
+        dy[lay.block("calcium_bound")] = -flux.ravel()
+        dy[lay.block("stress")] = dp.ravel()
         return p
 
     def _joint_torques(self, psi, dpsi, om, kappa):
@@ -189,11 +230,12 @@ class _Reference:
         axv = -D @ (co * om**2)  # velocity-squared accelerations of the midpoints
         ayv = -D @ (s * om**2)
         gx, gy = fx - m * axv, fy - m * ayv
-        M = np.zeros((n + 2, n + 2))
-        M[0, 0] = M[1, 1] = m.sum()
-        M[0, 2:] = M[2:, 0] = -s * self.u
-        M[1, 2:] = M[2:, 1] = co * self.u
-        M[2:, 2:] = self.G * np.cos(phi[:, None] - phi[None, :]) + np.diag(sw.inertia)
+        iphi, nq = mechanics_offsets(n)[:2]  # q = (x1, y1, phi): its rates start at vx1
+        M = np.zeros((nq, nq))
+        M[X1, X1] = M[Y1, Y1] = m.sum()
+        M[X1, iphi:] = M[iphi:, X1] = -s * self.u
+        M[Y1, iphi:] = M[iphi:, Y1] = co * self.u
+        M[iphi:, iphi:] = self.G * np.cos(phi[:, None] - phi[None, :]) + np.diag(sw.inertia)
         Q = np.concatenate([[gx.sum(), gy.sum()], tau - s * (D.T @ gx) + co * (D.T @ gy)])
         return M, Q
 
@@ -213,15 +255,17 @@ class _Reference:
         dw[np.diag_indices(n)] += -co * vx1 - s * vy1 - (D * np.sin(dphi)) @ om
         dT = np.concatenate([[0.0, 0.0], dw.T @ (mu * w)])
         M = M + A.T @ (mu[:, None] * A)
-        M[2:, 2:] += np.diag(mu * h**2 / 12.0)
+        iphi = mechanics_offsets(n)[0]
+        M[iphi:, iphi:] += np.diag(mu * h**2 / 12.0)
         Q = Q - A.T @ (mu * (Ad @ qd)) - Ad.T @ (mu * w) + dT
         vt = np.array([vx1 - Dt @ (s * om), vy1 + Dt @ (co * om)])  # tail force at s = l (R 7)
         tt = np.array([co[-1], s[-1]])
         nn = np.array([-s[-1], co[-1]])
         ut, wt = vt @ tt, vt @ nn
         F = self.sw.added_mass[-1] * (ut * wt * nn - 0.5 * wt**2 * tt)
-        jac = np.zeros((2, n + 2))
-        jac[0, 0] = jac[1, 1] = 1.0
-        jac[0, 2:] = -Dt * s
-        jac[1, 2:] = Dt * co
+        nq = mechanics_offsets(n)[1]
+        jac = np.zeros((2, nq))  # d(x_tail, y_tail)/dq
+        jac[0, X1] = jac[1, Y1] = 1.0
+        jac[0, iphi:] = -Dt * s
+        jac[1, iphi:] = Dt * co
         return M, Q + jac.T @ F
