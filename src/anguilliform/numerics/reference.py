@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model import rhs
 from ..model.muscle import (
     _I_ALN,
     _I_ALPC,
@@ -32,11 +33,26 @@ from ..model.muscle import (
     _I_P0,
     _I_S,
 )
-from ..model import rhs
 from ..model.state import X1, Y1, mechanics_offsets
 from ..model.swimmer import Swimmer
-from ..model.term import COS, DPSI, FX, FY, JT, KAPPA, M11, M22, OM, PHI, PSI, SIN, TAU, VX, VY
-from ..model.term import Context
+from ..model.term import (
+    COS,
+    DPSI,
+    FX,
+    FY,
+    JT,
+    KAPPA,
+    M11,
+    M22,
+    OM,
+    PHI,
+    PSI,
+    SIN,
+    TAU,
+    VX,
+    VY,
+    Context,
+)
 
 __all__ = ["INDEPENDENT", "reference_rhs"]
 
