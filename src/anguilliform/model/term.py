@@ -112,8 +112,9 @@ class Implicit(NamedTuple):
     ``factor(params, y, hg, work)`` and ``solve(params, hg, work, b)`` are compiled functions: the
     first, once per step, linearises the term at ``y`` into its ``work`` array (of ``size(p)``
     entries) for a step of ``hg`` = h gamma; the second adds the term's part to the solve of
-    (I - hg T) u = b. Declared so that the terms, not numerics/, own these linearisations; the
-    integrators do not call it yet (numerics/wsolve.py still knows the elastic and muscle terms).
+    (I - hg T) u = b. Declared, not called yet: the elastic and muscle linearisations are in their
+    terms' modules (elasticity.py, muscle_drive.py), called by name by numerics/wsolve.py; what a
+    generic hook needs is in docs/architecture.md ("The implicit hook").
     """
 
     size: Callable[[Any], int]

@@ -1,5 +1,6 @@
 """The W-matrix of the Rosenbrock-W method and its O(N) solve: the chain's stiffness and damping
-and the muscles' stiff rates, folded into one banded system (docs/solvers.md)."""
+and the muscles' stiff rates, folded into one banded system (docs/solvers.md). The terms' laws
+are theirs (model/elasticity.py, model/muscle_drive.py); this module eliminates the chain."""
 
 from __future__ import annotations
 
