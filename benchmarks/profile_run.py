@@ -1,7 +1,7 @@
 """Where the wall time of one run goes (not part of the test run):
 `python benchmarks/profile_run.py [PRESET] [N] [T_END] [--repeats R]`.
 
-Wraps the phases of :func:`anguilliform.simulate.simulate` in ``time.perf_counter`` timers (the
+Wraps the phases of :func:`anguilliform.driver.simulation.simulate` in ``time.perf_counter`` timers (the
 planning with its stiffness estimate, the compiled integrator calls, the Python around them, the
 dataset, the per-joint analysis and the metrics) and prints their medians over ``R`` runs after a
 warm-up (JIT cache loaded). The wrappers cost ~1 us per call.
