@@ -25,7 +25,14 @@ import xarray as xr
 from .._io import atomic_path, write_text_atomic
 from ..config import Config
 
-__all__ = ["MIDLINE_COLUMNS", "MidlineTable", "model_midline", "read_midline", "write_midline"]
+__all__ = [
+    "MIDLINE_COLUMNS",
+    "MidlineTable",
+    "midline_table",
+    "model_midline",
+    "read_midline",
+    "write_midline",
+]
 
 #: The columns of the long CSV format, in order, and their units (the model's midline: SI).
 MIDLINE_COLUMNS = {"time": "s", "arclength": "m", "x": "m", "y": "m"}
@@ -151,11 +158,16 @@ def read_midline(path: str | Path) -> MidlineTable:
     for name in ("x", "y"):
         if name not in ds or ds[name].dims != ("time", "point"):
             raise ValueError(f"{path}: no variable {name!r} with dims (time, point)")
-    n_t, n_p = ds["x"].shape
-    s = ds["arclength"].values if "arclength" in ds.coords else np.arange(n_p, dtype=float)
+    return midline_table(ds)
+
+
+def midline_table(mid: xr.Dataset) -> MidlineTable:
+    """A midline Dataset (dims time, point; :func:`model_midline`) in long form."""
+    n_t, n_p = mid["x"].shape
+    s = mid["arclength"].values if "arclength" in mid.coords else np.arange(n_p, dtype=float)
     return MidlineTable(
-        np.repeat(ds["time"].values.astype(float), n_p),
-        ds["x"].values.ravel(),
-        ds["y"].values.ravel(),
+        np.repeat(mid["time"].values.astype(float), n_p),
+        mid["x"].values.ravel(),
+        mid["y"].values.ravel(),
         np.tile(s, n_t),
     )

@@ -6,7 +6,7 @@ output that cannot be written), 3 some runs of sweep, reproduce or readings-sear
 
 The commands live in ``run`` (run, presets), ``config`` (the ``config`` group: show), ``figures`` (plot, animate), ``experiments``
 (calibrate, reproduce, sweep, sweep-report, readings-search) and ``muscle`` (the ``muscle``
-group); ``_common`` holds what they share. They are registered here, in the order --help lists
+group), ``kinematics`` (the ``kinematics`` group: export, analyse, compare); ``_common`` holds what they share. They are registered here, in the order --help lists
 them.
 """
 
@@ -41,6 +41,7 @@ from .experiments import (
     sweep_report_cmd,
 )
 from .figures import animate_cmd, plot_cmd
+from .kinematics import kinematics_app
 from .muscle import muscle_app, muscle_fit, muscle_isometric, muscle_sine, muscle_workloop
 from .run import LARGE_OUTPUT_BYTES, presets, run
 
@@ -58,6 +59,7 @@ __all__ = [
     "config_show",
     "err",
     "fail",
+    "kinematics_app",
     "muscle_app",
     "muscle_fit",
     "muscle_isometric",
@@ -112,6 +114,7 @@ app.add_typer(muscle_app, name="muscle")
 app.command("calibrate", cls=Command)(calibrate_cmd)
 app.command("reproduce", cls=Command)(reproduce_cmd)
 app.command("animate", cls=Command)(animate_cmd)
+app.add_typer(kinematics_app, name="kinematics")
 app.command("sweep", cls=Command)(sweep_cmd)
 app.command("sweep-report", cls=Command)(sweep_report_cmd)
 app.command("readings-search", cls=Command)(readings_search_cmd)
