@@ -73,14 +73,14 @@ def test_noiseless_midline_gives_the_model_metrics(run):
 def test_tracked_midline_recovers_the_wave(run):
     """0.2 % BL noise, 5 % frames dropped, pixels, rotated and shifted; GCV, frequency estimated.
     Error bars from benchmarks/kinematics_noise.py (docs/kinematics.md): wave speed ±3 % (sd),
-    tail amplitude +0.3 ± 0.3 %; asserted at about 2.5 sd: 8 % and 1.5 %."""
+    tail amplitude +0.5 ± 0.5 % (max 1.8 % in 10 seeds); asserted at 8 % and 2 %."""
     res, m = run
     table = midline_table(model_midline(res.dataset, res.config))
     tracked = bench.degrade(table, res.config.body.length, sigma=0.002, drop=0.05, seed=1)
     a = analyse_midline(tracked)
     assert a["body_length"] == pytest.approx(3217.0 * res.config.body.length, rel=5e-3)
     assert a["curvature_wave_speed"] == pytest.approx(m["curvature_wave_speed"], rel=0.08)
-    assert a["tail_amplitude"] == pytest.approx(m["tail_amplitude"], rel=0.015)
+    assert a["tail_amplitude"] == pytest.approx(m["tail_amplitude"], rel=0.02)
     assert a["swim_speed"] == pytest.approx(m["swim_speed"], rel=0.01)
     assert a["curvature_wave_r2"] > 0.9
     assert a["max_frame_gap"] >= 0.04 - 1e-9  # a drop was bridged
