@@ -173,18 +173,27 @@ def differences(
     return bad
 
 
+#: The default accuracy budget (docs/performance.md, "Error budget"): at its preset's default
+#: tolerance every headline metric is within this of its converged value (relative; lags in cycles)
+BUDGET = 2e-4
+
+
 def assert_within_solver_tolerance(name: str, got: dict) -> None:
     """``got`` (the metrics of preset ``name`` by another method at rtol 1e-6) against the golden
-    record (dopri5 at rtol 1e-6), in :func:`normalised_error`. Both keep each step's error below
-    rtol, but their global errors differ: ~50 rtol over a 5-20 s run (rosw, order 3), so the
-    metrics agree to 1e-4; the angles (a straight swimmer's heading drift of 1e-4..1e-3 rad is a
-    difference of O(1) headings), whose errors do not accumulate in the relative form, to 1e-5 rad,
-    and the turning radius through its curvature with the same error on the drift."""
+    record (dopri5 at the preset's default tolerance), in :func:`normalised_error`. Both keep each
+    step's error below rtol, but their global errors differ: ~50 rtol over a 5-20 s run (rosw,
+    order 3), so at rtol 1e-6 the metrics agree to 1e-4; the angles (a straight swimmer's heading
+    drift of 1e-4..1e-3 rad is a difference of O(1) headings), whose errors do not accumulate in
+    the relative form, to 1e-5 rad, and the turning radius through its curvature with the same
+    error on the drift. A golden record made at a looser default (the prescribed drive) is itself
+    within :data:`BUDGET` of the converged value, which adds to both."""
     want = json.loads(PATH.read_text())[name]
+    looser = load_config(name).simulation.rtol > 1e-6
     bad = {}
     for k, w in want.items():
         err = normalised_error(k, got.get(k, math.nan), w, want)
-        if not err <= (1e-5 if k in RADIANS or k in CURVATURE else 1e-4):
+        allowed = 1e-5 if k in RADIANS or k in CURVATURE else 1e-4
+        if not err <= allowed + (BUDGET if looser else 0.0):
             bad[k] = (got.get(k), w, err)
     assert not bad, bad
 

@@ -246,5 +246,6 @@ def test_step_cap_ends_the_loop(method):
 @pytest.mark.parametrize("method", ["ark4", "rosw"])
 @pytest.mark.parametrize("name", ["prescribed", "control"])
 def test_reproduces_golden_metrics_within_tolerance(method, name):
-    got = simulate(load_config(name, {"simulation.method": method})).metrics()
+    over = {"simulation.method": method, "simulation.rtol": 1e-6, "simulation.atol": 1e-9}
+    got = simulate(load_config(name, over)).metrics()
     assert_within_solver_tolerance(name, got)

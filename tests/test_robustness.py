@@ -224,7 +224,7 @@ def test_calibrate_prints_the_set_to_use(monkeypatch):
     fake = cal.CalibrationResult(
         16.5, {"wave_speed_ratio": 0.78, "swim_speed": 0.4, "slip": 0.5}, [(16.5, 0.78)]
     )
-    monkeypatch.setattr(cal, "calibrate", lambda **kw: fake)
+    monkeypatch.setattr(cal, "calibrate", lambda *a, **kw: fake)
     r = CliRunner().invoke(app, ["calibrate"])
     assert r.exit_code == 0, r.output
     assert "--set muscle.curvature_gain=16.5" in r.stdout
