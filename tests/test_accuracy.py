@@ -1,5 +1,5 @@
-"""``simulation.accuracy``: the error budgets and the tolerances they resolve to (issue 25;
-docs/performance.md, "Error budget"), the precedence of an explicit rtol/atol, the refusal of an
+"""``simulation.accuracy``: the error budgets and the tolerances they resolve to
+(docs/performance.md, "Error budget"), the precedence of an explicit rtol/atol, the refusal of an
 unknown level, and that the default tolerance holds the control ratio to its budget."""
 
 import pytest

@@ -1,4 +1,4 @@
-"""The compiled Rosenbrock-W integrator 'rosw' (issue 15): its O(N) linear solve against dense
+"""The compiled Rosenbrock-W integrator 'rosw': its O(N) linear solve against dense
 linear algebra, the CPG drive, the method auto picks. Its order of convergence, agreement with
 dopri5, error control, step cap and golden metrics: tests/test_integrators.py."""
 

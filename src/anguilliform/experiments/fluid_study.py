@@ -131,7 +131,7 @@ def figure(keep: dict[str, Result], path: Path) -> Path:
 def report_section(table: dict[str, dict[str, dict[str, Any]]]) -> str:
     """Markdown: the table and the answer (for docs/fluid.md or a reproduction report)."""
     return (
-        "## Water inertia: resistive vs combined (issue 14)\n\n"
+        "## Water inertia: resistive vs combined\n\n"
         + markdown_table(table)
         + "\n\n"
         + answer(table)

@@ -119,8 +119,8 @@ def state(sw: Swimmer) -> tuple[StateBlock, ...]:
 
     Initial phases: the locked travelling wave theta_k = -2 pi s_k / lambda_a (so that the first
     onsets are those of the square-wave drive), or uniform random phases in that cycle. Their
-    tolerance is scaled by P0 like the stresses before them (as since issue 8: kept so that results
-    are unchanged; docs/solvers.md).
+    tolerance is scaled by P0 like the stresses before them, so that restarts and step sequences
+    stay those of the stored results (docs/solvers.md).
     """
     if not sw.cpg:
         return ()
