@@ -1,6 +1,22 @@
 """Shared helpers for the tests."""
 
+import shutil
+
 import numpy as np
+
+#: Debian's headless Chromium, or None, and the flags that keep it off the closed network
+CHROMIUM = next(
+    (p for p in ("chromium", "chromium-browser", "google-chrome") if shutil.which(p)), None
+)
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 
 
 def bent_spinning_state(sw, seed=0):

@@ -2,7 +2,6 @@
 
 import json
 import re
-import shutil
 import subprocess
 
 import pytest
@@ -10,18 +9,9 @@ import pytest
 from anguilliform.experiments.report import Report, slug
 from anguilliform.experiments.reproduce import reproduce
 
-CHROMIUM = next(
-    (p for p in ("chromium", "chromium-browser", "google-chrome") if shutil.which(p)), None
-)
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
+from .helpers import CHROMIUM, CHROMIUM_FLAGS
+
+FLAGS = CHROMIUM_FLAGS
 PROBE = """<script>window.addEventListener('load', () => {
   const imgs = [...document.images];
   document.body.dataset.images = imgs.length;
