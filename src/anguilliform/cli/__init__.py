@@ -6,7 +6,7 @@ output that cannot be written), 3 some runs of sweep, reproduce or readings-sear
 
 The commands live in ``run`` (run, presets), ``config`` (the ``config`` group: show), ``figures`` (plot, animate), ``experiments``
 (calibrate, reproduce, sweep, sweep-report, readings-search) and ``muscle`` (the ``muscle``
-group), ``kinematics`` (the ``kinematics`` group: export, analyse, compare); ``_common`` holds what they share. They are registered here, in the order --help lists
+group), ``kinematics`` (the ``kinematics`` group: export, analyse, compare), ``explore``; ``_common`` holds what they share. They are registered here, in the order --help lists
 them.
 """
 
@@ -40,6 +40,7 @@ from .experiments import (
     sweep_cmd,
     sweep_report_cmd,
 )
+from .explore import explore_cmd
 from .figures import animate_cmd, plot_cmd
 from .kinematics import kinematics_app
 from .muscle import muscle_app, muscle_fit, muscle_isometric, muscle_sine, muscle_workloop
@@ -58,6 +59,7 @@ __all__ = [
     "config_app",
     "config_show",
     "err",
+    "explore_cmd",
     "fail",
     "kinematics_app",
     "muscle_app",
@@ -121,3 +123,4 @@ app.add_typer(kinematics_app, name="kinematics")
 app.command("sweep", cls=Command)(sweep_cmd)
 app.command("sweep-report", cls=Command)(sweep_report_cmd)
 app.command("readings-search", cls=Command)(readings_search_cmd)
+app.command("explore", cls=Command)(explore_cmd)

@@ -35,6 +35,21 @@ def centreline(ds: Any, i: int, h: float) -> np.ndarray:
     return np.concatenate([ends, tail])
 
 
+def active_muscles(ds: Any, i: int, pts: np.ndarray, length: float) -> tuple[list, list]:
+    """The stimulated muscles at sample i as polylines beside the centreline ``pts`` (N+1, 2) m:
+    (left, right), each a list of (3, 2) arrays offset 2 % of the body length to its side; empty
+    lists for a run without muscles."""
+    if "activation" not in ds:
+        return [], []
+    act, phi = ds["activation"].values[i], ds["phi"].values[i]
+    sides: tuple[list, list] = ([], [])
+    for side, sgn in ((0, -1.0), (1, 1.0)):
+        for j in np.flatnonzero(act[side] > 0.5):
+            nrm = np.stack([-np.sin(phi[j : j + 2]), np.cos(phi[j : j + 2])], -1).mean(0)
+            sides[side].append(pts[j : j + 3] + sgn * 0.02 * length * nrm)
+    return sides
+
+
 def _swim_frame(res: Result) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
     ds, cfg = res.dataset, res.config
     t = ds["time"].values
@@ -357,15 +372,9 @@ def animate(res: Result, path: Any, *, fps: int = 20, every: int = 1, trail: flo
         pts = centreline(ds, i, h)
         ax.plot(pts[:, 0], pts[:, 1], color="0.2", lw=2)
         ax.plot(pts[0, 0], pts[0, 1], "ko", ms=4)
-        if "activation" in ds:
-            act = ds["activation"].values[i]
-            phi = ds["phi"].values[i]
-            for side, col, sgn in ((0, "tab:red", -1.0), (1, "tab:blue", 1.0)):
-                for j in np.flatnonzero(act[side] > 0.5):
-                    seg = pts[j : j + 3]
-                    nrm = np.stack([-np.sin(phi[j : j + 2]), np.cos(phi[j : j + 2])], -1).mean(0)
-                    off = sgn * 0.02 * length * nrm
-                    ax.plot(seg[:, 0] + off[0], seg[:, 1] + off[1], color=col, lw=3)
+        for side, col in ((0, "tab:red"), (1, "tab:blue")):
+            for seg in active_muscles(ds, i, pts, length)[side]:
+                ax.plot(seg[:, 0], seg[:, 1], color=col, lw=3)
         sel = (t >= t[i] - trail) & (t <= t[i])
         ax.plot(ds["com_x"].values[sel], ds["com_y"].values[sel], color="tab:green", lw=1)
         ax.set_xlim(cx[i] - half_w, cx[i] + half_w)

@@ -1,0 +1,158 @@
+"""The explorer's figures: the animated body (Bokeh, drawn from
+:func:`anguilliform.viz.plotting.centreline` and :func:`~anguilliform.viz.plotting.active_muscles`,
+the geometry of ``anguilliform animate``), the passage and phase-lag figures (matplotlib, the
+figures of ``anguilliform plot``), and the table of metrics beside the source's values."""
+
+from __future__ import annotations
+
+import html
+from typing import Any
+
+import numpy as np
+from bokeh.models import ColumnDataSource, Range1d
+from bokeh.plotting import figure
+
+from ..analysis.metrics import METRIC_UNITS
+from ..driver import Result
+from ..viz.plotting import LAMPREY_PHASE_LAG, active_muscles, centreline
+
+__all__ = ["BodyView", "frames", "metrics_table"]
+
+#: Cycles of the run the animation plays (the last ones), and its frames per cycle.
+CYCLES, FRAMES_PER_CYCLE = 2, 40
+
+
+def frames(res: Result) -> list[dict[str, Any]]:
+    """The animation's frames over the last CYCLES cycles: per frame the centreline ``body``
+    (x, y: N+1 points, m), the ``left`` and ``right`` stimulated muscles (multi-line xs, ys), the
+    centre-of-mass trail up to then and the time (s)."""
+    ds, cfg = res.dataset, res.config
+    length = cfg.body.length
+    h = length / cfg.simulation.n_links
+    t = ds["time"].values
+    t0 = max(float(t[0]), float(t[-1]) - CYCLES / cfg.frequency)
+    times = np.linspace(t0, float(t[-1]), CYCLES * FRAMES_PER_CYCLE, endpoint=False)
+    idx = np.unique(np.searchsorted(t, times).clip(0, t.size - 1))
+    cx, cy = ds["com_x"].values, ds["com_y"].values
+    out = []
+    for i in idx.tolist():
+        pts = centreline(ds, i, h)
+        left, right = active_muscles(ds, i, pts, length)
+        trail = (t >= t0) & (t <= t[i])
+        out.append(
+            {
+                "body": {"x": pts[:, 0], "y": pts[:, 1]},
+                "head": {"x": pts[:1, 0], "y": pts[:1, 1]},
+                "left": {"xs": [s[:, 0] for s in left], "ys": [s[:, 1] for s in left]},
+                "right": {"xs": [s[:, 0] for s in right], "ys": [s[:, 1] for s in right]},
+                "trail": {"x": cx[trail], "y": cy[trail]},
+                "time": float(t[i]),
+            }
+        )
+    return out
+
+
+class BodyView:
+    """The body in the lab frame (m): centreline, head, muscles (red left, blue right), the
+    centre-of-mass trail (green) and, for the comparison, the control's centreline (grey)."""
+
+    def __init__(self) -> None:
+        self.fig = figure(
+            height=330,
+            sizing_mode="stretch_width",
+            match_aspect=True,
+            x_axis_label="x (m)",
+            y_axis_label="y (m)",
+            toolbar_location="above",
+            tools="pan,wheel_zoom,reset",
+        )
+        self.fig.x_range, self.fig.y_range = Range1d(-0.3, 0.1), Range1d(-0.1, 0.1)
+        self.src = {k: ColumnDataSource({"x": [], "y": []}) for k in ("body", "head", "trail")}
+        self.src |= {k: ColumnDataSource({"xs": [], "ys": []}) for k in ("left", "right")}
+        self.src["ghost"] = ColumnDataSource({"x": [], "y": []})
+        f = self.fig
+        f.line("x", "y", source=self.src["ghost"], color="#999999", line_width=3, alpha=0.6,
+               legend_label="control")  # fmt: skip
+        f.line("x", "y", source=self.src["trail"], color="#2ca02c", line_width=1.5,
+               legend_label="centre of mass")  # fmt: skip
+        f.line("x", "y", source=self.src["body"], color="#333333", line_width=4)
+        f.scatter("x", "y", source=self.src["head"], size=7, color="black")
+        f.multi_line("xs", "ys", source=self.src["left"], color="#d62728", line_width=4,
+                     legend_label="left muscles on")  # fmt: skip
+        f.multi_line("xs", "ys", source=self.src["right"], color="#1f77b4", line_width=4,
+                     legend_label="right muscles on")  # fmt: skip
+        f.legend.location, f.legend.label_text_font_size = "top_left", "8pt"
+        f.legend.background_fill_alpha = 0.6
+        self.frames: list[dict[str, Any]] = []
+        self.ghost: list[dict[str, Any]] = []
+
+    def load(self, frames: list[dict[str, Any]], ghost: list[dict[str, Any]] | None) -> None:
+        """New frames (and the control's, or None); the view spans the motion they cover."""
+        self.frames, self.ghost = frames, ghost or []
+        xs = np.concatenate([f["body"]["x"] for f in frames + self.ghost])
+        ys = np.concatenate([f["body"]["y"] for f in frames + self.ghost])
+        pad = 0.1 * (xs.max() - xs.min()) + 0.01
+        self.fig.x_range.update(start=xs.min() - pad, end=xs.max() + pad)
+        mid, half = 0.5 * (ys.max() + ys.min()), 0.5 * (ys.max() - ys.min()) + 2 * pad
+        self.fig.y_range.update(start=mid - half, end=mid + half)
+        if not self.ghost:
+            self.src["ghost"].data = {"x": [], "y": []}
+        self.show(0)
+
+    def show(self, k: int) -> float:
+        """Draw frame ``k`` (wrapped); its time (s)."""
+        if not self.frames:
+            return 0.0
+        frame = self.frames[k % len(self.frames)]
+        for name in ("body", "head", "left", "right", "trail"):
+            self.src[name].data = frame[name]
+        if self.ghost:
+            self.src["ghost"].data = self.ghost[k % len(self.ghost)]["body"]
+        return frame["time"]
+
+
+def _cell(value: Any, digits: int) -> str:
+    return "–" if value is None else f"{value:.{digits}f}"
+
+
+#: The table's rows: metric, label, digits shown.
+ROWS = (
+    ("wave_speed_ratio", "wave-speed ratio (curvature / activation)", 3),
+    ("curvature_wave_speed", "curvature wave speed", 3),
+    ("activation_wave_speed", "activation wave speed", 3),
+    ("swim_speed", "swimming speed", 3),
+    ("slip", "slip (swimming / curvature wave speed)", 3),
+    ("phase_lag_24", "phase lag at 24 % of the body", 3),
+    ("phase_lag_76", "phase lag at 76 % of the body", 3),
+    ("work_net", "net muscle work per cycle", 6),
+)
+
+
+def metrics_table(
+    m: dict[str, Any], published: dict[str, float], source: str, control: dict[str, Any] | None
+) -> str:
+    """The metrics as an HTML table: this run, the source's value (``source`` names where it
+    comes from) and, with ``control``, the control run's."""
+    lamprey = dict(
+        zip(("phase_lag_24", "phase_lag_76"), (p[1] for p in LAMPREY_PHASE_LAG), strict=True)
+    )
+    head = "<th>this run</th><th>source</th>" + ("<th>control</th>" if control else "")
+    rows = []
+    for key, label, digits in ROWS:
+        unit = METRIC_UNITS.get(key, "")
+        unit = "" if unit == "1" else unit
+        src = f"{published[key]:g}" if key in published else ""
+        src = src or (f"{lamprey[key]:g} (lamprey)" if key in lamprey else "–")
+        cells = f'<td class="num" id="m-{key}">{_cell(m.get(key), digits)}</td><td class="num">{src}</td>'
+        if control:
+            cells += f'<td class="num">{_cell(control.get(key), digits)}</td>'
+        rows.append(f"<tr><td>{label}</td><td>{unit}</td>{cells}</tr>")
+    notes = "".join(
+        f"<li>{html.escape(k)}: {html.escape(str(v))}</li>"
+        for k, v in (m.get("notes") or {}).items()
+    )
+    return (
+        f'<table class="metrics"><tr><th>quantity</th><th>unit</th>{head}</tr>{"".join(rows)}</table>'
+        f'<p class="source">source: {html.escape(source)}</p>'
+        + (f'<ul class="notes">{notes}</ul>' if notes else "")
+    )
