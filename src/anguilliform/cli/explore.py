@@ -15,9 +15,7 @@ LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
 def explore_cmd(
-    port: Annotated[
-        int, ranged("--port", lo=0, hi=65535, kind=int, help="TCP port (0: any free one)")
-    ] = 5006,
+    port: Annotated[int, ranged("--port", lo=1, hi=65535, kind=int, help="TCP port")] = 5006,
     host: Annotated[
         str, typer.Option("--host", help="address to bind (default: this machine only)")
     ] = "127.0.0.1",

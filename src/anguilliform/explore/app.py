@@ -10,6 +10,7 @@ done.
 
 from __future__ import annotations
 
+import html
 import io
 import time
 import uuid
@@ -20,20 +21,22 @@ import matplotlib
 
 matplotlib.use("Agg")  # figures are rendered to PNG on the server; no display
 
-import matplotlib.pyplot as plt  # noqa: E402
-import panel as pn  # noqa: E402
+import matplotlib.pyplot as plt
+import panel as pn
 
-from ..config import ConfigError  # noqa: E402
-from ..driver import Result, open_result  # noqa: E402
-from ..viz.plotting import plot_phase, plot_waves  # noqa: E402
-from . import controls  # noqa: E402
-from .figures import BodyView, frames, metrics_table  # noqa: E402
-from .runner import Job, Runner  # noqa: E402
+from ..config import ConfigError
+from ..driver import Result, open_result
+from ..viz.plotting import plot_phase, plot_waves
+from . import controls
+from .figures import BodyView, frames, metrics_table
+from .runner import Job, Runner
 
-__all__ = ["POLL_MS", "Explorer", "control_config"]
+__all__ = ["POLL_MS", "SETTLE_S", "Explorer", "control_config"]
 
 #: How often a session looks at its runs (ms).
 POLL_MS = 100
+#: A slider value that stays this long runs before the slider is released (s).
+SETTLE_S = 0.4
 CSS = """
 .metrics { border-collapse: collapse; font-size: 13px; }
 .metrics th, .metrics td { padding: 3px 10px; border-bottom: 1px solid #ddd; text-align: left; }
@@ -43,6 +46,11 @@ CSS = """
 .status { font-size: 12px; color: #333; }
 code { font-size: 11px; }
 """
+
+
+def _css_class(key: str) -> str:
+    """The class that marks a control's widget on the page (``ctl-body-young_modulus``)."""
+    return "ctl-" + key.replace(".", "-")
 
 
 @lru_cache(maxsize=32)
@@ -57,8 +65,10 @@ class Explorer:
         self.runner, self.owner = runner, uuid.uuid4().hex
         self.job: Job | None = None
         self.control_job: Job | None = None
+        self.sets: dict[str, Any] = {}  # the --set overrides of the run asked for
         self.shown: tuple[str, str] | None = None  # (run key, control key) on the page
         self._syncing = False
+        self._pending: tuple[str, float] | None = None  # a control moved, not yet released
         self._make_widgets(reading)
         self.body = BodyView()
         self.passage = pn.pane.Matplotlib(None, dpi=80, tight=True, format="png", height=380)
@@ -83,19 +93,21 @@ class Explorer:
         self.errors: dict[str, pn.pane.HTML] = {}
         for n in controls.NUMBERS:
             kind = pn.widgets.EditableIntSlider if n.integer else pn.widgets.EditableFloatSlider
-            w = kind(name=n.title, start=n.start, end=n.end, step=n.step, width=300)
+            w = kind(name=n.title, start=n.start, end=n.end, step=n.step, width=300,
+                     css_classes=[_css_class(n.key)])  # fmt: skip
             w.param.watch(lambda e, k=n.key: self._changed(k), "value_throttled")
+            w.param.watch(lambda e, k=n.key: self._typed(k), "value")
             self.widgets[n.key] = w
         for s in controls.SWITCHES:
             if s.options:
                 w = pn.widgets.RadioButtonGroup(name=s.label, options=list(s.options), width=300)
             else:
                 w = pn.widgets.Checkbox(name=s.label)
+            w.css_classes = [_css_class(s.key)]
             w.param.watch(lambda e, k=s.key: self._changed(k), "value")
             self.widgets[s.key] = w
         for key in self.widgets:
-            self.errors[key] = pn.pane.HTML("", stylesheets=[CSS], css_classes=["error"],
-                                            visible=False)  # fmt: skip
+            self.errors[key] = pn.pane.HTML("", stylesheets=[CSS], visible=False)
         self.compare = pn.widgets.Checkbox(name="compare with control")
         self.compare.param.watch(lambda e: self._changed(None), "value")
         self.preset.param.watch(lambda e: self._preset_changed(), "value")
@@ -105,9 +117,11 @@ class Explorer:
                                                visible=False)  # fmt: skip
         self.command = pn.pane.HTML("", stylesheets=[CSS])
         self.download_nc = pn.widgets.FileDownload(callback=self._netcdf, filename="run.nc",
-                                                   label="run (NetCDF)", width=145)  # fmt: skip
+                                                   label="run (NetCDF)", width=145,
+                                                   css_classes=["download-nc"])  # fmt: skip
         self.download_toml = pn.widgets.FileDownload(callback=self._toml, filename="run.toml",
-                                                     label="configuration (TOML)", width=145)  # fmt: skip
+                                                     label="configuration (TOML)", width=145,
+                                                     css_classes=["download-toml"])  # fmt: skip
 
     def _sync_widgets(self) -> None:
         """Set every control to the chosen preset with the chosen reading."""
@@ -116,8 +130,6 @@ class Explorer:
         try:
             for key, w in self.widgets.items():
                 w.value = values[key]
-                if hasattr(w, "value_throttled"):
-                    w.value_throttled = values[key]
         finally:
             self._syncing = False
         descriptions = controls.experiments()
@@ -137,13 +149,21 @@ class Explorer:
 
     def _show_error(self, key: str | None, message: str) -> None:
         """The message under the control it names (else under ``key``); the others cleared."""
-        named = next((k for k in self.widgets if message.startswith(k)), key)
+        named = next((k for k in self.widgets if f"{k} = " in message), key)
         for k, pane in self.errors.items():
-            pane.object = message if k == named and message else ""
-            pane.visible = k == named and bool(message)
+            shown = k == named and bool(message)
+            text = f'<p class="error" id="err-{k.replace(".", "-")}">{html.escape(message)}</p>'
+            pane.object, pane.visible = (text if shown else ""), shown
+
+    def _typed(self, key: str) -> None:
+        """A slider's value changed without its release (dragged, or typed into its box): run
+        it once it has stayed for :data:`SETTLE_S`."""
+        if not self._syncing:
+            self._pending = (key, time.perf_counter())
 
     def _changed(self, key: str | None) -> None:
         """A control changed: validate, then ask for the run (and the control's, to compare)."""
+        self._pending = None
         if self._syncing:
             return
         try:
@@ -152,9 +172,10 @@ class Explorer:
         except ConfigError as exc:
             self._show_error(key, " ".join(str(exc).split()))
             self.status.object = '<p class="status">not run: a value was refused (see above)</p>'
+            self.shown = None  # the run on the page is shown again once the value is fixed
             return
         self._show_error(key, "")
-        self.job = self.runner.request(self.owner, config)
+        self.job, self.sets = self.runner.request(self.owner, config), sets
         self.control_job = None
         if self.compare.value:
             base = controls.widget_values("control", self.reading.value)
@@ -173,6 +194,8 @@ class Explorer:
 
     def poll(self) -> None:
         """Show the progress, or the newest finished run (with the control's, to compare)."""
+        if self._pending and time.perf_counter() - self._pending[1] >= SETTLE_S:
+            self._changed(self._pending[0])
         job, ctrl = self.job, self.control_job
         if job is None:
             return
@@ -203,11 +226,13 @@ class Explorer:
             old, pane.object = pane.object, fig
             if old is not None:
                 plt.close(old)
-        exp = self.preset.value
-        source = f"published for {exp} (McMillen et al. 2008)" if controls.published(exp) else (
-            "no published value for this experiment; phase lags: the lamprey's")  # fmt: skip
-        self.table.object = metrics_table(m, controls.published(exp), source,
-                                          other.metrics() if other else None)  # fmt: skip
+        exp, sets = self.preset.value, self.sets
+        source = (f"source: published for {exp} (McMillen et al. 2008)" if controls.published(exp)
+                  else "source: no published value for this experiment")  # fmt: skip
+        if sets and controls.published(exp):
+            source += f", at the preset's own values (this run changes {', '.join(sets)})"
+        self.table.object = metrics_table(m, controls.published(exp), source + "; phase lags: "
+                                          "the lamprey's", other.metrics() if other else None)  # fmt: skip
         self.download_nc.filename = f"{job.config.name}_{job.key[:12]}.nc"
         self.download_toml.filename = f"{job.config.name}_{job.key[:12]}.toml"
         took = f"{job.wall_s:.2f} s" if job.wall_s else "from the cache"
@@ -242,6 +267,7 @@ class Explorer:
             self.table,
             sizing_mode="stretch_width",
         )
+        pn.state.curdoc.title = "anguilliform explore"
         pn.state.add_periodic_callback(self.poll, period=POLL_MS)
         pn.state.on_session_destroyed(lambda ctx: self._forget())
         return pn.Row(side, main, sizing_mode="stretch_width")

@@ -128,11 +128,14 @@ _METRIC = {
 }
 
 
-def published(experiment: str) -> dict[str, float]:
-    """The source's published values for an experiment, by metric name (claims P1–P13)."""
+def published(experiment: str) -> dict[str, str]:
+    """The source's published values for an experiment, by metric name, as printed (claims
+    P1–P13; "≈ 1" where the source says so)."""
     found = {}
     for claim in CLAIMS:
         for part in claim.parts:
             if isinstance(part, Quantity) and part.experiment == experiment:
-                found[_METRIC[part.label]] = part.published
+                v, d = part.published, part.decimals  # d = 1: a value in words
+                text = f"{v:.{d}f}" if d >= 2 else f"{v:g}"
+                found[_METRIC[part.label]] = f"≈ {text}" if "≈" in claim.claim else text
     return found

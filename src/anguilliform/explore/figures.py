@@ -111,8 +111,8 @@ class BodyView:
         return frame["time"]
 
 
-def _cell(value: Any, digits: int) -> str:
-    return "–" if value is None else f"{value:.{digits}f}"
+def _cell(value: Any, digits: int, factor: float = 1.0) -> str:
+    return "–" if value is None else f"{factor * value:.{digits}f}"
 
 
 #: The table's rows: metric, label, digits shown.
@@ -124,12 +124,14 @@ ROWS = (
     ("slip", "slip (swimming / curvature wave speed)", 3),
     ("phase_lag_24", "phase lag at 24 % of the body", 3),
     ("phase_lag_76", "phase lag at 76 % of the body", 3),
-    ("work_net", "net muscle work per cycle", 6),
+    ("work_net", "net muscle work per cycle", 3),
 )
+#: Shown in another unit than the metric's: metric -> (unit, factor).
+SHOWN_IN = {"work_net": ("mJ/cycle", 1e3)}
 
 
 def metrics_table(
-    m: dict[str, Any], published: dict[str, float], source: str, control: dict[str, Any] | None
+    m: dict[str, Any], published: dict[str, str], source: str, control: dict[str, Any] | None
 ) -> str:
     """The metrics as an HTML table: this run, the source's value (``source`` names where it
     comes from) and, with ``control``, the control run's."""
@@ -139,13 +141,13 @@ def metrics_table(
     head = "<th>this run</th><th>source</th>" + ("<th>control</th>" if control else "")
     rows = []
     for key, label, digits in ROWS:
-        unit = METRIC_UNITS.get(key, "")
+        unit, factor = SHOWN_IN.get(key, (METRIC_UNITS.get(key, ""), 1.0))
         unit = "" if unit == "1" else unit
-        src = f"{published[key]:g}" if key in published else ""
-        src = src or (f"{lamprey[key]:g} (lamprey)" if key in lamprey else "–")
-        cells = f'<td class="num" id="m-{key}">{_cell(m.get(key), digits)}</td><td class="num">{src}</td>'
+        src = published.get(key) or (f"{lamprey[key]:.2f} (lamprey)" if key in lamprey else "–")
+        value = _cell(m.get(key), digits, factor)
+        cells = f'<td class="num" id="m-{key}">{value}</td><td class="num">{src}</td>'
         if control:
-            cells += f'<td class="num">{_cell(control.get(key), digits)}</td>'
+            cells += f'<td class="num">{_cell(control.get(key), digits, factor)}</td>'
         rows.append(f"<tr><td>{label}</td><td>{unit}</td>{cells}</tr>")
     notes = "".join(
         f"<li>{html.escape(k)}: {html.escape(str(v))}</li>"
@@ -153,6 +155,6 @@ def metrics_table(
     )
     return (
         f'<table class="metrics"><tr><th>quantity</th><th>unit</th>{head}</tr>{"".join(rows)}</table>'
-        f'<p class="source">source: {html.escape(source)}</p>'
+        f'<p class="source">{html.escape(source)}</p>'
         + (f'<ul class="notes">{notes}</ul>' if notes else "")
     )

@@ -67,7 +67,7 @@ class Runner:
     # ---- the worker ----------------------------------------------------------------------------
 
     def _start_worker(self) -> None:
-        log = open(self.cache / "worker.log", "a")  # noqa: SIM115 (the worker's stderr, kept open)
+        log = open(self.cache / "worker.log", "a")  # the worker's stderr, open while it runs
         self._proc = subprocess.Popen(
             [sys.executable, "-m", "anguilliform.explore.worker"],
             stdin=subprocess.PIPE,
