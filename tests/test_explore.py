@@ -136,7 +136,7 @@ def wait_for(what, timeout=180.0):
         value = what()
         if value:
             return value
-        time.sleep(0.05)
+        time.sleep(0.2)  # each look walks the page's shadow roots: keep the browser free
     pytest.fail(f"timed out after {timeout:g} s waiting for {what.__doc__ or what}")
 
 
@@ -146,7 +146,7 @@ def shown_hash(driver, expected, timeout=180.0):
     while time.monotonic() < deadline:
         if text(driver, "#run-hash") == expected[:12]:
             return
-        time.sleep(0.05)
+        time.sleep(0.2)  # each look walks the page's shadow roots: keep the browser free
     said = {k: text(driver, k) for k in (".status", "#cli", ".error")}
     pytest.fail(f"the page did not show run {expected[:12]} in {timeout:g} s: {said}")
 
@@ -224,8 +224,15 @@ def test_downloaded_configuration_reruns_to_the_same_metrics(page, downloads):
     assert stored.metrics()["wave_speed_ratio"] == m["wave_speed_ratio"]
 
 
+@pytest.mark.slow  # ten runs and their figures: tens of seconds
 def test_time_from_a_slider_move_to_the_updated_figures(page, tmp_path):
-    """Ten moves, each to a configuration not yet run (N = 21); no timed assertion."""
+    """Ten moves, each to a configuration not yet run (N = 21); no timed assertion. A fresh page
+    first (a typed value outside the slider's travel moves the slider's grid), whose first move
+    is to the run already made (E = 1100 Pa), untimed."""
+    page.refresh()
+    shown_hash(page, config_hash(load_config("control").to_toml()))
+    press_right(page)
+    shown_hash(page, config_hash(load_config("control", {E_KEY: 1100.0}).to_toml()))
     times = []
     for _ in range(10):
         t0 = time.perf_counter()

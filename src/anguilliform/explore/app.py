@@ -74,7 +74,7 @@ class Explorer:
         self.passage = pn.pane.Matplotlib(None, dpi=80, tight=True, format="png", height=380)
         self.phase = pn.pane.Matplotlib(None, dpi=80, tight=True, format="png", height=380)
         self.table = pn.pane.HTML("", stylesheets=[CSS])
-        self.player = pn.widgets.Player(start=0, end=1, value=0, interval=60, loop_policy="loop",
+        self.player = pn.widgets.Player(start=0, end=1, value=0, interval=100, loop_policy="loop",
                                         show_loop_controls=False, width=300, direction=1)  # fmt: skip
         self.player.param.watch(lambda e: self.body.show(int(e.new)), "value")
         self._sync_widgets()
@@ -93,7 +93,7 @@ class Explorer:
         self.errors: dict[str, pn.pane.HTML] = {}
         for n in controls.NUMBERS:
             kind = pn.widgets.EditableIntSlider if n.integer else pn.widgets.EditableFloatSlider
-            w = kind(name=n.title, start=n.start, end=n.end, step=n.step, width=300,
+            w: Any = kind(name=n.title, start=n.start, end=n.end, step=n.step, width=300,
                      css_classes=[_css_class(n.key)])  # fmt: skip
             w.param.watch(lambda e, k=n.key: self._changed(k), "value_throttled")
             w.param.watch(lambda e, k=n.key: self._typed(k), "value")
@@ -267,7 +267,8 @@ class Explorer:
             self.table,
             sizing_mode="stretch_width",
         )
-        pn.state.curdoc.title = "anguilliform explore"
+        if pn.state.curdoc is not None:
+            pn.state.curdoc.title = "anguilliform explore"
         pn.state.add_periodic_callback(self.poll, period=POLL_MS)
         pn.state.on_session_destroyed(lambda ctx: self._forget())
         return pn.Row(side, main, sizing_mode="stretch_width")

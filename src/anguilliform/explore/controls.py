@@ -101,7 +101,8 @@ def _get(config: Config, key: str) -> Any:
 def widget_values(preset: str, reading: str) -> dict[str, Any]:
     """Every control's value in the preset with the reading applied (what the widgets show)."""
     config = load_config(preset, _reading_overrides(preset, reading))
-    return {c.key: _get(config, c.key) for c in (*NUMBERS, *SWITCHES)}
+    keys = [n.key for n in NUMBERS] + [s.key for s in SWITCHES]
+    return {key: _get(config, key) for key in keys}
 
 
 def make_config(

@@ -66,7 +66,8 @@ class BodyView:
             toolbar_location="above",
             tools="pan,wheel_zoom,reset",
         )
-        self.fig.x_range, self.fig.y_range = Range1d(-0.3, 0.1), Range1d(-0.1, 0.1)
+        self.fig.x_range = Range1d(start=-0.3, end=0.1)
+        self.fig.y_range = Range1d(start=-0.1, end=0.1)
         self.src = {k: ColumnDataSource({"x": [], "y": []}) for k in ("body", "head", "trail")}
         self.src |= {k: ColumnDataSource({"xs": [], "ys": []}) for k in ("left", "right")}
         self.src["ghost"] = ColumnDataSource({"x": [], "y": []})
