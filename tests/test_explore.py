@@ -109,7 +109,7 @@ def page(server, downloads):
     opts.binary_location = CHROME
     for flag in CHROMIUM_FLAGS:
         opts.add_argument("--headless=new" if flag == "--headless" else flag)
-    opts.add_argument("--window-size=1400,1400")
+    opts.add_argument("--window-size=1400,1420")
     opts.add_experimental_option("prefs", {"download.default_directory": str(downloads)})
     driver = webdriver.Chrome(service=Service(DRIVER), options=opts)
     driver.execute_cdp_cmd(
@@ -184,6 +184,11 @@ def test_page_loads_with_the_control_run(page):
 
 
 def test_stiffness_slider_shows_the_ratio_of_the_same_run(page):
+    """With the control overlaid; ``ANGUILLIFORM_EXPLORE_SCREENSHOT=docs/figures/explore.png``
+    saves the page after the move (docs/explore.md)."""
+    find(page, "input", find(page, ".compare")).click()
+    _, control = api_metrics({})
+    wait_for(lambda: text(page, "#c-wave_speed_ratio") == f"{control['wave_speed_ratio']:.3f}")
     e = press_right(page)
     assert e == 1100.0
     wait_for(lambda: f"--set {E_KEY}=1100" in (text(page, "#cli") or ""))
@@ -191,7 +196,11 @@ def test_stiffness_slider_shows_the_ratio_of_the_same_run(page):
     shown_hash(page, config_hash(config.to_toml()))
     ratio = text(page, "#m-wave_speed_ratio")
     assert ratio == f"{m['wave_speed_ratio']:.3f}"
-    assert abs(m["wave_speed_ratio"] - 0.780) > 0.005  # the stiffer body's ratio has moved
+    assert abs(m["wave_speed_ratio"] - control["wave_speed_ratio"]) > 0.005  # it has moved
+    assert text(page, "#c-wave_speed_ratio") == f"{control['wave_speed_ratio']:.3f}"
+    if shot := os.environ.get("ANGUILLIFORM_EXPLORE_SCREENSHOT"):
+        time.sleep(2.0)  # the figures drawn, the animation under way
+        page.save_screenshot(shot)
 
 
 def test_a_refused_value_shows_the_message_beside_the_control(page):

@@ -108,7 +108,7 @@ class Explorer:
             self.widgets[s.key] = w
         for key in self.widgets:
             self.errors[key] = pn.pane.HTML("", stylesheets=[CSS], visible=False)
-        self.compare = pn.widgets.Checkbox(name="compare with control")
+        self.compare = pn.widgets.Checkbox(name="compare with control", css_classes=["compare"])
         self.compare.param.watch(lambda e: self._changed(None), "value")
         self.preset.param.watch(lambda e: self._preset_changed(), "value")
         self.reading.param.watch(lambda e: self._preset_changed(), "value")
@@ -221,8 +221,9 @@ class Explorer:
         m = res.metrics()
         self.body.load(frames(res), frames(other) if other else None)
         self.player.end = max(1, len(self.body.frames) - 1)
-        runs = [res, *([other] if other else [])]
-        for pane, fig in ((self.passage, plot_waves(res)), (self.phase, plot_phase(runs))):
+        runs, labels = [res, *([other] if other else [])], ["this run", "control"]
+        phase = plot_phase(runs, labels=labels[: len(runs)])
+        for pane, fig in ((self.passage, plot_waves(res)), (self.phase, phase)):
             old, pane.object = pane.object, fig
             if old is not None:
                 plt.close(old)

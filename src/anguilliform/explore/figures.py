@@ -148,7 +148,7 @@ def metrics_table(
         value = _cell(m.get(key), digits, factor)
         cells = f'<td class="num" id="m-{key}">{value}</td><td class="num">{src}</td>'
         if control:
-            cells += f'<td class="num">{_cell(control.get(key), digits, factor)}</td>'
+            cells += f'<td class="num" id="c-{key}">{_cell(control.get(key), digits, factor)}</td>'
         rows.append(f"<tr><td>{label}</td><td>{unit}</td>{cells}</tr>")
     notes = "".join(
         f"<li>{html.escape(k)}: {html.escape(str(v))}</li>"
