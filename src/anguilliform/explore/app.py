@@ -65,6 +65,7 @@ class Explorer:
         self.runner, self.owner = runner, uuid.uuid4().hex
         self.job: Job | None = None
         self.control_job: Job | None = None
+        self.displayed: Job | None = None  # the run on the page
         self.sets: dict[str, Any] = {}  # the --set overrides of the run asked for
         self.shown: tuple[str, str] | None = None  # (run key, control key) on the page
         self._syncing = False
@@ -76,7 +77,7 @@ class Explorer:
         self.table = pn.pane.HTML("", stylesheets=[CSS])
         self.player = pn.widgets.Player(start=0, end=1, value=0, interval=100, loop_policy="loop",
                                         show_loop_controls=False, width=300, direction=1)  # fmt: skip
-        self.player.param.watch(lambda e: self.body.show(int(e.new)), "value")
+        self.player.param.watch(lambda e: self._frame(int(e.new)), "value")
         self._sync_widgets()
         self._changed(None)
 
@@ -213,7 +214,8 @@ class Explorer:
         if job.state != "done":
             self.status.object = f'<p class="error">run {job.state}: {job.message}</p>'
             return
-        self._show(job, ctrl if ctrl is not None and ctrl.state == "done" else None)
+        with pn.io.hold():  # the figures, the table and the status arrive together
+            self._show(job, ctrl if ctrl is not None and ctrl.state == "done" else None)
 
     def _show(self, job: Job, ctrl: Job | None) -> None:
         res = _result(str(job.nc))
@@ -234,6 +236,7 @@ class Explorer:
             source += f", at the preset's own values (this run changes {', '.join(sets)})"
         self.table.object = metrics_table(m, controls.published(exp), source + "; phase lags: "
                                           "the lamprey's", other.metrics() if other else None)  # fmt: skip
+        self.displayed = job
         self.download_nc.filename = f"{job.config.name}_{job.key[:12]}.nc"
         self.download_toml.filename = f"{job.config.name}_{job.key[:12]}.toml"
         took = f"{job.wall_s:.2f} s" if job.wall_s else "from the cache"
@@ -244,11 +247,16 @@ class Explorer:
         self.runner.forget(self.owner)
         self.runner.forget(self.owner + ":control")
 
+    def _frame(self, k: int) -> None:
+        with pn.io.hold():  # the frame's sources in one message
+            self.body.show(k)
+
     def _netcdf(self) -> io.BytesIO:
-        return io.BytesIO(self.job.nc.read_bytes() if self.job else b"")
+        """The file of the run on the page (not of one still running)."""
+        return io.BytesIO(self.displayed.nc.read_bytes() if self.displayed else b"")
 
     def _toml(self) -> io.StringIO:
-        return io.StringIO(self.job.config.to_toml() if self.job else "")
+        return io.StringIO(self.displayed.config.to_toml() if self.displayed else "")
 
     # ---- the page ----------------------------------------------------------------------------
 

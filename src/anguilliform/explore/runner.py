@@ -67,18 +67,18 @@ class Runner:
     # ---- the worker ----------------------------------------------------------------------------
 
     def _start_worker(self) -> None:
-        log = open(self.cache / "worker.log", "a")  # the worker's stderr, open while it runs
+        self._log = open(self.cache / "worker.log", "a")  # the worker's stderr, while it runs
         self._proc = subprocess.Popen(
             [sys.executable, "-m", "anguilliform.explore.worker"],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
-            stderr=log,
+            stderr=self._log,
             text=True,
             start_new_session=True,  # a terminal's Ctrl-C goes to the server, not to the worker
         )
         self._ready = False
-        reader = threading.Thread(target=self._read, args=(self._proc.stdout,), daemon=True)
-        reader.start()
+        self._reader = threading.Thread(target=self._read, args=(self._proc.stdout,), daemon=True)
+        self._reader.start()
 
     def _read(self, stream: IO[str] | None) -> None:
         """The worker's replies (its own thread): update the job, start the next one."""
@@ -94,12 +94,14 @@ class Runner:
                     job.wall_s = float(reply.get("wall_s", 0.0))
                     self._running = None
                 self._dispatch()
+        stream.close()
         with self._lock:  # the worker exited: fail its run, start another worker if in service
             if self._running is not None:
                 self._running.state = "failed"
                 self._running.message = f"the worker process exited (see {self.cache}/worker.log)"
                 self._running = None
             if self._proc is not None:
+                self._log.close()
                 self._start_worker()
 
     def _dispatch(self) -> None:
@@ -128,6 +130,9 @@ class Runner:
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             proc.kill()
+            proc.wait()
+        self._reader.join(timeout=10)
+        self._log.close()
 
     # ---- the sessions' requests --------------------------------------------------------------
 
