@@ -70,6 +70,13 @@ def test_controls_make_the_configuration_of_the_same_set_overrides():
     assert controls.published("no_taper")["wave_speed_ratio"] == "≈ 1"
     assert set(controls.experiments()) >= {"control", "no_damping", "no_lv", "turn"}
     assert "cpg" not in controls.experiments()
+    from anguilliform.experiments.readings import apply_reading, load_reading
+
+    over = apply_reading("control", load_reading("best_fit"))
+    config, sets = controls.make_config(
+        "control", "best_fit", controls.widget_values("control", "best_fit")
+    )
+    assert sets == {} and config.to_toml() == load_config("control", over).to_toml()
 
 
 @pytest.fixture

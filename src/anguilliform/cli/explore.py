@@ -47,4 +47,7 @@ def explore_cmd(
         f"anguilliform explore: http://{'localhost' if host in LOOPBACK else host}:{port}/ (Ctrl-C stops it)",
         highlight=False,
     )
-    serve(port, host, reading, browser)
+    try:
+        serve(port, host, reading, browser)
+    except OSError as exc:  # e.g. the port is taken
+        fail(f"--host {host} --port {port}: cannot serve there ({exc.strerror or exc})")
