@@ -38,10 +38,13 @@ from selenium.webdriver.common.keys import Keys  # noqa: E402
 
 CHROME = shutil.which("chromium")
 DRIVER = shutil.which("chromedriver")
-pytestmark = pytest.mark.skipif(
-    CHROME is None or DRIVER is None,
-    reason="no Chromium or chromedriver (apt-get install chromium chromium-driver)",
-)
+pytestmark = [
+    pytest.mark.skipif(
+        CHROME is None or DRIVER is None,
+        reason="no Chromium or chromedriver (apt-get install chromium chromium-driver)",
+    ),
+    pytest.mark.slow,  # a server, a browser and a dozen runs: about a minute (CI's slow job)
+]
 
 #: The first match of a CSS selector through every shadow root (Panel renders into them), and
 #: its text read in the same call (an HTML pane replaces its elements when it changes).
@@ -233,7 +236,6 @@ def test_downloaded_configuration_reruns_to_the_same_metrics(page, downloads):
     assert stored.metrics()["wave_speed_ratio"] == m["wave_speed_ratio"]
 
 
-@pytest.mark.slow  # ten runs and their figures: tens of seconds
 def test_time_from_a_slider_move_to_the_updated_figures(page, tmp_path):
     """Ten moves, each to a configuration not yet run (N = 21); no timed assertion. A fresh page
     first (a typed value outside the slider's travel moves the slider's grid), whose first move

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 from bokeh.models import ColumnDataSource, Range1d
+from bokeh.models.annotations import LegendItem
 from bokeh.plotting import figure
 
 from ..analysis.metrics import METRIC_UNITS
@@ -72,8 +73,8 @@ class BodyView:
         self.src |= {k: ColumnDataSource({"xs": [], "ys": []}) for k in ("left", "right")}
         self.src["ghost"] = ColumnDataSource({"x": [], "y": []})
         f = self.fig
-        f.line("x", "y", source=self.src["ghost"], color="#999999", line_width=3, alpha=0.6,
-               legend_label="control")  # fmt: skip
+        self._ghost = f.line("x", "y", source=self.src["ghost"], color="#999999", line_width=3,
+                             alpha=0.6, legend_label="control")  # fmt: skip
         f.line("x", "y", source=self.src["trail"], color="#2ca02c", line_width=1.5,
                legend_label="centre of mass")  # fmt: skip
         f.line("x", "y", source=self.src["body"], color="#333333", line_width=4)
@@ -98,6 +99,9 @@ class BodyView:
         self.fig.y_range.update(start=mid - half, end=mid + half)
         if not self.ghost:
             self.src["ghost"].data = {"x": [], "y": []}
+        for item in self.fig.legend.items:  # the control's entry only when it is drawn
+            if isinstance(item, LegendItem) and self._ghost in item.renderers:
+                item.visible = bool(self.ghost)
         self.show(0)
 
     def show(self, k: int) -> float:
