@@ -16,8 +16,6 @@ from rich.markup import escape
 from rich.table import Table
 from typer.core import TyperCommand, TyperGroup
 
-from ..config import ConfigError
-
 err = Console(stderr=True)
 out = Console()
 
@@ -64,12 +62,17 @@ def flag(*decls: str, help: str) -> Any:
 
 
 class _FlagHelp:
-    """Mixin: the --help option reads as a flag (typer shows ``--help <bool>``)."""
+    """Mixin: the --help option reads as a flag (typer shows ``--help <bool>``).
+
+    Its default is False, not typer's None: a plain bool skips typer's pydantic coercion, so that
+    ``anguilliform COMMAND --help`` (the group's absent --help is processed first) does not import
+    pydantic."""
 
     def get_help_option(self, ctx: Any) -> Any:
         option = super().get_help_option(ctx)  # type: ignore[misc]
         if option is not None:
             option.metavar = ""
+            option.default = False
         return option
 
 
@@ -184,6 +187,7 @@ def reading_overrides_for(preset: str, reading: str | None) -> dict[str, Any]:
     """The overrides of a reading overlay applied to a preset ({} without --reading)."""
     if reading is None:
         return {}
+    from ..config import ConfigError
     from ..experiments.readings import FITTED_LABEL, apply_reading, load_reading
 
     try:
@@ -199,24 +203,31 @@ def print_metrics(metrics: dict[str, Any], title: str) -> None:
     is null), one line each."""
     from ..analysis.metrics import METRIC_UNITS
 
-    table = Table(title=title, show_header=True)
-    table.add_column("metric")
-    table.add_column("value", justify="right")
-    table.add_column("unit")
-
     def cell(v: Any) -> str:
         return f"{v:.6g}" if isinstance(v, float) else str(v)
 
+    rows: list[tuple[str, str, str]] = []
     for k, v in metrics.items():
         unit = METRIC_UNITS.get(k, "")
         if k == "notes":  # {metric: why it is null}: printed below the table
             continue
         if isinstance(v, dict):  # e.g. wave_speed_ratio_variants: one row per variant
-            for sub, x in v.items():
-                table.add_row(f"{k}.{sub}", cell(x), unit)
+            rows.extend((f"{k}.{sub}", cell(x), unit) for sub, x in v.items())
         else:
-            table.add_row(k, cell(v), unit)
-    out.print(table)
+            rows.append((k, cell(v), unit))
+    # every cell in full (no ellipsis): each column as wide as its longest cell, the table wider
+    # than the terminal if it must be
+    widths = [
+        max(len(c) for c in col) for col in zip(("metric", "value", "unit"), *rows, strict=True)
+    ]
+    table = Table(title=title, show_header=True)
+    for name, w in zip(("metric", "value", "unit"), widths, strict=True):
+        table.add_column(
+            name, justify="right" if name == "value" else "left", no_wrap=True, min_width=w
+        )
+    for row in rows:
+        table.add_row(*row)
+    out.print(table, width=max(out.width, sum(widths) + 3 * len(widths) + 1), crop=False)
     for k, why in (metrics.get("notes") or {}).items():
         out.print(f"note: {k}: {why}", highlight=False, soft_wrap=True)
 

@@ -9,9 +9,6 @@ from typing import Annotated
 
 import typer
 
-from .._version import __version__
-from ..config import ConfigError, load_config
-from ..config.symbols import annotated_toml
 from ._common import Command, Group, ReadingOpt, SetOpt, fail, parse_sets, reading_overrides_for
 
 config_app = typer.Typer(
@@ -28,6 +25,10 @@ def config_show(
     """Print the resolved configuration (extends chain, reading and --set applied) as TOML, each
     key with its unit and paper symbol as a trailing comment; `anguilliform run` accepts it back
     (`config show control --set body.taper=0 > mine.toml && anguilliform run mine.toml`)."""
+    from .._version import __version__
+    from ..config import ConfigError, load_config
+    from ..config.symbols import annotated_toml
+
     overrides = {**reading_overrides_for(name, reading), **parse_sets(set_)}
     try:
         config = load_config(name, overrides)

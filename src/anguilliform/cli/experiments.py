@@ -11,7 +11,6 @@ from typing import Annotated
 
 import typer
 
-from ..config import ConfigError, load_config
 from ._common import (
     LocalJobsOpt,
     ReadingOpt,
@@ -51,6 +50,7 @@ def calibrate_cmd(
     Without arguments: the control case, as shipped. With a preset, --set or --n-links: c_zeta
     recalibrated for a modified body or a finer chain (the same target ratio).
     """
+    from ..config import load_config
     from ..experiments.calibrate import calibrate
 
     if not 0 < lo < hi:
@@ -88,6 +88,8 @@ def _calibration_overrides(
 ) -> dict[str, object]:
     """The --set and --n-links overrides, checked now (exit 2 before any run); c_zeta itself is
     what calibrate finds, never given."""
+    from ..config import ConfigError, load_config
+
     overrides: dict[str, object] = dict(parse_sets(sets))
     if n_links is not None:
         overrides["simulation.n_links"] = n_links
@@ -189,6 +191,7 @@ def sweep_cmd(
     Ctrl-C (exit 130) or SIGTERM (exit 143) stops the workers and keeps every finished run: rerun
     the same command to resume.
     """
+    from ..config import ConfigError
     from ..experiments._workers import Interrupted, interrupts
     from ..experiments.sweep import load_sweep, run_sweep
 
@@ -261,6 +264,7 @@ def sweep_report_cmd(
     """Response plots, heat maps and Sobol' indices of a finished sweep; counts the points that
     did not swim steadily (transient metrics), draws them hollow and leaves them out of the
     Sobol' indices unless --include-transients."""
+    from ..config import ConfigError
     from ..experiments.sweep import sweep_report, unsteady_count
 
     if not (directory / "results.nc").exists():

@@ -91,6 +91,8 @@ def animate_cmd(
     ] = 5,
 ) -> None:
     """Animate a run: the body in the lab frame, muscles coloured, centre-of-mass trail."""
+    import sys
+
     from ..viz.plotting import animate
 
     if output.suffix not in (".gif", ".mp4"):
@@ -102,5 +104,8 @@ def animate_cmd(
         )
     check_writable(output, "--output")
     res = read_result(path)
-    n = animate(res, output, fps=fps, every=every)
+    try:
+        n = animate(res, output, fps=fps, every=every, progress=sys.stderr.isatty())
+    except OSError as exc:
+        fail_write(exc, output)
     out.print(f"wrote {output} ({n} frames)")

@@ -8,7 +8,6 @@ import sys
 from pathlib import Path
 from typing import Annotated, Any
 
-import numpy as np
 import typer
 from rich.table import Table
 
@@ -50,6 +49,8 @@ def _midline_table(path: Path) -> Any:
 
 
 def _analyse(table: Any, **kw: Any) -> dict[str, Any]:
+    import numpy as np
+
     from ..analysis.kinematics import analyse_midline
 
     try:
@@ -97,6 +98,8 @@ def analyse_cmd(
     as_json: Annotated[bool, flag("--json", help="print one JSON object (with units)")] = False,
 ) -> None:
     """Wave speed, wavelength, amplitudes, swimming speed and slip of a midline (lengths in BL)."""
+    import numpy as np
+
     from ..analysis.kinematics import KINEMATICS_UNITS
 
     res = _analyse(_midline_table(path), frequency=frequency, noise=noise, start=start)

@@ -6,7 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
 import typer
 from rich.table import Table
 
@@ -77,6 +76,8 @@ def muscle_isometric(
     csv: CsvOpt = False,
 ) -> None:
     """Isometric tetanus at several lengths (the source's Figure 5 left)."""
+    import numpy as np
+
     from ..experiments.protocols import isometric
     from ..viz.plotting import plot_isometric
 
@@ -149,6 +150,8 @@ def muscle_workloop(
     output: OutOpt = None,
 ) -> None:
     """Net work per cycle against stimulus phase, and force-length loops."""
+    import numpy as np
+
     from ..experiments.protocols import work_loop
     from ..viz.plotting import plot_workloop
 

@@ -7,14 +7,11 @@ import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
 import typer
 from rich.table import Table
 
-from .._version import provenance
-from ..config import Config, ConfigError, list_presets, load_config
 from ._common import (
     ReadingOpt,
     SetOpt,
@@ -28,12 +25,17 @@ from ._common import (
     reading_overrides_for,
 )
 
+if TYPE_CHECKING:
+    from ..config import Config
+
 #: Above this estimated size of a result file (bytes), ``run`` warns before starting.
 LARGE_OUTPUT_BYTES = 200e6
 
 
 def _json_default(o: Any) -> Any:
     """numpy scalars and arrays as plain JSON numbers and lists."""
+    import numpy as np
+
     if isinstance(o, np.generic):
         return o.item()
     if isinstance(o, np.ndarray):
@@ -67,6 +69,8 @@ def _configure(
     n_links: int | None,
 ) -> tuple[Config, Any]:
     """The validated configuration (reading, --set, --t-end, --n-links) and the restart result."""
+    from ..config import ConfigError, load_config
+
     previous = None if restart is None else _restart_from(restart, t_end, overrides)
     if t_end is not None:
         overrides["simulation.t_end"] = t_end
@@ -177,6 +181,7 @@ def _report(
         info(f"wrote {path.with_suffix('.png')}", highlight=False, soft_wrap=True)
     _warn_if_unsteady(metrics, config)
     if as_json:
+        from .._version import provenance
         from ..analysis.metrics import METRIC_UNITS
 
         units = {k: METRIC_UNITS.get(k, "") for k in metrics}
@@ -248,6 +253,8 @@ def run(
 
 def presets() -> None:
     """List the shipped presets with a one-line description."""
+    from ..config import list_presets
+
     table = Table(show_header=True)
     table.add_column("preset")
     table.add_column("description")

@@ -6,16 +6,17 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ..analysis.passage import unwrap_times
 from ..analysis.swimming import last_cycle
 from ..analysis.waves import wave_analysis
 from ..driver import Result
+from .animation import animate
 
 __all__ = [
     "LAMPREY_PHASE_LAG",
+    "animate",
     "plot_muscles",
     "plot_path",
     "plot_phase",
@@ -332,55 +333,3 @@ def plot_work(results: list[Result], joints: tuple[int, int] = (3, 18)) -> Figur
     a2.legend(fontsize=7)
     fig.tight_layout()
     return fig
-
-
-def animate(res: Result, path: Any, *, fps: int = 20, every: int = 1, trail: float = 3.0) -> int:
-    """Write an animation (GIF, or MP4 when an ffmpeg writer is installed) of the body in the lab
-    frame with the stimulated muscles coloured on each side, the centre-of-mass path trailing
-    ``trail`` seconds, and a time stamp. Returns the number of frames."""
-    import imageio.v3 as iio
-
-    ds, cfg = res.dataset, res.config
-    length = cfg.body.length
-    h = length / cfg.simulation.n_links
-    t = ds["time"].values
-    idx = np.arange(0, t.size, max(1, every))
-    cx, cy = ds["com_x"].values, ds["com_y"].values
-    half_w, half_h = 1.25 * length, 0.75 * length  # camera follows the centre of mass
-    frames = []
-    # an Agg canvas of its own: the frames are read from its pixel buffer whatever the backend
-    fig = Figure(figsize=(6, 4), dpi=90)
-    canvas = FigureCanvasAgg(fig)
-    ax = fig.subplots()
-    for i in idx.tolist():
-        ax.clear()
-        pts = centreline(ds, i, h)
-        ax.plot(pts[:, 0], pts[:, 1], color="0.2", lw=2)
-        ax.plot(pts[0, 0], pts[0, 1], "ko", ms=4)
-        if "activation" in ds:
-            act = ds["activation"].values[i]
-            phi = ds["phi"].values[i]
-            for side, col, sgn in ((0, "tab:red", -1.0), (1, "tab:blue", 1.0)):
-                for j in np.flatnonzero(act[side] > 0.5):
-                    seg = pts[j : j + 3]
-                    nrm = np.stack([-np.sin(phi[j : j + 2]), np.cos(phi[j : j + 2])], -1).mean(0)
-                    off = sgn * 0.02 * length * nrm
-                    ax.plot(seg[:, 0] + off[0], seg[:, 1] + off[1], color=col, lw=3)
-        sel = (t >= t[i] - trail) & (t <= t[i])
-        ax.plot(ds["com_x"].values[sel], ds["com_y"].values[sel], color="tab:green", lw=1)
-        ax.set_xlim(cx[i] - half_w, cx[i] + half_w)
-        ax.set_ylim(cy[i] - half_h, cy[i] + half_h)
-        ax.set_aspect("equal")
-        ax.set_title(
-            f"{cfg.name}   t = {t[i]:6.2f} s   (red: left muscles on, blue: right; green: COM path)",
-            fontsize=8,
-        )
-        ax.set_xlabel("x (m)")
-        canvas.draw()
-        frames.append(np.asarray(canvas.buffer_rgba())[..., :3].copy())
-    path = str(path)
-    if path.endswith(".mp4"):
-        iio.imwrite(path, np.stack(frames), fps=fps, codec="libx264")
-    else:
-        iio.imwrite(path, np.stack(frames), duration=1000 / fps, loop=0)
-    return len(frames)
