@@ -5,7 +5,7 @@ Public API (everything else is private)::
     from anguilliform import load_config, simulate, open_result
 
 The names are imported on first use (PEP 562 ``__getattr__``): ``import anguilliform`` and the
-command line's ``--version`` and ``--help`` load neither numba, xarray, scipy nor matplotlib.
+command line's ``--version`` and ``--help`` import neither numba, xarray, scipy nor matplotlib.
 """
 
 from __future__ import annotations
@@ -13,9 +13,8 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from ._version import __version__
-
 if TYPE_CHECKING:
+    from ._version import __version__
     from .config import Config, ConfigError, list_presets, load_config
     from .driver import Result, SimulationError, SimulationInterrupted, open_result, simulate
     from .model.muscle import MuscleParameters, muscle_parameters
@@ -23,6 +22,7 @@ if TYPE_CHECKING:
 
 #: Each public name and the module it is imported from on first use.
 _LAZY = {
+    "__version__": "._version",
     "Config": ".config",
     "ConfigError": ".config",
     "list_presets": ".config",

@@ -3,25 +3,42 @@ and the provenance every JSON output carries (:func:`provenance`)."""
 
 from __future__ import annotations
 
-import hashlib
 from functools import cache
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-try:
-    __version__ = version("anguilliform")
-except PackageNotFoundError:  # not installed (a bare source tree on sys.path)
-    __version__ = "0+unknown"
+if TYPE_CHECKING:
+    __version__: str
 
 #: The pinned dependency lock of a checkout or editable install (src/anguilliform/ -> root).
 LOCK_FILE = Path(__file__).resolve().parents[2] / "requirements.lock"
 
 
-def config_hash(config_toml: str, version: str = __version__) -> str:
+@cache
+def package_version() -> str:
+    """The installed distribution's version ("0+unknown" for a bare source tree on sys.path)."""
+    from importlib.metadata import PackageNotFoundError, version  # ~50 ms: only when asked
+
+    try:
+        return version("anguilliform")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+def __getattr__(name: str) -> Any:
+    """``__version__``, read from the installed metadata on first use (PEP 562)."""
+    if name == "__version__":
+        return package_version()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def config_hash(config_toml: str, version: str | None = None) -> str:
     """sha256 (hex) of a resolved configuration (its full TOML, as stored in every result file)
-    and the package version: what determines a run's result. Its first 20 digits are the run's
-    sweep point key (experiments/sweep: ``point_key``)."""
+    and the package version (default: this one): what determines a run's result. Its first 20
+    digits are the run's sweep point key (experiments/sweep: ``point_key``)."""
+    import hashlib
+
+    version = package_version() if version is None else version
     return hashlib.sha256(f"anguilliform {version}\n{config_toml}".encode()).hexdigest()
 
 
@@ -29,6 +46,8 @@ def config_hash(config_toml: str, version: str = __version__) -> str:
 def lock_hash() -> str | None:
     """sha256 (hex) of ``requirements.lock`` at the repository root; None without the file (an
     installed wheel, or a checkout before the lock existed)."""
+    import hashlib
+
     try:
         return hashlib.sha256(LOCK_FILE.read_bytes()).hexdigest()
     except OSError:
@@ -43,7 +62,7 @@ def provenance(config: Any = None) -> dict[str, str | None]:
     """
     toml = config.to_toml() if hasattr(config, "to_toml") else config
     return {
-        "anguilliform_version": __version__,
+        "anguilliform_version": package_version(),
         "config_hash": None if toml is None else config_hash(str(toml)),
         "lock_hash": lock_hash(),
     }

@@ -10,7 +10,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.table import Table
 
 from ._common import (
     ReadingOpt,
@@ -253,6 +252,8 @@ def run(
 
 def presets() -> None:
     """List the shipped presets with a one-line description."""
+    from rich.table import Table
+
     from ..config import list_presets
 
     table = Table(show_header=True)
