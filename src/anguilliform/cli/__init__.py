@@ -86,7 +86,7 @@ def _version_callback(value: bool) -> None:
     if value:
         from .._version import __version__
 
-        typer.echo(f"anguilliform {__version__}")
+        out.print(f"anguilliform {__version__}", highlight=False)
         raise typer.Exit()
 
 

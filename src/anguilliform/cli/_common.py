@@ -8,33 +8,16 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, NoReturn, cast
+from typing import Annotated, Any, NoReturn
 
 import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
 from typer.core import TyperCommand, TyperGroup
 
-if TYPE_CHECKING:
-    from rich.console import Console
-
-
-class _LazyConsole:
-    """A rich Console made on first use: importing rich costs a tenth of a second of start-up,
-    which ``--version`` does not need."""
-
-    def __init__(self, **options: Any) -> None:
-        self._options = options
-        self._console: Any = None
-
-    def __getattr__(self, name: str) -> Any:
-        if self._console is None:
-            from rich.console import Console
-
-            self._console = Console(**self._options)
-        return getattr(self._console, name)
-
-
-err = cast("Console", _LazyConsole(stderr=True))
-out = cast("Console", _LazyConsole())
+err = Console(stderr=True)
+out = Console()
 
 
 def fail(message: str, code: int = 2) -> NoReturn:
@@ -67,8 +50,6 @@ def some_failed(failed: int, total: int, what: str, where: str) -> None:
 
 def plain(message: str) -> str:
     """``message`` printed as is: ``[fixed]``, ``[parameters]`` are not rich markup."""
-    from rich.markup import escape
-
     return escape(message)
 
 
@@ -220,8 +201,6 @@ def reading_overrides_for(preset: str, reading: str | None) -> dict[str, Any]:
 def print_metrics(metrics: dict[str, Any], title: str) -> None:
     """The metrics as a table (metric, value, unit) on stdout, then their ``notes`` (why a metric
     is null), one line each."""
-    from rich.table import Table
-
     from ..analysis.metrics import METRIC_UNITS
 
     def cell(v: Any) -> str:

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich.table import Table
 
 from ._common import Group, check_writable, fail, fail_write, flag, out, ranged, read_result
 
@@ -98,7 +99,6 @@ def analyse_cmd(
 ) -> None:
     """Wave speed, wavelength, amplitudes, swimming speed and slip of a midline (lengths in BL)."""
     import numpy as np
-    from rich.table import Table
 
     from ..analysis.kinematics import KINEMATICS_UNITS
 
@@ -142,8 +142,6 @@ def compare_cmd(
     start: StartOpt = 0.1,
 ) -> None:
     """The animal's and the model's analyses side by side (table; figure with -o)."""
-    from rich.table import Table
-
     from ..analysis.kinematics import KINEMATICS_UNITS, analyse_midline
     from ..analysis.midline import midline_table, model_midline
 

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
+from rich.table import Table
 
 from ._common import Command, Group, fail, flag, floats_in, out, parse_floats, ranged
 
@@ -190,8 +191,6 @@ def muscle_fit(
     ),
 ) -> None:
     """Fit muscle parameters to recorded force traces (scipy least_squares)."""
-    from rich.table import Table
-
     from ..experiments.protocols import fit_muscle, read_traces, simulate_trace
     from ..viz.plotting import plot_fit
 

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
+from rich.table import Table
 
 from ._common import (
     ReadingOpt,
@@ -252,8 +253,6 @@ def run(
 
 def presets() -> None:
     """List the shipped presets with a one-line description."""
-    from rich.table import Table
-
     from ..config import list_presets
 
     table = Table(show_header=True)

@@ -111,16 +111,20 @@ class _Scene:
         )
         white, black, grey, red, blue, green = COLOURS
         self.fig.set_facecolor(white)
-        (self.trail,) = ax.plot([], [], color=green, lw=1, animated=True)
-        (self.body,) = ax.plot([], [], color=grey, lw=2, animated=True)
-        (self.head,) = ax.plot([], [], "o", color=black, ms=4, animated=True)
+        # drawn in this order (zorder): body, head, muscles over the body, trail, time stamp
+        (self.body,) = ax.plot([], [], color=grey, lw=2, zorder=2.0, animated=True)
+        (self.head,) = ax.plot([], [], "o", color=black, ms=4, zorder=2.1, animated=True)
         self.sides = [
-            LineCollection([], colors=col, linewidths=3, animated=True) for col in (red, blue)
+            LineCollection([], colors=col, linewidths=3, zorder=2.2, animated=True)
+            for col in (red, blue)
         ]
         for lines in self.sides:
             ax.add_collection(lines)
-        self.clock = ax.text(0.02, 0.95, "", transform=ax.transAxes, fontsize=8, animated=True)
-        self.artists = [self.trail, *self.sides, self.body, self.head, self.clock]
+        (self.trail,) = ax.plot([], [], color=green, lw=1, zorder=2.3, animated=True)
+        self.clock = ax.text(
+            0.02, 0.95, "", transform=ax.transAxes, fontsize=8, zorder=3.0, animated=True
+        )
+        self.artists = [self.body, self.head, *self.sides, self.trail, self.clock]
         self.centre: np.ndarray | None = None
         self.background: Any = None
 
