@@ -215,19 +215,20 @@ def print_metrics(metrics: dict[str, Any], title: str) -> None:
             rows.extend((f"{k}.{sub}", cell(x), unit) for sub, x in v.items())
         else:
             rows.append((k, cell(v), unit))
-    # every cell in full (no ellipsis): each column as wide as its longest cell, the table wider
-    # than the terminal if it must be
-    widths = [
-        max(len(c) for c in col) for col in zip(("metric", "value", "unit"), *rows, strict=True)
-    ]
-    table = Table(title=title, show_header=True)
-    for name, w in zip(("metric", "value", "unit"), widths, strict=True):
+    # every cell in full, never cut to "…": the value and unit columns as wide as their longest
+    # cell, a name too long for a narrow terminal folded onto the next line
+    table = Table(title=title, show_header=True, pad_edge=False)
+    table.add_column("metric", overflow="fold")
+    for i, name in ((1, "value"), (2, "unit")):
         table.add_column(
-            name, justify="right" if name == "value" else "left", no_wrap=True, min_width=w
+            name,
+            justify="right" if name == "value" else "left",
+            no_wrap=True,
+            min_width=max(len(name), *(len(r[i]) for r in rows)),
         )
     for row in rows:
         table.add_row(*row)
-    out.print(table, width=max(out.width, sum(widths) + 3 * len(widths) + 1), crop=False)
+    out.print(table)
     for k, why in (metrics.get("notes") or {}).items():
         out.print(f"note: {k}: {why}", highlight=False, soft_wrap=True)
 
