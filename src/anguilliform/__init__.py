@@ -20,7 +20,8 @@ if TYPE_CHECKING:
     from .model.muscle import MuscleParameters, muscle_parameters
     from .model.swimmer import Swimmer, state_labels
 
-#: Each public name and the module it is imported from on first use.
+#: Each public name and the module it is imported from on first use. A new public name: its
+#: module here, its import under TYPE_CHECKING above (for type checkers), its name in __all__.
 _LAZY = {
     "__version__": "._version",
     "Config": ".config",

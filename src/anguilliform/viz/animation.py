@@ -213,7 +213,7 @@ def _write_mp4(tmp: Path, frames: Iterator[np.ndarray], fps: int) -> int:
     if importlib.util.find_spec("av") is not None:
         import imageio.v3 as iio
 
-        with iio.imopen(tmp, "w", extension=".mp4", plugin="pyav") as file:
+        with iio.imopen(tmp, "w", extension=".mp4", plugin="pyav", container="mp4") as file:
             file.init_video_stream("libx264", fps=fps)
             for rgba in frames:
                 file.write_frame(np.ascontiguousarray(rgba[..., :3]))
@@ -226,7 +226,12 @@ def _write_mp4(tmp: Path, frames: Iterator[np.ndarray], fps: int) -> int:
         if writer is None:
             height, width = rgba.shape[:2]
             writer = imageio_ffmpeg.write_frames(
-                str(tmp), (width, height), fps=fps, codec="libx264", macro_block_size=2
+                str(tmp),
+                (width, height),
+                fps=fps,
+                codec="libx264",
+                macro_block_size=2,
+                output_params=["-f", "mp4"],  # the temporary file's name says no format
             )
             writer.send(None)  # start the encoder
         writer.send(np.ascontiguousarray(rgba[..., :3]))
