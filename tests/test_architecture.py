@@ -18,7 +18,7 @@ LAYERS = [
     {"driver"},
     {"viz"},
     {"experiments"},
-    {"cli", "__init__", "__main__"},
+    {"cli", "sweep", "__init__", "__main__"},
 ]
 RANK = {name: i for i, layer in enumerate(LAYERS) for name in layer}
 

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
@@ -23,7 +22,7 @@ def plot_cmd(
     ] = None,
 ) -> None:
     """Draw figures from a result file."""
-    from ..viz import plotting
+    from ..viz.accessor import figure_maker
 
     res = read_result(path)
     chosen = [
@@ -38,13 +37,6 @@ def plot_cmd(
         if v
     ]
     chosen = chosen or ["snapshots"]
-    makers: dict[str, Callable[[Any], Any]] = {
-        "snapshots": plotting.plot_snapshots,
-        "waves": plotting.plot_waves,
-        "muscles": plotting.plot_muscles,
-        "phase": plotting.plot_phase,
-        "path": plotting.plot_path,
-    }
     targets = {}
     for kind in chosen:
         if output is not None and len(chosen) == 1:
@@ -55,7 +47,7 @@ def plot_cmd(
         check_writable(targets[kind], "--output")
     for kind, target in targets.items():
         try:
-            fig = makers[kind](res)
+            fig = figure_maker(kind)(res)  # the figures of Result.plot
         except ValueError as exc:
             fail(f"--{kind}: {exc}")
         try:

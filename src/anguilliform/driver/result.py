@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import json
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,21 @@ from ..config import Config
 from ..model.swimmer import Swimmer
 from .dataset import build_dataset
 from .netcdf import read_dataset, write_dataset
+
+#: Accessors of :class:`Result` that the layers above provide (``plot``: the figures, from
+#: :mod:`anguilliform.viz.accessor`), registered with :func:`register_result_accessor`.
+_ACCESSORS: dict[str, Callable[[Result], Any]] = {}
+
+
+def register_result_accessor(name: str) -> Callable[[type], type]:
+    """Class decorator: ``Result.<name>`` returns an instance of the class made from the result
+    (xarray's accessor pattern; the figures live above the driver)."""
+
+    def register(cls: type) -> type:
+        _ACCESSORS[name] = cls
+        return cls
+
+    return register
 
 
 @dataclass
@@ -63,6 +79,18 @@ class Result:
         if self._metrics is None:
             return compute_metrics(self.dataset, self.config)
         return copy.deepcopy(self._metrics)
+
+    @property
+    def plot(self) -> Any:
+        """The figures of the run, the same as ``anguilliform plot`` draws, each returning a
+        matplotlib Figure: ``result.plot.waves()``, ``.snapshots()``, ``.muscles()``,
+        ``.phase()``, ``.path()`` (:class:`anguilliform.viz.accessor.ResultPlot`)."""
+        if "plot" not in _ACCESSORS:  # registered by the public API (``from anguilliform import``)
+            raise AttributeError(
+                "Result.plot: the figures are registered by the public API; use "
+                "anguilliform.simulate / anguilliform.open_result (or import anguilliform.viz.accessor)"
+            )
+        return _ACCESSORS["plot"](self)
 
     def to_netcdf(self, path: str | Path) -> Path:
         """Write the dataset to NetCDF (h5netcdf), atomically: a crash leaves no half file."""

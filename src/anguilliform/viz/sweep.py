@@ -24,17 +24,21 @@ def plot_response(
     log_params: Sequence[str] = (),
     title: str = "",
     steady: np.ndarray | None = None,
+    labels: dict[str, str] | None = None,
 ) -> Figure:
     """One metric against the varied keys, successful runs only: for a 2-D grid a heat map and
     one line per value of the second key; otherwise one scatter (or line) panel per key.
 
     ``steady`` (bool, (n_run,)): runs that swam steadily; the others (transient metrics) are drawn
-    as hollow markers (and ringed on a heat map). Default: every run steady."""
+    as hollow markers (and ringed on a heat map). Default: every run steady. ``labels``: the axis
+    label (with its unit) of a key or of ``metric.<name>``; default the key itself. A key in
+    ``log_params`` gets a log axis (on a heat map its cells are the grid's values, in order)."""
     ok = ds.status.values == "ok"
     steady = np.ones(ok.size, dtype=bool) if steady is None else np.asarray(steady, dtype=bool)
     y = ds[f"metric.{metric}"].values
+    lab = {**{p: p for p in params}, f"metric.{metric}": metric, **(labels or {})}
     if design == "grid" and len(params) == 2:
-        fig = _grid_2d(ds, params[0], params[1], metric, ok, y, steady)
+        fig = _grid_2d(ds, params[0], params[1], metric, ok, y, steady, lab, log_params)
     else:
         fig = Figure(figsize=(3.2 * len(params), 3))
         axes = fig.subplots(1, len(params), squeeze=False)
@@ -42,8 +46,8 @@ def plot_response(
             x = ds[p].values
             line = ax.plot(x[ok], y[ok], "-" if design == "grid" else "none", lw=1)[0]
             _markers(ax, x, y, ok, steady, line.get_color(), ms=3)
-            ax.set_xlabel(p, fontsize=8)
-            ax.set_ylabel(metric, fontsize=8)
+            ax.set_xlabel(lab[p], fontsize=8)
+            ax.set_ylabel(lab[f"metric.{metric}"], fontsize=8)
             if p in log_params:
                 ax.set_xscale("log")
     fig.suptitle(title, fontsize=9)
@@ -63,7 +67,15 @@ def _markers(
 
 
 def _grid_2d(
-    ds: Any, a: str, b: str, metric: str, ok: np.ndarray, y: np.ndarray, steady: np.ndarray
+    ds: Any,
+    a: str,
+    b: str,
+    metric: str,
+    ok: np.ndarray,
+    y: np.ndarray,
+    steady: np.ndarray,
+    lab: dict[str, str],
+    log_params: Sequence[str],
 ) -> Figure:
     va = sorted(set(ds[a].values[ok]))
     vb = sorted(set(ds[b].values[ok]))
@@ -75,9 +87,9 @@ def _grid_2d(
     im = ax1.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
     ax1.set_xticks(range(len(va)), [_tick(v) for v in va])
     ax1.set_yticks(range(len(vb)), [_tick(v) for v in vb])
-    ax1.set_xlabel(a)
-    ax1.set_ylabel(b)
-    fig.colorbar(im, ax=ax1, label=metric)
+    ax1.set_xlabel(lab[a])
+    ax1.set_ylabel(lab[b])
+    fig.colorbar(im, ax=ax1, label=lab[f"metric.{metric}"])
     bad = ok & ~steady
     if bad.any():  # unsteady cells ringed
         ax1.plot(
@@ -93,13 +105,15 @@ def _grid_2d(
         ax1.legend(fontsize=6)
     xa_all, xb_all = ds[a].values, ds[b].values
     for j, xb in enumerate(vb):
-        color = ax2.plot(va, grid[j], "-", lw=1, label=f"{b} = {_tick(xb)}")[0].get_color()
+        color = ax2.plot(va, grid[j], "-", lw=1, label=f"{lab[b]} = {_tick(xb)}")[0].get_color()
         row = ok & (xb_all == xb)
         for sel, face in ((row & steady, color), (row & ~steady, "none")):
             if sel.any():
                 ax2.plot(xa_all[sel], y[sel], "o", ms=3, mfc=face, mec=color, ls="none")
-    ax2.set_xlabel(a)
-    ax2.set_ylabel(metric)
+    ax2.set_xlabel(lab[a])
+    ax2.set_ylabel(lab[f"metric.{metric}"])
+    if a in log_params:
+        ax2.set_xscale("log")
     ax2.legend(fontsize=7)
     return fig
 
@@ -116,6 +130,7 @@ def plot_sobol(names: Sequence[str], indices: dict[str, dict[str, np.ndarray]]) 
         ax.bar(xs + 0.2, idx["ST"], 0.4, yerr=idx["ST_conf"], label="ST", capsize=2)
         ax.set_xticks(xs, [n.split(".")[-1] for n in names], rotation=30, fontsize=7)
         ax.set_title(m, fontsize=9)
+        ax.set_ylabel("Sobol' index (dimensionless)", fontsize=8)
         ax.legend(fontsize=7)
     fig.tight_layout()
     return fig

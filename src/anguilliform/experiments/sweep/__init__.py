@@ -27,7 +27,8 @@ values, every metric, status, error, wall time) is rewritten atomically from it.
 command computes only the points not yet in the journal.
 
 Modules: :mod:`.spec` (the specification and its points), :mod:`.run` (the engine),
-:mod:`.journal` (the record of finished runs and the results table), :mod:`.report`.
+:mod:`.journal` (the record of finished runs and the results table), :mod:`.table` (the
+labelled dataset of a sweep directory), :mod:`.report`.
 """
 
 from .journal import Journal
@@ -42,7 +43,9 @@ from .spec import (
     SweepSpec,
     load_sweep,
     point_key,
+    sweep_spec,
 )
+from .table import open_sweep, read_sweep
 
 __all__ = [
     "CONNECT_TIMEOUT_S",
@@ -56,11 +59,14 @@ __all__ = [
     "SweepParameter",
     "SweepSpec",
     "load_sweep",
+    "open_sweep",
     "point_key",
+    "read_sweep",
     "run_point",
     "run_sweep",
     "sobol_indices",
     "steady_mask",
     "sweep_report",
+    "sweep_spec",
     "unsteady_count",
 ]

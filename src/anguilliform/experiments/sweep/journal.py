@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 
 from ..._io import atomic_path
+from ...driver import cf_global_attributes
+from .table import table_attrs
 
 _HELD = (signal.SIGINT, signal.SIGTERM)
 
@@ -121,7 +123,8 @@ class Journal:
 
     def write_table(self, keys: Sequence[str], attrs: dict[str, Any] | None = None) -> Path:
         """Rewrite results.nc atomically: one row per finished run, in design order; ``attrs``
-        become the file's global attributes (the sweep's provenance)."""
+        become the file's global attributes (the sweep's provenance), besides the CF ones; every
+        column has its ``long_name`` and (numbers) ``units`` (:func:`.table.table_attrs`)."""
         import xarray as xr
 
         rows = [self.rows[k] for k in keys if k in self.rows]
@@ -151,10 +154,13 @@ class Journal:
         data["error"] = ("run", np.array([r["error"] for r in rows], dtype=object))
         data["wall_time_s"] = ("run", np.array([r["wall_time_s"] for r in rows], dtype=float))
         data["index"] = ("run", np.array([r["index"] for r in rows], dtype=int))
+        data = {k: (dim, v, table_attrs(k, v)) for k, (dim, v) in data.items()}
+        run = np.array([r["key"] for r in rows], dtype=object)
+        title = f"anguilliform sweep table ({self.out.name}): one row per finished run"
         ds = xr.Dataset(
             data,
-            coords={"run": np.array([r["key"] for r in rows], dtype=object)},
-            attrs=dict(attrs or {}),
+            coords={"run": ("run", run, table_attrs("run", run))},
+            attrs={**cf_global_attributes(title, "sweep"), **(attrs or {})},
         )
         target = self.out / "results.nc"
         with atomic_path(target) as tmp:

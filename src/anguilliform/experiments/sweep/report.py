@@ -7,7 +7,6 @@ so are points whose metric is null (NaN in the table)."""
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -15,8 +14,11 @@ from typing import Any
 import numpy as np
 
 from ..._io import write_text_atomic
+from ...analysis.metrics import METRIC_UNITS
 from ...config import ConfigError
+from ...config.symbols import parameter_rows
 from .spec import SweepSpec
+from .table import read_sweep
 
 __all__ = ["DEFAULT_METRICS", "sobol_indices", "steady_mask", "sweep_report", "unsteady_count"]
 
@@ -70,7 +72,8 @@ def sweep_report(
         if spec.parameters
         else sorted({k for p in spec.points_list for k in p})
     )
-    log_params = [k for k, p in spec.parameters.items() if p.get("scale") == "log"]
+    log_params = [k for k in params if _log_spaced(spec, k)]
+    labels = {k: axis_label(k) for k in [*params, *(f"metric.{m}" for m in metrics)]}
     lines = _summary(spec, ds, ok) + _unsteady_section(ds, ok, steady, include_transients)
     figs = []
     for m in metrics:
@@ -82,6 +85,7 @@ def sweep_report(
             log_params=log_params,
             title=f"{spec.name}: {m}",
             steady=steady,
+            labels=labels,
         )
         save_png(fig, out / f"response_{m}.png", dpi=100)
         figs.append(f"response_{m}.png")
@@ -89,20 +93,84 @@ def sweep_report(
         use = ok if include_transients else ok & steady
         lines += _sobol_section(out, spec, ds, ok, use, metrics, figs)
     lines += [f"![{f}]({f})\n" for f in figs]
+    lines += _points_section(ds, params, metrics, ok, steady)
     return write_text_atomic(out / "report.md", "\n".join(lines))
+
+
+def axis_label(key: str) -> str:
+    """An axis label with its unit: ``body.young_modulus`` -> ``body.young_modulus E (Pa)``,
+    ``metric.swim_speed`` -> ``swim_speed (BL/s)``; ``dimensionless`` for a ratio or count."""
+    if key.startswith("metric."):
+        name = key.removeprefix("metric.")
+        unit = METRIC_UNITS.get(name, "")
+        return f"{name} ({'0 or 1' if unit == 'boolean' else _shown_unit(unit)})"
+    row = next((r for r in parameter_rows() if r.key == key), None)
+    if row is None:
+        return key
+    symbol = f" {row.symbol}" if row.symbol and len(row.symbol) < 6 else ""
+    return f"{key}{symbol} ({_shown_unit(row.unit)})"
+
+
+def _shown_unit(unit: str) -> str:
+    return "dimensionless" if unit in ("", "1", "dimensionless") else unit
+
+
+def _log_spaced(spec: SweepSpec, key: str) -> bool:
+    """A parameter drawn on a log axis: ``scale = "log"``, or grid values (at least three, all
+    positive) in a geometric progression that is not also an arithmetic one."""
+    p = spec.parameters.get(key, {})
+    if p.get("scale") == "log":
+        return True
+    vals = p.get("values") or []
+    if len(vals) < 3 or not all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals
+    ):
+        return False
+    v = np.sort(np.asarray(vals, dtype=float))
+    if v[0] <= 0:
+        return False
+    ratios, steps = v[1:] / v[:-1], np.diff(v)
+    return bool(np.allclose(ratios, ratios[0], rtol=1e-6) and not np.allclose(steps, steps[0]))
+
+
+def _mark(ok: bool, steady: bool) -> str:
+    return "✗ failed" if not ok else ("✓ steady" if steady else "○ not steady")
+
+
+def _points_section(
+    ds: Any, params: Sequence[str], metrics: Sequence[str], ok: np.ndarray, steady: np.ndarray
+) -> list[str]:
+    """The table of every point: its index, the varied values, the chosen metrics (units in
+    the header) and a mark (✓ steady, ○ not steady: transient metrics, ✗ failed)."""
+    head = [
+        "point",
+        *(axis_label(p) for p in params),
+        *(axis_label(f"metric.{m}") for m in metrics),
+    ]
+    lines = [
+        "## Every point\n",
+        "✓ steady, ○ not steady (transient metrics), ✗ failed (its error in the table above).\n",
+        "| " + " | ".join([*head, "outcome"]) + " |",
+        "|" + "---|" * (len(head) + 1),
+    ]
+    order = np.argsort(ds["index"].values, kind="stable")
+    for i in order:
+        cells = [str(int(ds["index"].values[i]))]
+        cells += [_cell(ds[p].values[i]) if p in ds else "–" for p in params]
+        cells += [_cell(ds[f"metric.{m}"].values[i]) for m in metrics]
+        lines.append("| " + " | ".join([*cells, _mark(bool(ok[i]), bool(steady[i]))]) + " |")
+    return [*lines, ""]
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, (float, np.floating)):
+        return "–" if not np.isfinite(v) else f"{v:.4g}"
+    return str(v)
 
 
 def _load(out: Path) -> tuple[SweepSpec, Any]:
     """The specification (``spec.json``) and the results table of a sweep directory."""
-    import xarray as xr
-
-    try:
-        spec_d = json.loads((out / "spec.json").read_text())
-        spec = SweepSpec(**{k: v for k, v in spec_d.items() if k in SweepSpec.__dataclass_fields__})
-        ds = xr.load_dataset(out / "results.nc", engine="h5netcdf")
-    except (OSError, ValueError, TypeError) as exc:
-        raise ConfigError(f"{out}: not a readable sweep directory ({exc})") from None
-    return spec, ds
+    return read_sweep(out)
 
 
 def _chosen_metrics(out: Path, ds: Any, metrics: Sequence[str] | None) -> list[str]:
@@ -124,6 +192,7 @@ def _summary(spec: SweepSpec, ds: Any, ok: np.ndarray) -> list[str]:
     """The report's heading, run counts and the table of failed runs."""
     lines = [
         f"# Sweep `{spec.name}`\n",
+        *([f"{spec.description}\n"] if spec.description else []),
         f"base `{spec.base}`, design `{spec.design}`, seed {spec.seed}, "
         f"{ds.sizes['run']} runs: {int(ok.sum())} ok, {int((~ok).sum())} failed; total run time "
         f"{float(ds.wall_time_s.sum()):.0f} s.\n",

@@ -32,6 +32,7 @@ __all__ = [
     "SweepSpec",
     "load_sweep",
     "point_key",
+    "sweep_spec",
 ]
 
 DESIGNS = ("grid", "points", "random", "lhs", "sobol")
@@ -342,7 +343,8 @@ def _digest(keys: Sequence[str]) -> str:
 
 
 def load_sweep(path: str | Path) -> SweepSpec:
-    """Read and validate a sweep specification; every point's configuration is validated too.
+    """Read and validate a sweep specification (a TOML file, or the name of a shipped one); every
+    point's configuration is validated too.
 
     Raises
     ------
@@ -367,12 +369,19 @@ def load_sweep(path: str | Path) -> SweepSpec:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: invalid TOML: {exc}") from None
+    return sweep_spec(data, name, where=str(source))
+
+
+def sweep_spec(data: dict[str, Any], name: str = "sweep", *, where: str = "") -> SweepSpec:
+    """A specification from its TOML tables as a mapping (the keys of docs/sweeps.md), validated
+    as :func:`load_sweep` validates a file; ``where`` (the file) prefixes the error messages."""
+    where = where or f"sweep {name!r}"
     try:
         f = SweepFile.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(f"{source}: {_format_errors(exc)}") from None
+        raise ConfigError(f"{where}: {_format_errors(exc)}") from None
     except ValueError as exc:  # from the dotted-key flattening
-        raise ConfigError(f"{source}: {exc}") from None
+        raise ConfigError(f"{where}: {exc}") from None
     params = {
         k: p.model_dump(exclude_none=True, exclude_defaults=True) for k, p in f.parameters.items()
     }
@@ -380,19 +389,11 @@ def load_sweep(path: str | Path) -> SweepSpec:
         for k, p in f.parameters.items():
             params[k]["scale"] = p.scale
     spec = SweepSpec(
-        name,
-        f.base,
-        f.design,
-        params,
-        dict(f.fixed),
-        [dict(p) for p in f.points],
-        f.samples,
-        f.seed,
-        f.max_worker_deaths,
-        f.description,
-    )
+        name, f.base, f.design, params, dict(f.fixed), [dict(p) for p in f.points],
+        f.samples, f.seed, f.max_worker_deaths, f.description,
+    )  # fmt: skip
     try:
         spec.resolve()  # validates every point's keys and ranges before any work
     except ConfigError as exc:
-        raise ConfigError(f"{source}: {exc}") from None
+        raise ConfigError(f"{where}: {exc}") from None
     return spec
