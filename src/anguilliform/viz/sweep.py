@@ -49,10 +49,18 @@ def plot_response(
             ax.set_xlabel(lab[p], fontsize=8)
             ax.set_ylabel(lab[f"metric.{metric}"], fontsize=8)
             if p in log_params:
-                ax.set_xscale("log")
+                _log_axis(ax, sorted(set(x[ok])) if design == "grid" else None)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def _log_axis(ax: Any, values: Sequence[Any] | None = None) -> None:
+    """A log x axis; with the grid's ``values``, ticked at them in plain numbers (500, 1000)."""
+    ax.set_xscale("log")
+    if values is not None:
+        ax.set_xticks(list(values), [_tick(v) for v in values])
+        ax.xaxis.set_minor_formatter("")
 
 
 def _markers(
@@ -113,7 +121,7 @@ def _grid_2d(
     ax2.set_xlabel(lab[a])
     ax2.set_ylabel(lab[f"metric.{metric}"])
     if a in log_params:
-        ax2.set_xscale("log")
+        _log_axis(ax2, va)
     ax2.legend(fontsize=7)
     return fig
 
