@@ -23,6 +23,7 @@ PAGES = ["index.html", "api.html", "gallery.html"]
 
 pytest.importorskip("sphinx", reason="the docs extra is not installed (pip install -e '.[docs]')")
 pytest.importorskip("myst_parser", reason="the docs extra is not installed")
+pytest.importorskip("myst_nb", reason="the notebooks extra is not installed")
 pytestmark = pytest.mark.skipif(
     CHROMIUM is None, reason="no Chromium on this machine (apt-get install chromium)"
 )
@@ -53,7 +54,8 @@ def _parse(html: str) -> _Links:
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
     out = tmp_path_factory.mktemp("site")
-    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    # the notebooks are executed by the CI's docs build; here only the site's links are checked
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "ANGUILLIFORM_NB_EXECUTE": "off"}
     cmd = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html"]
     run = subprocess.run(
         [*cmd, str(ROOT / "docs"), str(out)], capture_output=True, text=True, env=env, timeout=300

@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import importlib
 import inspect
 from typing import Any
 
@@ -62,16 +63,32 @@ def parameters_markdown() -> str:
     return "\n".join(lines) + "\n"
 
 
+def _attribute_doc(name: str) -> list[str]:
+    """The ``#:`` comment of a public constant in the module it is imported from."""
+    from sphinx.pycode import ModuleAnalyzer
+
+    module = importlib.import_module(anguilliform._LAZY[name], "anguilliform").__name__
+    return list(ModuleAnalyzer.for_module(module).find_attr_docs().get(("", name), []))
+
+
 def api_markdown() -> str:
     """One autodoc directive per public name, in ``__all__``'s order (reStructuredText: autodoc
-    writes reST, which MyST reads only inside ``eval-rst``)."""
+    writes reST, which MyST reads only inside ``eval-rst``): classes with their documented
+    members, the ``sweep`` module with its functions, constants as data."""
     lines = ["", "```{eval-rst}"]
     for name in anguilliform.__all__:
         if name.startswith("__"):
             continue
         obj = getattr(anguilliform, name)
-        kind = "autoclass" if inspect.isclass(obj) else "autofunction"
-        lines += [f".. {kind}:: anguilliform.{name}", ""]
+        if inspect.ismodule(obj):
+            lines += [f".. automodule:: anguilliform.{name}", "   :members:", ""]
+        elif inspect.isclass(obj):
+            lines += [f".. autoclass:: anguilliform.{name}", "   :members:", ""]
+        elif callable(obj):
+            lines += [f".. autofunction:: anguilliform.{name}", ""]
+        else:  # a constant: its ``#:`` comment where it is defined
+            lines += [f".. py:data:: anguilliform.{name}", ""]
+            lines += [f"   {line}" for line in _attribute_doc(name)] + [""]
     return "\n".join([*lines, "```"]) + "\n"
 
 

@@ -154,11 +154,11 @@ class Journal:
         data["error"] = ("run", np.array([r["error"] for r in rows], dtype=object))
         data["wall_time_s"] = ("run", np.array([r["wall_time_s"] for r in rows], dtype=float))
         data["index"] = ("run", np.array([r["index"] for r in rows], dtype=int))
-        data = {k: (dim, v, table_attrs(k, v)) for k, (dim, v) in data.items()}
+        columns = {k: (dim, v, table_attrs(k, v)) for k, (dim, v) in data.items()}
         run = np.array([r["key"] for r in rows], dtype=object)
         title = f"anguilliform sweep table ({self.out.name}): one row per finished run"
         ds = xr.Dataset(
-            data,
+            columns,
             coords={"run": ("run", run, table_attrs("run", run))},
             attrs={**cf_global_attributes(title, "sweep"), **(attrs or {})},
         )

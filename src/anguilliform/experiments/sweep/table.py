@@ -138,7 +138,7 @@ def gridded(spec: SweepSpec, flat: Any, source: str = "") -> Any:
         for i, pos in enumerate(positions):
             row = by_index.get(i)
             if row is not None:
-                arr[pos] = src[row]
+                arr[pos] = src[row] if numeric else str(src[row])
             elif col == "status":
                 arr[pos] = NOT_RUN
             elif col == "index":
