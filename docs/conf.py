@@ -56,7 +56,6 @@ napoleon_numpy_docstring = True
 napoleon_google_docstring = False
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
-autodoc_default_options = {"members": False}
 
 html_theme = "alabaster"
 html_title = f"anguilliform {release}"

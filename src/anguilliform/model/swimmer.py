@@ -200,7 +200,7 @@ class Swimmer:
     def spectrum(self) -> np.ndarray:
         """Eigenvalues (1/s) of the mechanical Jacobian at the straight rest state, fluid off.
 
-        Bending modes give |lambda| ~ omega_max (undamped) or omega_max^2 delta/EI (Kelvin-Voigt
+        Bending modes give ``|lambda|`` ~ omega_max (undamped) or omega_max^2 delta/EI (Kelvin-Voigt
         damping, overdamped above omega = 2 EI/delta, i.e. on the negative real axis).
         """
         # forward differences through the rhs closure (not the compiled fd_jacobian, so that
