@@ -56,7 +56,9 @@ def _parameter_attrs(key: str, values: np.ndarray) -> dict[str, Any]:
     if row is None:  # a design coordinate interpreted by a custom runner
         attrs["long_name"] = key
         return attrs
-    attrs["long_name"] = row.description or key
+    # the unit is the units attribute's, not the long name's: "Young's modulus E (Pa)" -> "... E"
+    name = row.description.replace(f" ({row.unit})", "") if row.unit else row.description
+    attrs["long_name"] = name.strip() or key
     if values.dtype.kind in "fiu":
         attrs["units"] = cf_unit(row.unit)
     return attrs
