@@ -27,8 +27,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 LOCK = ROOT / "requirements.lock"
 README = ROOT / "README.md"
-COMPILE = ["uv", "pip", "compile", "pyproject.toml", "--extra", "dev", "--extra", "bench",
-           "--extra", "docs", "--generate-hashes", "--universal", "--python-version", "3.11",
+# the extras the lock holds: everything CI installs (the README's commands install the same)
+EXTRAS = ["dev", "bench", "docs", "notebooks"]
+COMPILE = ["uv", "pip", "compile", "pyproject.toml",
+           *(arg for extra in EXTRAS for arg in ("--extra", extra)),
+           "--generate-hashes", "--universal", "--python-version", "3.11",
            "-o", "requirements.lock"]  # fmt: skip
 
 
