@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -83,8 +84,6 @@ def animate_cmd(
     ] = 5,
 ) -> None:
     """Animate a run: the body in the lab frame, muscles coloured, centre-of-mass trail."""
-    import sys
-
     from ..viz.plotting import animate
 
     if output.suffix not in (".gif", ".mp4"):
