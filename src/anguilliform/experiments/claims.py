@@ -14,6 +14,13 @@ Tolerance (defined once, :func:`tolerance`)
     one decimal. So: 0.78 → ±0.02, 0.9 → ±0.065, "≈ 1" → ±0.065.
     A part is *reproduced* when the distance from the published value to the model's interval
     [min, max over the analysis variants] is within the tolerance.
+
+Strict verdicts (:func:`strict_verdict`, the headline's)
+    ``reproduced``: every part holds under the default analysis (the source's: spline of the joint
+    angles, extrema of curvature, linear regression of their passage); ``within analysis
+    uncertainty``: every part holds, some only under other analysis variants (named); ``not
+    reproduced``: some part misses under every variant. P1, the calibration target, is
+    ``calibrated`` (or ``calibration missed``) and counted in none of the three.
 """
 
 from __future__ import annotations
@@ -23,12 +30,16 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..analysis.swimming import MAX_TURN_SPREAD, MIN_TURN_DRIFT
+from .criteria import p3_lag_profile, p4_no_fluid, p10_rostral_lags, p13_steady_turn
+from .criteria import ratio_interval as _ratio_interval
+from .verdicts import STRICT_VERDICTS, strict_counts, strict_verdict, variants_reaching
+from .verdicts import headline as _headline
 
 __all__ = [
     "CLAIMS",
     "PREDICTIONS",
     "RESOLUTION",
+    "STRICT_VERDICTS",
     "Claim",
     "Criterion",
     "Quantity",
@@ -36,7 +47,9 @@ __all__ = [
     "count_calibrated",
     "count_reproduced",
     "evaluate_claims",
+    "headline",
     "part_reproduced",
+    "strict_verdict",
     "tolerance",
 ]
 
@@ -56,15 +69,6 @@ def part_reproduced(interval: tuple[float, float], published: float, tol: float)
     lo, hi = min(interval), max(interval)
     dist = 0.0 if lo <= published <= hi else min(abs(lo - published), abs(hi - published))
     return dist <= tol + 1e-12
-
-
-def _ratio_interval(m: Mapping[str, Any], scale: float = 1.0) -> tuple[float, float]:
-    vs = [v for v in (m.get("wave_speed_ratio_variants") or {}).values() if v is not None]
-    vs = vs or [m["wave_speed_ratio"]]
-    if None in vs:
-        why = (m.get("notes") or {}).get("wave_speed_ratio", "undefined for this run")
-        raise ValueError(f"no wave-speed ratio: {why}")
-    return scale * min(vs), scale * max(vs)
 
 
 @dataclass(frozen=True)
@@ -185,7 +189,7 @@ class Claim:
             note = "only within the analysis uncertainty" + (
                 f" ({', '.join(only)})" if only else ""
             )
-        return {
+        rec = {
             **base,
             "verdict": verdict,
             "note": note,
@@ -197,6 +201,14 @@ class Claim:
             "criterion": crit or None,
             "parts": parts,
         }
+        rec["strict_verdict"] = strict_verdict(rec)
+        rec["variants_reaching"] = variants_reaching(quant)
+        rec["analysis_spread"] = {
+            p["label"]: p["uncertainty"]["max"] - p["uncertainty"]["min"]
+            for p in quant
+            if "uncertainty" in p
+        }
+        return rec
 
 
 # ---- the claims ------------------------------------------------------------------------------
@@ -233,58 +245,6 @@ def _slip_variants(m: Metrics) -> dict[str, float | None]:
     }
 
 
-def _p3(m: Metrics) -> tuple[bool, str]:
-    c = m["control"]
-    a, b = c["phase_lag_24"], c["phase_lag_76"]
-    grad, lam = (b - a) / 0.52, (0.23 - 0.10) / 0.52
-    ok = b > a and a < 0.10 and b < 0.23 and 0.5 <= grad / lam <= 2.0
-    return ok, (
-        f"lag {a:.3f} (24 %) → {b:.3f} (76 %); gradient {grad:.3f} per BL "
-        f"= {grad / lam:.2f} × the lamprey's {lam:.3f}"
-    )
-
-
-def _p4(m: Metrics) -> tuple[bool, str]:
-    n = m["no_fluid"]
-    hi = _ratio_interval(n)[1]
-    pos, tail = n["curvature_wave_local_min_position"], n["curvature_wave_tail_slowness"]
-    ok = hi < 1.0 and 0.25 <= pos <= 0.75 and tail <= 1 / 1.05
-    return ok, (
-        f"ratio ≤ {hi:.3f} under every analysis variant; local wave speed slowest at "
-        f"{pos:.2f} l; passage time per length at the tail end {tail:.2f} × its maximum"
-    )
-
-
-def _p10(m: Metrics) -> tuple[bool, str]:
-    v, c = m["no_velocity"], m["control"]
-    fv, fc, r = v["phase_lag_front_mean"], c["phase_lag_front_mean"], v["phase_lag_rostral"]
-    ok = fv < fc and r <= 0.01
-    return ok, (
-        f"mean lag over s ≤ 0.5 l {fv:.3f} (control {fc:.3f}); lag at the most rostral active "
-        f"joint {r:.3f} (control {c['phase_lag_rostral']:.3f})"
-    )
-
-
-def _p13(m: Metrics) -> tuple[bool, str]:
-    t = m["turn"]
-    d, sp, rad = t["heading_drift"], t["heading_drift_spread"], t["turning_radius"]
-    steady = t.get("steady", True)  # the steady-turn criterion of analysis.swimming
-    ok = (
-        bool(steady)
-        and d is not None
-        and abs(d) >= MIN_TURN_DRIFT - 1e-12
-        and sp is not None
-        and sp <= MAX_TURN_SPREAD
-    )
-    sp_txt = "undefined (fewer than four cycles)" if sp is None else f"{100 * sp:.1f} %"
-    rad_txt = "–" if rad is None else f"{rad:.2f} BL"
-    return ok, (
-        f"heading change {math.degrees(d or 0.0):.2f}° per cycle, spread over the last three "
-        f"cycles {sp_txt} of its mean; turning radius {rad_txt}"
-        + ("" if steady else "; the swimming speed is not steady (transient)")
-    )
-
-
 #: The source's claims P1–P13, laid out as a table (one claim, its quantities and criteria per
 #: entry; the marker on its closing line keeps that layout).
 CLAIMS: tuple[Claim, ...] = (
@@ -302,12 +262,12 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("P3", "control", "phase lag rises from head to tail; smaller than the lamprey's 0.10 (24 %) "
           "→ 0.23 (76 %) but with a similar gradient",
           (Criterion("lag profile", "lag(76 %) > lag(24 %); lag(24 %) < 0.10 and lag(76 %) < 0.23; "
-                     "gradient between 0.5 and 2 times the lamprey's", _p3),)),
+                     "gradient between 0.5 and 2 times the lamprey's", p3_lag_profile),)),
     Claim("P4", "no_fluid", "a wave-speed difference persists (ratio < 1); the mechanical wave slows "
           "slightly mid-body, then speeds up towards the tail",
           (Criterion("ratio < 1, slowest mid-body", "ratio < 1 under every analysis variant; the "
                      "local curvature-wave speed (passage time of the extrema smoothed by a cubic "
-                     "in s) is slowest within 0.25–0.75 l and at least 5 % faster at the tail end", _p4),)),
+                     "in s) is slowest within 0.25–0.75 l and at least 5 % faster at the tail end", p4_no_fluid),)),
     Claim("P5", "no_taper", "ratio ≈ 1 (taper is necessary for the difference)",
           (_ratio("no_taper", "ratio", 1.0, 1),)),
     Claim("P6", "no_damping", "ratio rises to 0.96 (damping is necessary for the difference)",
@@ -320,12 +280,12 @@ CLAIMS: tuple[Claim, ...] = (
           "the lag in the most rostral segment abolished",
           (_ratio("no_velocity", "ratio", 0.77, 2),
            Criterion("rostral lags", "mean lag over s ≤ 0.5 l below the control's; lag at the most "
-                     "rostral active joint ≤ 0.01 cycle", _p10))),
+                     "rostral active joint ≤ 0.01 cycle", p10_rostral_lags))),
     Claim("P11", "freq_2hz", "ratio 0.71", (_ratio("freq_2hz", "ratio", 0.71, 2),)),
     Claim("P12", "stiff", "ratio 0.9", (_ratio("stiff", "ratio", 0.9, 1),)),
     Claim("P13", "turn", "a steady turn",
           (Criterion("steady turn", "steady swimming whose heading changes by ≥ 1° per cycle, by the "
-                     "same amount (spread ≤ 10 % of the mean) in each of the last three cycles", _p13),)),
+                     "same amount (spread ≤ 10 % of the mean) in each of the last three cycles", p13_steady_turn),)),
 )  # fmt: skip
 
 #: Experiments the claims need (besides the control).
@@ -352,11 +312,25 @@ def count_calibrated(records: list[dict[str, Any]]) -> int:
     return sum(r["verdict"] == "calibrated" for r in records)
 
 
+def headline(records: list[dict[str, Any]]) -> str:
+    """The headline: "k of 12 predictions reproduced by the source's analysis; m more within
+    the analysis uncertainty; n not reproduced" (:mod:`.verdicts`)."""
+    return _headline(records, PREDICTIONS)
+
+
 def claim_counts(records: list[dict[str, Any]]) -> dict[str, Any]:
-    """The counts of paper.json: predictions (P2–P13) and those reproduced; the calibration
-    targets (P1) and those met."""
+    """The counts of paper.json: predictions (P2–P13); ``claims_reproduced``, those whose verdict
+    is "reproduced" under the analysis interval (= reproduced by the source's analysis + within
+    the analysis uncertainty); the strict counts and the headline; the calibration targets (P1)
+    and those met."""
+    c = strict_counts(records, PREDICTIONS)
     return {
         "predictions": len(PREDICTIONS),
+        "headline": headline(records),
+        "reproduced_by_source_analysis": c["reproduced"],
+        "within_analysis_uncertainty": c["within analysis uncertainty"],
+        "not_reproduced": c["not reproduced"],
+        "not_run": c["not run"],
         "claims_reproduced": count_reproduced(records),
         "calibration_targets": [r["id"] for r in records if r["id"] not in PREDICTIONS],
         "claims_calibrated": count_calibrated(records),
