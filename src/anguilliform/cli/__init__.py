@@ -1,11 +1,11 @@
 """Command-line interface: a thin layer over the library (style.md §11).
 
 Exit status: 0 success, 1 simulation failure (partial results are written), 2 invalid input (or an
-output that cannot be written), 3 some runs of sweep, reproduce or readings-search failed
+output that cannot be written), 3 some runs of sweep, reproduce, readings-search or what-would-it-take failed
 (everything else written), 130 (SIGINT) or 143 (SIGTERM): interrupted (partial results written).
 
 The commands live in ``run`` (run, presets), ``config`` (the ``config`` group: show), ``figures`` (plot, animate), ``experiments``
-(calibrate, reproduce, sweep, sweep-report, readings-search) and ``muscle`` (the ``muscle``
+(calibrate, reproduce, sweep, sweep-report, readings-search, what-would-it-take) and ``muscle`` (the ``muscle``
 group), ``kinematics`` (the ``kinematics`` group: export, analyse, compare); ``_common`` holds what they share. They are registered here, in the order --help lists
 them.
 """
@@ -39,6 +39,7 @@ from .experiments import (
     reproduce_cmd,
     sweep_cmd,
     sweep_report_cmd,
+    what_would_it_take_cmd,
 )
 from .figures import animate_cmd, plot_cmd
 from .kinematics import kinematics_app
@@ -77,6 +78,7 @@ __all__ = [
     "run",
     "sweep_cmd",
     "sweep_report_cmd",
+    "what_would_it_take_cmd",
 ]
 
 app = typer.Typer(cls=Group, add_completion=False, no_args_is_help=True)
@@ -121,3 +123,4 @@ app.add_typer(kinematics_app, name="kinematics")
 app.command("sweep", cls=Command)(sweep_cmd)
 app.command("sweep-report", cls=Command)(sweep_report_cmd)
 app.command("readings-search", cls=Command)(readings_search_cmd)
+app.command("what-would-it-take", cls=Command)(what_would_it_take_cmd)

@@ -1,5 +1,5 @@
 """The commands that run many simulations: ``calibrate``, ``reproduce``, ``sweep``,
-``sweep-report`` and ``readings-search`` (each a thin call of an ``experiments`` function)."""
+``sweep-report``, ``readings-search`` and ``what-would-it-take`` (each a thin call of an ``experiments`` function)."""
 
 from __future__ import annotations
 
@@ -313,3 +313,41 @@ def readings_search_cmd(
         f"{c['failed']} failed -> {output / 'readings.md'}"
     )
     some_failed(c["failed"], c["total"], "readings", f"{output / 'readings.md'}")
+
+
+def what_would_it_take_cmd(
+    output: OutDirOpt = Path("what-would-it-take"),
+    jobs: LocalJobsOpt = None,
+    scheduler: SchedulerOpt = None,
+    limit: Annotated[
+        int | None,
+        ranged("--limit", lo=1, hi=1000, kind=int, help="run only the first N changes (resumable)"),
+    ] = None,
+) -> None:
+    """For each claim the defaults miss: the one-parameter and reading changes, each recalibrated,
+    that move it towards the published value, and what each costs the other claims (a measurement:
+    the defaults stay). Resumes from DIR/journal.jsonl; writes DIR/what_would_it_take.{md,json,csv,png}.
+    """
+    from ..experiments._workers import Interrupted, interrupts
+    from ..experiments.what_it_takes import what_would_it_take
+
+    with interrupts():
+        try:
+            c = what_would_it_take(
+                output, jobs=jobs, scheduler=scheduler, limit=limit, progress=sys.stderr.isatty()
+            )
+        except (ConfigError, ValueError) as exc:
+            fail(plain(str(exc)))
+        except OSError as exc:
+            fail_write(exc, output)
+        except Interrupted as exc:
+            fail(
+                f"interrupted ({exc.signal_name}): {exc.done} of {exc.total} changes done, kept "
+                f"in {output / 'journal.jsonl'}; rerun the same command to resume",
+                exc.exit_code,
+            )
+    out.print(
+        f"{c['total']} changes: {c['computed']} computed now, {c['ok']} ok, {c['failed']} failed "
+        f"-> {output / 'what_would_it_take.md'}"
+    )
+    some_failed(c["failed"], c["total"], "changes", f"{output / 'what_would_it_take.md'}")

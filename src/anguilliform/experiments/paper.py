@@ -10,7 +10,6 @@ taper sweeps, whose section is :mod:`.paper_mechanisms`); :func:`write_paper_jso
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -21,27 +20,27 @@ from .._io import write_text_atomic
 from .._version import provenance
 from ..analysis.waves import VARIANTS
 from ..config import load_config
-from .claims import PREDICTIONS, RESOLUTION, claim_counts, evaluate_claims
+from .claims import RESOLUTION, claim_counts, evaluate_claims
+from .paper_claims import claims_section, claims_table
+from .paper_claims import fmt as _f
 from .report import Report
+from .resolution import attach_resolution
 from .runs import RunSpec
 
-__all__ = ["extra_runs", "write_paper_json"]
+__all__ = [
+    "calibration_shift",
+    "claims_section",
+    "extra_runs",
+    "summary",
+    "uncertainty_section",
+    "write_paper_json",
+]
 
 #: Control runs at these multiples of the shipped c_ζ: each variant's own calibration.
 GAIN_FACTORS = (0.75, 0.875, 1.125, 1.25, 1.4)
 #: 1-D mechanism sweeps (spec values; the control's own value is the control run).
 DAMPINGS = (25.0, 100.0, 200.0, 350.0, 500.0)  # N s/m², control 50, no_damping 0
 TAPERS = (0.2, 0.4, 0.6, 0.9)  # control 0.8, no_taper 0
-
-MARK = {
-    "reproduced": "✓ **reproduced**",
-    "not reproduced": "✗ not reproduced",
-    "calibrated": "◎ calibrated (the target, not a prediction)",
-    "calibration missed": "✗ calibration missed",
-    "qualitative: holds": "✓ **qualitative: holds**",
-    "qualitative: fails": "✗ qualitative: fails",
-    "not run": "– not run",
-}
 
 
 def extra_runs(base: dict[str, Any], quick: bool = False) -> list[RunSpec]:
@@ -82,14 +81,35 @@ def extra_runs(base: dict[str, Any], quick: bool = False) -> list[RunSpec]:
 
 
 def write_paper_json(
-    out: Path, metrics: dict[str, dict[str, Any]], quick: bool = False, config: Any = None
+    out: Path,
+    metrics: dict[str, dict[str, Any]],
+    quick: bool = False,
+    config: Any = None,
+    fine: dict[str, dict[str, Any]] | None = None,
+    resolution: dict[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Evaluate P1–P13 on the experiment metrics and write ``out/paper.json``.
 
     Its first key is ``mode`` ("quick": smoke-test numbers, or "full"), then the provenance of
     ``config`` (the control run's configuration: ``_version.provenance``). The counts are of the
-    predictions P2–P13; P1, the calibration target, is ``claims_calibrated``."""
+    predictions P2–P13 (``headline``, the strict counts, and ``claims_reproduced``, their
+    lenient sum); P1, the calibration target, is ``claims_calibrated``. ``fine``: the claims'
+    experiments at N = 84 (recalibrated) under their experiment names; ``resolution``: what
+    :func:`anguilliform.experiments.reproduce` says of them (``computed``, ``reason``,
+    ``calibration``). Their results are each record's ``resolution`` and the top-level
+    ``resolution`` (which the report's claims section reads back from the returned records'
+    keys and ``resolution["headline_N84"]``)."""
     records = evaluate_claims(metrics)
+    info = resolution or {"computed": False, "reason": "not computed"}
+    top = attach_resolution(
+        records,
+        evaluate_claims(fine) if fine and info.get("computed") else None,
+        bool(info.get("computed")),
+        info.get("reason", ""),
+        info.get("calibration"),
+    )
+    if resolution is not None:
+        resolution.update(top)
     doc = {
         "mode": "quick" if quick else "full",
         **provenance(config),
@@ -104,134 +124,23 @@ def write_paper_json(
             "one_decimal_or_words": 0.05 + RESOLUTION,
         },
         "analysis_variants": {k: v.label for k, v in VARIANTS.items()},
+        "verdicts": {
+            "reproduced": "within the tolerance under the default analysis (the source's)",
+            "within analysis uncertainty": "within it only under some other analysis variants "
+            "(variants_reaching; analysis_spread: max - min over all variants)",
+            "not reproduced": "outside it under every analysis variant",
+            "calibrated": "P1, the calibration target: met by construction, counted in none",
+            "verdict (the older key)": "reproduced under the analysis interval: reproduced or "
+            "within analysis uncertainty; claims_reproduced counts those",
+        },
         **claim_counts(records),
+        "resolution": top,
         "claims": records,
     }
     write_text_atomic(
         out / "paper.json", json.dumps(doc, indent=1, ensure_ascii=False, default=float)
     )
     return records
-
-
-def _f(x: Any, fmt: str = "{:.3f}") -> str:
-    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else fmt.format(x)
-
-
-def _model_cell(r: dict[str, Any]) -> str:
-    parts = []
-    for p in r["parts"]:
-        if p["kind"] == "quantitative" and "value" in p:
-            u = p["uncertainty"]
-            parts.append(f"{p['label']} {p['value']:.3f} [{u['min']:.3f}, {u['max']:.3f}]")
-        else:
-            parts.append(p.get("measured", ""))
-    return "; ".join(parts)
-
-
-def _published_cell(r: dict[str, Any]) -> str:
-    q = [
-        f"{p['label']} {p['published']:g}"
-        for p in r["parts"]
-        if p["kind"] == "quantitative" and "published" in p
-    ]
-    return "; ".join(q) if q else r["claim"]
-
-
-def claims_table(records: list[dict[str, Any]], compact: bool = False) -> tuple[list, list]:
-    """(header, rows) of the claims table; compact: the summary's five columns."""
-    if compact:
-        header = ["claim", "experiment", "published", "model [analysis range]", "verdict"]
-        rows = []
-        for r in records:
-            q = [p for p in r["parts"] if p["kind"] == "quantitative" and "value" in p]
-            if q:
-                pub = ", ".join(f"{p['published']:g}" for p in q)
-                mod = ", ".join(
-                    f"{p['value']:.3f} [{p['uncertainty']['min']:.2f}–"
-                    f"{p['uncertainty']['max']:.2f}]"
-                    for p in q
-                )
-            else:
-                pub, mod = r["claim"][:60] + ("…" if len(r["claim"]) > 60 else ""), "see below"
-            v = MARK.get(r["verdict"], r["verdict"]) + (" †" if r.get("note") else "")
-            rows.append([r["id"], f"`{r['experiment']}`", pub, mod, v])
-        return header, rows
-    header = [
-        "claim",
-        "experiment",
-        "published",
-        "model (default analysis) [min, max over variants]",
-        "difference",
-        "tolerance",
-        "verdict",
-    ]
-    rows = []
-    for r in records:
-        diff = "; ".join(
-            f"{p['difference']:+.3f}"
-            for p in r["parts"]
-            if p["kind"] == "quantitative" and "difference" in p
-        )
-        tol = "; ".join(
-            f"±{p['tolerance']:.3f}"
-            for p in r["parts"]
-            if p["kind"] == "quantitative" and "tolerance" in p
-        )
-        verdict = MARK.get(r["verdict"], r["verdict"])
-        if r.get("note"):
-            verdict += f" ({r['note']})"
-        rows.append(
-            [
-                r["id"],
-                f"`{r['experiment']}`",
-                _published_cell(r),
-                _model_cell(r),
-                diff or "–",
-                tol or "criterion",
-                verdict,
-            ]
-        )
-    return header, rows
-
-
-def claims_section(doc: Report, records: list[dict[str, Any]]) -> None:
-    doc.h(2, "The source's claims")
-    n = claim_counts(records)["claims_reproduced"]
-    doc.p(
-        f"**{n} of {len(PREDICTIONS)}** published predictions (experiments.md P2–P13) are "
-        "reproduced under the defaults (the spec's reading, one calibration). P1, the control "
-        "ratio 0.78, is the calibration target (c_ζ is root-found to meet it), not a prediction: "
-        "its verdict is *calibrated* and it is not counted. Also in `paper.json`."
-    )
-    doc.p(
-        "**Tolerance.** A published value printed with d decimals is held to its rounding "
-        f"half-width 0.5·10⁻ᵈ plus the model's resolution {RESOLUTION} (at N = 21 the ratio moves "
-        "by ~2 % on refinement to N = 84, see *Convergence*): ±0.020 for 0.78, ±0.065 for 0.9. "
-        'Values given in words ("≈ 1", "nearly equal") are taken as printed to one decimal '
-        "(±0.065). The model's value is the range of the wave-speed ratio over the analysis "
-        "variants (*Analysis uncertainty*); a quantity is **reproduced** when the distance from "
-        "the published value to that range is within the tolerance. † marks a claim reproduced "
-        "only within the analysis uncertainty (the default analysis alone misses it); the "
-        "variants that reach it are named."
-    )
-    header, rows = claims_table(records)
-    doc.p("**Calibration target**")
-    doc.table(
-        header, [row for r, row in zip(records, rows, strict=True) if r["id"] not in PREDICTIONS]
-    )
-    doc.p("**Predictions**")
-    doc.table(header, [row for r, row in zip(records, rows, strict=True) if r["id"] in PREDICTIONS])
-    doc.p("**Criteria of the qualitative claims**, as measured:")
-    items = []
-    for r in records:
-        for p in r["parts"]:
-            if p["kind"] == "qualitative":
-                ok = "holds" if p["passed"] else "fails"
-                items.append(
-                    f"- **{r['id']}** ({p['label']}): {p['criterion']}. Measured: "
-                    f"{p.get('measured', '')} → {ok}."
-                )
-    doc.p("\n".join(items))
 
 
 def calibration_shift(
@@ -340,11 +249,11 @@ def summary(
     """The one-screen summary: claims with verdicts, headline numbers, calibration, waves."""
     doc.begin_summary()
     doc.h(2, "Summary")
-    n = claim_counts(records)["claims_reproduced"]
+    head = claim_counts(records)["headline"]
     c = metrics.get("control", {})
     g0 = gain if gain is not None else load_config("control").muscle.curvature_gain
     lines = [
-        f"**{n} of {len(PREDICTIONS)} published predictions (P2–P13) reproduced** "
+        f"**{head}** (P2–P13) "
         + (
             f"under the reading `{reading}` (fitted to the published ratios)"
             if reading
@@ -377,7 +286,11 @@ def summary(
     lines.append(cal + ".")
     doc.p("  \n".join(lines))
     doc.table(*claims_table(records, compact=True))
-    doc.p("† reproduced only within the analysis uncertainty. Details: *The source's claims*.")
+    doc.p(
+        "*reproduced*: within the tolerance under the default analysis (the source's); *within "
+        "analysis uncertainty*: only under some other analysis variants; N = 84: every claim "
+        "again with 84 links, recalibrated. Details: *The source's claims*."
+    )
     doc.img(
         "figures/control_waves.png",
         "Control: passage of the activation (bars) and curvature (triangles) waves over the "

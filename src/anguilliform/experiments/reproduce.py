@@ -22,6 +22,7 @@ from .fluid_study import EXPERIMENTS as WATER_EXPERIMENTS
 from .paper import extra_runs
 from .readings import apply_reading, load_reading
 from .reproduce_report import write_report
+from .resolution import FINE_N, calibrated_gain, resolution_runs
 from .runs import INTERPRETATION_BASES, RunSpec, experiment_names
 
 __all__ = ["INTERPRETATIONS", "plan", "reproduce", "run_all"]
@@ -234,6 +235,42 @@ def run_all(
     return status
 
 
+def _resolution(
+    out: Path,
+    quick: bool,
+    only: Sequence[str] | None,
+    reading: str | None,
+    jobs: int | None,
+    progress: bool,
+    n_done: int,
+    status: dict[str, str],
+) -> dict[str, Any]:
+    """The claims' experiments at N = 84, recalibrated (:mod:`.resolution`): full runs of the
+    defaults only. Returns ``{"computed", "reason", "calibration", "specs"}``; the runs' statuses
+    are added to ``status``. A failed calibration is recorded, not fatal."""
+    why = (
+        "skipped in --quick (smoke mode)"
+        if quick
+        else "skipped with --only"
+        if only
+        else "skipped with --reading (the N = 84 calibration is of the defaults)"
+        if reading is not None
+        else None
+    )
+    if why is not None:
+        return {"computed": False, "reason": why, "calibration": None, "specs": []}
+    try:
+        cal = calibrated_gain(out / "runs")
+    except KeyboardInterrupt as exc:
+        raise _workers.as_interrupted(exc, n_done, n_done + 1) from None
+    except Exception as exc:  # a calibration that fails (no bracket, a failed run) is reported
+        reason = f"the N = {FINE_N} calibration failed: {type(exc).__name__}: {exc}"
+        return {"computed": False, "reason": reason, "calibration": None, "specs": []}
+    fine = resolution_runs(cal["curvature_gain"])
+    status.update(run_all(fine, out, jobs, progress))
+    return {"computed": True, "reason": "", "calibration": cal, "specs": fine}
+
+
 def reproduce(
     out: Path,
     *,
@@ -262,12 +299,14 @@ def reproduce(
     except OSError as exc:
         raise ValueError(f"--output {str(out)!r}: {exc.strerror or exc}") from None
     status = run_all(specs, out, jobs, progress)
+    resolution = _resolution(out, quick, only, reading, jobs, progress, len(specs), status)
+    specs = [*specs, *resolution.pop("specs")]
     try:
         if any(s.group == "extension" for s in specs):  # the report's perturbation experiment
             from .perturbation import cached_perturbations
 
             cached_perturbations(out / "runs" / "perturbation.json")
-        metrics = write_report(specs, out, status, quick, t0, reading)
+        metrics = write_report(specs, out, status, quick, t0, reading, resolution)
     except KeyboardInterrupt as exc:
         raise _workers.as_interrupted(exc, len(status), len(specs)) from None
     return {"status": status, "metrics": metrics}

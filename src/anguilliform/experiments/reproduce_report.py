@@ -24,6 +24,7 @@ from .paper_mechanisms import mechanism_section
 from .report import Report, save_figure
 from .reproduce_extension import extension_section, water_section
 from .reproduce_figures import figures_section
+from .resolution import fine_metrics
 from .runs import INTERPRETATION_BASES, RunSpec
 
 __all__ = ["LAMPREY", "PUBLISHED", "TABLE_KEYS", "write_report"]
@@ -82,8 +83,12 @@ def write_report(
     quick: bool,
     started: float,
     reading: str | None = None,
+    resolution: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Metrics from the run files, figures, report.md / report.html / metrics.json.
+
+    ``resolution``: the N = 84 runs' state (:func:`anguilliform.experiments.reproduce.reproduce`:
+    ``computed``, ``reason``, ``calibration``); their runs are the specs of group "resolution".
 
     ``started`` is the ``time.perf_counter()`` of the command's start: the wall time in the report
     covers everything up to writing it (runs, the report's own perturbation runs, figures).
@@ -103,14 +108,18 @@ def write_report(
         out / "metrics.json", json.dumps({**head, **metrics}, indent=1, default=float)
     )
     exp_names = [s.name for s in specs if s.group == "experiment"]
+    fine = fine_metrics(
+        {s.name: metrics[s.name] for s in specs if s.group == "resolution" and s.name in metrics}
+    )
+    resolution = dict(resolution or {"computed": False, "reason": "not computed"})
     records = paper.write_paper_json(
-        out, {n: metrics[n] for n in exp_names if n in metrics}, quick, control
+        out, {n: metrics[n] for n in exp_names if n in metrics}, quick, control, fine, resolution
     )
     gain = results["control"].config.muscle.curvature_gain if "control" in results else None
     labels = {s.name: s.label for s in specs}
     doc = Report()
     _preamble(doc, specs, status, quick, reading, records, metrics, gain, head)
-    paper.claims_section(doc, records)
+    paper.claims_section(doc, records, resolution)
     paper.uncertainty_section(doc, specs, metrics, exp_names, gain)
     mechanism_section(
         doc,

@@ -17,10 +17,17 @@ from typing import Any
 from .._io import write_text_atomic
 from .._version import __version__, config_hash
 from ..config import load_config
-from .claims import CLAIM_EXPERIMENTS
+from .claims import CLAIM_EXPERIMENTS, PREDICTIONS, headline
 from .runs import RunSpec
 
-__all__ = ["FINE_N", "PREFIX", "calibrated_gain", "fine_metrics", "resolution_runs"]
+__all__ = [
+    "FINE_N",
+    "PREFIX",
+    "attach_resolution",
+    "calibrated_gain",
+    "fine_metrics",
+    "resolution_runs",
+]
 
 #: The finer chain (links) the claims are re-evaluated at.
 FINE_N = 84
@@ -81,3 +88,55 @@ def resolution_runs(gain: float) -> list[RunSpec]:
 def fine_metrics(metrics: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """The N = 84 runs' metrics under their experiment names (what the claims read)."""
     return {k.removeprefix(PREFIX): v for k, v in metrics.items() if k.startswith(PREFIX)}
+
+
+def _values(record: dict[str, Any]) -> dict[str, float | None]:
+    return {
+        p["label"]: p.get("value") for p in record.get("parts", []) if p["kind"] == "quantitative"
+    }
+
+
+def attach_resolution(
+    records: list[dict[str, Any]],
+    fine: list[dict[str, Any]] | None,
+    computed: bool,
+    reason: str = "",
+    calibration: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Give every claim's record its ``resolution``: ``{"N21": {values, strict_verdict}, "N84":
+    {values, strict_verdict} | None, "changes_with_N": bool | None}`` (None: not computed, with
+    the reason in paper.json's ``resolution``). Returns paper.json's top-level ``resolution``.
+
+    ``fine``: the claims' records at N = 84 (:func:`anguilliform.experiments.claims.evaluate_claims`
+    on :func:`fine_metrics`), in the order of ``records``."""
+    by_id = {r["id"]: r for r in fine or []} if computed else {}
+    for r in records:
+        f = by_id.get(r["id"])
+        coarse = {"values": _values(r), "strict_verdict": r["strict_verdict"]}
+        if f is None:
+            r["resolution"] = {"N21": coarse, "N84": None, "changes_with_N": None}
+            continue
+        r["resolution"] = {
+            "N21": coarse,
+            "N84": {"values": _values(f), "strict_verdict": f["strict_verdict"]},
+            "changes_with_N": f["strict_verdict"] != r["strict_verdict"],
+        }
+    top: dict[str, Any] = {"computed": bool(computed and fine), "reason": reason}
+    top["n_links"] = [21, FINE_N]
+    if computed and fine:
+        top.update(
+            curvature_gain={
+                "N21": calibration["curvature_gain_N21"],
+                "N84": calibration["curvature_gain"],
+            }
+            if calibration
+            else None,
+            calibration_evaluations=(calibration or {}).get("evaluations"),
+            headline_N84=headline(fine),
+            verdicts_changing_with_N=[
+                r["id"]
+                for r in records
+                if r["id"] in PREDICTIONS and r["resolution"]["changes_with_N"]
+            ],
+        )
+    return top
