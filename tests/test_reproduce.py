@@ -30,6 +30,13 @@ def test_quick_reproduce_writes_report_and_reuses_runs(tmp_path):
         "calibration missed",
     )
     assert paper["predictions"] == 12
+    assert re.fullmatch(
+        r"\d+ of 12 predictions reproduced by the source's analysis; \d+ more within the "
+        r"analysis uncertainty; \d+ not reproduced(; \d+ not run)?",
+        paper["headline"],
+    )
+    assert paper["headline"] in report  # the report's summary gives the same counts
+    assert not paper["resolution"]["computed"] and "--quick" in paper["resolution"]["reason"]
     assert re.search(r"wall time \d+ s\.", report)  # filled in once the report is complete
     mtimes = {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()}
     second = reproduce(out, jobs=1, quick=True, only=["control", "no_damping"], progress=False)

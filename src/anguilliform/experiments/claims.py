@@ -157,6 +157,9 @@ class Claim:
                 "tolerance": None,
                 "criterion": f"missing run(s): {', '.join(missing)}",
                 "parts": [],
+                "strict_verdict": "not run",
+                "variants_reaching": [],
+                "analysis_spread": {},
             }
         parts = []
         for p in self.parts:

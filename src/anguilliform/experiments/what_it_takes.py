@@ -47,6 +47,13 @@ ONE_PARAMETER: tuple[tuple[str, str, float], ...] = (
     ("γ̄ × 0.2 (10 N s/m²)", "damping_factor", 0.2),
     ("γ̄ × 5 (250 N s/m²)", "damping_factor", 5.0),
 )
+#: Short column names of the claims' parts.
+SHORT = {
+    "swimming speed": "U",
+    "curvature wave speed": "c_κ",
+    "ratio": "ratio",
+    "rostral lags": "lags",
+}
 #: The search's best readings shipped as overlays.
 SHIPPED = ("best_fit", "fit_2", "fit_3")
 
@@ -124,7 +131,7 @@ def _cells(records: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             continue
         multi = len(r["parts"]) > 1
         for p in r["parts"]:
-            col = r["id"] + (f" {p['label']}" if multi else "")
+            col = r["id"] + (f" {SHORT.get(p['label'], p['label'])}" if multi else "")
             if p["kind"] == "quantitative" and "value" in p:
                 d = (p["value"] - p["published"]) / p["tolerance"]
                 cells[col] = {
@@ -280,6 +287,11 @@ def takes_report(out: Path) -> dict[str, Any]:
     return tab
 
 
+def _md(text: str) -> str:
+    """Text for a markdown table cell (a "|" would end the cell)."""
+    return text.replace("|", "\\|")
+
+
 def _cell_text(cell: dict[str, Any]) -> str:
     if cell["value"] is None:
         return "holds" if cell["within"] else "fails"
@@ -306,42 +318,57 @@ def markdown(tab: dict[str, Any]) -> str:
     lines.append("| *published* | – | " + " | ".join(published) + " | | |")
     for ch in tab["changes"]:
         if "cells" not in ch:
-            lines.append(f"| {ch['label']} | {ch['status']} |" + " – |" * (len(cols) + 2))
+            lines.append(f"| {_md(ch['label'])} | {ch['status']} |" + " – |" * (len(cols) + 2))
             continue
         vals = []
         for c in cols:
             t = _cell_text(ch["cells"][c])
             vals.append(f"**{t}**" if ch["cells"][c]["within"] else t)
         lines.append(
-            f"| {ch['label']} | {ch['curvature_gain']:.3g} | "
+            f"| {_md(ch['label'])} | {ch['curvature_gain']:.3g} | "
             + " | ".join(vals)
             + f" | {', '.join(ch['gained']) or '–'} | {', '.join(ch['lost']) or '–'} |"
         )
     lines += ["", "## Each claim not reproduced by the default analysis\n"]
     for c, moves in tab["targets"].items():
         d0 = _claim_distance(ref, c)
-        reach = [m["change"] for m in moves if m["reached"] == "reproduced"]
+        lost = {ch["label"]: ch.get("lost") or [] for ch in tab["changes"]}
+        reach = [
+            f"*{m['change']}*"
+            + (f" (loses {', '.join(lost[m['change']])})" if lost[m["change"]] else "")
+            for m in moves
+            if m["reached"] == "reproduced"
+        ]
         closer = [
-            f"{m['change']} ({m['distance']:.1f})"
+            f"{m['change']} ({m['distance']:.2f})"
             for m in moves
             if m["reached"] != "reproduced" and math.isfinite(m["distance"]) and m["distance"] < d0
         ][:3]
-        where = f"{d0:.1f} tolerances away under the defaults" if math.isfinite(d0) else "fails"
+        where = f"{d0:.2f} tolerances away under the defaults" if math.isfinite(d0) else "fails"
         lines.append(
             f"- **{c}** ({where}): reproduced by "
-            + (", ".join(f"*{x}*" for x in reach) if reach else "no change")
+            + (", ".join(reach) if reach else "no change")
             + ("; closer: " + ", ".join(closer) if closer else "")
             + "."
         )
-    lines += ["", "## Claims that pull against each other\n"]
-    for k in tab["conflicts"]:
+    lines += [
+        "",
+        "## Claims that pull against each other\n",
+        "A pair pulls against each other under a change that takes one claim at least half a "
+        "tolerance closer to its published value and the other at least half a tolerance "
+        "further away; it moves together under one that takes both closer. Pairs by the number "
+        "of changes that pull them apart:\n",
+        "| claims | apart (changes) | together (changes) |",
+        "|---|---|---|",
+    ]
+    for k in sorted(tab["conflicts"], key=lambda k: (-len(k["against"]), k["claims"])):
         a, b = k["claims"]
         lines.append(
-            f"- **{a} vs {b}**: {', '.join(k['against'])} bring one at least half a tolerance "
-            "closer and take the other as far away"
-            + (f"; together: {', '.join(k['together'])}" if k["together"] else "")
-            + "."
+            f"| **{a} vs {b}** | {len(k['against'])}: {_md(', '.join(k['against']))} | "
+            f"{len(k['together'])}"
+            + (f": {_md(', '.join(k['together']))}" if k["together"] else "")
+            + " |"
         )
     if not tab["conflicts"]:
-        lines.append("- none among these changes.")
+        lines.append("| none among these changes | – | – |")
     return "\n".join(lines) + "\n"

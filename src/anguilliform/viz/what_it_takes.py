@@ -36,8 +36,7 @@ def plot_what_it_takes(
     ax = fig.subplots()
     norm = TwoSlopeNorm(vmin=-CLIP, vcenter=0.0, vmax=CLIP)
     masked = np.ma.masked_invalid(np.clip(distance, -CLIP, CLIP))
-    cmap = matplotlib.colormaps["RdBu_r"].copy()
-    cmap.set_bad("0.88")
+    cmap = matplotlib.colormaps["RdBu_r"].with_extremes(bad="0.88")
     im = ax.imshow(masked, cmap=cmap, norm=norm, aspect="auto")
     for i in range(n):
         for j in range(m):
@@ -67,9 +66,16 @@ def plot_what_it_takes(
     ax.tick_params(which="minor", length=0)
     cb = fig.colorbar(im, ax=ax, fraction=0.03, pad=0.02)
     cb.set_label(
-        "(model − published) / tolerance, default analysis\n"
-        f"blue: below, red: above; clipped at ±{CLIP:g}; framed: within the tolerance",
-        fontsize=8.5,
+        f"(model − published) / tolerance\n(default analysis; clipped at ±{CLIP:g})", fontsize=8.5
     )
-    fig.tight_layout()
+    fig.text(
+        0.01,
+        0.005,
+        "Framed, bold: within the tolerance (or the criterion holds). Grey: a qualitative "
+        "criterion. Blue: below the published value, red: above. Rows: each change "
+        "recalibrated (its c_ζ).",
+        fontsize=8,
+        va="bottom",
+    )
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig
