@@ -179,3 +179,15 @@ def test_what_would_it_take_figure_draws_every_cell():
     img = fig.axes[0].images[0].get_array()
     assert img.mask.tolist() == [[False, True], [False, False]]
     assert img[1, 0] == -6.0  # clipped to the colour scale
+
+
+def test_readme_paragraph_is_written_from_paper_json(tmp_path):
+    from anguilliform.experiments.paper_claims import results_paragraph
+
+    write_paper_json(tmp_path, one_of_each())
+    doc = json.loads((tmp_path / "paper.json").read_text())
+    text = results_paragraph(doc)
+    assert doc["headline"] in text
+    assert "P11 (`freq_2hz`, ratio 0.660 vs 0.71: `harmonic`)" in text
+    assert "Not reproduced: P12 (`stiff`, ratio 1.120 vs 0.9)" in text
+    assert "N = 84: not computed" in text

@@ -9,7 +9,14 @@ from typing import Any
 from .claims import PREDICTIONS, RESOLUTION, claim_counts
 from .report import Report
 
-__all__ = ["STRICT_MARK", "claims_section", "claims_table", "fmt", "verdict_cell"]
+__all__ = [
+    "STRICT_MARK",
+    "claims_section",
+    "claims_table",
+    "fmt",
+    "results_paragraph",
+    "verdict_cell",
+]
 
 #: How each strict verdict is shown.
 STRICT_MARK = {
@@ -206,3 +213,58 @@ def _resolution_note(
             else "No verdict changes with N."
         )
     )
+
+
+def _ratio_text(r: dict[str, Any]) -> str:
+    q = [p for p in r["parts"] if p["kind"] == "quantitative" and "value" in p]
+    return ", ".join(f"{p['label']} {p['value']:.3f} vs {p['published']:g}" for p in q)
+
+
+def results_paragraph(paper: dict[str, Any], source: str = "reproduction/paper.json") -> str:
+    """The README's results headline, written from a ``paper.json`` (never by hand): the
+    strict counts, the claims within the analysis uncertainty (their variants), those not
+    reproduced (model vs published) and the N = 84 headline."""
+    recs = [r for r in paper["claims"] if r["id"] in PREDICTIONS]
+    within = [r for r in recs if r["strict_verdict"] == "within analysis uncertainty"]
+    missed = [r for r in recs if r["strict_verdict"] == "not reproduced"]
+    lines = [
+        f"Held to the source's 13 published claims (experiments.md P1–P13; `{source}`, "
+        f"mode {paper['mode']}): **{paper['headline']}**. P1 is the calibration target "
+        "(calibrated, counted in none)."
+    ]
+    if within:
+        lines.append(
+            "Within the analysis uncertainty only (the default analysis misses them; the "
+            "variants that reach them): "
+            + "; ".join(
+                f"{r['id']} (`{r['experiment']}`, {_ratio_text(r) or 'criterion'}: "
+                + ", ".join(f"`{v}`" for v in r.get("variants_reaching") or [])
+                + ")"
+                for r in within
+            )
+            + "."
+        )
+    if missed:
+        lines.append(
+            "Not reproduced: "
+            + "; ".join(
+                f"{r['id']} (`{r['experiment']}`, {_ratio_text(r) or 'criterion fails'})"
+                for r in missed
+            )
+            + "."
+        )
+    res = paper.get("resolution") or {}
+    if res.get("computed"):
+        moved = res.get("verdicts_changing_with_N") or []
+        lines.append(
+            f"At N = 84 links (recalibrated, c_ζ = {res['curvature_gain']['N84']:.4g}): "
+            f"{res['headline_N84']}"
+            + (
+                f"; verdicts that change with N: {', '.join(moved)}."
+                if moved
+                else "; no verdict changes with N."
+            )
+        )
+    else:
+        lines.append(f"N = 84: {res.get('reason') or 'not computed'}.")
+    return "\n".join(lines)
