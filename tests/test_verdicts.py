@@ -142,6 +142,7 @@ def test_what_would_it_take_measures_each_change_against_the_defaults():
     assert set(tab["targets"]) == {"P11", "P12"}  # not reproduced by the default analysis
     ch = tab["changes"][1]
     assert ch["gained"] == ["P12"] and ch["lost"] == ["P6"]
+    assert ch["further"] == ["P6", "P11"]  # 0.95 -> 0.80 of 0.96, 0.66 -> 0.55 of 0.71
     assert ch["cells"]["P12"]["within"] and ch["cells"]["P12"]["distance"] == pytest.approx(
         (0.91 - 0.9) / 0.065
     )

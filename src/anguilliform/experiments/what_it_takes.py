@@ -157,7 +157,8 @@ def takes_table(rows: list[dict[str, Any]]) -> dict[str, Any]:
     Returns ``{"columns", "changes": [{label, kind, status, curvature_gain, cells, verdicts,
     gained, lost}], "targets": {claim: [{change, distance, reached}...] best first},
     "conflicts": [...]}``. ``gained``/``lost``: predictions whose strict verdict becomes / stops
-    being ``reproduced`` against the defaults."""
+    being ``reproduced`` against the defaults; ``further``: those taken at least half a
+    tolerance further from the published value (or whose criterion breaks)."""
     by_id = {int(r["point"].get("reading.id", -1)): r for r in rows}
     ref = by_id.get(0)
     if ref is None or ref["status"] != "ok":
@@ -182,6 +183,7 @@ def takes_table(rows: list[dict[str, Any]]) -> dict[str, Any]:
                 ],
                 lost=[c for c in PREDICTIONS if ref_v[c] == "reproduced" and v[c] != "reproduced"],
             )
+            ch["further"] = _further(ref_cells, ch["cells"])
         elif row is not None:
             ch["error"] = row.get("error", "")
         changes.append(ch)
@@ -205,6 +207,22 @@ def takes_table(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "targets": targets,
         "conflicts": _conflicts(ref_cells, changes, list(targets)),
     }
+
+
+def _further(ref: dict[str, dict[str, Any]], cells: dict[str, dict[str, Any]]) -> list[str]:
+    """Predictions a change takes at least half a tolerance further from the published value
+    (or whose criterion it breaks): what it costs the other claims."""
+    out = []
+    for c in PREDICTIONS:
+        d0, d1 = _claim_distance(ref, c), _claim_distance(cells, c)
+        broke = any(
+            ref[k]["within"] and not cells[k]["within"]
+            for k in ref
+            if ref[k]["claim"] == c and ref[k]["value"] is None
+        )
+        if broke or (math.isfinite(d0) and math.isfinite(d1) and d1 - d0 >= 0.5):
+            out.append(c)
+    return out
 
 
 def _nan_last(x: float) -> float:
@@ -259,6 +277,7 @@ def takes_report(out: Path) -> dict[str, Any]:
         json.dumps({**provenance(), **tab}, indent=1, ensure_ascii=False, default=float),
     )
     ok = [ch for ch in tab["changes"] if "cells" in ch]
+    missing = [f"{ch['label']} ({ch['status']})" for ch in tab["changes"] if "cells" not in ch]
     cols = tab["columns"]
     dist = np.array([[ch["cells"][c]["distance"] for c in cols] for ch in ok])
     within = np.array([[ch["cells"][c]["within"] for c in cols] for ch in ok])
@@ -269,9 +288,10 @@ def takes_report(out: Path) -> dict[str, Any]:
         dist,
         text,
         within,
+        "Not shown, no result: " + ", ".join(missing) + "." if missing else "",
     )
     save_png(fig, out / "what_would_it_take.png", dpi=110)
-    csv = ["change,kind,curvature_gain," + ",".join(cols) + ",gained,lost"]
+    csv = ["change,kind,curvature_gain," + ",".join(cols) + ",gained,lost,further"]
     for ch in ok:
         vals = [
             "" if ch["cells"][c]["value"] is None else f"{ch['cells'][c]['value']:.4f}"
@@ -280,7 +300,7 @@ def takes_report(out: Path) -> dict[str, Any]:
         csv.append(
             f'"{ch["label"]}",{ch["kind"]},{ch["curvature_gain"]:.6g},'
             + ",".join(vals)
-            + f",{' '.join(ch['gained'])},{' '.join(ch['lost'])}"
+            + f",{' '.join(ch['gained'])},{' '.join(ch['lost'])},{' '.join(ch['further'])}"
         )
     write_text_atomic(out / "what_would_it_take.csv", "\n".join(csv) + "\n")
     write_text_atomic(out / "what_would_it_take.md", markdown(tab))
@@ -307,18 +327,19 @@ def markdown(tab: dict[str, Any]) -> str:
         "so that its control ratio is 0.78). A measurement: nothing is promoted to the defaults. "
         "Values under the default analysis; **bold**: within the claim's tolerance (or the "
         "criterion holds). *gained* / *lost*: predictions whose strict verdict becomes / stops "
-        "being `reproduced` against the defaults.\n",
-        "| change | c_ζ | " + " | ".join(cols) + " | gained | lost |",
-        "|" + "---|" * (len(cols) + 4),
+        "being `reproduced` against the defaults; *further*: predictions it takes at least half a "
+        "tolerance further from the published value (or whose criterion it breaks), its cost.\n",
+        "| change | c_ζ | " + " | ".join(cols) + " | gained | lost | further |",
+        "|" + "---|" * (len(cols) + 5),
     ]
     ref = tab["reference"]["cells"]
     published = [
         "criterion" if ref[c]["published"] is None else f"{ref[c]['published']:g}" for c in cols
     ]
-    lines.append("| *published* | – | " + " | ".join(published) + " | | |")
+    lines.append("| *published* | – | " + " | ".join(published) + " | | | |")
     for ch in tab["changes"]:
         if "cells" not in ch:
-            lines.append(f"| {_md(ch['label'])} | {ch['status']} |" + " – |" * (len(cols) + 2))
+            lines.append(f"| {_md(ch['label'])} | {ch['status']} |" + " – |" * (len(cols) + 3))
             continue
         vals = []
         for c in cols:
@@ -327,15 +348,16 @@ def markdown(tab: dict[str, Any]) -> str:
         lines.append(
             f"| {_md(ch['label'])} | {ch['curvature_gain']:.3g} | "
             + " | ".join(vals)
-            + f" | {', '.join(ch['gained']) or '–'} | {', '.join(ch['lost']) or '–'} |"
+            + f" | {', '.join(ch['gained']) or '–'} | {', '.join(ch['lost']) or '–'} | "
+            + f"{', '.join(ch['further']) or '–'} |"
         )
     lines += ["", "## Each claim not reproduced by the default analysis\n"]
     for c, moves in tab["targets"].items():
         d0 = _claim_distance(ref, c)
-        lost = {ch["label"]: ch.get("lost") or [] for ch in tab["changes"]}
+        cost = {ch["label"]: ch.get("further") or [] for ch in tab["changes"]}
         reach = [
             f"*{m['change']}*"
-            + (f" (loses {', '.join(lost[m['change']])})" if lost[m["change"]] else "")
+            + (f" (further: {', '.join(cost[m['change']])})" if cost[m["change"]] else "")
             for m in moves
             if m["reached"] == "reproduced"
         ]

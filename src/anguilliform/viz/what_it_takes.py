@@ -23,6 +23,7 @@ def plot_what_it_takes(
     distance: np.ndarray,
     text: Sequence[Sequence[str]],
     within: np.ndarray,
+    note: str = "",
 ) -> Figure:
     """Heat map of the claims (columns) under each change (rows).
 
@@ -30,6 +31,7 @@ def plot_what_it_takes(
     analysis; NaN for a qualitative criterion or a missing value (drawn grey). ``text``: the cell
     labels (the model's value, or holds / fails). ``within`` (n_changes, n_columns), bool: the
     cell meets the claim (|distance| ≤ 1, or the criterion holds), drawn with a black frame.
+    ``note``: a line added below the legend (e.g. the changes that have no result).
     """
     n, m = distance.shape
     fig = Figure(figsize=(1.0 * m + 4.2, 0.42 * n + 2.4))
@@ -73,7 +75,7 @@ def plot_what_it_takes(
         0.005,
         "Framed, bold: within the tolerance (or the criterion holds). Grey: a qualitative "
         "criterion. Blue: below the published value, red: above. Rows: each change "
-        "recalibrated (its c_ζ).",
+        "recalibrated (its c_ζ)." + (f" {note}" if note else ""),
         fontsize=8,
         va="bottom",
     )
