@@ -20,9 +20,9 @@ paper = json.loads(paper_path.read_text())
 if paper["mode"] != "full":
     sys.exit(f"{paper_path}: mode {paper['mode']!r}; the README quotes a full reproduction only")
 text = readme.read_text()
-block = re.compile(r"(<!-- claims-headline -->\n).*?(\n<!-- /claims-headline -->)", re.S)
+block = re.compile(r"(<!-- claims-headline -->\n)(.*?\n)?(<!-- /claims-headline -->)", re.S)
 if not block.search(text):
     sys.exit(f"{readme}: no <!-- claims-headline --> ... <!-- /claims-headline --> block")
-new = block.sub(lambda m: m.group(1) + results_paragraph(paper) + m.group(2), text)
+new = block.sub(lambda m: m.group(1) + results_paragraph(paper) + "\n" + m.group(3), text)
 readme.write_text(new)
 print(f"{readme}: results headline from {paper_path}: {paper['headline']}")

@@ -323,7 +323,8 @@ def markdown(tab: dict[str, Any]) -> str:
     cols = tab["columns"]
     lines = [
         "# What would it take\n",
-        "Each change is applied to every experiment at once and **recalibrated** (c_ζ root-found "
+        "Written by `anguilliform what-would-it-take -o DIR` (DIR/what_would_it_take.md; "
+        "docs/reproduction.md, *What would it take*). Each change is applied to every experiment at once and **recalibrated** (c_ζ root-found "
         "so that its control ratio is 0.78). A measurement: nothing is promoted to the defaults. "
         "Values under the default analysis; **bold**: within the claim's tolerance (or the "
         "criterion holds). *gained* / *lost*: predictions whose strict verdict becomes / stops "
@@ -351,7 +352,18 @@ def markdown(tab: dict[str, Any]) -> str:
             + f" | {', '.join(ch['gained']) or '–'} | {', '.join(ch['lost']) or '–'} | "
             + f"{', '.join(ch['further']) or '–'} |"
         )
-    lines += ["", "## Each claim not reproduced by the default analysis\n"]
+    lines += [
+        "",
+        "![Heat map: rows the changes, columns the claims' numbers and criteria; cells coloured "
+        "by the signed distance to the published value in tolerances, framed where within the "
+        "tolerance](what_would_it_take.png)\n",
+        "*The changes (rows, each recalibrated) against the predictions (columns: each number and "
+        "criterion of P2–P13; P1, the calibration target, is met by every row). Colour: (model − "
+        "published) / tolerance under the default analysis, blue below and red above the "
+        "published value; framed and bold: within the tolerance; grey: a qualitative criterion.*",
+        "",
+        "## Each claim not reproduced by the default analysis\n",
+    ]
     for c, moves in tab["targets"].items():
         d0 = _claim_distance(ref, c)
         cost = {ch["label"]: ch.get("further") or [] for ch in tab["changes"]}
