@@ -28,6 +28,7 @@ def no_work(monkeypatch):
     import anguilliform.experiments.readings as readings
     import anguilliform.experiments.reproduce as reproduce
     import anguilliform.experiments.sweep as sweep
+    import anguilliform.experiments.what_it_takes as takes
     import anguilliform.viz.plotting as plotting
 
     def refuse(*a, **k):
@@ -43,6 +44,7 @@ def no_work(monkeypatch):
         (sweep, "run_sweep"),
         (sweep, "load_sweep"),
         (plotting, "animate"),
+        (takes, "what_would_it_take"),
     ]:
         monkeypatch.setattr(mod, name, refuse)
 
@@ -54,6 +56,7 @@ RANGE_CASES = [
     (["calibrate", "--target", "0"], "--target", "0", "0.01 <= value <= 10.0"),
     (["sweep", "spec.toml", "--jobs", "0"], "--jobs", "0", "1 <= value <= 1024"),
     (["readings-search", "-j", "1025"], "--jobs", "1025", "1 <= value <= 1024"),
+    (["what-would-it-take", "--limit", "0"], "--limit", "0", "1 <= value <= 1000"),
     (["reproduce", "--jobs", "-3"], "--jobs", "-3", "1 <= value <= 1024"),
     (
         ["muscle", "sine", "--phase", "0.5", "--phase", "1.5"],
@@ -186,6 +189,7 @@ COMMANDS = [
     ["sweep"],
     ["sweep-report"],
     ["readings-search"],
+    ["what-would-it-take"],
     ["muscle"],
     ["muscle", "isometric"],
     ["muscle", "sine"],

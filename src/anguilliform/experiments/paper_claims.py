@@ -77,7 +77,7 @@ def _n84_cell(r: dict[str, Any]) -> str:
         return "–"
     vals = ", ".join(fmt(x) for x in fine.get("values", {}).values())
     v = fine["strict_verdict"]
-    short = {"within analysis uncertainty": "≈ within unc.", "not reproduced": "✗ not repr."}
+    short = {"within analysis uncertainty": "≈ within uncertainty", "calibrated": "◎ calibrated"}
     text = (vals + " " if vals else "") + short.get(v, STRICT_MARK.get(v, v))
     return text + (" — **changes with N**" if res.get("changes_with_N") else "")
 
