@@ -28,7 +28,7 @@ def no_work(monkeypatch):
     import anguilliform.experiments.readings as readings
     import anguilliform.experiments.reproduce as reproduce
     import anguilliform.experiments.sweep as sweep
-    import anguilliform.experiments.what_it_takes as takes
+    import anguilliform.experiments.what_it_takes_report as takes
     import anguilliform.viz.plotting as plotting
 
     def refuse(*a, **k):

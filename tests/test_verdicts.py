@@ -11,7 +11,8 @@ from anguilliform.experiments.claims import PREDICTIONS, claim_counts, evaluate_
 from anguilliform.experiments.paper import write_paper_json
 from anguilliform.experiments.resolution import attach_resolution
 from anguilliform.experiments.verdicts import strict_counts, strict_verdict
-from anguilliform.experiments.what_it_takes import change_points, markdown, takes_table
+from anguilliform.experiments.what_it_takes import change_points, takes_table
+from anguilliform.experiments.what_it_takes_report import markdown
 
 from .test_claims import fake_metrics
 

@@ -329,7 +329,7 @@ def what_would_it_take_cmd(
     the defaults stay). Resumes from DIR/journal.jsonl; writes DIR/what_would_it_take.{md,json,csv,png}.
     """
     from ..experiments._workers import Interrupted, interrupts
-    from ..experiments.what_it_takes import what_would_it_take
+    from ..experiments.what_it_takes_report import what_would_it_take
 
     with interrupts():
         try:

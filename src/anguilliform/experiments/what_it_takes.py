@@ -11,20 +11,15 @@ parameters each). They run on the sweep engine (resumable from ``DIR/journal.jso
 
 The distance of a claim to its published value is (model − published) / tolerance under the
 default analysis (:mod:`.claims`), for each number of the claim; a qualitative criterion holds or
-fails. A claim is reached by a change when its strict verdict under it is ``reproduced``.
+fails. A claim is reached by a change when its strict verdict under it is ``reproduced``. The
+runner and the report are :mod:`.what_it_takes_report`.
 """
 
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from .._io import write_text_atomic
-from .._version import provenance
 from .claims import PREDICTIONS
 from .readings import CATEGORICAL, CONTINUOUS, DISCRETE, list_readings, load_reading
 from .verdicts import strict_verdict
@@ -32,11 +27,10 @@ from .verdicts import strict_verdict
 __all__ = [
     "ONE_PARAMETER",
     "SHIPPED",
+    "SHORT",
     "change_points",
-    "markdown",
-    "takes_report",
+    "claim_distance",
     "takes_table",
-    "what_would_it_take",
 ]
 
 #: One-parameter changes along the readings search's continuous axes (label, axis, value).
@@ -88,35 +82,6 @@ def change_points() -> list[tuple[str, str, dict[str, float]]]:
     shipped = [n for n in SHIPPED if n in list_readings()]
     out += [(f"{n} (fitted)", "search's best", _overlay_point(n)) for n in shipped]
     return [(lab, kind, {**p, "reading.id": float(i)}) for i, (lab, kind, p) in enumerate(out)]
-
-
-def what_would_it_take(
-    out: Path,
-    *,
-    jobs: int | None = None,
-    scheduler: str | None = None,
-    progress: bool = True,
-    limit: int | None = None,
-) -> dict[str, int]:
-    """Run (or resume) every change into ``out`` and write the report; returns the sweep counts.
-    ``limit``: only the first ``limit`` changes (the defaults first)."""
-    from .readings import run_reading
-    from .sweep import SweepSpec, run_sweep
-
-    points = [p for _, _, p in change_points()][:limit]
-    spec = SweepSpec(
-        name="what-would-it-take",
-        base="control",
-        design="points",
-        parameters={},
-        points_list=points,
-        meta_prefix="reading.",
-    )
-    counts = run_sweep(
-        spec, out, jobs=jobs, scheduler=scheduler, progress=progress, runner=run_reading
-    )
-    takes_report(out)
-    return counts
 
 
 # ---- the table -------------------------------------------------------------------------------
@@ -214,7 +179,7 @@ def _further(ref: dict[str, dict[str, Any]], cells: dict[str, dict[str, Any]]) -
     (or whose criterion it breaks): what it costs the other claims."""
     out = []
     for c in PREDICTIONS:
-        d0, d1 = _claim_distance(ref, c), _claim_distance(cells, c)
+        d0, d1 = claim_distance(ref, c), claim_distance(cells, c)
         broke = any(
             ref[k]["within"] and not cells[k]["within"]
             for k in ref
@@ -229,7 +194,7 @@ def _nan_last(x: float) -> float:
     return math.inf if not math.isfinite(x) else x
 
 
-def _claim_distance(cells: dict[str, dict[str, Any]], claim: str) -> float:
+def claim_distance(cells: dict[str, dict[str, Any]], claim: str) -> float:
     ds = [abs(c["distance"]) for c in cells.values() if c["claim"] == claim]
     ds = [d for d in ds if math.isfinite(d)]
     return max(ds) if ds else math.nan
@@ -243,15 +208,15 @@ def _conflicts(
     out = []
     for a_i, a in enumerate(targets):
         for b in targets[a_i + 1 :]:
-            da0, db0 = _claim_distance(ref, a), _claim_distance(ref, b)
+            da0, db0 = claim_distance(ref, a), claim_distance(ref, b)
             if not (math.isfinite(da0) and math.isfinite(db0)):
                 continue
             against, along = [], []
             for ch in changes[1:]:
                 if "cells" not in ch:
                     continue
-                da = _claim_distance(ch["cells"], a) - da0
-                db = _claim_distance(ch["cells"], b) - db0
+                da = claim_distance(ch["cells"], a) - da0
+                db = claim_distance(ch["cells"], b) - db0
                 if (da <= -0.5 and db >= 0.5) or (db <= -0.5 and da >= 0.5):
                     against.append(ch["label"])
                 elif da <= -0.5 and db <= -0.5:
@@ -259,150 +224,3 @@ def _conflicts(
             if against:
                 out.append({"claims": [a, b], "against": against, "together": along})
     return out
-
-
-# ---- the report ------------------------------------------------------------------------------
-
-
-def takes_report(out: Path) -> dict[str, Any]:
-    """Write ``what_would_it_take.{md,json,csv,png}`` from ``out``'s journal; returns the table."""
-    from ..viz._save import save_png
-    from ..viz.what_it_takes import plot_what_it_takes
-    from .sweep import Journal
-
-    rows = list(Journal(out).rows.values())
-    tab = takes_table(rows)
-    write_text_atomic(
-        out / "what_would_it_take.json",
-        json.dumps({**provenance(), **tab}, indent=1, ensure_ascii=False, default=float),
-    )
-    ok = [ch for ch in tab["changes"] if "cells" in ch]
-    missing = [f"{ch['label']} ({ch['status']})" for ch in tab["changes"] if "cells" not in ch]
-    cols = tab["columns"]
-    dist = np.array([[ch["cells"][c]["distance"] for c in cols] for ch in ok])
-    within = np.array([[ch["cells"][c]["within"] for c in cols] for ch in ok])
-    text = [[_cell_text(ch["cells"][c]) for c in cols] for ch in ok]
-    fig = plot_what_it_takes(
-        [f"{ch['label']}  (c_ζ {ch['curvature_gain']:.3g})" for ch in ok],
-        [c.replace(" ", "\n", 1) for c in cols],
-        dist,
-        text,
-        within,
-        "Not shown, no result: " + ", ".join(missing) + "." if missing else "",
-    )
-    save_png(fig, out / "what_would_it_take.png", dpi=110)
-    csv = ["change,kind,curvature_gain," + ",".join(cols) + ",gained,lost,further"]
-    for ch in ok:
-        vals = [
-            "" if ch["cells"][c]["value"] is None else f"{ch['cells'][c]['value']:.4f}"
-            for c in cols
-        ]
-        csv.append(
-            f'"{ch["label"]}",{ch["kind"]},{ch["curvature_gain"]:.6g},'
-            + ",".join(vals)
-            + f",{' '.join(ch['gained'])},{' '.join(ch['lost'])},{' '.join(ch['further'])}"
-        )
-    write_text_atomic(out / "what_would_it_take.csv", "\n".join(csv) + "\n")
-    write_text_atomic(out / "what_would_it_take.md", markdown(tab))
-    return tab
-
-
-def _md(text: str) -> str:
-    """Text for a markdown table cell (a "|" would end the cell)."""
-    return text.replace("|", "\\|")
-
-
-def _cell_text(cell: dict[str, Any]) -> str:
-    if cell["value"] is None:
-        return "holds" if cell["within"] else "fails"
-    return f"{cell['value']:.3f}"
-
-
-def markdown(tab: dict[str, Any]) -> str:
-    """The report: the changes × claims table, what each costs, each target's best changes."""
-    cols = tab["columns"]
-    lines = [
-        "# What would it take\n",
-        "Written by `anguilliform what-would-it-take -o DIR` (DIR/what_would_it_take.md; "
-        "docs/reproduction.md, *What would it take*). Each change is applied to every experiment at once and **recalibrated** (c_ζ root-found "
-        "so that its control ratio is 0.78). A measurement: nothing is promoted to the defaults. "
-        "Values under the default analysis; **bold**: within the claim's tolerance (or the "
-        "criterion holds). *gained* / *lost*: predictions whose strict verdict becomes / stops "
-        "being `reproduced` against the defaults; *further*: predictions it takes at least half a "
-        "tolerance further from the published value (or whose criterion it breaks), its cost.\n",
-        "| change | c_ζ | " + " | ".join(cols) + " | gained | lost | further |",
-        "|" + "---|" * (len(cols) + 5),
-    ]
-    ref = tab["reference"]["cells"]
-    published = [
-        "criterion" if ref[c]["published"] is None else f"{ref[c]['published']:g}" for c in cols
-    ]
-    lines.append("| *published* | – | " + " | ".join(published) + " | | | |")
-    for ch in tab["changes"]:
-        if "cells" not in ch:
-            lines.append(f"| {_md(ch['label'])} | {ch['status']} |" + " – |" * (len(cols) + 3))
-            continue
-        vals = []
-        for c in cols:
-            t = _cell_text(ch["cells"][c])
-            vals.append(f"**{t}**" if ch["cells"][c]["within"] else t)
-        lines.append(
-            f"| {_md(ch['label'])} | {ch['curvature_gain']:.3g} | "
-            + " | ".join(vals)
-            + f" | {', '.join(ch['gained']) or '–'} | {', '.join(ch['lost']) or '–'} | "
-            + f"{', '.join(ch['further']) or '–'} |"
-        )
-    lines += [
-        "",
-        "![Heat map: rows the changes, columns the claims' numbers and criteria; cells coloured "
-        "by the signed distance to the published value in tolerances, framed where within the "
-        "tolerance](what_would_it_take.png)\n",
-        "*The changes (rows, each recalibrated) against the predictions (columns: each number and "
-        "criterion of P2–P13; P1, the calibration target, is met by every row). Colour: (model − "
-        "published) / tolerance under the default analysis, blue below and red above the "
-        "published value; framed and bold: within the tolerance; grey: a qualitative criterion.*",
-        "",
-        "## Each claim not reproduced by the default analysis\n",
-    ]
-    for c, moves in tab["targets"].items():
-        d0 = _claim_distance(ref, c)
-        cost = {ch["label"]: ch.get("further") or [] for ch in tab["changes"]}
-        reach = [
-            f"*{m['change']}*"
-            + (f" (further: {', '.join(cost[m['change']])})" if cost[m["change"]] else "")
-            for m in moves
-            if m["reached"] == "reproduced"
-        ]
-        closer = [
-            f"{m['change']} ({m['distance']:.2f})"
-            for m in moves
-            if m["reached"] != "reproduced" and math.isfinite(m["distance"]) and m["distance"] < d0
-        ][:3]
-        where = f"{d0:.2f} tolerances away under the defaults" if math.isfinite(d0) else "fails"
-        lines.append(
-            f"- **{c}** ({where}): reproduced by "
-            + (", ".join(reach) if reach else "no change")
-            + ("; closer: " + ", ".join(closer) if closer else "")
-            + "."
-        )
-    lines += [
-        "",
-        "## Claims that pull against each other\n",
-        "A pair pulls against each other under a change that takes one claim at least half a "
-        "tolerance closer to its published value and the other at least half a tolerance "
-        "further away; it moves together under one that takes both closer. Pairs by the number "
-        "of changes that pull them apart:\n",
-        "| claims | apart (changes) | together (changes) |",
-        "|---|---|---|",
-    ]
-    for k in sorted(tab["conflicts"], key=lambda k: (-len(k["against"]), k["claims"])):
-        a, b = k["claims"]
-        lines.append(
-            f"| **{a} vs {b}** | {len(k['against'])}: {_md(', '.join(k['against']))} | "
-            f"{len(k['together'])}"
-            + (f": {_md(', '.join(k['together']))}" if k["together"] else "")
-            + " |"
-        )
-    if not tab["conflicts"]:
-        lines.append("| none among these changes | – | – |")
-    return "\n".join(lines) + "\n"
