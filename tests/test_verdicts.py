@@ -193,3 +193,26 @@ def test_readme_paragraph_is_written_from_paper_json(tmp_path):
     assert "P11 (`freq_2hz`, ratio 0.660 vs 0.71: `harmonic`)" in text
     assert "Not reproduced: P12 (`stiff`, ratio 1.120 vs 0.9)" in text
     assert "N = 84: not computed" in text
+
+
+def test_reproduction_report_section_reads_the_what_would_it_take_table(tmp_path):
+    from anguilliform.experiments.report import Report
+    from anguilliform.experiments.what_it_takes_report import takes_section
+
+    doc = Report()
+    takes_section(doc, tmp_path)
+    assert "Not measured here" in "\n".join(doc.blocks)
+    base, other = one_of_each(), one_of_each()
+    other["stiff"]["wave_speed_ratio_variants"] = {"default": 0.91}
+    other["stiff"]["wave_speed_ratio"] = 0.91
+    other["freq_2hz"]["wave_speed_ratio_variants"] = {"default": 0.55}
+    other["freq_2hz"]["wave_speed_ratio"] = 0.55
+    tab = takes_table([_row(0, base), _row(1, other, 40.0)])
+    (tmp_path / "what-would-it-take").mkdir()
+    (tmp_path / "what-would-it-take" / "what_would_it_take.json").write_text(
+        json.dumps({"anguilliform_version": "x", **tab}, default=float)
+    )
+    doc = Report()
+    takes_section(doc, tmp_path)
+    text = "\n".join(doc.blocks)
+    assert "- **P12** (" in text and "P11 vs P12 (1 apart, 0 together)" in text

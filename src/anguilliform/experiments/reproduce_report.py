@@ -26,6 +26,7 @@ from .reproduce_extension import extension_section, water_section
 from .reproduce_figures import figures_section
 from .resolution import fine_metrics
 from .runs import INTERPRETATION_BASES, RunSpec
+from .what_it_takes_report import takes_section
 
 __all__ = ["LAMPREY", "PUBLISHED", "TABLE_KEYS", "write_report"]
 
@@ -121,6 +122,8 @@ def write_report(
     _preamble(doc, specs, status, quick, reading, records, metrics, gain, head)
     paper.claims_section(doc, records, resolution)
     paper.uncertainty_section(doc, specs, metrics, exp_names, gain)
+    if reading is None:
+        takes_section(doc, out)
     mechanism_section(
         doc,
         specs,

@@ -15,7 +15,7 @@ from .._io import write_text_atomic
 from .._version import provenance
 from .what_it_takes import change_points, claim_distance, takes_table
 
-__all__ = ["markdown", "takes_report", "what_would_it_take"]
+__all__ = ["markdown", "takes_report", "takes_section", "what_would_it_take"]
 
 
 def what_would_it_take(
@@ -207,3 +207,47 @@ def _conflict_lines(tab: dict[str, Any]) -> list[str]:
     if not tab["conflicts"]:
         lines.append("| none among these changes | – | – |")
     return lines
+
+
+def takes_section(doc: Any, out: Path, sub: str = "what-would-it-take") -> None:
+    """The reproduction report's *What would it take*: from ``out/sub/what_would_it_take.json``
+    when ``anguilliform what-would-it-take -o out/sub`` has been run (its version named), else how
+    to make it. ``doc``: a :class:`anguilliform.experiments.report.Report`."""
+    doc.h(2, "What would it take")
+    path = out / sub / "what_would_it_take.json"
+    if not path.exists():
+        doc.p(
+            "Not measured here: `anguilliform what-would-it-take -o "
+            f"{out / sub}` runs every §10 reading alone, one-parameter changes and the readings "
+            "search's best readings, each recalibrated, against every claim, and this section "
+            "then shows its table (docs/reproduction.md, *What would it take*)."
+        )
+        return
+    tab = json.loads(path.read_text())
+    doc.p(
+        f"From `anguilliform what-would-it-take -o {out / sub}` (anguilliform "
+        f"{tab.get('anguilliform_version')}; its full table in `{sub}/what_would_it_take.md`). "
+        "Each change recalibrated; a measurement, nothing promoted to the defaults."
+    )
+    doc.p("\n".join(_target_lines(tab)))
+    pairs = sorted(tab["conflicts"], key=lambda k: (-len(k["against"]), k["claims"]))[:5]
+    if pairs:
+        doc.p(
+            "**Claims that pull against each other** (changes that take one at least half a "
+            "tolerance closer and the other at least half a tolerance further): "
+            + "; ".join(
+                f"{k['claims'][0]} vs {k['claims'][1]} ({len(k['against'])} apart, "
+                f"{len(k['together'])} together)"
+                for k in pairs
+            )
+            + "."
+        )
+    if (out / sub / "what_would_it_take.png").exists():
+        doc.img(
+            f"{sub}/what_would_it_take.png",
+            "The changes (rows, each recalibrated) against every number and criterion of the "
+            "predictions. Look along a column for the rows that turn it white and framed (within "
+            "the tolerance), and along those rows for what turns dark (the cost).",
+            "Heat map of changes against claims, coloured by the signed distance to the "
+            "published value in tolerances.",
+        )
