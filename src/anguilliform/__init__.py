@@ -9,8 +9,8 @@ Public API (everything else is private; docs/api.md)::
     res.metrics()["wave_speed_ratio"]; res.dataset; res.plot.waves()
     ds = ag.sweep.run({...}, "DIR")     # a gridded xarray.Dataset; ag.sweep.open("DIR")
 
-The names are imported on first use (PEP 562 ``__getattr__``): ``import anguilliform`` loads
-neither numba, xarray, scipy nor matplotlib.
+The names are imported on first use (PEP 562 ``__getattr__``): ``import anguilliform`` and the
+command line's ``--version`` and ``--help`` import neither numba, xarray, scipy nor matplotlib.
 """
 
 from __future__ import annotations
@@ -18,10 +18,9 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from ._version import __version__
-
 if TYPE_CHECKING:
     from . import sweep
+    from ._version import __version__
     from .analysis.kinematics import KINEMATICS_UNITS, analyse_midline
     from .analysis.metrics import METRIC_UNITS
     from .analysis.midline import (
@@ -38,8 +37,10 @@ if TYPE_CHECKING:
     from .model.swimmer import Swimmer, state_labels
     from .viz.accessor import ResultPlot
 
-#: Each public name and the module it is imported from on first use.
+#: Each public name and the module it is imported from on first use. A new public name: its
+#: module here, its import under TYPE_CHECKING above (for type checkers), its name in __all__.
 _LAZY = {
+    "__version__": "._version",
     "Config": ".config",
     "ConfigError": ".config",
     "list_presets": ".config",

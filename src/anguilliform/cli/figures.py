@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -94,5 +95,8 @@ def animate_cmd(
         )
     check_writable(output, "--output")
     res = read_result(path)
-    n = animate(res, output, fps=fps, every=every)
+    try:
+        n = animate(res, output, fps=fps, every=every, progress=sys.stderr.isatty())
+    except OSError as exc:
+        fail_write(exc, output)
     out.print(f"wrote {output} ({n} frames)")
