@@ -1,5 +1,5 @@
 """The commands that run many simulations: ``calibrate``, ``reproduce``, ``sweep``,
-``sweep-report`` and ``readings-search`` (each a thin call of an ``experiments`` function)."""
+``sweep-report``, ``readings-search`` and ``what-would-it-take`` (each a thin call of an ``experiments`` function)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,6 @@ from typing import Annotated
 
 import typer
 
-from ..config import ConfigError, load_config
 from ._common import (
     LocalJobsOpt,
     ReadingOpt,
@@ -51,6 +50,7 @@ def calibrate_cmd(
     Without arguments: the control case, as shipped. With a preset, --set or --n-links: c_zeta
     recalibrated for a modified body or a finer chain (the same target ratio).
     """
+    from ..config import load_config
     from ..experiments.calibrate import calibrate
 
     if not 0 < lo < hi:
@@ -88,6 +88,8 @@ def _calibration_overrides(
 ) -> dict[str, object]:
     """The --set and --n-links overrides, checked now (exit 2 before any run); c_zeta itself is
     what calibrate finds, never given."""
+    from ..config import ConfigError, load_config
+
     overrides: dict[str, object] = dict(parse_sets(sets))
     if n_links is not None:
         overrides["simulation.n_links"] = n_links
@@ -189,6 +191,7 @@ def sweep_cmd(
     Ctrl-C (exit 130) or SIGTERM (exit 143) stops the workers and keeps every finished run: rerun
     the same command to resume.
     """
+    from ..config import ConfigError
     from ..experiments._workers import Interrupted, interrupts
     from ..experiments.sweep import load_sweep, run_sweep
 
@@ -261,6 +264,7 @@ def sweep_report_cmd(
     """Response plots, heat maps and Sobol' indices of a finished sweep; counts the points that
     did not swim steadily (transient metrics), draws them hollow and leaves them out of the
     Sobol' indices unless --include-transients."""
+    from ..config import ConfigError
     from ..experiments.sweep import sweep_report, unsteady_count
 
     if not (directory / "results.nc").exists():
@@ -313,3 +317,42 @@ def readings_search_cmd(
         f"{c['failed']} failed -> {output / 'readings.md'}"
     )
     some_failed(c["failed"], c["total"], "readings", f"{output / 'readings.md'}")
+
+
+def what_would_it_take_cmd(
+    output: OutDirOpt = Path("what-would-it-take"),
+    jobs: LocalJobsOpt = None,
+    scheduler: SchedulerOpt = None,
+    limit: Annotated[
+        int | None,
+        ranged("--limit", lo=1, hi=1000, kind=int, help="run only the first N changes (resumable)"),
+    ] = None,
+) -> None:
+    """For each claim the defaults miss: the one-parameter and reading changes, each recalibrated,
+    that move it towards the published value, and what each costs the other claims (a measurement:
+    the defaults stay). Resumes from DIR/journal.jsonl; writes DIR/what_would_it_take.{md,json,csv,png}.
+    """
+    from ..config import ConfigError
+    from ..experiments._workers import Interrupted, interrupts
+    from ..experiments.what_it_takes_report import what_would_it_take
+
+    with interrupts():
+        try:
+            c = what_would_it_take(
+                output, jobs=jobs, scheduler=scheduler, limit=limit, progress=sys.stderr.isatty()
+            )
+        except (ConfigError, ValueError) as exc:
+            fail(plain(str(exc)))
+        except OSError as exc:
+            fail_write(exc, output)
+        except Interrupted as exc:
+            fail(
+                f"interrupted ({exc.signal_name}): {exc.done} of {exc.total} changes done, kept "
+                f"in {output / 'journal.jsonl'}; rerun the same command to resume",
+                exc.exit_code,
+            )
+    out.print(
+        f"{c['total']} changes: {c['computed']} computed now, {c['ok']} ok, {c['failed']} failed "
+        f"-> {output / 'what_would_it_take.md'}"
+    )
+    some_failed(c["failed"], c["total"], "changes", f"{output / 'what_would_it_take.md'}")

@@ -1,6 +1,5 @@
 """The explorer's figures: the animated body (Bokeh, drawn from
-:func:`anguilliform.viz.plotting.centreline` and :func:`~anguilliform.viz.plotting.active_muscles`,
-the geometry of ``anguilliform animate``), the passage and phase-lag figures (matplotlib, the
+:func:`anguilliform.viz.animation.frames_of`, the geometry of ``anguilliform animate``), the passage and phase-lag figures (matplotlib, the
 figures of ``anguilliform plot``), and the table of metrics beside the source's values."""
 
 from __future__ import annotations
@@ -15,7 +14,8 @@ from bokeh.plotting import figure
 
 from ..analysis.metrics import METRIC_UNITS
 from ..driver import Result
-from ..viz.plotting import LAMPREY_PHASE_LAG, active_muscles, centreline
+from ..viz.animation import frames_of
+from ..viz.plotting import LAMPREY_PHASE_LAG
 
 __all__ = ["BodyView", "frames", "metrics_table"]
 
@@ -24,37 +24,37 @@ CYCLES, FRAMES_PER_CYCLE = 2, 40
 
 
 def frames(res: Result) -> list[dict[str, Any]]:
-    """The animation's frames over the last CYCLES cycles: per frame the centreline ``body``
-    (x, y: N+1 points, m), the ``left`` and ``right`` stimulated muscles (multi-line xs, ys), the
-    centre-of-mass trail up to then and the time (s)."""
-    ds, cfg = res.dataset, res.config
-    length = cfg.body.length
-    h = length / cfg.simulation.n_links
-    t = ds["time"].values
-    t0 = max(float(t[0]), float(t[-1]) - CYCLES / cfg.frequency)
-    times = np.linspace(t0, float(t[-1]), CYCLES * FRAMES_PER_CYCLE, endpoint=False)
-    idx = np.unique(np.searchsorted(t, times).clip(0, t.size - 1))
-    cx, cy = ds["com_x"].values, ds["com_y"].values
+    """The animation's frames over the last CYCLES cycles, in body lengths (the drawing of
+    ``anguilliform animate``, :func:`anguilliform.viz.animation.frames_of`): per frame the
+    centreline ``body`` (x, y: N+1 points), the ``head``, the ``left`` and ``right`` stimulated
+    muscles (multi-line xs, ys), the centre-of-mass ``trail`` since the first frame and the
+    ``time`` (s)."""
+    cfg, t = res.config, res.dataset["time"].values
+    dt = float(np.median(np.diff(t)))
+    fr = frames_of(res, max(1, round(1.0 / (cfg.frequency * FRAMES_PER_CYCLE * dt))))
+    t0 = max(float(t[0]), float(fr.t[-1]) - CYCLES / cfg.frequency)
+    lo = int(np.searchsorted(fr.t_all, t0))
     out = []
-    for i in idx.tolist():
-        pts = centreline(ds, i, h)
-        left, right = active_muscles(ds, i, pts, length)
-        trail = (t >= t0) & (t <= t[i])
+    for k in np.flatnonzero(fr.t >= t0 - 1e-9).tolist():
+        i = int(fr.sample[k])
+        sides: list[Any] = [[], []]
+        if fr.muscles is not None and fr.active is not None:
+            sides = [fr.muscles[k, s][fr.active[k, s]] for s in (0, 1)]
         out.append(
             {
-                "body": {"x": pts[:, 0], "y": pts[:, 1]},
-                "head": {"x": pts[:1, 0], "y": pts[:1, 1]},
-                "left": {"xs": [s[:, 0] for s in left], "ys": [s[:, 1] for s in left]},
-                "right": {"xs": [s[:, 0] for s in right], "ys": [s[:, 1] for s in right]},
-                "trail": {"x": cx[trail], "y": cy[trail]},
-                "time": float(t[i]),
+                "body": {"x": fr.body[k, :, 0], "y": fr.body[k, :, 1]},
+                "head": {"x": fr.body[k, :1, 0], "y": fr.body[k, :1, 1]},
+                "left": {"xs": [m[:, 0] for m in sides[0]], "ys": [m[:, 1] for m in sides[0]]},
+                "right": {"xs": [m[:, 0] for m in sides[1]], "ys": [m[:, 1] for m in sides[1]]},
+                "trail": {"x": fr.com_all[lo : i + 1, 0], "y": fr.com_all[lo : i + 1, 1]},
+                "time": float(fr.t[k]),
             }
         )
     return out
 
 
 class BodyView:
-    """The body in the lab frame (m): centreline, head, muscles (red left, blue right), the
+    """The body in the lab frame (body lengths): centreline, head, muscles (red left, blue right), the
     centre-of-mass trail (green) and, for the comparison, the control's centreline (grey)."""
 
     def __init__(self) -> None:
@@ -62,13 +62,13 @@ class BodyView:
             height=330,
             sizing_mode="stretch_width",
             match_aspect=True,
-            x_axis_label="x (m)",
-            y_axis_label="y (m)",
+            x_axis_label="x (body lengths)",
+            y_axis_label="y (body lengths)",
             toolbar_location="above",
             tools="pan,wheel_zoom,reset",
         )
-        self.fig.x_range = Range1d(start=-0.3, end=0.1)
-        self.fig.y_range = Range1d(start=-0.1, end=0.1)
+        self.fig.x_range = Range1d(start=-1.5, end=0.5)
+        self.fig.y_range = Range1d(start=-0.5, end=0.5)
         self.src = {k: ColumnDataSource({"x": [], "y": []}) for k in ("body", "head", "trail")}
         self.src |= {k: ColumnDataSource({"xs": [], "ys": []}) for k in ("left", "right")}
         self.src["ghost"] = ColumnDataSource({"x": [], "y": []})
@@ -93,7 +93,7 @@ class BodyView:
         self.frames, self.ghost = frames, ghost or []
         xs = np.concatenate([f["body"]["x"] for f in frames + self.ghost])
         ys = np.concatenate([f["body"]["y"] for f in frames + self.ghost])
-        pad = 0.1 * (xs.max() - xs.min()) + 0.01
+        pad = 0.1 * (xs.max() - xs.min()) + 0.05
         self.fig.x_range.update(start=xs.min() - pad, end=xs.max() + pad)
         mid, half = 0.5 * (ys.max() + ys.min()), 0.5 * (ys.max() - ys.min()) + 2 * pad
         self.fig.y_range.update(start=mid - half, end=mid + half)

@@ -9,8 +9,8 @@ configuration was not accepted).
 It is started as a process of its own (not a multiprocessing child), so that
 :func:`~anguilliform.simulate` handles SIGINT in it as in the command line: the parent cancels a
 run by sending SIGINT, the run stops at its next chunk of solver steps and the worker stays, with
-its compiled kernels loaded, for the next job. Between runs SIGINT does nothing. The worker ends
-when its stdin closes (the parent went away).
+its compiled kernels loaded, for the next job. A SIGINT before the run starts cancels it there; one
+between jobs does nothing. The worker ends when its stdin closes (the parent went away).
 """
 
 from __future__ import annotations
@@ -22,9 +22,14 @@ import time
 import warnings
 from typing import Any
 
+#: SIGINT came while no run handled it: set between reading a job and its run (the job is then
+#: cancelled before it starts), or after a run ended (then it is cleared with the next job: the
+#: parent sends SIGINT only for the job it handed over, and the next one only after its reply).
+_cancel = {"requested": False}
 
-def _ignore(signum: int, frame: Any) -> None:
-    """SIGINT outside a run: the run it was meant for has already ended."""
+
+def _request_cancel(signum: int, frame: Any) -> None:
+    _cancel["requested"] = True
 
 
 def run_job(job: dict[str, Any]) -> dict[str, Any]:
@@ -36,6 +41,8 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
     t0 = time.perf_counter()
     try:
         config = load_config(job["toml"])
+        if _cancel["requested"]:
+            raise SimulationInterrupted("cancelled before it started", 0.0, signal.SIGINT, None)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the page shows the metrics' own notes
             result = simulate(config)
@@ -52,7 +59,8 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
 
 
 def main() -> None:
-    signal.signal(signal.SIGINT, _ignore)
+    signal.signal(signal.SIGINT, _request_cancel)
+    from .. import driver  # noqa: F401 (loaded before "ready": a job starts at once)
     from ..numerics.kernel_cache import drop_stale_kernels
 
     replies, sys.stdout = sys.stdout, sys.stderr  # stdout carries the replies only
@@ -60,6 +68,7 @@ def main() -> None:
     print(json.dumps({"id": None, "status": "ready"}), file=replies, flush=True)
     for line in sys.stdin:
         if line.strip():
+            _cancel["requested"] = False
             print(json.dumps(run_job(json.loads(line))), file=replies, flush=True)
 
 
