@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 LOCK = ROOT / "requirements.lock"
 README = ROOT / "README.md"
 # the extras the lock holds: everything CI installs (the README's commands install the same)
-EXTRAS = ["dev", "bench", "docs", "notebooks"]
+EXTRAS = ["dev", "bench", "docs", "notebooks", "explore"]
 COMPILE = ["uv", "pip", "compile", "pyproject.toml",
            *(arg for extra in EXTRAS for arg in ("--extra", extra)),
            "--generate-hashes", "--universal", "--python-version", "3.11",
