@@ -6,7 +6,13 @@ import pytest
 
 from anguilliform import load_config, simulate
 from anguilliform.analysis.metrics import RunAnalysis, compute_metrics
-from anguilliform.analysis.passage import RunWaves, extremum_times, unwrap_times
+from anguilliform.analysis.passage import (
+    RunWaves,
+    correlation,
+    extremum_times,
+    line_slope,
+    unwrap_times,
+)
 from anguilliform.analysis.waves import VARIANTS, variant_ratio
 
 
@@ -69,6 +75,32 @@ def test_unwrap_times_equals_the_loop(seed):
     odd = times.copy()
     odd[[10, 20]] = np.nan, np.inf  # non-finite entries propagate as numpy leaves them
     assert np.array_equal(unwrap_times(odd, period), unwrap_times_loop(odd, period), equal_nan=True)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_line_fits_equal_numpy_bit_for_bit(seed):
+    """line_slope and correlation are np.polyfit(x, y, 1)[0] and np.corrcoef(x, y)[0, 1] to the
+    bit: scales from 1e-3 to 1e3, sorted and unsorted, ties and a constant x (rank 1: the same
+    RankWarning)."""
+    rng = np.random.default_rng(seed)
+    for k in range(200):
+        n = int(rng.integers(3, 70))
+        scale = 10 ** rng.uniform(-3, 3)
+        x = rng.normal(size=n) * scale
+        if k % 5 == 0:
+            x = np.round(x / scale, 1) * scale  # ties
+        y = rng.normal(size=n) * 10 ** rng.uniform(-3, 3) + rng.uniform(-5, 5) * x
+        if k % 3 == 0:
+            y = np.sort(y)
+        assert line_slope(x, y) == np.polyfit(x, y, 1)[0]
+        assert correlation(x, y) == np.corrcoef(x, y)[0, 1]
+        assert correlation(y, x) == np.corrcoef(y, x)[0, 1]
+    flat = np.ones(6)
+    with pytest.warns(np.exceptions.RankWarning):
+        want = np.polyfit(flat, np.arange(6.0), 1)[0]
+    with pytest.warns(np.exceptions.RankWarning):
+        got = line_slope(flat, np.arange(6.0))
+    assert got == want
 
 
 @pytest.mark.parametrize("preset", ["control", "cpg_feedback"])

@@ -7,6 +7,7 @@ Times in s, positions in m, speeds in m/s.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -20,9 +21,11 @@ from .swimming import last_cycle
 
 __all__ = [
     "RunWaves",
+    "correlation",
     "extremum_times",
     "fit_r2",
     "harmonic_times",
+    "line_slope",
     "local_wave_speed",
     "measured_onsets",
     "phase_crossings",
@@ -67,12 +70,41 @@ def unwrap_times(times: np.ndarray, period: float) -> np.ndarray:
     return np.array(out, dtype=float)
 
 
+def line_slope(x: np.ndarray, y: np.ndarray) -> np.float64:
+    """``np.polyfit(x, y, 1)[0]`` by numpy's own steps (the scaled Vandermonde matrix, ``lstsq``
+    with polyfit's rcond, its RankWarning), so the same value to the bit (a numpy float, as
+    there: 1 / 0 is inf with a warning), without the generic polynomial fit's checks: the wave
+    analyses make some thirty of these fits per run."""
+    x = np.asarray(x) + 0.0
+    y = np.asarray(y) + 0.0
+    lhs = np.vander(x, 2)
+    scale = np.sqrt((lhs * lhs).sum(axis=0))
+    lhs /= scale
+    c, _, rank, _ = np.linalg.lstsq(lhs, y, len(x) * np.finfo(x.dtype).eps)
+    if rank != 2:
+        warnings.warn("Polyfit may be poorly conditioned", np.exceptions.RankWarning, stacklevel=2)
+    return np.float64(c[0] / scale[0])
+
+
+def correlation(x: np.ndarray, y: np.ndarray) -> float:
+    """``np.corrcoef(x, y)[0, 1]`` by numpy's own steps (``np.cov`` with ddof 1, then the
+    normalisation and the clip to [-1, 1]), so the same value to the bit (1-D x and y)."""
+    X = np.concatenate((np.array(x, ndmin=2, dtype=float), np.array(y, ndmin=2, dtype=float)))
+    X -= X.mean(axis=1)[:, None]
+    c = np.dot(X, X.T.conj())
+    c *= np.true_divide(1, X.shape[1] - 1)
+    stddev = np.sqrt(np.diag(c).real)
+    c /= stddev[:, None]
+    c /= stddev[None, :]
+    return float(np.clip(c[0, 1], -1, 1))
+
+
 def wave_speed(s: np.ndarray, times: np.ndarray, period: float) -> float:
     """Speed (m/s) of a wave whose passage times at positions s are ``times``: slope of s vs t."""
     tt = unwrap_times(times, period)
     if np.ptp(tt) <= 1e-12 * period:  # e.g. a body settling into a static shape
         raise ValueError("every position passes at the same time: no travelling wave")
-    return float(np.polyfit(tt, s, 1)[0])
+    return float(line_slope(tt, s))
 
 
 def fit_r2(s: np.ndarray, times: np.ndarray, period: float) -> float:
@@ -82,7 +114,7 @@ def fit_r2(s: np.ndarray, times: np.ndarray, period: float) -> float:
     tt = unwrap_times(times, period)
     if np.ptp(tt) <= 1e-12 * period or np.ptp(s) == 0:
         return 0.0
-    r = float(np.corrcoef(s, tt)[0, 1])
+    r = correlation(s, tt)
     return r * r
 
 

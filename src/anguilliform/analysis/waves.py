@@ -15,7 +15,7 @@ import numpy as np
 import xarray as xr
 
 from ..config import Config
-from .passage import RunWaves, fit_r2, unwrap_times, wave_speed
+from .passage import RunWaves, fit_r2, line_slope, unwrap_times, wave_speed
 
 __all__ = [
     "MIN_WAVE_R2",
@@ -169,7 +169,7 @@ def _regressed_speed(s: np.ndarray, times: np.ndarray, period: float, regression
     if regression == "s_on_t":
         return wave_speed(s, times, period)
     tt = unwrap_times(times, period)
-    return float(1.0 / np.polyfit(s, tt, 1)[0])
+    return float(1.0 / line_slope(s, tt))
 
 
 def _check_fit(s: np.ndarray, times: np.ndarray, period: float, what: str) -> None:

@@ -6,7 +6,7 @@ output that cannot be written), 3 some runs of sweep, reproduce or readings-sear
 
 The commands live in ``run`` (run, presets), ``config`` (the ``config`` group: show), ``figures`` (plot, animate), ``experiments``
 (calibrate, reproduce, sweep, sweep-report, readings-search) and ``muscle`` (the ``muscle``
-group), ``kinematics`` (the ``kinematics`` group: export, analyse, compare); ``_common`` holds what they share. They are registered here, in the order --help lists
+group), ``kinematics`` (the ``kinematics`` group: export, analyse, compare), ``warmup``; ``_common`` holds what they share. They are registered here, in the order --help lists
 them.
 """
 
@@ -44,6 +44,7 @@ from .figures import animate_cmd, plot_cmd
 from .kinematics import kinematics_app
 from .muscle import muscle_app, muscle_fit, muscle_isometric, muscle_sine, muscle_workloop
 from .run import LARGE_OUTPUT_BYTES, presets, run
+from .warmup import warmup
 
 __all__ = [
     "LARGE_OUTPUT_BYTES",
@@ -77,6 +78,7 @@ __all__ = [
     "run",
     "sweep_cmd",
     "sweep_report_cmd",
+    "warmup",
 ]
 
 app = typer.Typer(cls=Group, add_completion=False, no_args_is_help=True)
@@ -121,3 +123,4 @@ app.add_typer(kinematics_app, name="kinematics")
 app.command("sweep", cls=Command)(sweep_cmd)
 app.command("sweep-report", cls=Command)(sweep_report_cmd)
 app.command("readings-search", cls=Command)(readings_search_cmd)
+app.command("warmup", cls=Command)(warmup)

@@ -4,8 +4,8 @@ A term is a compiled function ``kernel(params, t, y, dy, ctx)`` with its own par
 ``params`` (a ``typing.NamedTuple`` of scalars and arrays: numba passes it by value, each field a
 typed argument), and a ``build(swimmer)`` that fills that container from a :class:`Swimmer`.
 :func:`anguilliform.model.rhs.rhs_kernel` calls :func:`apply_terms` on the tuple of the registered
-terms' parameters: at compile time it becomes a straight sequence of :func:`contribute` calls, one
-per term, each resolved by numba to the term's kernel from the parameter's type and inlined. Measured
+terms' parameters: at compile time it becomes a straight sequence of calls of the terms' kernels,
+one per term, each resolved from the parameter's type and inlined. Measured
 per call against the hand-fused kernel it replaced (``benchmarks/rhs_call.py``, interleaved on one
 core): inlined +10-15 %, plain compiled calls +20-25 % (for 28 % less compile time),
 ``numba.literal_unroll`` over the same tuple about twice the time.
@@ -58,7 +58,7 @@ if TYPE_CHECKING:
     from .state import StateBlock
     from .swimmer import Swimmer
 
-__all__ = ["Context", "Implicit", "Samples", "Term", "apply_terms", "contribute", "f64"]
+__all__ = ["Context", "Implicit", "Samples", "Term", "apply_terms", "f64"]
 
 
 def f64(a: Any) -> np.ndarray:
@@ -150,23 +150,6 @@ class Term:
         _KERNELS[self.params] = self.kernel
 
 
-def contribute(params: Any, t: float, y: np.ndarray, dy: np.ndarray, ctx: Context) -> None:
-    """Apply one term (compiled code only: resolved to the term's kernel by ``params``' type)."""
-    raise NotImplementedError("contribute is resolved by numba inside rhs_kernel")
-
-
-@overload(contribute, inline="always")
-def _contribute(params, t, y, dy, ctx):
-    kernel = _KERNELS.get(getattr(params, "instance_class", None))
-    if kernel is None:
-        return None
-
-    def impl(params, t, y, dy, ctx):
-        kernel(params, t, y, dy, ctx)
-
-    return impl
-
-
 def apply_terms(terms: Any, t: float, y: np.ndarray, dy: np.ndarray, ctx: Context) -> None:
     """Apply every term of the tuple ``terms`` in order (compiled code only)."""
     raise NotImplementedError("apply_terms is resolved by numba inside rhs_kernel")
@@ -174,11 +157,15 @@ def apply_terms(terms: Any, t: float, y: np.ndarray, dy: np.ndarray, ctx: Contex
 
 @overload(apply_terms, inline="always")
 def _apply_terms(terms, t, y, dy, ctx):
-    # a straight sequence of calls, one per term, generated for the tuple's length at compile time
+    # a straight sequence of calls, one per term, generated for the tuple's types at compile time:
+    # each term's kernel (inline="always") is inlined where it is called, so its code is compiled
+    # once, here (an overload per call would compile every kernel again to type it)
+    scope: dict[str, Any] = {}
     lines = ["def impl(terms, t, y, dy, ctx):"]
-    lines += [f"    contribute(terms[{i}], t, y, dy, ctx)" for i in range(len(terms))] or [
-        "    pass"
-    ]
-    scope = {"contribute": contribute}
+    for i, ty in enumerate(terms):
+        scope[f"kernel_{i}"] = _KERNELS[ty.instance_class]  # a registered term's parameters
+        lines.append(f"    kernel_{i}(terms[{i}], t, y, dy, ctx)")
+    if len(lines) == 1:
+        lines.append("    pass")
     exec("\n".join(lines), scope)
     return scope["impl"]

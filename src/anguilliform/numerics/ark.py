@@ -14,6 +14,7 @@ from numba import njit
 from ..model.prescribed import add_prescribed_curvature
 from ..model.rhs import rhs_kernel
 from ..model.state import mechanics_offsets
+from .arrays import copy_into
 from .contract import Outcome
 from .control import ARK4, accepted, grow, rms_norm, shrink, step_end, to_end, too_small
 from .status import Status
@@ -96,7 +97,7 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
     nfev = 0
     i_eval = 0
     attempts = 0
-    F[0] = rhs_kernel(t, y, p)
+    copy_into(F[0], rhs_kernel(t, y, p))
     nfev += 1
     h_want = h
     while t < t1:
@@ -144,9 +145,9 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
                 for i in range(n_s):
                     FI[s, i] = (z[i] - r[i]) / hg
                     ys[i] = y[i] + z[i]
-                F[s] = rhs_kernel(t + _C[s] * h, ys, p)
+                copy_into(F[s], rhs_kernel(t + _C[s] * h, ys, p))
                 nfev += 1
-            y_new[:] = y
+            copy_into(y_new, y)
             err[:] = 0.0
             for j in range(6):
                 cb = h * _B[j]
@@ -171,11 +172,11 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
         t_new = step_end(t, h, t1)
         inside = i_eval < t_eval.shape[0] and t_eval[i_eval] < t_new - 1e-14
         if t_new < t1 or inside:
-            f_new[:] = rhs_kernel(t_new, y_new, p)
+            copy_into(f_new, rhs_kernel(t_new, y_new, p))
             nfev += 1
         while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new + 1e-14:
             if t_eval[i_eval] >= t_new - 1e-14:
-                Y[:, i_eval] = y_new
+                copy_into(Y[:, i_eval], y_new)
             else:
                 _hermite((t_eval[i_eval] - t) / h, h, y, F[0], y_new, f_new, Y[:, i_eval])
             i_eval += 1
@@ -183,8 +184,8 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
         # remainder this one was cut to at t1
         h_last = max(h, h_want) if not rejected else h
         t = t_new
-        y[:] = y_new
-        F[0] = f_new
+        copy_into(y, y_new)
+        copy_into(F[0], f_new)
         since += 1
         h = grow(h, en, rejected, ARK4)
     return Outcome(Y, i_eval, y, t, h_last, h, nfev, attempts, Status.OK)

@@ -9,6 +9,7 @@ import numpy as np
 from numba import njit
 
 from ..model.rhs import rhs_kernel
+from .arrays import copy_into
 from .contract import Outcome
 from .control import DOPRI5, accepted, grow, rms_norm, shrink, step_end, to_end, too_small
 from .status import Status
@@ -67,7 +68,7 @@ def dopri5_steps(t0, t1, y0, t_eval, opts, p):
             n_steps += 1
             for s in range(first, 7):
                 if s == 0:
-                    ys[:] = y
+                    copy_into(ys, y)
                     ts = t
                 elif s < 6:
                     for i in range(n):
@@ -82,9 +83,9 @@ def dopri5_steps(t0, t1, y0, t_eval, opts, p):
                         for j in range(6):
                             acc += _B[j] * K[j, i]
                         ys[i] = y[i] + h * acc
-                    y_new[:] = ys
+                    copy_into(y_new, ys)
                     ts = t + h
-                K[s] = rhs_kernel(ts, ys, p)
+                copy_into(K[s], rhs_kernel(ts, ys, p))
                 nfev += 1
             first = 1
             for i in range(n):
@@ -114,12 +115,12 @@ def dopri5_steps(t0, t1, y0, t_eval, opts, p):
                 cj = th * (_P[j, 0] + th * (_P[j, 1] + th * (_P[j, 2] + th * _P[j, 3])))
                 if cj != 0.0:
                     out += h * cj * K[j]
-            Y[:, i_eval] = out
+            copy_into(Y[:, i_eval], out)
             i_eval += 1
         h_last = h
         t = t_new
-        y[:] = y_new
-        K[0] = K[6]
+        copy_into(y, y_new)
+        copy_into(K[0], K[6])
         h = grow(h, en, rejected, DOPRI5)
     return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, Status.OK)
 

@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit
 
 from .ark import ark4_steps
+from .arrays import copy_block, copy_into
 from .contract import Batch, Cursor, Options, Outcome
 from .dopri5 import dopri5_steps
 from .status import Status
@@ -70,14 +71,14 @@ def dopri5_segments(plan, at, i_stop, base, opts, chunk, Y_out, p):
     attempts = 0
     while i_seg < i_stop:
         t1 = breaks[i_seg]
-        p.stim[:] = stims[i_seg]
+        copy_into(p.stim, stims[i_seg])
         a = eval_off[i_seg] + n_done
         b = eval_off[i_seg + 1]
         budget = min(chunk, opts.max_steps - steps)
         call = Options(opts.rtol, opts.atol, h, opts.max_step, budget)
         last = dopri5_steps(t, t1, y, eval_t[a:b], call, p)
         n_eval = last.n_eval
-        Y_out[:, a - base : a - base + n_eval] = last.Y[:, :n_eval]
+        copy_block(Y_out, a - base, last.Y, n_eval)
         n_done += n_eval
         nfev += last.nfev
         steps += last.n_steps
@@ -122,7 +123,7 @@ def ark4_segments(plan, at, i_stop, base, opts, chunk_nfev, Y_out, p):
     nfev = 0
     while i_seg < i_stop:
         t1 = breaks[i_seg]
-        p.stim[:] = stims[i_seg]
+        copy_into(p.stim, stims[i_seg])
         a = eval_off[i_seg]
         b = eval_off[i_seg + 1]
         call = Options(opts.rtol, opts.atol, h, opts.max_step, opts.max_steps)
@@ -131,7 +132,7 @@ def ark4_segments(plan, at, i_stop, base, opts, chunk_nfev, Y_out, p):
             return Batch(Cursor(i_seg, t, y, h, 0, 0), nfev, last.status, last)
         if not _all_finite(last.Y, 0, b - a):
             return Batch(Cursor(i_seg, t, y, h, 0, 0), nfev, Status.BAD_SAMPLE, last)
-        Y_out[:, a - base : b - base] = last.Y
+        copy_block(Y_out, a - base, last.Y, b - a)
         nfev += last.nfev
         y = Y_out[:, b - 1 - base].copy()  # as the per-segment loop: the sample at t1
         t, h = t1, last.h_last
