@@ -57,9 +57,10 @@ import math
 from collections.abc import Mapping
 from pathlib import Path
 
-from anguilliform import load_config, simulate
+from anguilliform import Swimmer, load_config, simulate
 from anguilliform.analysis.swimming import STILL
 from anguilliform.config import list_presets
+from anguilliform.numerics.policy import solver_method, solver_tolerances
 
 PATH = Path(__file__).parent / "data" / "golden_metrics.json"
 #: Not held, each for a reason: the wall time is measured, not computed. Ill-conditioned, while
@@ -131,11 +132,18 @@ def preset_metrics(name: str, overrides: Mapping[str, object] | None = None) -> 
     }
 
 
+def run_tolerances(name: str) -> tuple[float, float]:
+    """(rtol, atol) of preset ``name``'s default run: its configuration's, or its method's where
+    the accuracy level has an entry for it (``numerics.policy.solver_tolerances``)."""
+    sw = Swimmer.from_config(load_config(name))
+    return solver_tolerances(sw, solver_method(sw))
+
+
 def allowed_multiple(name: str, golden: Mapping[str, float]) -> float:
     """``K rtol``, times the number of simulated cycles for a CPG (module docstring)."""
     cfg = load_config(name)
     cycles = golden["simulated_time_s"] * cfg.frequency if cfg.drive.kind == "cpg" else 1.0
-    return K * cfg.simulation.rtol * cycles
+    return K * run_tolerances(name)[0] * cycles
 
 
 def normalised_error(k: str, g: float, w: float, want: Mapping[str, float]) -> float:
@@ -185,10 +193,11 @@ def assert_within_solver_tolerance(name: str, got: dict) -> None:
     order 3), so at rtol 1e-6 the metrics agree to 1e-4; the angles (a straight swimmer's heading
     drift of 1e-4..1e-3 rad is a difference of O(1) headings), whose errors do not accumulate in
     the relative form, to 1e-5 rad, and the turning radius through its curvature with the same
-    error on the drift. A golden record made at a looser default (the prescribed drive) is itself
+    error on the drift. A golden record made at a looser default than 1e-6 (the prescribed drive; the muscle drive's
+    dopri5 and ark4) is itself
     within :data:`BUDGET` of the converged value, which adds to both."""
     want = json.loads(PATH.read_text())[name]
-    looser = load_config(name).simulation.rtol > 1e-6
+    looser = run_tolerances(name)[0] > 1e-6
     bad = {}
     for k, w in want.items():
         err = normalised_error(k, got.get(k, math.nan), w, want)
@@ -203,9 +212,9 @@ def spread(name: str) -> dict[str, float]:
     (rtol scaled by 1 ± 1e-3, 1 + 1e-6, 1 + 1e-9, 1), in :func:`normalised_error` over ``rtol``:
     the measurement behind ``K`` (module docstring; ``python -m tests.golden --spread``)."""
     want = json.loads(PATH.read_text())[name]
-    rtol = load_config(name).simulation.rtol
+    rtol, atol = run_tolerances(name)
     runs = [
-        preset_metrics(name, {"simulation.rtol": rtol * f})
+        preset_metrics(name, {"simulation.rtol": rtol * f, "simulation.atol": atol})
         for f in (1 + 1e-3, 1 - 1e-3, 1 + 1e-6, 1 + 1e-9, 1.0)
     ]
     out = {}

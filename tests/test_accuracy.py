@@ -1,11 +1,13 @@
 """``simulation.accuracy``: the error budgets and the tolerances they resolve to
 (docs/performance.md, "Error budget"), the precedence of an explicit rtol/atol, the refusal of an
-unknown level, and that the default tolerance holds the control ratio to its budget."""
+unknown level, that the default tolerance holds the control ratio to its budget, and where a
+method's looser entry (METHOD_TOLERANCES) applies."""
 
 import pytest
 
-from anguilliform import Config, ConfigError, load_config, simulate
-from anguilliform.config.sections import ACCURACY_BUDGETS, TOLERANCES
+from anguilliform import Config, ConfigError, Swimmer, load_config, simulate
+from anguilliform.config.sections import ACCURACY_BUDGETS, METHOD_TOLERANCES, TOLERANCES
+from anguilliform.numerics.policy import solver_method, solver_tolerances
 
 
 @pytest.mark.parametrize("level", list(TOLERANCES))
@@ -84,3 +86,44 @@ def test_default_tolerance_holds_the_control_ratio_to_its_budget() -> None:
     ).metrics()["wave_speed_ratio"]
     got = simulate(load_config("control", base)).metrics()["wave_speed_ratio"]
     assert abs(got - tight) <= ACCURACY_BUDGETS["default"] * abs(tight)
+
+
+def test_the_methods_entry_holds_only_where_the_level_has_one() -> None:
+    """The muscle drive's ark4 entry for ark4 (control at N = 100, which 'auto' runs with it);
+    not for dopri5, nor where a tolerance was given, nor for a level or drive without one."""
+    entry = METHOD_TOLERANCES["default"][("muscle", "ark4")]
+    control = Swimmer.from_config(load_config("control", {"simulation.n_links": 100}))
+    assert solver_method(control) == "ark4"
+    assert solver_tolerances(control, "ark4") == entry
+    assert solver_tolerances(control, "dopri5") == TOLERANCES["default"]["muscle"]
+    for overrides in ({"simulation.rtol": 1e-6}, {"simulation.atol": 1e-9}):
+        given = Swimmer.from_config(load_config("control", overrides))
+        assert solver_tolerances(given, "ark4") == TOLERANCES["default"]["muscle"]
+    publication = Swimmer.from_config(
+        load_config("control", {"simulation.accuracy": "publication"})
+    )
+    assert solver_tolerances(publication, "ark4") == TOLERANCES["publication"]["muscle"]
+    for preset in ("cpg", "prescribed"):
+        sw = Swimmer.from_config(load_config(preset))
+        assert solver_tolerances(sw, "ark4") == TOLERANCES["default"][sw.config.drive.kind]
+
+
+def test_a_run_uses_its_methods_tolerances_and_keeps_the_configuration(tmp_path) -> None:
+    """The run integrates with its method's entry (the same steps as with that entry given) and
+    says so in its attributes and in its configuration (the entry given, the rest as given), so
+    that its stored TOML reloads to the same run."""
+    short = {"simulation.t_end": 1.0, "simulation.stop": "t_end", "simulation.n_links": 40}
+    cfg = load_config("control", short)
+    result = simulate(cfg)
+    assert result.dataset.attrs["method"] == "ark4"
+    rtol, atol = METHOD_TOLERANCES["default"][("muscle", "ark4")]
+    assert (result.dataset.attrs["rtol"], result.dataset.attrs["atol"]) == (rtol, atol)
+    given = simulate(cfg.replace({"simulation.rtol": rtol, "simulation.atol": atol}))
+    assert given.dataset.attrs["nfev"] == result.dataset.attrs["nfev"]
+    tight = simulate(cfg.replace("simulation.rtol", 1e-6))  # atol stays the level's
+    assert tight.dataset.attrs["nfev"] > result.dataset.attrs["nfev"]
+    assert result.config == cfg.replace({"simulation.rtol": rtol, "simulation.atol": atol})
+    path = tmp_path / "run.toml"
+    path.write_text(result.config.to_toml())
+    again = simulate(load_config(path))
+    assert again.dataset.attrs["nfev"] == result.dataset.attrs["nfev"]

@@ -154,8 +154,9 @@ def test_ark4_batches_return_every_chunk(monkeypatch):
 
 
 def test_ark4_batched_step_cap_gives_the_same_partial_result(monkeypatch):
-    cfg = load_config("control", {**_ARK, "simulation.t_end": 2.0, "simulation.max_steps": 30})
-    errors = _step_cap_both(monkeypatch, cfg)
+    # at rtol 1e-6 (given: not ark4's looser default) a later segment needs more than 30 steps
+    over = {**_ARK, "simulation.t_end": 2.0, "simulation.max_steps": 30, "simulation.rtol": 1e-6}
+    errors = _step_cap_both(monkeypatch, load_config("control", over))
     assert errors[0].time > 0.05  # a later segment, not the first, hit the cap
 
 

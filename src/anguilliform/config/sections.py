@@ -56,6 +56,18 @@ TOLERANCES: dict[str, dict[str, tuple[float, float]]] = {
 }
 DEFAULT_RTOL, DEFAULT_ATOL = TOLERANCES["default"]["muscle"]  # of a section built on its own
 
+#: Per level, drive and method, the looser (rtol, atol) a run uses instead of its
+#: :data:`TOLERANCES` entry where the budget allows it for that method: the driver applies it after
+#: choosing the method (``numerics.policy.solver_tolerances``), only where neither
+#: ``simulation.rtol`` nor ``simulation.atol`` was given. ark4 on the muscle drive at 1e-5: every
+#: muscle preset that 'auto' runs with ark4 (N = 100) stays within the default budget at 1e-5 and
+#: every tighter candidate (worst no_fluid, 0.14 of it). dopri5 keeps the drive's 1e-6: the
+#: undamped bodies it integrates at N = 100 (stiff, no_damping) fail at 3e-6 (docs/performance.md,
+#: "Error budget").
+METHOD_TOLERANCES: dict[str, dict[tuple[str, str], tuple[float, float]]] = {
+    "default": {("muscle", "ark4"): (1e-5, 1e-8)},
+}
+
 
 def resolved_tolerances(accuracy: str, drive: str) -> tuple[float, float]:
     """(rtol, atol) of accuracy level ``accuracy`` for drive kind ``drive`` (:data:`TOLERANCES`)."""

@@ -59,6 +59,21 @@ def solver_method(sw: Swimmer, t0: float) -> str:
         raise SimulationError(msg, t0, "Jacobian", None) from None
 
 
+def with_method_tolerances(sw: Swimmer, method: str) -> Swimmer:
+    """``sw``, or a swimmer of the same configuration with the tolerances a run with ``method``
+    uses (:func:`anguilliform.numerics.policy.solver_tolerances`: the accuracy level's entry for
+    the method where the budget allows one and no tolerance was given)."""
+    if method not in ("dopri5", "rkc", "rosw", "ark4"):  # solve_ivp methods: as configured
+        return sw
+    rtol, atol = policy.solver_tolerances(sw, method)
+    sim = sw.config.simulation
+    if (rtol, atol) == (sim.rtol, sim.atol):
+        return sw
+    return Swimmer.from_config(
+        sw.config.replace({"simulation.rtol": rtol, "simulation.atol": atol})
+    )
+
+
 def diagnose(
     sw: Swimmer, fun: Callable, method: str, t0: float, t1: float, y0: np.ndarray, sol: Any,
     good: np.ndarray, signals: Signals,

@@ -146,6 +146,8 @@ class RunState:
             "status": self.status,
             "message": str(self.error) if self.error else "simulation finished",
             "method": self.plan.method,
+            "rtol": self.sw.config.simulation.rtol,  # the tolerances the run used (its method's)
+            "atol": self.sw.config.simulation.atol,
             "nfev": self.stats["nfev"],
             "njev": self.stats["njev"],
             "nlu": self.stats["nlu"],

@@ -10,6 +10,7 @@ every cycle boundary it records the cycle's mean speed (stop='steady').
 
 from __future__ import annotations
 
+import dataclasses
 import signal
 import time as _time
 from pathlib import Path
@@ -20,6 +21,7 @@ from ..config import Config
 from ..model.swimmer import Swimmer
 from ..numerics.kernel_cache import drop_stale_kernels
 from .errors import INTERRUPTED, SimulationError, SimulationInterrupted
+from .guards import with_method_tolerances
 from .loop import integrate
 from .plan import make_plan
 from .progress import ProgressBar
@@ -81,7 +83,13 @@ def simulate(
     drop_stale_kernels()  # before anything compiles: an edited term must not run through a stale rhs
     with Signals(handle_signals) as signals:  # from the start: a signal during setup counts too
         sw = Swimmer.from_config(config)
-        run = RunState.start(sw, make_plan(sw, initial_state, reference, t_start, initial), signals)
+        plan = make_plan(sw, initial_state, reference, t_start, initial)
+        # the method's tolerances where its accuracy level has an entry; the result's configuration
+        # holds them (given), so that it reloads to the same run
+        tuned = with_method_tolerances(sw, plan.method)
+        if tuned is not sw:
+            sw, plan = tuned, dataclasses.replace(plan, atol=tuned.atol_vector())
+        run = RunState.start(sw, plan, signals)
         wall0 = _time.perf_counter()
         bar = None
         if progress:  # shown only for runs longer than a second of wall time
@@ -93,7 +101,7 @@ def simulate(
         finally:
             if bar:
                 bar.close()
-        return _finish(run, config, _time.perf_counter() - wall0, output)
+        return _finish(run, sw.config, _time.perf_counter() - wall0, output)
 
 
 def _finish(run: RunState, config: Config, wall: float, output: str | Path | None) -> Result:

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..config.sections import METHOD_TOLERANCES
 from ..model.swimmer import Swimmer
 
-__all__ = ["solver_method"]
+__all__ = ["solver_method", "solver_tolerances"]
 
 
 def solver_method(sw: Swimmer) -> str:
@@ -41,3 +42,14 @@ def solver_method(sw: Swimmer) -> str:
     if rho > 10000.0:
         return "rkc"
     return "dopri5"
+
+
+def solver_tolerances(sw: Swimmer, method: str) -> tuple[float, float]:
+    """(rtol, atol) of a run of ``sw`` with ``method``: the accuracy level's entry for the drive
+    and method in ``config.sections.METHOD_TOLERANCES`` where it has one and neither
+    ``simulation.rtol`` nor ``simulation.atol`` was given; the configuration's otherwise."""
+    sim = sw.config.simulation
+    entry = METHOD_TOLERANCES.get(sim.accuracy, {}).get((sw.config.drive.kind, method))
+    if entry is None or sim.model_fields_set & {"rtol", "atol"}:
+        return sim.rtol, sim.atol
+    return entry
