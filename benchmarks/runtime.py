@@ -2,8 +2,9 @@
 trees interleaved: `PYTHONPATH=TREE/src python benchmarks/runtime.py PRESET N T_END REPS`.
 
 One untimed warm-up run (JIT cache loaded), then REPS timed runs of ``simulate`` with
-``stop = "t_end"``; prints the median and the minimum in s per simulated s, the method and the
-rhs calls (equal rhs calls across trees: the same steps).
+``stop = "t_end"``; prints the median and the minimum of the wall time in s per simulated s, the
+median of the process CPU time (``time.process_time``, less inflated by a shared machine), the
+method and the rhs calls (equal rhs calls across trees: the same steps).
 """
 
 from __future__ import annotations
@@ -19,12 +20,14 @@ cfg = load_config(
     preset, {"simulation.n_links": n, "simulation.t_end": t_end, "simulation.stop": "t_end"}
 )
 simulate(cfg)
-ts = []
+ts, cpu = [], []
 for _ in range(reps):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     r = simulate(cfg)
     ts.append(time.perf_counter() - t0)
+    cpu.append(time.process_time() - c0)
 print(
     f"{preset} N={n} T={t_end}: median {statistics.median(ts) / t_end:.4f} s/s "
-    f"min {min(ts) / t_end:.4f} method {r.dataset.attrs['method']} nfev {r.dataset.attrs['nfev']}"
+    f"min {min(ts) / t_end:.4f} cpu {statistics.median(cpu) / t_end:.4f} s/s "
+    f"method {r.dataset.attrs['method']} nfev {r.dataset.attrs['nfev']}"
 )

@@ -160,7 +160,7 @@ def _apply_terms(terms, t, y, dy, ctx):
     # a straight sequence of calls, one per term, generated for the tuple's types at compile time:
     # each term's kernel (inline="always") is inlined where it is called, so its code is compiled
     # once, here (an overload per call would compile every kernel again to type it)
-    scope: dict[str, Any] = {}
+    scope = {}
     lines = ["def impl(terms, t, y, dy, ctx):"]
     for i, ty in enumerate(terms):
         scope[f"kernel_{i}"] = _KERNELS[ty.instance_class]  # a registered term's parameters
