@@ -29,7 +29,7 @@ from anguilliform.analysis.metrics import RunAnalysis, compute_metrics, per_join
 def numpy_fits():
     """The analysis with np.polyfit and np.corrcoef (the code before line_slope/correlation)."""
     saved = passage.line_slope, passage.correlation, waves.line_slope
-    slope = lambda x, y: np.polyfit(x, y, 1)[0]  # noqa: E731
+    slope = lambda x, y: np.polyfit(x, y, 1)[0]
     passage.line_slope = waves.line_slope = slope
     passage.correlation = lambda x, y: float(np.corrcoef(x, y)[0, 1])
     try:
