@@ -59,13 +59,13 @@ DEFAULT_RTOL, DEFAULT_ATOL = TOLERANCES["default"]["muscle"]  # of a section bui
 #: Per level, drive and method, the looser (rtol, atol) a run uses instead of its
 #: :data:`TOLERANCES` entry where the budget allows it for that method: the driver applies it after
 #: choosing the method (``numerics.policy.solver_tolerances``), only where neither
-#: ``simulation.rtol`` nor ``simulation.atol`` was given. ark4 on the muscle drive at 1e-5: every
-#: muscle preset that 'auto' runs with ark4 (N = 100) stays within the default budget at 1e-5 and
-#: every tighter candidate (worst no_fluid, 0.14 of it). dopri5 keeps the drive's 1e-6: the
-#: undamped bodies it integrates at N = 100 (stiff, no_damping) fail at 3e-6 (docs/performance.md,
-#: "Error budget").
+#: ``simulation.rtol`` nor ``simulation.atol`` was given. ark4 on the muscle drive at 3e-6: every
+#: muscle preset that 'auto' runs with ark4 stays within the default budget at 3e-6 and 1e-6, at
+#: N = 50 (worst no_fluid, 0.14 of it) and N = 100 (0.03); at 1e-5 no_fluid fails at N = 50 (1.1).
+#: dopri5 keeps the drive's 1e-6: the undamped bodies it integrates at N = 100 (stiff,
+#: no_damping) fail at 3e-6 (docs/performance.md, "Error budget", "Issue 25, items 2-4").
 METHOD_TOLERANCES: dict[str, dict[tuple[str, str], tuple[float, float]]] = {
-    "default": {("muscle", "ark4"): (1e-5, 1e-8)},
+    "default": {("muscle", "ark4"): (3e-6, 3e-9)},
 }
 
 
