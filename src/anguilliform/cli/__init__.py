@@ -6,7 +6,7 @@ output that cannot be written), 3 some runs of sweep, reproduce, readings-search
 
 The commands live in ``run`` (run, presets), ``config`` (the ``config`` group: show), ``figures`` (plot, animate), ``experiments``
 (calibrate, reproduce, sweep, sweep-report, readings-search, what-would-it-take) and ``muscle`` (the ``muscle``
-group), ``kinematics`` (the ``kinematics`` group: export, analyse, compare), ``explore``; ``_common`` holds what they share. They are registered here, in the order --help lists
+group), ``kinematics`` (the ``kinematics`` group: export, analyse, compare), ``explore``, ``warmup``; ``_common`` holds what they share. They are registered here, in the order --help lists
 them.
 """
 
@@ -46,6 +46,7 @@ from .figures import animate_cmd, plot_cmd
 from .kinematics import kinematics_app
 from .muscle import muscle_app, muscle_fit, muscle_isometric, muscle_sine, muscle_workloop
 from .run import LARGE_OUTPUT_BYTES, presets, run
+from .warmup import warmup
 
 __all__ = [
     "LARGE_OUTPUT_BYTES",
@@ -80,6 +81,7 @@ __all__ = [
     "run",
     "sweep_cmd",
     "sweep_report_cmd",
+    "warmup",
     "what_would_it_take_cmd",
 ]
 
@@ -127,3 +129,4 @@ app.command("sweep-report", cls=Command)(sweep_report_cmd)
 app.command("readings-search", cls=Command)(readings_search_cmd)
 app.command("what-would-it-take", cls=Command)(what_would_it_take_cmd)
 app.command("explore", cls=Command)(explore_cmd)
+app.command("warmup", cls=Command)(warmup)
