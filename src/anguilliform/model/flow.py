@@ -1,0 +1,145 @@
+"""The 2-D incompressible flow of ``fluid.model = "navier_stokes"``: the lattice Boltzmann engine
+lbmpy (with pystencils) in a doubly periodic box, bodies and sponges by its partially saturated
+cells (PSM, Noble & Torczynski 1998), docs/fluid.md "Navier-Stokes water".
+
+This module only drives the engine: lbmpy generates and compiles the D2Q9 TRT collide-and-stream
+kernel with the PSM solid collision (its ``PSMConfig``: solid-fraction field B, object velocity
+field, per-cell object force), this module fills B and the object velocity, applies the periodic
+ghost layers and converts units. Shapes: the grid is (nx, ny) cells plus one ghost layer on each
+side; arrays are (nx + 2, ny + 2[, q]), x first. Lattice units: cell dx = 1, step dt = 1, rho_0 = 1.
+
+The PSM weight of a cell covered to the fraction eps is Noble & Torczynski's
+B = eps (tau - 1/2) / ((1 - eps) + (tau - 1/2)); the per-cell object force F (lattice units,
+momentum per step) is the momentum the solid collision takes out of the fluid, so that the sum of
+F over a body's cells is the force of the fluid on it (less the rate of change of the momentum of
+the fluid it covers, see docs/fluid.md).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["CFD_MISSING", "Lattice", "psm_weight", "require_engine"]
+
+CFD_MISSING = (
+    "fluid.model = 'navier_stokes' needs the optional CFD engine (lbmpy>=2.0,<2.1 with pystencils):"
+    " pip install -e '.[cfd]'"
+)
+
+# D2Q9 velocities in lbmpy's order, and their weights
+C = np.array([[0, 0], [0, 1], [0, -1], [-1, 0], [1, 0], [-1, 1], [1, 1], [-1, -1], [1, -1]])
+W = np.array([4 / 9] + [1 / 9] * 4 + [1 / 36] * 4)
+TRT_MAGIC = 3.0 / 16.0  # Lambda of the two-relaxation-time collision: walls halfway between nodes
+
+
+def require_engine() -> tuple[Any, Any]:
+    """(lbmpy, pystencils), or an ImportError of one line naming the extra to install."""
+    try:
+        import lbmpy
+        import pystencils
+    except ImportError as err:
+        raise ImportError(CFD_MISSING) from err
+    return lbmpy, pystencils
+
+
+def psm_weight(eps: np.ndarray, tau: float) -> np.ndarray:
+    """Noble & Torczynski's PSM weight B(eps) for the solid fraction eps in [0, 1] (-)."""
+    return eps * (tau - 0.5) / ((1.0 - eps) + (tau - 0.5))
+
+
+_KERNELS: dict[float, Any] = {}
+
+
+def _kernel(tau: float) -> Any:
+    """The compiled lbmpy sweep for the relaxation time tau (cached per process)."""
+    if tau in _KERNELS:
+        return _KERNELS[tau]
+    _, ps = require_engine()
+    from lbmpy import LBMConfig, LBMOptimisation, LBStencil, Method, Stencil, create_lb_function
+    from lbmpy.partially_saturated_cells import PSMConfig
+    from lbmpy.relaxationrates import relaxation_rate_from_magic_number
+
+    src, dst = ps.fields("src(9), dst(9): double[2D]")
+    frac, ub, force = ps.fields("B, ub(2), F(2): double[2D]")
+    omega = 1.0 / tau
+    cfg = LBMConfig(
+        stencil=LBStencil(Stencil.D2Q9),
+        method=Method.TRT,
+        relaxation_rates=[omega, relaxation_rate_from_magic_number(omega, TRT_MAGIC)],
+        compressible=True,
+        zero_centered=False,
+        psm_config=PSMConfig(fraction_field=frac, object_velocity_field=ub, object_force_field=force),
+    )
+    opt = LBMOptimisation(symbolic_field=src, symbolic_temporary_field=dst)
+    kern = create_lb_function(lbm_config=cfg, lbm_optimisation=opt)
+    assert np.array_equal(np.array(cfg.stencil.stencil_entries), C)
+    _KERNELS[tau] = kern
+    return kern
+
+
+class Lattice:
+    """A doubly periodic D2Q9 lattice of nx x ny cells with relaxation time tau (lattice units).
+
+    ``B`` (nx + 2, ny + 2) PSM weights and ``ub`` (nx + 2, ny + 2, 2) object velocities are set by
+    the caller before :meth:`step`; after it ``F`` (nx + 2, ny + 2, 2) holds the per-cell object
+    force of that step. The populations ``f`` are stored whole (not zero-centred).
+    """
+
+    def __init__(self, nx: int, ny: int, tau: float, u0: tuple[float, float] = (0.0, 0.0)):
+        if not 0.5 < tau < 2.5:
+            raise ValueError(f"lattice relaxation time tau = {tau:.4g} outside (0.5, 2.5)")
+        self.nx, self.ny, self.tau = int(nx), int(ny), float(tau)
+        self._kern = _kernel(self.tau)
+        shape = (self.nx + 2, self.ny + 2)
+        self.f = np.empty(shape + (9,))
+        self._g = np.zeros(shape + (9,))
+        self.B = np.zeros(shape)
+        self.ub = np.zeros(shape + (2,))
+        self.F = np.zeros(shape + (2,))
+        self.steps = 0
+        self.set_equilibrium(np.ones(shape), np.broadcast_to(np.array(u0, float), shape + (2,)))
+
+    def set_equilibrium(self, rho: np.ndarray, u: np.ndarray) -> None:
+        """Populations at the second-order equilibrium of density rho and velocity u."""
+        cu = np.einsum("qd,xyd->xyq", C, u)
+        uu = np.einsum("xyd,xyd->xy", u, u)[..., None]
+        self.f[...] = W * rho[..., None] * (1.0 + 3.0 * cu + 4.5 * cu**2 - 1.5 * uu)
+
+    def _ghosts(self) -> None:
+        f = self.f
+        f[0], f[-1] = f[-2], f[1]
+        f[:, 0], f[:, -1] = f[:, -2], f[:, 1]
+
+    def step(self) -> None:
+        """One collide-and-stream step (the engine's), with the current B and ub."""
+        self._ghosts()
+        self._kern(src=self.f, dst=self._g, B=self.B, ub=self.ub, F=self.F)
+        self.f, self._g = self._g, self.f
+        self.steps += 1
+
+    def roll(self, k: int) -> None:
+        """Shift the periodic flow by -k cells in x (the window follows a body moving by +k)."""
+        inner = self.f[1:-1, 1:-1]
+        inner[...] = np.roll(inner, -k, axis=0)
+
+    def density(self) -> np.ndarray:
+        """(nx, ny) density (lattice units)."""
+        return self.f[1:-1, 1:-1].sum(axis=-1)
+
+    def momentum(self) -> np.ndarray:
+        """(nx, ny, 2) momentum density rho u (lattice units; before the half-step force shift)."""
+        return np.einsum("xyq,qd->xyd", self.f[1:-1, 1:-1], C)
+
+    def velocity(self) -> np.ndarray:
+        """(nx, ny, 2) velocity (lattice units)."""
+        return self.momentum() / self.density()[..., None]
+
+    def vorticity(self) -> np.ndarray:
+        """(nx, ny) vorticity dv/dx - du/dy (lattice units: per step), central differences,
+        periodic."""
+        u = self.velocity()
+        dvdx = 0.5 * (np.roll(u[..., 1], -1, 0) - np.roll(u[..., 1], 1, 0))
+        dudy = 0.5 * (np.roll(u[..., 0], -1, 1) - np.roll(u[..., 0], 1, 1))
+        return dvdx - dudy
