@@ -154,9 +154,10 @@ class FluidConfig(_Section):
     forces (docs/fluid.md, docs/model.md "Reactive forces")."""
 
     enabled: bool = Field(True, description="hydrodynamic forces on (False: no fluid at all)")
-    model: Literal["resistive", "reactive", "combined"] = Field(
+    model: Literal["resistive", "reactive", "combined", "navier_stokes"] = Field(
         "resistive",
-        description="'resistive' (Taylor), 'reactive' (Lighthill added mass alone) or 'combined'",
+        description="'resistive' (Taylor), 'reactive' (Lighthill added mass alone), 'combined' or"
+        " 'navier_stokes' (2-D flow by the lbmpy engine, the cfd extra; docs/fluid.md)",
     )
     added_mass_coefficient: float = Field(
         1.0,
@@ -172,6 +173,33 @@ class FluidConfig(_Section):
     )
     tangential_law: Literal["normal_velocity", "tangential_velocity"] = Field(
         "normal_velocity", description="F_T ~ |v_perp|^1/2 v_par (Taylor) or |v_par|^1/2 v_par"
+    )
+    cells_per_length: int = Field(
+        64, ge=8, le=4096, description="navier_stokes: grid cells per body length l (-)"
+    )
+    box_length: float = Field(
+        4.0, gt=1.0, le=100.0, description="navier_stokes: periodic box along x (body lengths)"
+    )
+    box_width: float = Field(
+        2.0, gt=0.2, le=100.0, description="navier_stokes: periodic box along y (body lengths)"
+    )
+    lattice_viscosity: float = Field(
+        0.02,
+        ge=1e-4,
+        le=0.5,
+        description="navier_stokes: nu dt/dx^2, sets the flow step dt (-; tau = 3 value + 1/2)",
+    )
+    stabilising_mass: float = Field(
+        1.0,
+        ge=0.0,
+        le=100.0,
+        description="navier_stokes: scale of the added-mass estimate of the coupling (-)",
+    )
+    flow_output_interval: float = Field(
+        0.05, gt=0.0, description="navier_stokes: time between vorticity snapshots (s)"
+    )
+    flow_output_stride: int = Field(
+        4, ge=1, le=64, description="navier_stokes: snapshot decimation (every k-th cell)"
     )
 
 

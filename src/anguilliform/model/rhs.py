@@ -22,6 +22,7 @@ from .chain import ChainParams, chain_accelerations, midpoint_kinematics, midpoi
 from .cpg import CPG
 from .elasticity import ELASTICITY
 from .fluid import REACTIVE, TAYLOR
+from .hydro import HYDRO
 from .muscle_drive import MUSCLES
 from .prescribed import PRESCRIBED
 from .state import X1, Y1, StateBlock, mechanics_offsets
@@ -55,8 +56,9 @@ __all__ = ["REGISTRY", "SwimmerParams", "Terms", "build_params", "preferred_curv
 
 #: The force terms, in the order they run: link forces, then the sources of preferred curvature
 #: (the CPG before the muscles it stimulates), then the joints that turn curvature into moments,
-#: then the reactive fluid, whose added mass changes the links' inertia.
-REGISTRY: tuple[Term, ...] = (TAYLOR, PRESCRIBED, CPG, MUSCLES, ELASTICITY, REACTIVE)
+#: then the reactive fluid, whose added mass changes the links' inertia, and the Navier-Stokes
+#: water's frozen loads (with the coupling's added mass; off unless fluid.model = navier_stokes).
+REGISTRY: tuple[Term, ...] = (TAYLOR, PRESCRIBED, CPG, MUSCLES, ELASTICITY, REACTIVE, HYDRO)
 
 #: The order of the terms' state blocks after the mechanics: the registry's, except that the
 #: muscles' blocks precede the CPG's (the layout of saved states, restarted from result files).

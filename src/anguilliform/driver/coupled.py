@@ -1,0 +1,200 @@
+"""A run in Navier-Stokes water (``fluid.model = "navier_stokes"``, docs/fluid.md "Navier-Stokes
+water"): the flow (:mod:`~anguilliform.model.flow`, lbmpy) and the chain (the package's compiled
+integrator and right-hand side, every term of it) advanced in an operator-split outer loop.
+
+Each outer step of the flow's fixed dt: (1) the chain's outline at y^n is the flow's boundary
+(solid fraction, body velocity; :mod:`~anguilliform.model.immersed`); (2) one engine step gives the
+flow's force on every cell; (3) summed per link and scaled to newtons (per unit depth times 2a) it
+is frozen, with the stabilisation of :mod:`~anguilliform.model.hydro` (the lagged inertia of the
+covered water and of the estimated added mass, which the chain carries implicitly), in the
+``hydro`` term; (4) the chain is integrated over [t^n, t^n + dt] by its adaptive method (cut at
+the activation's switching times). The window follows the swimmer: when its centre drifts a cell
+the periodic flow is shifted by whole cells (exact on the periodic lattice).
+"""
+
+from __future__ import annotations
+
+import time as _time
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..config import Config
+from ..model.chain import midpoint_kinematics
+from ..model.flow import Lattice, psm_weight, require_engine
+from ..model.immersed import Outline, link_loads, outline
+from ..model.swimmer import Swimmer
+from ..numerics.contract import Options
+from ..numerics.integrate import METHODS
+from ..numerics.policy import solver_method
+from ..numerics.status import Status
+from .errors import SimulationError
+from .plan import segment_breaks
+
+__all__ = ["FlowGrid", "flow_grid", "CoupledRun"]
+
+SPONGE = 0.25  # sponge at the box's x ends (body lengths): PSM weight up to 1/2, water at rest
+MAX_MACH_SPEED = 0.2  # largest body speed in lattice units allowed (Mach 0.35)
+
+
+class FlowGrid(NamedTuple):
+    nx: int
+    ny: int
+    dx: float  # cell (m)
+    dt: float  # flow step (s)
+    tau: float  # relaxation time (-)
+    force: float  # newtons per lattice force unit of a cell (rho dx^3 / dt^2 times 2a)
+
+
+def flow_grid(config: Config) -> FlowGrid:
+    """The flow's grid and step from the configuration; a one-line error for an impossible one."""
+    f, b = config.fluid, config.body
+    if f.density <= 0 or f.viscosity <= 0:
+        raise ValueError(
+            f"fluid.density = {f.density} and fluid.viscosity = {f.viscosity}: navier_stokes "
+            "needs both > 0"
+        )
+    dx = b.length / f.cells_per_length
+    nu = f.viscosity / f.density
+    dt = f.lattice_viscosity * dx * dx / nu
+    nx = int(round(f.box_length * f.cells_per_length))
+    ny = int(round(f.box_width * f.cells_per_length))
+    scale = f.density * dx**3 / dt**2 * 2.0 * b.semi_height
+    return FlowGrid(nx, ny, dx, dt, 3.0 * f.lattice_viscosity + 0.5, scale)
+
+
+class CoupledRun:
+    """The state of a coupled run: swimmer, flow, window, the chain's parameters and samples."""
+
+    def __init__(self, config: Config, initial_state: np.ndarray | None = None):
+        require_engine()
+        self.config, self.sw = config, Swimmer.from_config(config)
+        self.grid = g = flow_grid(config)
+        self.lat = Lattice(g.nx, g.ny, g.tau)
+        sw = self.sw
+        self.y = sw.initial_state() if initial_state is None else np.array(initial_state, float)
+        # the body's centre at 60 % of the box (it swims towards -x, head first), mid-width
+        xm, ym, _, _ = self.midpoints(self.y)
+        self.x0 = float(xm.mean() - 0.6 * g.nx * g.dx)
+        self.y_shift = float(0.5 * g.ny * g.dx - ym.mean())
+        x = np.arange(g.nx + 2) - 0.5
+        xs = np.minimum(x, g.nx - x) / (SPONGE * config.fluid.cells_per_length)
+        self.sponge = np.where(xs < 1, 0.5 * (1 - xs) ** 2, 0.0)[:, None] * np.ones(g.ny + 2)
+        self.method = METHODS[solver_method(sw)]
+        self.atol = sw.atol_vector()
+        self.h = g.dt / 4
+        self.work = np.zeros(sw.n_state + 2)
+        self.breaks = segment_breaks(sw, config.simulation.t_end)
+        self.params: dict[bytes, Any] = {}
+        self.t = 0.0
+        self.prev_v: np.ndarray | None = None  # (3, N) vx, vy, omega at the last step
+        self.accel = np.zeros((3, sw.n))
+        self.loads = np.zeros((3, sw.n))  # flow's true link force x, y (N) and torque (N m)
+
+    def midpoints(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
+        st = self.sw.unpack(y)
+        return midpoint_kinematics(
+            st["x1"], st["y1"], st["vx1"], st["vy1"], st["phi"], st["omega"], self.sw.h
+        )
+
+    def kernel_params(self, t: float) -> Any:
+        stim = (self.sw.activation.stimulus(t) if self.sw.n_act else np.zeros((2, 0))).ravel()
+        key = np.ascontiguousarray(stim).tobytes()
+        if key not in self.params:
+            self.params[key] = self.sw.kernel_args(stim)
+        return self.params[key]
+
+    def body_outline(self) -> Outline:
+        g, sw = self.grid, self.sw
+        xm, ym, vx, vy = self.midpoints(self.y)
+        phi, om = sw.unpack(self.y)["phi"], sw.unpack(self.y)["omega"]
+        return outline(
+            (g.nx + 2, g.ny + 2), self.x0, g.dx, xm, ym + self.y_shift, phi, vx, vy, om, sw.h,
+            sw.b_link,
+        )  # fmt: skip
+
+    def flow_step(self) -> Outline:
+        """Steps (1)-(3) of the module docstring: the flow's loads on the links at y^n."""
+        g, sw, lat = self.grid, self.sw, self.lat
+        o = self.body_outline()
+        scale_u = g.dt / g.dx
+        umax = float(np.abs(o.u).max()) * scale_u
+        if umax > MAX_MACH_SPEED:
+            raise SimulationError(
+                f"body speed {umax:.3g} dx/dt at t = {self.t:.6g} s exceeds {MAX_MACH_SPEED}: "
+                "raise fluid.cells_per_length or lower fluid.lattice_viscosity",
+                self.t, "body speed (lattice units)", None,
+            )  # fmt: skip
+        lat.B[...] = np.maximum(psm_weight(o.eps, g.tau), self.sponge)
+        lat.ub[...] = np.where((o.eps > 0)[..., None], o.u * scale_u, 0.0)
+        lat.step()
+        fx, fy, tq = link_loads(o, lat.F, sw.n)
+        self.loads[0], self.loads[1], self.loads[2] = fx * g.force, fy * g.force, tq * g.force * g.dx
+        if not np.all(np.isfinite(self.loads)):
+            raise SimulationError(
+                f"non-finite flow force at t = {self.t:.6g} s", self.t, "hydrodynamic force", None
+            )
+        return o
+
+    def stabilise(self, p: Any) -> None:
+        """Write the frozen loads into the hydro term: the flow's, plus the lagged inertia of the
+        covered water (isotropic) and of the stabilising added mass (lateral), module hydro."""
+        hp, sw = p.terms.hydro, self.sw
+        phi = sw.unpack(self.y)["phi"]
+        s, c = np.sin(phi), np.cos(phi)
+        ax, ay, al = self.accel
+        an = -s * ax + c * ay
+        mu = hp.ma * sw.h
+        hp.fx[:] = self.loads[0] + hp.mi * ax + mu * an * (-s)
+        hp.fy[:] = self.loads[1] + hp.mi * ay + mu * an * c
+        hp.tau[:] = self.loads[2] + (hp.ji + mu * sw.h**2 / 12.0) * al
+
+    def chain_step(self) -> None:
+        """Step (4): the chain over [t, t + dt], cut at the switching times inside."""
+        g, sim = self.grid, self.config.simulation
+        t1 = self.t + g.dt
+        cuts = self.breaks[(self.breaks > self.t + 1e-12) & (self.breaks < t1 - 1e-12)]
+        t0 = self.t
+        for tb in [*cuts, t1]:
+            p = self.kernel_params(0.5 * (t0 + tb))
+            self.stabilise(p)
+            opts = Options(sim.rtol, self.atol, min(self.h, tb - t0), tb - t0, sim.max_steps)
+            out = self.method(t0, tb, self.y, np.array([tb]), opts, self.work, p)
+            if out.status != Status.OK or not np.all(np.isfinite(out.y)):
+                raise SimulationError(
+                    f"chain integration failed ({Status(out.status).name}) at t = {out.t:.6g} s",
+                    float(out.t), "chain state", None,
+                )  # fmt: skip
+            self.y, self.h, t0 = out.y.copy(), max(out.h_last, 1e-12), tb
+        v = self.velocities()
+        if self.prev_v is not None:
+            self.accel = (v - self.prev_v) / g.dt
+        self.prev_v = v
+        self.t = t1
+
+    def velocities(self) -> np.ndarray:
+        _, _, vx, vy = self.midpoints(self.y)
+        return np.array([vx, vy, self.sw.unpack(self.y)["omega"]])
+
+    def follow(self) -> None:
+        """Shift the flow by whole cells to keep the body's centre where it started."""
+        g = self.grid
+        xm = self.midpoints(self.y)[0].mean()
+        k = int(np.floor((xm - self.x0) / g.dx - 0.6 * g.nx + 0.5))
+        if k != 0:
+            self.lat.roll(k)
+            self.x0 += k * g.dx
+
+    def power_to_water(self) -> float:
+        """Power the body delivers to the water (W): minus the flow's loads' power on the links."""
+        v = self.velocities()
+        return -float(np.sum(self.loads * v))
+
+    def step(self) -> None:
+        self.flow_step()
+        self.chain_step()
+        self.follow()
+
+
+def clock() -> float:
+    return _time.process_time()
