@@ -195,6 +195,9 @@ class FluidConfig(_Section):
         le=100.0,
         description="navier_stokes: scale of the added-mass estimate of the coupling (-)",
     )
+    coupling_iterations: int = Field(
+        3, ge=1, le=50, description="navier_stokes: flow-chain sub-iterations per flow step (-)"
+    )
     flow_output_interval: float = Field(
         0.05, gt=0.0, description="navier_stokes: time between vorticity snapshots (s)"
     )

@@ -31,7 +31,7 @@ from ..numerics.status import Status
 from .errors import SimulationError
 from .plan import segment_breaks
 
-__all__ = ["FlowGrid", "flow_grid", "CoupledRun"]
+__all__ = ["CoupledRun", "FlowGrid", "flow_grid"]
 
 SPONGE = 0.25  # sponge at the box's x ends (body lengths): PSM weight up to 1/2, water at rest
 MAX_MACH_SPEED = 0.2  # largest body speed in lattice units allowed (Mach 0.35)
@@ -129,7 +129,11 @@ class CoupledRun:
         lat.ub[...] = np.where((o.eps > 0)[..., None], o.u * scale_u, 0.0)
         lat.step()
         fx, fy, tq = link_loads(o, lat.F, sw.n)
-        self.loads[0], self.loads[1], self.loads[2] = fx * g.force, fy * g.force, tq * g.force * g.dx
+        self.loads[0], self.loads[1], self.loads[2] = (
+            fx * g.force,
+            fy * g.force,
+            tq * g.force * g.dx,
+        )
         if not np.all(np.isfinite(self.loads)):
             raise SimulationError(
                 f"non-finite flow force at t = {self.t:.6g} s", self.t, "hydrodynamic force", None
@@ -170,6 +174,7 @@ class CoupledRun:
         if self.prev_v is not None:
             self.accel = (v - self.prev_v) / g.dt
         self.prev_v = v
+        self.v_end = v
         self.t = t1
 
     def velocities(self) -> np.ndarray:
@@ -191,8 +196,23 @@ class CoupledRun:
         return -float(np.sum(self.loads * v))
 
     def step(self) -> None:
-        self.flow_step()
-        self.chain_step()
+        """One outer step, sub-iterated: the flow step sees the body at the chain's latest
+        iterate of y^{n+1}, the chain step the flow's loads of that flow step (and the
+        stabilisation with the iterate's acceleration); ``fluid.coupling_iterations`` passes
+        (1: the explicit, lagged scheme)."""
+        lat, y0, t0, h0, v0 = self.lat, self.y.copy(), self.t, self.h, self.prev_v
+        f0 = lat.f.copy() if self.config.fluid.coupling_iterations > 1 else lat.f
+        guess, self.change = y0, 0.0
+        for k in range(self.config.fluid.coupling_iterations):
+            if k:
+                lat.f[...] = f0
+                lat.steps -= 1
+            self.y = guess
+            self.flow_step()
+            self.y, self.t, self.h, self.prev_v = y0, t0, h0, v0
+            self.chain_step()
+            self.change = float(np.max(np.abs(self.y - guess) / (self.atol + 1e-3 * np.abs(guess))))
+            guess = self.y
         self.follow()
 
 

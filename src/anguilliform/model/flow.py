@@ -70,7 +70,9 @@ def _kernel(tau: float) -> Any:
         relaxation_rates=[omega, relaxation_rate_from_magic_number(omega, TRT_MAGIC)],
         compressible=True,
         zero_centered=False,
-        psm_config=PSMConfig(fraction_field=frac, object_velocity_field=ub, object_force_field=force),
+        psm_config=PSMConfig(
+            fraction_field=frac, object_velocity_field=ub, object_force_field=force
+        ),
     )
     opt = LBMOptimisation(symbolic_field=src, symbolic_temporary_field=dst)
     kern = create_lb_function(lbm_config=cfg, lbm_optimisation=opt)
@@ -93,13 +95,13 @@ class Lattice:
         self.nx, self.ny, self.tau = int(nx), int(ny), float(tau)
         self._kern = _kernel(self.tau)
         shape = (self.nx + 2, self.ny + 2)
-        self.f = np.empty(shape + (9,))
-        self._g = np.zeros(shape + (9,))
+        self.f = np.empty((*shape, 9))
+        self._g = np.zeros((*shape, 9))
         self.B = np.zeros(shape)
-        self.ub = np.zeros(shape + (2,))
-        self.F = np.zeros(shape + (2,))
+        self.ub = np.zeros((*shape, 2))
+        self.F = np.zeros((*shape, 2))
         self.steps = 0
-        self.set_equilibrium(np.ones(shape), np.broadcast_to(np.array(u0, float), shape + (2,)))
+        self.set_equilibrium(np.ones(shape), np.broadcast_to(np.array(u0, float), (*shape, 2)))
 
     def set_equilibrium(self, rho: np.ndarray, u: np.ndarray) -> None:
         """Populations at the second-order equilibrium of density rho and velocity u."""

@@ -26,6 +26,8 @@ from .term import COS, FX, FY, JT, M11, M12, M22, SIN, TAU, Term, f64
 if TYPE_CHECKING:
     from .swimmer import Swimmer
 
+LAYER = 2.0  # cells of water on each side of the outline in the isotropic estimate
+
 __all__ = ["HYDRO", "HydroParams", "covered_water", "navier_stokes_on", "stabilising_mass"]
 
 
@@ -65,14 +67,17 @@ def build_hydro(sw: Swimmer) -> HydroParams:
     return HydroParams(on, f64(ma), f64(mi), f64(ji), f64(z), f64(z), f64(z))
 
 
-def covered_water(sw: Swimmer) -> tuple[np.ndarray, np.ndarray]:
-    """(N,) mass (kg) and rotary inertia about the midpoint (kg m^2) of the water inside each
-    link's outline, the rectangle h x 2 b_i times the height 2a: the flow's force on the cells it
-    covers includes minus their inertia, so the driver adds it back (lagged) and the chain carries
-    it implicitly, as the stabilising mass."""
+def covered_water(sw: Swimmer) -> tuple[np.ndarray, ...]:
+    """(N,) isotropic mass (kg) and rotary inertia about the midpoint (kg m^2) that the coupling
+    carries implicitly and adds back lagged: the water inside each link's outline (the rectangle
+    h x 2 b_i times the height 2a; the flow's force on the cells it covers includes minus their
+    inertia) and the water of a layer of ``LAYER`` cells around it (the fluid a step's impulsive
+    change of the wall velocity sets moving, along the link as well as across)."""
     c = sw.config
-    mi = c.fluid.density * 2.0 * c.body.semi_height * 2.0 * sw.b_link * sw.h
-    return mi, mi * (sw.h**2 + 4.0 * sw.b_link**2) / 12.0
+    dx = c.body.length / c.fluid.cells_per_length
+    width = 2.0 * sw.b_link + 2.0 * LAYER * dx * c.fluid.stabilising_mass
+    mi = c.fluid.density * 2.0 * c.body.semi_height * width * sw.h
+    return mi, mi * (sw.h**2 + width**2) / 12.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")

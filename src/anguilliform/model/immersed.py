@@ -36,7 +36,7 @@ def outline(
     nx2, ny2 = shape
     eps = np.zeros(shape)
     owner = np.full(shape, -1, dtype=np.int64)
-    u = np.zeros(shape + (2,))
+    u = np.zeros((*shape, 2))
     rx = np.zeros(shape)
     ry = np.zeros(shape)
     for i in range(xm.shape[0]):
@@ -60,8 +60,8 @@ def outline(
         take = e > eps[box]
         eps[box] = np.where(take, e, eps[box])
         owner[box] = np.where(take, i, owner[box])
-        u[box + (0,)] = np.where(take, vx[i] - om[i] * Y, u[box + (0,)])
-        u[box + (1,)] = np.where(take, vy[i] + om[i] * X, u[box + (1,)])
+        u[(*box, 0)] = np.where(take, vx[i] - om[i] * Y, u[(*box, 0)])
+        u[(*box, 1)] = np.where(take, vy[i] + om[i] * X, u[(*box, 1)])
         rx[box] = np.where(take, X, rx[box])
         ry[box] = np.where(take, Y, ry[box])
     return Outline(eps, owner, u, rx, ry)
