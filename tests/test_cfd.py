@@ -109,7 +109,8 @@ def test_outline_covers_the_links_area_and_moves_rigidly():
     force[..., 1] = o.eps
     _fx, fy, tq = link_loads(o, force, n)
     assert fy.sum() == pytest.approx(o.eps[o.owner >= 0].sum())
-    straight = outline(shape, 0.0, dx, xm, ym, np.zeros(3), vx, vy, om, h, b)
+    # midpoints on cell centres, joints between cells (no cell is shared by two links)
+    straight = outline(shape, 0.0, dx, xm + 0.001, ym, np.zeros(3), vx, vy, om, h, b)
     force[..., 1] = straight.eps
     _, fy, tq = link_loads(straight, force, n)
     assert np.all(np.abs(tq) < 1e-9 * fy * h)

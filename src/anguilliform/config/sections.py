@@ -196,13 +196,18 @@ class FluidConfig(_Section):
         description="navier_stokes: scale of the added-mass estimate of the coupling (-)",
     )
     coupling_iterations: int = Field(
-        3, ge=1, le=50, description="navier_stokes: flow-chain sub-iterations per flow step (-)"
+        1, ge=1, le=50, description="navier_stokes: flow-chain sub-iterations per flow step (-)"
+    )
+    carry_covered_water: bool = Field(
+        True,
+        description="navier_stokes: the water inside the outline moves with the body (its"
+        " inertia is not subtracted from the flow's force)",
     )
     flow_output_interval: float = Field(
         0.05, gt=0.0, description="navier_stokes: time between vorticity snapshots (s)"
     )
     flow_output_stride: int = Field(
-        4, ge=1, le=64, description="navier_stokes: snapshot decimation (every k-th cell)"
+        2, ge=1, le=64, description="navier_stokes: snapshot decimation (every k-th cell)"
     )
 
 

@@ -22,6 +22,7 @@ import numpy as np
 from ..config import Config
 from ..model.chain import midpoint_kinematics
 from ..model.flow import Lattice, psm_weight, require_engine
+from ..model.hydro import outline_water
 from ..model.immersed import Outline, link_loads, outline
 from ..model.swimmer import Swimmer
 from ..numerics.contract import Options
@@ -87,8 +88,15 @@ class CoupledRun:
         self.breaks = segment_breaks(sw, config.simulation.t_end)
         self.params: dict[bytes, Any] = {}
         self.t = 0.0
-        self.prev_v: np.ndarray | None = None  # (3, N) vx, vy, omega at the last step
-        self.accel = np.zeros((3, sw.n))
+        self.prev_v = self.velocities()  # (3, N) vx, vy, omega at the last step
+        self.accel = np.zeros((2, 3, sw.n))  # link accelerations (x, y, angular) of the last
+        #                                      two steps, newest first
+        self.a_lag = self.a_iter = self.accel[0]
+        # the covered water's inertia, added back to the flow's force (module hydro); zero with
+        # fluid.carry_covered_water: then it stays with the body (heavier by rho 2a 2b h per link)
+        self.mc, self.jc = outline_water(sw)
+        if config.fluid.carry_covered_water:
+            self.mc, self.jc = 0.0 * self.mc, 0.0 * self.jc
         self.loads = np.zeros((3, sw.n))  # flow's true link force x, y (N) and torque (N m)
 
     def midpoints(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -141,17 +149,20 @@ class CoupledRun:
         return o
 
     def stabilise(self, p: Any) -> None:
-        """Write the frozen loads into the hydro term: the flow's, plus the lagged inertia of the
-        covered water (isotropic) and of the stabilising added mass (lateral), module hydro."""
+        """Write the frozen loads into the hydro term: the flow's, plus the covered water's inertia
+        (the flow's force on the outline's cells lacks it), plus the lagged inertia that the chain
+        carries implicitly (module hydro: isotropic mi, ji and lateral ma): at convergence of the
+        sub-iterations the latter cancels, and m a = F_flow + m_covered a."""
         hp, sw = p.terms.hydro, self.sw
         phi = sw.unpack(self.y)["phi"]
         s, c = np.sin(phi), np.cos(phi)
-        ax, ay, al = self.accel
+        ax, ay, al = self.a_lag
         an = -s * ax + c * ay
         mu = hp.ma * sw.h
-        hp.fx[:] = self.loads[0] + hp.mi * ax + mu * an * (-s)
-        hp.fy[:] = self.loads[1] + hp.mi * ay + mu * an * c
-        hp.tau[:] = self.loads[2] + (hp.ji + mu * sw.h**2 / 12.0) * al
+        mi, ji = hp.mi + self.mc, hp.ji + self.jc
+        hp.fx[:] = self.loads[0] + mi * ax + mu * an * (-s)
+        hp.fy[:] = self.loads[1] + mi * ay + mu * an * c
+        hp.tau[:] = self.loads[2] + (ji + mu * sw.h**2 / 12.0) * al
 
     def chain_step(self) -> None:
         """Step (4): the chain over [t, t + dt], cut at the switching times inside."""
@@ -171,10 +182,8 @@ class CoupledRun:
                 )  # fmt: skip
             self.y, self.h, t0 = out.y.copy(), max(out.h_last, 1e-12), tb
         v = self.velocities()
-        if self.prev_v is not None:
-            self.accel = (v - self.prev_v) / g.dt
+        self.a_iter = (v - self.prev_v) / g.dt
         self.prev_v = v
-        self.v_end = v
         self.t = t1
 
     def velocities(self) -> np.ndarray:
@@ -196,23 +205,30 @@ class CoupledRun:
         return -float(np.sum(self.loads * v))
 
     def step(self) -> None:
-        """One outer step, sub-iterated: the flow step sees the body at the chain's latest
-        iterate of y^{n+1}, the chain step the flow's loads of that flow step (and the
-        stabilisation with the iterate's acceleration); ``fluid.coupling_iterations`` passes
-        (1: the explicit, lagged scheme)."""
+        """One outer step. The first pass is explicit: the flow step sees the body at y^n, the
+        stabilisation uses the last step's acceleration a^n (not extrapolated: with the covered
+        water's inertia, heavier than the 2-D slice's body, 2 a^n - a^{n-1} is unstable; the
+        one-step lag of (I - M_true) a feeds (I - M_true) omega^2 dt of negative damping into a
+        mode of frequency omega, which the passes below remove). Further passes
+        (``fluid.coupling_iterations`` > 1) repeat the flow step from its saved state with the
+        body at the latest iterate of y^{n+1} and the stabilisation with the iterate's
+        acceleration (a fixed-point iteration towards the implicit coupling)."""
         lat, y0, t0, h0, v0 = self.lat, self.y.copy(), self.t, self.h, self.prev_v
         f0 = lat.f.copy() if self.config.fluid.coupling_iterations > 1 else lat.f
         guess, self.change = y0, 0.0
+        self.a_lag = self.accel[0]
         for k in range(self.config.fluid.coupling_iterations):
             if k:
                 lat.f[...] = f0
                 lat.steps -= 1
+                self.a_lag = self.a_iter
             self.y = guess
             self.flow_step()
             self.y, self.t, self.h, self.prev_v = y0, t0, h0, v0
             self.chain_step()
-            self.change = float(np.max(np.abs(self.y - guess) / (self.atol + 1e-3 * np.abs(guess))))
+            self.change = float(np.max(np.abs(self.a_iter - self.a_lag)))
             guess = self.y
+        self.accel = np.array([self.a_iter, self.accel[0]])
         self.follow()
 
 

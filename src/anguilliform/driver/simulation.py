@@ -19,6 +19,7 @@ import numpy as np
 from ..config import Config
 from ..model.swimmer import Swimmer
 from ..numerics.kernel_cache import drop_stale_kernels
+from .coupled_run import simulate_navier_stokes
 from .errors import INTERRUPTED, SimulationError, SimulationInterrupted
 from .loop import integrate
 from .plan import make_plan
@@ -78,6 +79,14 @@ def simulate(
     SimulationInterrupted
         On SIGINT or SIGTERM (see ``handle_signals``), with the partial result.
     """
+    if config.fluid.enabled and config.fluid.model == "navier_stokes":
+        if reference or initial is not None or t_start != 0.0:
+            raise ValueError(
+                "fluid.model = 'navier_stokes' runs from rest or initial_state only "
+                "(reference, restart and t_start are not supported)"
+            )
+        return simulate_navier_stokes(config, output=output, initial_state=initial_state,
+                                      handle_signals=handle_signals)  # fmt: skip
     drop_stale_kernels()  # before anything compiles: an edited term must not run through a stale rhs
     with Signals(handle_signals) as signals:  # from the start: a signal during setup counts too
         sw = Swimmer.from_config(config)

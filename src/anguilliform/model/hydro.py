@@ -28,7 +28,14 @@ if TYPE_CHECKING:
 
 LAYER = 2.0  # cells of water on each side of the outline in the isotropic estimate
 
-__all__ = ["HYDRO", "HydroParams", "covered_water", "navier_stokes_on", "stabilising_mass"]
+__all__ = [
+    "HYDRO",
+    "HydroParams",
+    "covered_water",
+    "navier_stokes_on",
+    "outline_water",
+    "stabilising_mass",
+]
 
 
 class HydroParams(NamedTuple):
@@ -65,6 +72,16 @@ def build_hydro(sw: Swimmer) -> HydroParams:
     mi, ji = covered_water(sw) if on else (np.zeros(sw.n), np.zeros(sw.n))
     z = np.zeros(sw.n)
     return HydroParams(on, f64(ma), f64(mi), f64(ji), f64(z), f64(z), f64(z))
+
+
+def outline_water(sw: Swimmer) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) mass (kg) and rotary inertia about the midpoint (kg m^2) of the water inside each
+    link's outline, the rectangle h x 2 b_i times the height 2a. The flow's force on the cells
+    the outline covers is the hydrodynamic force less their inertia (the covered water is carried
+    with the body), so the driver adds this inertia times the link's acceleration back."""
+    c = sw.config
+    mc = c.fluid.density * 2.0 * c.body.semi_height * 2.0 * sw.b_link * sw.h
+    return mc, mc * (sw.h**2 + 4.0 * sw.b_link**2) / 12.0
 
 
 def covered_water(sw: Swimmer) -> tuple[np.ndarray, ...]:

@@ -1,0 +1,60 @@
+"""The swimmer two-way coupled to the lbmpy flow (fluid.model = "navier_stokes"): short runs of
+both drives on a coarse grid; the run's dataset (per-link forces, power, vorticity with CF
+attributes); the coupling's need for its stabilisation (docs/fluid.md, "Navier-Stokes water")."""
+
+import numpy as np
+import pytest
+
+from anguilliform.config import load_config
+
+pytest.importorskip("lbmpy", reason="the cfd extra (lbmpy) is not installed")
+
+from anguilliform.driver.coupled import CoupledRun
+from anguilliform.driver.coupled_run import simulate_navier_stokes
+from anguilliform.driver.errors import SimulationError
+
+COARSE = {
+    "fluid.model": "navier_stokes",
+    "fluid.viscosity": 0.05,
+    "fluid.cells_per_length": 32,
+    "fluid.box_length": 3.0,
+    "fluid.box_width": 1.5,
+    "fluid.lattice_viscosity": 0.005,
+    "fluid.coupling_iterations": 1,
+    "fluid.flow_output_interval": 0.02,
+    "simulation.output_interval": 0.01,
+}
+
+
+@pytest.mark.parametrize("drive", ["prescribed", pytest.param("muscle", marks=pytest.mark.slow)])
+def test_short_coupled_run_of_both_drives(drive, tmp_path):
+    cfg = load_config("control", {**COARSE, "drive.kind": drive})
+    out = tmp_path / "ns.nc"
+    res = simulate_navier_stokes(cfg, output=out, t_end=0.06)
+    ds = res.dataset
+    assert ds.time.size >= 6
+    for name in ("hydro_force_x", "hydro_force_y", "hydro_torque", "power_to_water"):
+        assert np.all(np.isfinite(ds[name].values)), name
+        assert ds[name].attrs["units"]
+    assert ds.vorticity.attrs["units"] == "s-1" and ds.flow_x.attrs["axis"] == "X"
+    assert ds.vorticity.shape[0] == ds.flow_time.size >= 2
+    # the body moves and the water resists it: the flow does net negative work on the body
+    assert float(np.abs(ds.vy).max()) > 1e-4
+    assert float(ds.power_to_water[1:].mean()) > 0
+    assert out.exists()
+
+
+@pytest.mark.slow
+def test_the_coupling_needs_its_stabilisation():
+    """At density ratio 1 the explicit coupling without the added-mass estimate diverges within a
+    few flow steps; with it, the same steps stay bounded (the lateral speeds of the resistive
+    run's order)."""
+    base = {**COARSE, "drive.kind": "prescribed", "simulation.t_end": 1.0}
+    bare = CoupledRun(load_config("control", {**base, "fluid.stabilising_mass": 0.0}))
+    stab = CoupledRun(load_config("control", base))
+    with pytest.raises(SimulationError, match="body speed"):
+        for _ in range(60):
+            bare.step()
+    for _ in range(60):
+        stab.step()
+    assert np.abs(stab.velocities()[:2]).max() < 0.05
