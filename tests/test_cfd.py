@@ -41,14 +41,14 @@ def test_config_accepts_navier_stokes_and_refuses_bad_grid():
 
 def test_shear_wave_decays_at_the_configured_viscosity():
     """Engine check: a periodic shear wave u = A sin(k y) decays as exp(-nu k^2 t)."""
-    nu, ny = 0.02, 32
+    nu, ny = 0.008, 32  # tau = 0.524, the coarse cylinder's: one compiled kernel
     lat = Lattice(4, ny, 3 * nu + 0.5)
     y = np.arange(ny + 2) - 0.5
     k = 2 * np.pi / ny
     u = np.zeros((6, ny + 2, 2))
     u[..., 0] = 1e-3 * np.sin(k * y)[None, :]
     lat.set_equilibrium(np.ones((6, ny + 2)), u)
-    steps = 400
+    steps = 1000
     for _ in range(steps):
         lat.step()
     amp = 2 / ny * np.sum(lat.velocity()[..., 0].mean(0) * np.sin(k * y[1:-1]))
@@ -58,7 +58,7 @@ def test_shear_wave_decays_at_the_configured_viscosity():
 
 def test_body_force_is_the_fluids_momentum_loss():
     """The per-cell object force summed is exactly the momentum the fluid loses in a step."""
-    lat = Lattice(16, 16, 0.6, (0.05, 0.0))
+    lat = Lattice(16, 16, 0.524, (0.05, 0.0))
     lat.B[5:9, 5:9] = 1.0
     lat.B[4, 5:9] = 0.3
     for _ in range(3):

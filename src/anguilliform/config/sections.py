@@ -190,7 +190,7 @@ class FluidConfig(_Section):
         description="navier_stokes: nu dt/dx^2, sets the flow step dt (-; tau = 3 value + 1/2)",
     )
     stabilising_mass: float = Field(
-        1.0,
+        0.5,
         ge=0.0,
         le=100.0,
         description="navier_stokes: scale of the added-mass estimate of the coupling (-)",
