@@ -26,11 +26,15 @@ COARSE = {
 }
 
 
-@pytest.mark.parametrize("drive", ["prescribed", pytest.param("muscle", marks=pytest.mark.slow)])
-def test_short_coupled_run_of_both_drives(drive, tmp_path):
+@pytest.mark.parametrize(
+    ("drive", "t_end"),
+    [("prescribed", 0.06), pytest.param("muscle", 0.3, marks=pytest.mark.slow)],
+)
+def test_short_coupled_run_of_both_drives(drive, t_end, tmp_path):
+    """(The muscles start from rest: their calcium takes a few tenths of a second to bend.)"""
     cfg = load_config("control", {**COARSE, "drive.kind": drive})
     out = tmp_path / "ns.nc"
-    res = simulate_navier_stokes(cfg, output=out, t_end=0.06)
+    res = simulate_navier_stokes(cfg, output=out, t_end=t_end)
     ds = res.dataset
     assert ds.time.size >= 6
     for name in ("hydro_force_x", "hydro_force_y", "hydro_torque", "power_to_water"):
