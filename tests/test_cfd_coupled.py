@@ -20,7 +20,6 @@ COARSE = {
     "fluid.box_length": 3.0,
     "fluid.box_width": 1.5,
     "fluid.lattice_viscosity": 0.005,
-    "fluid.coupling_iterations": 1,
     "fluid.flow_output_interval": 0.02,
     "simulation.output_interval": 0.01,
 }
@@ -53,7 +52,12 @@ def test_the_coupling_needs_its_stabilisation():
     """At density ratio 1 the explicit coupling without the added-mass estimate diverges within a
     few flow steps; with it, the same steps stay bounded (the lateral speeds of the resistive
     run's order)."""
-    base = {**COARSE, "drive.kind": "prescribed", "simulation.t_end": 1.0}
+    base = {
+        **COARSE,
+        "drive.kind": "prescribed",
+        "simulation.t_end": 1.0,
+        "fluid.coupling_iterations": 1,
+    }
     bare = CoupledRun(load_config("control", {**base, "fluid.stabilising_mass": 0.0}))
     stab = CoupledRun(load_config("control", base))
     with pytest.raises(SimulationError, match="body speed"):
@@ -62,3 +66,20 @@ def test_the_coupling_needs_its_stabilisation():
     for _ in range(60):
         stab.step()
     assert np.abs(stab.velocities()[:2]).max() < 0.05
+
+
+@pytest.mark.slow
+def test_sub_iterated_coupling_does_not_depend_on_the_estimate():
+    """The stabilising estimate I cancels at convergence of the sub-iterations: two estimates
+    (0.5 and 1 x) give the same motion and power to 10 % (the explicit scheme, one pass,
+    differs by a factor of 35 in power at 64 cells, docs/fluid.md)."""
+    runs = {}
+    for m in (0.5, 1.0):
+        cfg = load_config("control", {**COARSE, "drive.kind": "prescribed",
+                                      "fluid.stabilising_mass": m})  # fmt: skip
+        ds = simulate_navier_stokes(cfg, t_end=0.9, handle_signals=False).dataset
+        late = ds.time.values > 0.5
+        runs[m] = (float(np.abs(ds.vy.values).max()), float(ds.power_to_water.values[late].mean()))
+    (v1, p1), (v2, p2) = runs[0.5], runs[1.0]
+    assert v1 == pytest.approx(v2, rel=0.1)
+    assert p1 == pytest.approx(p2, rel=0.1)

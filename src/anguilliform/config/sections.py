@@ -196,7 +196,10 @@ class FluidConfig(_Section):
         description="navier_stokes: scale of the added-mass estimate of the coupling (-)",
     )
     coupling_iterations: int = Field(
-        1, ge=1, le=50, description="navier_stokes: flow-chain sub-iterations per flow step (-)"
+        6,
+        ge=1,
+        le=50,
+        description="navier_stokes: flow-chain sub-iterations per flow step, Aitken-relaxed (-)",
     )
     carry_covered_water: bool = Field(
         True,

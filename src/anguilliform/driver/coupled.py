@@ -206,27 +206,32 @@ class CoupledRun:
 
     def step(self) -> None:
         """One outer step. The first pass is explicit: the flow step sees the body at y^n, the
-        stabilisation uses the last step's acceleration a^n (not extrapolated: with the covered
-        water's inertia, heavier than the 2-D slice's body, 2 a^n - a^{n-1} is unstable; the
-        one-step lag of (I - M_true) a feeds (I - M_true) omega^2 dt of negative damping into a
-        mode of frequency omega, which the passes below remove). Further passes
-        (``fluid.coupling_iterations`` > 1) repeat the flow step from its saved state with the
-        body at the latest iterate of y^{n+1} and the stabilisation with the iterate's
-        acceleration (a fixed-point iteration towards the implicit coupling)."""
+        stabilisation uses the last step's acceleration a^n. Its one-step lag of (I - M) a feeds
+        about (I - M) omega^2 dt of negative damping into a mode of frequency omega, so further
+        passes (``fluid.coupling_iterations`` in all) repeat the flow step from its saved state
+        with the body at the chain's latest iterate of y^{n+1}, and the stabilisation with an
+        Aitken-relaxed iterate of the acceleration over the step: a fixed-point iteration
+        towards the implicit coupling, where the estimate I cancels."""
         lat, y0, t0, h0, v0 = self.lat, self.y.copy(), self.t, self.h, self.prev_v
         f0 = lat.f.copy() if self.config.fluid.coupling_iterations > 1 else lat.f
         guess, self.change = y0, 0.0
         self.a_lag = self.accel[0]
+        r_old, omega = None, 0.5
         for k in range(self.config.fluid.coupling_iterations):
             if k:
                 lat.f[...] = f0
                 lat.steps -= 1
-                self.a_lag = self.a_iter
             self.y = guess
             self.flow_step()
             self.y, self.t, self.h, self.prev_v = y0, t0, h0, v0
             self.chain_step()
-            self.change = float(np.max(np.abs(self.a_iter - self.a_lag)))
+            r = (self.a_iter - self.a_lag).ravel()
+            self.change = float(np.max(np.abs(r)))
+            if r_old is not None:  # Aitken's dynamic relaxation of the fixed point
+                dr = r - r_old
+                omega = -omega * float(r_old @ dr) / max(float(dr @ dr), 1e-300)
+            r_old = r
+            self.a_lag = self.a_lag + omega * r.reshape(self.a_lag.shape)
             guess = self.y
         self.accel = np.array([self.a_iter, self.accel[0]])
         self.follow()
