@@ -48,8 +48,10 @@ def run(cells: int, t_end: float, out: str | None) -> dict:
 
 
 def observed_order(f1: float, f2: float, f3: float, r: float) -> float:
-    """Order p from three grids refined by the ratio r: (f1 - f2)/(f2 - f3) = r^p."""
-    return float(np.log(abs((f1 - f2) / (f2 - f3))) / np.log(r))
+    """Order p from three grids refined by the ratio r: (f1 - f2)/(f2 - f3) = r^p; NaN when the
+    differences change sign (oscillatory, no order)."""
+    q = (f1 - f2) / (f2 - f3)
+    return float(np.log(q) / np.log(r)) if q > 0 else float("nan")
 
 
 def main() -> None:
