@@ -6,7 +6,7 @@ method's looser entry (METHOD_TOLERANCES) applies."""
 import pytest
 
 from anguilliform import Config, ConfigError, Swimmer, load_config, simulate
-from anguilliform.config.sections import ACCURACY_BUDGETS, METHOD_TOLERANCES, TOLERANCES
+from anguilliform.config.tolerances import ACCURACY_BUDGETS, METHOD_TOLERANCES, TOLERANCES
 from anguilliform.numerics.policy import solver_method, solver_tolerances
 
 

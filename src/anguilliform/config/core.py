@@ -44,7 +44,7 @@ class Config(BaseModel):
     @model_validator(mode="after")
     def _tolerances(self) -> Config:
         """``simulation.rtol`` and ``atol``, where not given, from ``simulation.accuracy`` and the
-        drive (:data:`~.sections.TOLERANCES`). A given one is kept, each key on its own; which were
+        drive (:data:`~.tolerances.TOLERANCES`). A given one is kept, each key on its own; which were
         given stays in the section's ``model_fields_set``, so that :meth:`replace` re-resolves the
         others (a changed drive or accuracy level changes them)."""
         sim = self.simulation

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config.sections import METHOD_TOLERANCES
+from ..config.tolerances import METHOD_TOLERANCES
 from ..model.swimmer import Swimmer
 
 __all__ = ["solver_method", "solver_tolerances"]
@@ -46,7 +46,7 @@ def solver_method(sw: Swimmer) -> str:
 
 def solver_tolerances(sw: Swimmer, method: str) -> tuple[float, float]:
     """(rtol, atol) of a run of ``sw`` with ``method``: the accuracy level's entry for the drive
-    and method in ``config.sections.METHOD_TOLERANCES`` where it has one and neither
+    and method in ``config.tolerances.METHOD_TOLERANCES`` where it has one and neither
     ``simulation.rtol`` nor ``simulation.atol`` was given; the configuration's otherwise."""
     sim = sw.config.simulation
     entry = METHOD_TOLERANCES.get(sim.accuracy, {}).get((sw.config.drive.kind, method))
