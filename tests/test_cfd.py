@@ -7,7 +7,7 @@ import builtins
 import numpy as np
 import pytest
 
-from anguilliform.config import load_config
+from anguilliform.config import ConfigError, load_config
 
 lbmpy = pytest.importorskip("lbmpy", reason="the cfd extra (lbmpy) is not installed")
 
@@ -35,7 +35,9 @@ def test_missing_extra_is_one_clear_line(monkeypatch):
 def test_config_accepts_navier_stokes_and_refuses_bad_grid():
     cfg = load_config("control", {"fluid.model": "navier_stokes"})
     assert cfg.fluid.model == "navier_stokes"
-    with pytest.raises(Exception, match="cells_per_length"):
+    with pytest.raises(
+        ConfigError, match=r"fluid\.cells_per_length = 2: .*greater than or equal to 8"
+    ):
         load_config("control", {"fluid.model": "navier_stokes", "fluid.cells_per_length": 2})
 
 

@@ -56,6 +56,8 @@ def test_a_bad_configuration_is_refused_with_the_command_lines_message():
         load_config("control", {"body.taper": 1.0})
     assert str(exc.value) == str(cli.value)
     assert "body.taper" in str(exc.value) and "\n" not in str(exc.value).strip()
+    with pytest.raises(ConfigError, match=r"body\.length = 1\.0: not a control .*body\.damping"):
+        controls.make_config("control", controls.NO_READING, {"body.length": 1.0})
 
 
 def test_controls_make_the_configuration_of_the_same_set_overrides():

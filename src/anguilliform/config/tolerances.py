@@ -30,7 +30,8 @@ DEFAULT_RTOL, DEFAULT_ATOL = TOLERANCES["default"]["muscle"]  # of a section bui
 #: muscle preset that 'auto' runs with ark4 stays within the default budget at 3e-6 and 1e-6, at
 #: N = 50 (worst no_fluid, 0.14 of it) and N = 100 (0.03); at 1e-5 no_fluid fails at N = 50 (1.1).
 #: dopri5 keeps the drive's 1e-6: the undamped bodies it integrates at N = 100 (stiff,
-#: no_damping) fail at 3e-6 (docs/performance.md, "Error budget", "Issue 25, items 2-4").
+#: no_damping) fail at 3e-6 (docs/performance.md,
+#: "Error budget" and "Per-method tolerance, and the step counts").
 METHOD_TOLERANCES: dict[str, dict[tuple[str, str], tuple[float, float]]] = {
     "default": {("muscle", "ark4"): (3e-6, 3e-9)},
 }

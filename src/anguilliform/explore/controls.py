@@ -55,7 +55,7 @@ class Switch:
     options: tuple[str, ...] = ()
 
 
-#: The sliders, in the order shown (units as docs/config.md; config/sections.py holds the ranges).
+#: The sliders, in the order shown (units as docs/parameters.md; the ranges in config/sections.py).
 NUMBERS: tuple[Number, ...] = (
     Number("body.young_modulus", "E, Young's modulus", "Pa", 0.0, 20000.0, 100.0),
     Number("body.damping", "γ̄, internal damping", "N s/m²", 0.0, 500.0, 5.0),
@@ -114,7 +114,9 @@ def make_config(
     sets = {}
     for key, value in values.items():
         if key not in base:
-            raise ConfigError(f"{key}: not a control of the explorer")
+            raise ConfigError(
+                f"{key} = {value!r}: not a control of the explorer (allowed: {', '.join(base)})"
+            )
         if value != base[key]:
             sets[key] = value
     return load_config(preset, {**_reading_overrides(preset, reading), **sets}), sets
