@@ -25,6 +25,9 @@ def ratio_interval(m: Mapping[str, Any], scale: float = 1.0) -> tuple[float, flo
 
 
 def p3_lag_profile(m: Metrics) -> tuple[bool, str]:
+    """P3 (experiments.md): control's phase lag (cycles) rises from 24 % to 76 % of the body,
+    stays below the lamprey's 0.10 and 0.23 there, and its gradient per body length is within a
+    factor 2 of the lamprey's. Returns (holds, the measured values as text)."""
     c = m["control"]
     a, b = c["phase_lag_24"], c["phase_lag_76"]
     grad, lam = (b - a) / 0.52, (0.23 - 0.10) / 0.52
@@ -36,6 +39,9 @@ def p3_lag_profile(m: Metrics) -> tuple[bool, str]:
 
 
 def p4_no_fluid(m: Metrics) -> tuple[bool, str]:
+    """P4: no_fluid's wave-speed ratio < 1 under every analysis variant, the local curvature
+    wave slowest between 0.25 and 0.75 body lengths, and at least 5 % faster again at the tail.
+    Returns (holds, the measured values as text)."""
     n = m["no_fluid"]
     hi = ratio_interval(n)[1]
     pos, tail = n["curvature_wave_local_min_position"], n["curvature_wave_tail_slowness"]
@@ -47,6 +53,9 @@ def p4_no_fluid(m: Metrics) -> tuple[bool, str]:
 
 
 def p10_rostral_lags(m: Metrics) -> tuple[bool, str]:
+    """P10 (its qualitative part): no_velocity's mean phase lag over the front half (cycles)
+    below control's, and the lag at the most rostral active joint at most 0.01 cycle.
+    Returns (holds, the measured values as text)."""
     v, c = m["no_velocity"], m["control"]
     fv, fc, r = v["phase_lag_front_mean"], c["phase_lag_front_mean"], v["phase_lag_rostral"]
     ok = fv < fc and r <= 0.01
@@ -57,6 +66,9 @@ def p10_rostral_lags(m: Metrics) -> tuple[bool, str]:
 
 
 def p13_steady_turn(m: Metrics) -> tuple[bool, str]:
+    """P13: turn's heading drift (rad per cycle) at least MIN_TURN_DRIFT in magnitude, its
+    spread over the last cycles at most MAX_TURN_SPREAD (analysis.swimming), and the speed
+    steady. Returns (holds, the measured values as text)."""
     t = m["turn"]
     d, sp, rad = t["heading_drift"], t["heading_drift_spread"], t["turning_radius"]
     steady = t.get("steady", True)  # the steady-turn criterion of analysis.swimming

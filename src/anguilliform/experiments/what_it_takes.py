@@ -195,6 +195,7 @@ def _nan_last(x: float) -> float:
 
 
 def claim_distance(cells: dict[str, dict[str, Any]], claim: str) -> float:
+    """The largest |distance| (in tolerances) of ``claim``'s finite cells; NaN if it has none."""
     ds = [abs(c["distance"]) for c in cells.values() if c["claim"] == claim]
     ds = [d for d in ds if math.isfinite(d)]
     return max(ds) if ds else math.nan

@@ -62,11 +62,14 @@ def stabilising_mass(sw: Swimmer) -> np.ndarray:
 
 
 def navier_stokes_on(sw: Swimmer) -> bool:
+    """Whether the swimmer's water is the Navier-Stokes flow (fluid on, model 'navier_stokes')."""
     f = sw.config.fluid
     return bool(f.enabled) and f.model == "navier_stokes"
 
 
 def build_hydro(sw: Swimmer) -> HydroParams:
+    """The term's parameters: the stabilising and covered-water masses where the flow is on
+    (zeros otherwise), the frozen loads zero until the driver writes them."""
     on = navier_stokes_on(sw)
     ma = stabilising_mass(sw) if on else np.zeros(sw.n)
     mi, ji = covered_water(sw) if on else (np.zeros(sw.n), np.zeros(sw.n))
