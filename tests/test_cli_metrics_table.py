@@ -40,3 +40,9 @@ def test_every_metric_name_printed_in_full(capsys, monkeypatch, columns):
         value = "0.987654" if base == "wave_speed_ratio_variants" else "-1.23457e-05"
         assert by_name[name] == [value, METRIC_UNITS.get(base, "")]
     assert "note: turning_radius: not a turn" in text
+
+
+def test_a_run_without_metrics_prints_an_empty_table_and_its_notes(capsys):
+    print_metrics({"notes": {"swim_speed": "the run stopped before a cycle"}}, "empty")
+    text = capsys.readouterr().out
+    assert "metric" in text and "note: swim_speed: the run stopped before a cycle" in text

@@ -224,7 +224,7 @@ def print_metrics(metrics: dict[str, Any], title: str) -> None:
             name,
             justify="right" if name == "value" else "left",
             no_wrap=True,
-            min_width=max(len(name), *(len(r[i]) for r in rows)),
+            min_width=max([len(name), *(len(r[i]) for r in rows)]),
         )
     for row in rows:
         table.add_row(*row)
