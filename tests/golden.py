@@ -193,8 +193,8 @@ def assert_within_solver_tolerance(name: str, got: dict) -> None:
     order 3), so at rtol 1e-6 the metrics agree to 1e-4; the angles (a straight swimmer's heading
     drift of 1e-4..1e-3 rad is a difference of O(1) headings), whose errors do not accumulate in
     the relative form, to 1e-5 rad, and the turning radius through its curvature with the same
-    error on the drift. A golden record made at a looser default than 1e-6 (the prescribed drive; the muscle drive's
-    dopri5 and ark4) is itself
+    error on the drift. A golden record made at a looser default than 1e-6 (the prescribed drive;
+    ark4 on the muscle drive, :data:`~anguilliform.config.tolerances.METHOD_TOLERANCES`) is itself
     within :data:`BUDGET` of the converged value, which adds to both."""
     want = json.loads(PATH.read_text())[name]
     looser = run_tolerances(name)[0] > 1e-6
