@@ -91,11 +91,18 @@ def test_public_names_are_the_library_objects(name, module):
 
 
 def test_public_api_complete_and_errors_for_unknown_names():
+    import importlib
+
     import anguilliform
     from anguilliform._version import package_version
 
-    for name in anguilliform.__all__:
-        assert getattr(anguilliform, name) is not None
+    lazy = anguilliform._LAZY
+    for name in anguilliform.__all__:  # each the object of the module _LAZY names, or a subpackage
+        got = getattr(anguilliform, name)
+        if name in lazy:
+            assert got is getattr(importlib.import_module(lazy[name], "anguilliform"), name), name
+        else:
+            assert got is importlib.import_module(f"anguilliform.{name}"), name
     assert set(anguilliform.__all__) <= set(dir(anguilliform))
     assert anguilliform.__version__ == package_version()
     assert anguilliform.driver.__name__ == "anguilliform.driver"  # subpackages as attributes

@@ -195,7 +195,7 @@ class FluidConfig(_Section):
         0.05, gt=0.0, description="navier_stokes: time between vorticity snapshots (s)"
     )
     flow_output_stride: int = Field(
-        2, ge=1, le=64, description="navier_stokes: snapshot decimation (every k-th cell)"
+        2, ge=1, le=64, description="navier_stokes: snapshot decimation, every k-th cell (-)"
     )
 
 
