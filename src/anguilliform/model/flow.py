@@ -104,7 +104,8 @@ class Lattice:
         self.set_equilibrium(np.ones(shape), np.broadcast_to(np.array(u0, float), (*shape, 2)))
 
     def set_equilibrium(self, rho: np.ndarray, u: np.ndarray) -> None:
-        """Populations at the second-order equilibrium of density rho and velocity u."""
+        """Populations at the second-order equilibrium of density rho (nx + 2, ny + 2) and
+        velocity u (nx + 2, ny + 2, 2), ghost cells included (lattice units)."""
         cu = np.einsum("qd,xyd->xyq", C, u)
         uu = np.einsum("xyd,xyd->xy", u, u)[..., None]
         self.f[...] = W * rho[..., None] * (1.0 + 3.0 * cu + 4.5 * cu**2 - 1.5 * uu)
