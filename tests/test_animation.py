@@ -113,3 +113,17 @@ def test_mp4_written(run, tmp_path):
     n = animate(run, path, fps=20, every=10)
     frames = iio.imread(path, index=None)
     assert frames.shape[0] == n and frames.shape[1:3] == (360, 540)
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"fps": 0}, r"fps = 0: .*1\.\.120"),
+        ({"every": 0}, r"every = 0: .*>= 1"),
+        ({"trail": -1.0}, r"trail = -1\.0: .*>= 0 s"),
+    ],
+)
+def test_bad_arguments_are_refused_before_any_work(run, tmp_path, kw, match):
+    with pytest.raises(ValueError, match=match):
+        animate(run, tmp_path / "swim.gif", **kw)
+    assert not list(tmp_path.iterdir())

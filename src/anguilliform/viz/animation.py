@@ -254,8 +254,16 @@ def animate(
     frame, in body lengths, with the stimulated muscles coloured on each side, the centre-of-mass
     path trailing ``trail`` seconds, and a time stamp; every ``every``-th output sample is a frame,
     shown at ``fps`` frames per second. ``progress``: a progress bar over the frames. The file is
-    written atomically (streamed to a temporary file beside it). Returns the number of frames."""
+    written atomically (streamed to a temporary file beside it). Returns the number of frames.
+    ValueError, before any work, for ``fps`` outside 1..120, ``every`` < 1 or ``trail`` < 0 s."""
     from ..driver.progress import ProgressBar
+
+    if not 1 <= fps <= 120:
+        raise ValueError(f"fps = {fps}: frames per second must be in 1..120")
+    if every < 1:
+        raise ValueError(f"every = {every}: the sample step must be >= 1")
+    if not trail >= 0.0:
+        raise ValueError(f"trail = {trail}: the trail's duration must be >= 0 s")
 
     n = len(range(0, res.dataset.sizes["time"], max(1, every)))
     bar = ProgressBar("animating", n, delay=1.0, transient=True) if progress else None
