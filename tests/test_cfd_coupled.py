@@ -83,3 +83,9 @@ def test_sub_iterated_coupling_does_not_depend_on_the_estimate():
     (v1, p1), (v2, p2) = runs[0.5], runs[1.0]
     assert v1 == pytest.approx(v2, rel=0.1)
     assert p1 == pytest.approx(p2, rel=0.1)
+
+
+def test_a_bad_end_time_is_refused_before_the_flow_is_built():
+    cfg = load_config("control", {**COARSE, "drive.kind": "prescribed"})
+    with pytest.raises(ValueError, match=r"t_end = -1\.0: must be a finite time > 0 s"):
+        simulate_navier_stokes(cfg, t_end=-1.0)

@@ -35,6 +35,8 @@ def simulate_navier_stokes(
     ``initial_state``) to ``t_end`` (s; default ``simulation.t_end``); raises as
     :func:`~.simulation.simulate`."""
     t_stop = config.simulation.t_end if t_end is None else float(t_end)
+    if not (np.isfinite(t_stop) and t_stop > 0.0):
+        raise ValueError(f"t_end = {t_end}: must be a finite time > 0 s")
     drop_stale_kernels()
     with Signals(handle_signals) as signals:
         run = CoupledRun(config, initial_state)
