@@ -89,3 +89,13 @@ def test_a_bad_end_time_is_refused_before_the_flow_is_built():
     cfg = load_config("control", {**COARSE, "drive.kind": "prescribed"})
     with pytest.raises(ValueError, match=r"t_end = -1\.0: must be a finite time > 0 s"):
         simulate_navier_stokes(cfg, t_end=-1.0)
+
+
+def test_a_restart_in_navier_stokes_water_is_refused_naming_what_was_given():
+    from anguilliform import simulate
+
+    cfg = load_config("control", {**COARSE, "drive.kind": "prescribed"})
+    with pytest.raises(
+        ValueError, match=r"navier_stokes' with reference = False, .*t_start = 0\.5 s"
+    ):
+        simulate(cfg, t_start=0.5)

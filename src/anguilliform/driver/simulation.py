@@ -84,8 +84,9 @@ def simulate(
     if config.fluid.enabled and config.fluid.model == "navier_stokes":
         if reference or initial is not None or t_start != 0.0:
             raise ValueError(
-                "fluid.model = 'navier_stokes' runs from rest or initial_state only "
-                "(reference, restart and t_start are not supported)"
+                f"fluid.model = 'navier_stokes' with reference = {reference}, initial = "
+                f"{'a result' if initial is not None else None}, t_start = {t_start} s: it runs "
+                "from rest or initial_state only (reference False, no initial, t_start 0)"
             )
         return simulate_navier_stokes(config, output=output, initial_state=initial_state,
                                       handle_signals=handle_signals)  # fmt: skip
