@@ -1,4 +1,4 @@
-"""The compiled IMEX integrator 'ark4' (ARK4(3)6L[2]SA, issue 15): its tables' order conditions,
+"""The compiled IMEX integrator 'ark4' (ARK4(3)6L[2]SA): its tables' order conditions,
 its dense output, the CPG drive and the terms outside its split. Its order of convergence,
 agreement with dopri5, error control, step cap and golden metrics: tests/test_integrators.py."""
 

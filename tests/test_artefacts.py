@@ -1,4 +1,4 @@
-"""Issue 23 (4-6): outputs that say what they are (mode, provenance), exit codes a script can
+"""Outputs that say what they are (mode, provenance), exit codes a script can
 trust (3: some runs failed; 2: refused, one line), the sweep directory lock, and validated
 configuration changes from Python."""
 

@@ -1,6 +1,6 @@
 """``anguilliform calibrate [PRESET] [--set k=v]... [--n-links N]``: c_zeta recalibrated for a
 modified body or a finer chain, on a stand-in simulation with a known ratio(c_zeta); with no
-arguments the control case exactly as before."""
+arguments the control case at the published ratio 0.78, bracket 5-60."""
 
 import re
 
@@ -38,7 +38,7 @@ def fake_runs(monkeypatch):
     return configs
 
 
-def test_no_arguments_calibrate_the_control_case_as_before(monkeypatch):
+def test_no_arguments_calibrate_the_control_case_at_the_published_ratio(monkeypatch):
     calls = []
 
     def fake(*args, **kwargs):

@@ -54,7 +54,7 @@ def segment_chunked(
     if h_prev <= 0.0 and method == "dopri5":
         with np.errstate(all="ignore"):
             h_prev = initial_step(fun or sw.rhs_segment(stim), t0, y0, sim.rtol, atol)
-    work = np.zeros(y0.size + 2)  # rkc's carried state (fresh per segment, as before)
+    work = np.zeros(y0.size + 2)  # rkc's carried state (fresh per segment)
     t, y, h, n_done, nfev, steps = t0, y0, h_prev, 0, 0, 0
     cols: list[np.ndarray] = []
     h_last = h_prev
