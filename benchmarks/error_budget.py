@@ -253,7 +253,7 @@ def markdown(rows: list[dict]) -> str:
     """Per preset and N: each metric group's largest error at the old default (rtol 1e-6,
     atol 1e-9) and at the new one (``TOLERANCES["default"]`` of the preset's drive), and the rhs
     calls at both; a single value where the two tolerances are the same."""
-    from anguilliform.config.sections import TOLERANCES
+    from anguilliform.config.tolerances import TOLERANCES
 
     def cell(v: float | None) -> str:
         return "–" if v is None else ("∞" if math.isinf(v) else f"{v:.1e}")
