@@ -120,3 +120,18 @@ def test_outline_covers_the_links_area_and_moves_rigidly():
     inside = (o.owner == 2) & (o.eps == 1)
     np.testing.assert_allclose(o.u[inside, 0], -2.0 * o.ry[inside])
     np.testing.assert_allclose(o.u[inside, 1], 2.0 * o.rx[inside])
+
+
+def _halve(x: float) -> float:
+    return x * 0.5
+
+
+def test_the_engine_keeps_ieee_subnormals_in_the_process():
+    """Loading the compiled flow kernel must not switch the process to flush-to-zero (-Ofast
+    links crtfastmath.o, which does): every later computation, the chain's included, would lose
+    its subnormals. The kernel is loaded by its first step."""
+    tiny = float.fromhex("0x1p-1070")  # subnormal
+    lat = Lattice(4, 4, 0.8)
+    lat.step()
+    assert _halve(tiny) == float.fromhex("0x1p-1071")
+    assert np.nextafter(0.0, 1.0) > 0.0

@@ -10,11 +10,10 @@ from typing import Any, Literal, Self
 import annotated_types
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from .tolerances import (
-    DEFAULT_ATOL,
-    DEFAULT_RTOL,
-    TOLERANCES,
-)
+# the tolerance tables live in .tolerances; their names stay importable from here
+from .tolerances import ACCURACY_BUDGETS as ACCURACY_BUDGETS
+from .tolerances import DEFAULT_ATOL, DEFAULT_RTOL, TOLERANCES
+from .tolerances import METHOD_TOLERANCES as METHOD_TOLERANCES
 
 
 class ConfigError(ValueError):

@@ -75,7 +75,16 @@ def _kernel(tau: float) -> Any:
         ),
     )
     opt = LBMOptimisation(symbolic_field=src, symbolic_temporary_field=dst)
-    kern = create_lb_function(lbm_config=cfg, lbm_optimisation=opt)
+    # pystencils compiles with -Ofast by default; gcc then links crtfastmath.o into the module,
+    # whose loading turns on flush-to-zero for the whole process (every later subnormal becomes
+    # 0, in the chain's integrators as much as in the flow). -O3 keeps IEEE arithmetic.
+    from pystencils.jit import CpuJit
+    from pystencils.jit.cpu.compiler_info import CompilerInfo
+
+    jit = CpuJit(compiler_info=CompilerInfo.get_default(optlevel="3"))
+    kern = create_lb_function(
+        lbm_config=cfg, lbm_optimisation=opt, config=ps.CreateKernelConfig(jit=jit)
+    )
     assert np.array_equal(np.array(cfg.stencil.stencil_entries), C)
     _KERNELS[tau] = kern
     return kern
