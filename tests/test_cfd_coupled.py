@@ -83,3 +83,24 @@ def test_sub_iterated_coupling_does_not_depend_on_the_estimate():
     (v1, p1), (v2, p2) = runs[0.5], runs[1.0]
     assert v1 == pytest.approx(v2, rel=0.1)
     assert p1 == pytest.approx(p2, rel=0.1)
+
+
+def test_link_torques_carry_the_flows_moment_in_si():
+    """Moment transfer: the flow's torque on the whole body about the box's origin, summed over
+    its cells (the SI cell forces at the cells' centres in m), equals the sum over links of
+    T_i + r_i x F_i from the per-link loads (N m, N, midpoints in m)."""
+    run = CoupledRun(load_config("control", {**COARSE, "drive.kind": "prescribed"}))
+    for _ in range(15):
+        run.step()
+    o = run.flow_step()
+    g = run.grid
+    f = run.lat.F * g.force  # (nx + 2, ny + 2, 2) N per cell
+    x = (run.x0 + (np.arange(g.nx + 2) - 0.5) * g.dx)[:, None] * np.ones(g.ny + 2)
+    y = ((np.arange(g.ny + 2) - 0.5) * g.dx)[None, :] * np.ones((g.nx + 2, 1))
+    body = o.owner >= 0
+    cells = float(np.sum((x * f[..., 1] - y * f[..., 0])[body]))
+    xm, ym, _, _ = run.midpoints(run.y)
+    fx, fy, tq = run.loads
+    links = float(np.sum(tq + xm * fy - (ym + run.y_shift) * fx))
+    assert abs(cells) > 0
+    assert links == pytest.approx(cells, rel=1e-9, abs=1e-12 * float(np.abs(fy).sum()))

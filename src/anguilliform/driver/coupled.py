@@ -140,7 +140,7 @@ class CoupledRun:
         self.loads[0], self.loads[1], self.loads[2] = (
             fx * g.force,
             fy * g.force,
-            tq * g.force * g.dx,
+            tq * g.force,  # link_loads' lever arms are in m already
         )
         if not np.all(np.isfinite(self.loads)):
             raise SimulationError(
