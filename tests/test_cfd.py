@@ -118,3 +118,16 @@ def test_outline_covers_the_links_area_and_moves_rigidly():
     inside = (o.owner == 2) & (o.eps == 1)
     np.testing.assert_allclose(o.u[inside, 0], -2.0 * o.ry[inside])
     np.testing.assert_allclose(o.u[inside, 1], 2.0 * o.rx[inside])
+
+
+def test_towed_link_drag_is_oseens_and_along_the_stream():
+    """A link (16 x 3 cells) towed at Re_h = 1.6 (U = 0.01, nu = 0.1): the drag is along the
+    stream, broadside above edgewise, each within [1, 2] x Lamb's unbounded Oseen drag on the
+    equivalent circle (radius (h/2 + b)/2; the periodic box's blockage 1/6 raises it)."""
+    from anguilliform.experiments.cfd_towed import oseen_drag, towed_link
+
+    h, b, u, nu = 16, 1.5, 0.01, 0.1
+    oseen = oseen_drag((h / 2 + b) / 2, u, nu)
+    broad = towed_link(h, b, u, nu, 160, 96, 4000, broadside=True)
+    edge = towed_link(h, b, u, nu, 160, 96, 4000, broadside=False)
+    assert 1.0 < edge / oseen < broad / oseen < 2.0
