@@ -104,3 +104,23 @@ def test_link_torques_carry_the_flows_moment_in_si():
     links = float(np.sum(tq + xm * fy - (ym + run.y_shift) * fx))
     assert abs(cells) > 0
     assert links == pytest.approx(cells, rel=1e-9, abs=1e-12 * float(np.abs(fy).sum()))
+
+
+def test_the_chains_momentum_changes_by_the_flows_impulse():
+    """Momentum: over the coupled steps the chain's momentum sum m_i v_i changes by the flow's
+    impulse sum F_i dt alone (the stabilisation's lagged and implicit inertia cancel), to 10 % of
+    the impulse's absolute sum; x, the swimming direction, where the net force is a small
+    residue of large lateral ones. Sub-iterated to a small residual (12 passes)."""
+    cfg = {**COARSE, "drive.kind": "prescribed", "fluid.coupling_iterations": 12}
+    run = CoupledRun(load_config("control", cfg))
+    for _ in range(40):
+        run.step()
+    m, dt = run.sw.mass, run.grid.dt
+    p0 = float(np.sum(m * run.velocities()[0]))
+    impulse = scale = 0.0
+    for _ in range(40):
+        run.step()
+        impulse += float(run.loads[0].sum()) * dt
+        scale += abs(float(run.loads[0].sum())) * dt
+    dp = float(np.sum(m * run.velocities()[0])) - p0
+    assert abs(dp - impulse) < 0.1 * scale

@@ -154,14 +154,12 @@ class CoupledRun:
         carries implicitly (module hydro: isotropic mi, ji and lateral ma): at convergence of the
         sub-iterations the latter cancels, and m a = F_flow + m_covered a."""
         hp, sw = p.terms.hydro, self.sw
-        phi = sw.unpack(self.y)["phi"]
-        s, c = np.sin(phi), np.cos(phi)
         ax, ay, al = self.a_lag
-        an = -s * ax + c * ay
         mu = hp.ma * sw.h
         mi, ji = hp.mi + self.mc, hp.ji + self.jc
-        hp.fx[:] = self.loads[0] + mi * ax + mu * an * (-s)
-        hp.fy[:] = self.loads[1] + mi * ay + mu * an * c
+        hp.fx[:] = self.loads[0] + mi * ax
+        hp.fy[:] = self.loads[1] + mi * ay
+        hp.ax[:], hp.ay[:] = ax, ay  # the lateral part, ma h n (n . a), on the current normal
         hp.tau[:] = self.loads[2] + (ji + mu * sw.h**2 / 12.0) * al
 
     def chain_step(self) -> None:

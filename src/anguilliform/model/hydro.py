@@ -48,6 +48,8 @@ class HydroParams(NamedTuple):
     fx: np.ndarray  # (N,) link force x (N): flow force plus the stabilisation's
     fy: np.ndarray  # (N,) link force y (N)
     tau: np.ndarray  # (N,) torque on the link angle (N m)
+    ax: np.ndarray  # (N,) lagged link acceleration x (m/s^2) of the lateral stabilisation
+    ay: np.ndarray  # (N,) lagged link acceleration y (m/s^2)
 
 
 def stabilising_mass(sw: Swimmer) -> np.ndarray:
@@ -71,7 +73,7 @@ def build_hydro(sw: Swimmer) -> HydroParams:
     ma = stabilising_mass(sw) if on else np.zeros(sw.n)
     mi, ji = covered_water(sw) if on else (np.zeros(sw.n), np.zeros(sw.n))
     z = np.zeros(sw.n)
-    return HydroParams(on, f64(ma), f64(mi), f64(ji), f64(z), f64(z), f64(z))
+    return HydroParams(on, f64(ma), f64(mi), f64(ji), f64(z), f64(z), f64(z), f64(z), f64(z))
 
 
 def outline_water(sw: Swimmer) -> tuple[np.ndarray, np.ndarray]:
@@ -99,12 +101,18 @@ def covered_water(sw: Swimmer) -> tuple[np.ndarray, ...]:
 
 @njit(cache=True, error_model="numpy", inline="always")
 def hydro_term(p, t, y, dy, ctx):
-    """Add the frozen flow loads, and the stabilising added mass into the links' inertia."""
+    """Add the frozen flow loads, and the stabilising added mass into the links' inertia. The
+    lateral stabilisation's lagged force ma h n (n . a_lag) is projected on the link's current
+    normal n = (-sin, cos), as its implicit counterpart in the inertia is: with the normal frozen
+    at the step's start the two would differ by O(omega dt) of a force far larger than the
+    swimmer's net thrust."""
     if p.on:
         kin, load, inertia, h = ctx.kin, ctx.load, ctx.inertia, ctx.h
         for i in range(ctx.n):
-            load[FX, i] += p.fx[i]
-            load[FY, i] += p.fy[i]
+            s, c = kin[SIN, i], kin[COS, i]
+            fn = p.ma[i] * h * (-s * p.ax[i] + c * p.ay[i])
+            load[FX, i] += p.fx[i] - s * fn
+            load[FY, i] += p.fy[i] + c * fn
             load[TAU, i] += p.tau[i]
         m = np.empty(ctx.n)
         j = np.empty(ctx.n)
