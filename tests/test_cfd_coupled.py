@@ -99,3 +99,44 @@ def test_a_restart_in_navier_stokes_water_is_refused_naming_what_was_given():
         ValueError, match=r"navier_stokes' with reference = False, .*t_start = 0\.5 s"
     ):
         simulate(cfg, t_start=0.5)
+
+
+def test_link_torques_carry_the_flows_moment_in_si():
+    """Moment transfer: the flow's torque on the whole body about the box's origin, summed over
+    its cells (the SI cell forces at the cells' centres in m), equals the sum over links of
+    T_i + r_i x F_i from the per-link loads (N m, N, midpoints in m)."""
+    run = CoupledRun(load_config("control", {**COARSE, "drive.kind": "prescribed"}))
+    for _ in range(15):
+        run.step()
+    o = run.flow_step()
+    g = run.grid
+    f = run.lat.F * g.force  # (nx + 2, ny + 2, 2) N per cell
+    x = (run.x0 + (np.arange(g.nx + 2) - 0.5) * g.dx)[:, None] * np.ones(g.ny + 2)
+    y = ((np.arange(g.ny + 2) - 0.5) * g.dx)[None, :] * np.ones((g.nx + 2, 1))
+    body = o.owner >= 0
+    cells = float(np.sum((x * f[..., 1] - y * f[..., 0])[body]))
+    xm, ym, _, _ = run.midpoints(run.y)
+    fx, fy, tq = run.loads
+    links = float(np.sum(tq + xm * fy - (ym + run.y_shift) * fx))
+    assert abs(cells) > 0
+    assert links == pytest.approx(cells, rel=1e-9, abs=1e-12 * float(np.abs(fy).sum()))
+
+
+def test_the_chains_momentum_changes_by_the_flows_impulse():
+    """Momentum: over the coupled steps the chain's momentum sum m_i v_i changes by the flow's
+    impulse sum F_i dt alone (the stabilisation's lagged and implicit inertia cancel), to 10 % of
+    the impulse's absolute sum; x, the swimming direction, where the net force is a small
+    residue of large lateral ones. Sub-iterated to a small residual (12 passes)."""
+    cfg = {**COARSE, "drive.kind": "prescribed", "fluid.coupling_iterations": 12}
+    run = CoupledRun(load_config("control", cfg))
+    for _ in range(40):
+        run.step()
+    m, dt = run.sw.mass, run.grid.dt
+    p0 = float(np.sum(m * run.velocities()[0]))
+    impulse = scale = 0.0
+    for _ in range(40):
+        run.step()
+        impulse += float(run.loads[0].sum()) * dt
+        scale += abs(float(run.loads[0].sum())) * dt
+    dp = float(np.sum(m * run.velocities()[0])) - p0
+    assert abs(dp - impulse) < 0.1 * scale
