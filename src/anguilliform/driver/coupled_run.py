@@ -20,7 +20,18 @@ from .errors import SimulationError, SimulationInterrupted
 from .result import Result, make_result
 from .signals import Signals
 
-__all__ = ["simulate_navier_stokes"]
+__all__ = ["refuse_restart_options", "simulate_navier_stokes"]
+
+
+def refuse_restart_options(reference: bool, has_initial: bool, t_start: float) -> None:
+    """Refuse what a run in Navier-Stokes water cannot do: the numpy reference, a restart from a
+    result (the flow state is not stored), a start time other than 0 s."""
+    if reference or has_initial or t_start != 0.0:
+        raise ValueError(
+            f"fluid.model = 'navier_stokes' with reference = {reference}, initial = "
+            f"{'a result' if has_initial else None}, t_start = {t_start} s: it runs "
+            "from rest or initial_state only (reference False, no initial, t_start 0)"
+        )
 
 
 def simulate_navier_stokes(

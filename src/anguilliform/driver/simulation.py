@@ -20,7 +20,7 @@ import numpy as np
 from ..config import Config
 from ..model.swimmer import Swimmer
 from ..numerics.kernel_cache import drop_stale_kernels
-from .coupled_run import simulate_navier_stokes
+from .coupled_run import refuse_restart_options, simulate_navier_stokes
 from .errors import INTERRUPTED, SimulationError, SimulationInterrupted
 from .guards import with_method_tolerances
 from .loop import integrate
@@ -82,12 +82,7 @@ def simulate(
         On SIGINT or SIGTERM (see ``handle_signals``), with the partial result.
     """
     if config.fluid.enabled and config.fluid.model == "navier_stokes":
-        if reference or initial is not None or t_start != 0.0:
-            raise ValueError(
-                f"fluid.model = 'navier_stokes' with reference = {reference}, initial = "
-                f"{'a result' if initial is not None else None}, t_start = {t_start} s: it runs "
-                "from rest or initial_state only (reference False, no initial, t_start 0)"
-            )
+        refuse_restart_options(reference, initial is not None, t_start)
         return simulate_navier_stokes(config, output=output, initial_state=initial_state,
                                       handle_signals=handle_signals)  # fmt: skip
     drop_stale_kernels()  # before anything compiles: an edited term must not run through a stale rhs
