@@ -28,20 +28,11 @@ def what_would_it_take(
 ) -> dict[str, int]:
     """Run (or resume) every change into ``out`` and write the report; returns the sweep counts.
     ``limit``: only the first ``limit`` changes (the defaults first)."""
-    from .readings import run_reading
-    from .sweep import SweepSpec, run_sweep
+    from .readings.search import sweep_readings
 
     points = [p for _, _, p in change_points()][:limit]
-    spec = SweepSpec(
-        name="what-would-it-take",
-        base="control",
-        design="points",
-        parameters={},
-        points_list=points,
-        meta_prefix="reading.",
-    )
-    counts = run_sweep(
-        spec, out, jobs=jobs, scheduler=scheduler, progress=progress, runner=run_reading
+    counts = sweep_readings(
+        "what-would-it-take", points, out, jobs=jobs, scheduler=scheduler, progress=progress
     )
     takes_report(out)
     return counts

@@ -9,7 +9,7 @@ from ..._io import write_text_atomic
 from .design import EXPERIMENTS, FITTED_LABEL, describe, reading_points, run_reading
 from .overlays import write_overlay
 
-__all__ = ["ranked_rows", "readings_search", "search_report"]
+__all__ = ["ranked_rows", "readings_search", "search_report", "sweep_readings"]
 
 
 def readings_search(
@@ -25,24 +25,39 @@ def readings_search(
 
     ``limit`` runs only the first ``limit`` design points (the rest stay to be resumed).
     """
-    from ..sweep import SweepSpec, run_sweep
-
     points = [{"reading.id": -1.0}, *reading_points(quick)]  # the defaults first, for reference
     if limit is not None:
         points = points[:limit]
+    name = "readings-quick" if quick else "readings"
+    counts = sweep_readings(name, points, out, jobs=jobs, scheduler=scheduler, progress=progress)
+    search_report(out, quick=quick, total=len(reading_points(quick)) + 1)
+    return counts
+
+
+def sweep_readings(
+    name: str,
+    points: list[dict[str, Any]],
+    out: Path,
+    *,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> dict[str, int]:
+    """Run (or resume) the control case under each point's reading (``reading.*`` keys, each
+    recalibrated by :func:`run_reading`) on the sweep engine into ``out``; returns the counts."""
+    from ..sweep import SweepSpec, run_sweep
+
     spec = SweepSpec(
-        name="readings-quick" if quick else "readings",
+        name=name,
         base="control",
         design="points",
         parameters={},
         points_list=points,
         meta_prefix="reading.",
     )
-    counts = run_sweep(
+    return run_sweep(
         spec, out, jobs=jobs, scheduler=scheduler, progress=progress, runner=run_reading
     )
-    search_report(out, quick=quick, total=len(reading_points(quick)) + 1)
-    return counts
 
 
 def ranked_rows(out: Path) -> list[dict[str, Any]]:
