@@ -29,6 +29,7 @@ from ..numerics.contract import Options
 from ..numerics.integrate import METHODS
 from ..numerics.policy import solver_method
 from ..numerics.status import Status
+from .coupled_checks import check_grid
 from .errors import SimulationError
 from .plan import segment_breaks
 
@@ -48,7 +49,8 @@ class FlowGrid(NamedTuple):
 
 
 def flow_grid(config: Config) -> FlowGrid:
-    """The flow's grid and step from the configuration; a one-line error for an impossible one."""
+    """The flow's grid and step from the configuration; a one-line error for an impossible one,
+    an under-resolved body or a grid too large for the memory (:func:`.coupled_checks.check_grid`)."""
     f, b = config.fluid, config.body
     if f.density <= 0 or f.viscosity <= 0:
         raise ValueError(
@@ -61,6 +63,7 @@ def flow_grid(config: Config) -> FlowGrid:
     nx = int(round(f.box_length * f.cells_per_length))
     ny = int(round(f.box_width * f.cells_per_length))
     scale = f.density * dx**3 / dt**2 * 2.0 * b.semi_height
+    check_grid(config, nx, ny, dx, dt)
     return FlowGrid(nx, ny, dx, dt, 3.0 * f.lattice_viscosity + 0.5, scale)
 
 

@@ -15,7 +15,7 @@ import xarray as xr
 
 from ..config import Config
 from ..numerics.kernel_cache import drop_stale_kernels
-from .coupled import CoupledRun, clock
+from .coupled import CoupledRun, clock, flow_grid
 from .errors import SimulationError, SimulationInterrupted
 from .result import Result, make_result
 from .signals import Signals
@@ -48,6 +48,7 @@ def simulate_navier_stokes(
     t_stop = config.simulation.t_end if t_end is None else float(t_end)
     if not (np.isfinite(t_stop) and t_stop > 0.0):
         raise ValueError(f"t_end = {t_end}: must be a finite time > 0 s")
+    flow_grid(config)  # the grid's checks, before any work
     drop_stale_kernels()
     with Signals(handle_signals) as signals:
         run = CoupledRun(config, initial_state)
