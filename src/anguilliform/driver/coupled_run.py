@@ -16,6 +16,7 @@ import xarray as xr
 from ..config import Config
 from ..numerics.kernel_cache import drop_stale_kernels
 from .coupled import CoupledRun, clock, flow_grid
+from .coupled_restart import require_flow_state, restart_dataset, restore_state
 from .errors import SimulationError, SimulationInterrupted
 from .result import Result, make_result
 from .signals import Signals
@@ -24,13 +25,13 @@ __all__ = ["refuse_restart_options", "simulate_navier_stokes"]
 
 
 def refuse_restart_options(reference: bool, has_initial: bool, t_start: float) -> None:
-    """Refuse what a run in Navier-Stokes water cannot do: the numpy reference, a restart from a
-    result (the flow state is not stored), a start time other than 0 s."""
-    if reference or has_initial or t_start != 0.0:
+    """Refuse what a run in Navier-Stokes water cannot do: the numpy reference and a start time
+    other than 0 s (a restart continues from a result, its flow state included: ``initial``)."""
+    if reference or t_start != 0.0:
         raise ValueError(
             f"fluid.model = 'navier_stokes' with reference = {reference}, initial = "
             f"{'a result' if has_initial else None}, t_start = {t_start} s: it runs "
-            "from rest or initial_state only (reference False, no initial, t_start 0)"
+            "from rest, initial_state or a result (initial) only (reference False, t_start 0)"
         )
 
 
@@ -41,18 +42,30 @@ def simulate_navier_stokes(
     initial_state: np.ndarray | None = None,
     handle_signals: bool = True,
     t_end: float | None = None,
+    initial: Result | None = None,
 ) -> Result:
     """Integrate the swimmer of ``config`` (fluid.model = 'navier_stokes') from rest (or
-    ``initial_state``) to ``t_end`` (s; default ``simulation.t_end``); raises as
-    :func:`~.simulation.simulate`."""
+    ``initial_state``, or ``initial``: a restart from a result of this model, its flow and
+    coupling state included, module :mod:`.coupled_restart`) to ``t_end`` (s; default
+    ``simulation.t_end``); raises as :func:`~.simulation.simulate`, an interrupt keeping (and
+    writing) the samples so far and the restart state."""
     t_stop = config.simulation.t_end if t_end is None else float(t_end)
     if not (np.isfinite(t_stop) and t_stop > 0.0):
         raise ValueError(f"t_end = {t_end}: must be a finite time > 0 s")
+    if initial is not None and initial_state is not None:
+        raise ValueError("give initial_state or initial (a result to restart from), not both")
+    if initial is not None:
+        require_flow_state(initial.dataset)
     flow_grid(config)  # the grid's checks, before any work
     drop_stale_kernels()
     with Signals(handle_signals) as signals:
         run = CoupledRun(config, initial_state)
-        rec = _Recorder(run)
+        steps = 0 if initial is None else restore_state(run, initial.dataset)
+        if run.t >= t_stop - 0.5 * run.grid.dt:
+            raise ValueError(
+                f"simulation.t_end = {t_stop} s: must exceed the restart's last time {run.t:g} s"
+            )
+        rec = Recorder(run, steps)
         cpu0, error = clock(), None
         try:
             while run.t < t_stop - 0.5 * run.grid.dt:
@@ -78,16 +91,17 @@ def simulate_navier_stokes(
         return result
 
 
-class _Recorder:
+class Recorder:
     """The samples of a coupled run: states and loads on the output grid, flow snapshots."""
 
-    def __init__(self, run: CoupledRun):
+    def __init__(self, run: CoupledRun, steps: int = 0):
         self.run = run
         c, g = run.config, run.grid
         self.every = max(1, int(round(c.simulation.output_interval / g.dt)))
         self.flow_every = max(1, int(round(c.fluid.flow_output_interval / g.dt)))
-        self.n = 0
-        self.T, self.Y, self.loads, self.power = [0.0], [run.y.copy()], [run.loads.copy()], [0.0]
+        self.n = steps  # flow steps since t = 0 (a restart's samples stay on the run's grid)
+        self.T, self.Y, self.loads = [run.t], [run.y.copy()], [run.loads.copy()]
+        self.power = [run.power_to_water()]
         self.snap_t: list[float] = []
         self.snaps: list[np.ndarray] = []
         self.snap_x0: list[float] = []
@@ -146,6 +160,9 @@ class _Recorder:
         )
         if self.snaps:
             ds = ds.merge(self._flow_dataset())
+        state = restart_dataset(run, self.n)
+        ds = ds.merge(state)
+        ds.attrs.update(state.attrs)
         return Result(ds, run.config) if not complete else _with_metrics(result, ds)
 
     def _flow_dataset(self) -> xr.Dataset:

@@ -84,7 +84,7 @@ def simulate(
     if config.fluid.enabled and config.fluid.model == "navier_stokes":
         refuse_restart_options(reference, initial is not None, t_start)
         return simulate_navier_stokes(config, output=output, initial_state=initial_state,
-                                      handle_signals=handle_signals)  # fmt: skip
+                                      handle_signals=handle_signals, initial=initial)  # fmt: skip
     drop_stale_kernels()  # before anything compiles: an edited term must not run through a stale rhs
     with Signals(handle_signals) as signals:  # from the start: a signal during setup counts too
         sw = Swimmer.from_config(config)
