@@ -18,6 +18,9 @@ def plot_cmd(
     muscles: Annotated[bool, flag("--muscles", help="muscle force and length")] = False,
     phase: Annotated[bool, flag("--phase", help="phase lag against position")] = False,
     path_: Annotated[bool, flag("--path", help="centre-of-mass path")] = False,
+    vorticity: Annotated[
+        bool, flag("--vorticity", help="wake: vorticity with the body (navier_stokes runs)")
+    ] = False,
     output: Annotated[
         Path | None, typer.Option("-o", "--output", help="PNG (one plot) or stem")
     ] = None,
@@ -34,6 +37,7 @@ def plot_cmd(
             ("muscles", muscles),
             ("phase", phase),
             ("path", path_),
+            ("vorticity", vorticity),
         )
         if v
     ]
@@ -83,7 +87,8 @@ def animate_cmd(
         int, ranged("--every", lo=1, hi=10_000, kind=int, help="use every k-th output sample")
     ] = 5,
 ) -> None:
-    """Animate a run: the body in the lab frame, muscles coloured, centre-of-mass trail."""
+    """Animate a run: the body in the lab frame, muscles coloured, centre-of-mass trail (and
+    the wake's vorticity for a navier_stokes run)."""
     from ..viz.plotting import animate
 
     if output.suffix not in (".gif", ".mp4"):

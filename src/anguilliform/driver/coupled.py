@@ -223,7 +223,7 @@ class CoupledRun:
                 lat.f[...] = f0
                 lat.steps -= 1
             self.y = guess
-            self.flow_step()
+            self.last_outline = self.flow_step()
             self.y, self.t, self.h, self.prev_v = y0, t0, h0, v0
             self.chain_step()
             r = (self.a_iter - self.a_lag).ravel()

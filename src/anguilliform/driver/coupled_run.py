@@ -16,6 +16,7 @@ import xarray as xr
 from ..config import Config
 from ..numerics.kernel_cache import drop_stale_kernels
 from .coupled import CoupledRun, clock, flow_grid
+from .coupled_budget import BUDGET_VARIABLES, Budget
 from .coupled_restart import require_flow_state, restart_dataset, restore_state
 from .errors import SimulationError, SimulationInterrupted
 from .result import Result, make_result
@@ -60,12 +61,16 @@ def simulate_navier_stokes(
     drop_stale_kernels()
     with Signals(handle_signals) as signals:
         run = CoupledRun(config, initial_state)
-        steps = 0 if initial is None else restore_state(run, initial.dataset)
+        steps, sums = 0, None
+        if initial is not None:
+            steps = restore_state(run, initial.dataset)
+            a = initial.dataset.attrs
+            sums = {k[7:]: float(a[k]) for k in a if k.startswith("budget_")} or None
         if run.t >= t_stop - 0.5 * run.grid.dt:
             raise ValueError(
                 f"simulation.t_end = {t_stop} s: must exceed the restart's last time {run.t:g} s"
             )
-        rec = Recorder(run, steps)
+        rec = Recorder(run, steps, sums)
         cpu0, error = clock(), None
         try:
             while run.t < t_stop - 0.5 * run.grid.dt:
@@ -94,8 +99,10 @@ def simulate_navier_stokes(
 class Recorder:
     """The samples of a coupled run: states and loads on the output grid, flow snapshots."""
 
-    def __init__(self, run: CoupledRun, steps: int = 0):
+    def __init__(self, run: CoupledRun, steps: int = 0, sums: dict[str, float] | None = None):
         self.run = run
+        self.budget = Budget(run, sums)
+        self.budgets = [self.budget.values()]
         c, g = run.config, run.grid
         self.every = max(1, int(round(c.simulation.output_interval / g.dt)))
         self.flow_every = max(1, int(round(c.fluid.flow_output_interval / g.dt)))
@@ -109,7 +116,9 @@ class Recorder:
     def sample(self) -> None:
         run = self.run
         self.n += 1
+        self.budget.step()
         if self.n % self.every == 0:
+            self.budgets.append(self.budget.values())
             self.T.append(run.t)
             self.Y.append(run.y.copy())
             self.loads.append(run.loads.copy())
@@ -160,7 +169,11 @@ class Recorder:
         )
         if self.snaps:
             ds = ds.merge(self._flow_dataset())
+        for name, (units, long_name) in BUDGET_VARIABLES.items():
+            values = np.array([b[name] for b in self.budgets])
+            ds[name] = ("time", values, {"units": units, "long_name": long_name})
         state = restart_dataset(run, self.n)
+        state.attrs.update({f"budget_{k}": v for k, v in self.budget.sums.items()})
         ds = ds.merge(state)
         ds.attrs.update(state.attrs)
         return Result(ds, run.config) if not complete else _with_metrics(result, ds)

@@ -27,6 +27,7 @@ FIGURES: dict[str, str] = {
     "muscles": "plot_muscles",
     "phase": "plot_phase",
     "path": "plot_path",
+    "vorticity": "plot_vorticity",
 }
 
 
@@ -72,3 +73,8 @@ class ResultPlot:
     def path(self) -> Figure:
         """Path of the centre of mass in the lab frame, in body lengths (``plot --path``)."""
         return figure_maker("path")(self._result)
+
+    def vorticity(self, n_panels: int = 3) -> Figure:
+        """The wake of a run in Navier-Stokes water: vorticity at ``n_panels`` snapshot times
+        with the body's outline, in m (``plot --vorticity``)."""
+        return figure_maker("vorticity")(self._result, n_panels=n_panels)

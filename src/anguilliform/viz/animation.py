@@ -1,5 +1,6 @@
 """The animation of a run (``anguilliform animate``): the body in the lab frame, its stimulated
-muscles coloured, the centre-of-mass trail, streamed frame by frame to a GIF or MP4 writer.
+muscles coloured, the centre-of-mass trail (over the flow's vorticity for a run in Navier-Stokes
+water, :mod:`.flow`), streamed frame by frame to a GIF or MP4 writer.
 
 Speed: the artists are made once and updated in place, and the axes (ticks, labels, title) are
 drawn only when the camera moves. The camera steps: it stays put while the centre of mass is in
@@ -21,6 +22,7 @@ from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 
 from .._io import atomic_path
+from .flow import Wake, draw_wake, wake_of
 
 if TYPE_CHECKING:
     from ..driver import Result
@@ -96,7 +98,7 @@ def camera_centres(com: np.ndarray, t: np.ndarray) -> np.ndarray:
 class _Scene:
     """The figure on its own Agg canvas, its moving artists, and the cached background."""
 
-    def __init__(self, name: str, muscles: bool) -> None:
+    def __init__(self, name: str, muscles: bool, wake: Wake | None = None) -> None:
         self.fig = Figure(figsize=(6, 4), dpi=90)
         self.canvas = FigureCanvasAgg(self.fig)
         ax = self.ax = self.fig.subplots()
@@ -125,6 +127,11 @@ class _Scene:
             0.02, 0.95, "", transform=ax.transAxes, fontsize=8, zorder=3.0, animated=True
         )
         self.artists = [self.body, self.head, *self.sides, self.trail, self.clock]
+        self.wake, self.image = wake, None
+        if wake is not None:  # the flow's vorticity under the body, in body lengths
+            self.image = draw_wake(ax, wake, 0, zorder=1.0, animated=True)
+            self.fig.colorbar(self.image, ax=ax, label="vorticity (1/s)", shrink=0.7)
+            self.artists.insert(0, self.image)
         self.centre: np.ndarray | None = None
         self.background: Any = None
 
@@ -148,6 +155,12 @@ class _Scene:
             for side, lines in enumerate(self.sides):
                 lines.set_segments(list(fr.muscles[k, side][fr.active[k, side]]))
         self.clock.set_text(f"t = {fr.t[k]:6.2f} s")
+        if self.wake is not None and self.image is not None:
+            j = min(int(np.searchsorted(self.wake.t, fr.t[k] - 1e-9)), self.wake.t.size - 1)
+            x, y = self.wake.x[j], self.wake.y
+            hx, hy = 0.5 * (x[1] - x[0]), 0.5 * (y[1] - y[0])
+            self.image.set_data(self.wake.w[j].T)
+            self.image.set_extent((x[0] - hx, x[-1] + hx, y[0] - hy, y[-1] + hy))
         for artist in self.artists:
             self.fig.draw_artist(artist)
         return np.asarray(self.canvas.buffer_rgba())
@@ -156,7 +169,12 @@ class _Scene:
 def _rendered(res: Result, every: int, trail: float, bar: Any) -> Iterator[np.ndarray]:
     fr = frames_of(res, every)
     centres = camera_centres(fr.com, fr.t)
-    scene = _Scene(res.config.name, fr.muscles is not None)
+    wake = None
+    if "vorticity" in res.dataset and res.dataset.sizes["flow_time"]:
+        w = wake_of(res.dataset)
+        length = res.config.body.length
+        wake = w._replace(x=w.x / length, y=w.y / length)
+    scene = _Scene(res.config.name, fr.muscles is not None, wake)
     for k in range(len(fr.t)):
         yield scene.frame(fr, k, centres[k], trail)
         if bar is not None:

@@ -1,5 +1,6 @@
 """The wake of a run in Navier-Stokes water: the vorticity snapshots of its dataset with the body's
-outline (docs/fluid.md, "Navier-Stokes water").
+outline (docs/fluid.md, "Navier-Stokes water"); ``anguilliform plot RESULT.nc --vorticity`` and
+the background of ``anguilliform animate`` for such a run.
 
     python -m anguilliform.viz.flow RESULT.nc OUT.png
 """
@@ -7,47 +8,102 @@ outline (docs/fluid.md, "Navier-Stokes water").
 from __future__ import annotations
 
 import sys
+from typing import Any, NamedTuple
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-__all__ = ["plot_wake"]
+__all__ = ["Wake", "body_outline", "plot_wake", "wake_of"]
+
+NO_VORTICITY = "the dataset has no vorticity: not a fluid.model = 'navier_stokes' run"
 
 
-def plot_wake(ds: xr.Dataset, n_panels: int = 3) -> Figure:
-    """Vorticity (1/s) at ``n_panels`` snapshot times spread over the run, the body's link
-    midpoints at the nearest sample drawn over it, in the window's frame (m)."""
-    if "vorticity" not in ds:
-        raise ValueError("the dataset has no vorticity: not a fluid.model = 'navier_stokes' run")
-    nt = ds.sizes["flow_time"]
-    picks = np.unique(np.linspace(max(nt // 3, 0), nt - 1, n_panels).astype(int))
-    fig, axes = plt.subplots(len(picks), 1, figsize=(8, 2.6 * len(picks)), squeeze=False)
-    w_all = ds.vorticity.values
-    lim = float(np.percentile(np.abs(w_all[picks]), 99.5)) or 1.0
-    for ax, k in zip(axes[:, 0], picks, strict=True):
-        t = float(ds.flow_time[k])
-        x = ds.flow_x.values + float(ds.flow_window_x0[k])
-        im = ax.pcolormesh(x, ds.flow_y.values, w_all[k].T, cmap="RdBu_r", vmin=-lim, vmax=lim,
-                           shading="auto")  # fmt: skip
-        i = int(np.argmin(np.abs(ds.time.values - t)))
-        ax.plot(ds.x.values[i], ds.y.values[i], "k-", lw=2.5)
+class Wake(NamedTuple):
+    """A run's vorticity snapshots, in the lab frame."""
+
+    t: np.ndarray  # (n_s,) snapshot times (s)
+    x: np.ndarray  # (n_s, n_x) cell-centre x of each snapshot (m), the window's offset added
+    y: np.ndarray  # (n_y,) cell-centre y (m)
+    w: np.ndarray  # (n_s, n_x, n_y) vorticity (1/s)
+    lim: float  # colour range: the 99.5th percentile of |w| over the second half of the run
+
+
+def wake_of(ds: xr.Dataset) -> Wake:
+    """The vorticity snapshots of ``ds`` (ValueError when it has none)."""
+    if "vorticity" not in ds or ds.sizes.get("flow_time", 0) == 0:
+        raise ValueError(NO_VORTICITY)
+    w = np.asarray(ds.vorticity.values, dtype=float)
+    x = ds.flow_x.values[None, :] + ds.flow_window_x0.values[:, None]
+    late = w[w.shape[0] // 2 :]
+    lim = float(np.percentile(np.abs(late), 99.5)) or 1.0
+    return Wake(ds.flow_time.values, x, ds.flow_y.values, w, lim)
+
+
+def body_outline(ds: xr.Dataset, i: int, h: float) -> np.ndarray:
+    """The body's outline at sample i: the centreline's nodes (head end, joints, tail end)
+    offset by the half-width (the links' b, interpolated to the nodes, zero at the tail's tip)
+    on either side, as one closed polygon (2 N + 3, 2) (m)."""
+    x, y, phi = (np.asarray(ds[k].values[i], dtype=float) for k in ("x", "y", "phi"))
+    b = np.asarray(ds["half_width"].values, dtype=float)
+    c, s = np.cos(phi), np.sin(phi)
+    nodes = np.concatenate(
+        [np.stack([x - 0.5 * h * c, y - 0.5 * h * s], -1), [[x[-1] + 0.5 * h * c[-1],
+                                                              y[-1] + 0.5 * h * s[-1]]]]
+    )  # fmt: skip
+    ang = np.concatenate([[phi[0]], 0.5 * (phi[:-1] + phi[1:]), [phi[-1]]])
+    bn = np.concatenate([[b[0]], 0.5 * (b[:-1] + b[1:]), [0.0]])
+    nrm = np.stack([-np.sin(ang), np.cos(ang)], -1) * bn[:, None]
+    left, right = nodes + nrm, nodes - nrm
+    return np.concatenate([left, right[::-1], left[:1]])
+
+
+def draw_wake(ax: Any, wake: Wake, k: int, **kw: Any) -> Any:
+    """Draw snapshot k of ``wake`` on ``ax`` (an image in the lab frame); returns the image."""
+    x, y = wake.x[k], wake.y
+    dx, dy = x[1] - x[0], y[1] - y[0]
+    extent = (x[0] - dx / 2, x[-1] + dx / 2, y[0] - dy / 2, y[-1] + dy / 2)
+    return ax.imshow(wake.w[k].T, origin="lower", extent=extent, cmap="RdBu_r",
+                     vmin=-wake.lim, vmax=wake.lim, interpolation="bilinear", **kw)  # fmt: skip
+
+
+def plot_wake(ds: xr.Dataset, n_panels: int = 3, length: float | None = None) -> Figure:
+    """Vorticity (1/s) at ``n_panels`` snapshot times spread over the second two thirds of the
+    run, the body's outline at the nearest sample drawn over it (m); ``length`` (m) is the body
+    length (default: from the links' x spacing)."""
+    wake = wake_of(ds)
+    nt = wake.t.size
+    picks = np.unique(np.linspace(nt // 3, nt - 1, n_panels).astype(int))
+    h = (length or _length(ds)) / ds.sizes["link"]
+    fig = Figure(figsize=(8, 2.6 * len(picks)))
+    axes = fig.subplots(len(picks), 1, squeeze=False)[:, 0]
+    for ax, k in zip(axes, picks, strict=True):
+        im = draw_wake(ax, wake, int(k))
+        i = int(np.argmin(np.abs(ds.time.values - wake.t[k])))
+        poly = body_outline(ds, i, h)
+        ax.fill(poly[:, 0], poly[:, 1], color="0.75", ec="k", lw=0.8)
         ax.set_aspect("equal")
-        ax.set_title(f"t = {t:.2f} s", fontsize=9)
+        ax.set_title(f"t = {wake.t[k]:.2f} s (body at {float(ds.time[i]):.2f} s)", fontsize=9)
         ax.set_ylabel("y (m)")
         fig.colorbar(im, ax=ax, label="vorticity (1/s)", shrink=0.8)
-    axes[-1, 0].set_xlabel("x (m)")
+    axes[-1].set_xlabel("x (m)")
     fig.tight_layout()
     return fig
 
 
+def _length(ds: xr.Dataset) -> float:
+    """The body length (m) from the straight initial chain's link midpoints."""
+    x = np.asarray(ds.x.values[0], dtype=float)
+    y = np.asarray(ds.y.values[0], dtype=float)
+    n = x.size
+    return float(np.hypot(x[-1] - x[0], y[-1] - y[0])) * n / (n - 1)
+
+
 def main() -> None:
-    ds = xr.open_dataset(sys.argv[1])
-    plot_wake(ds).savefig(sys.argv[2], dpi=110)
+    from ..driver.result import open_result
+
+    res = open_result(sys.argv[1])
+    plot_wake(res.dataset, length=res.config.body.length).savefig(sys.argv[2], dpi=110)
 
 
 if __name__ == "__main__":

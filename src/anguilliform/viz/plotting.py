@@ -21,6 +21,7 @@ __all__ = [
     "plot_path",
     "plot_phase",
     "plot_snapshots",
+    "plot_vorticity",
     "plot_waves",
 ]
 
@@ -333,3 +334,11 @@ def plot_work(results: list[Result], joints: tuple[int, int] = (3, 18)) -> Figur
     a2.legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+def plot_vorticity(res: Result, n_panels: int = 3) -> Figure:
+    """The wake of a run in Navier-Stokes water: vorticity snapshots with the body's outline
+    (:func:`.flow.plot_wake`); ValueError for a run without them."""
+    from .flow import plot_wake
+
+    return plot_wake(res.dataset, n_panels=n_panels, length=res.config.body.length)
