@@ -69,10 +69,13 @@ def test_the_coupling_needs_its_stabilisation():
 
 
 @pytest.mark.slow
-def test_sub_iterated_coupling_does_not_depend_on_the_estimate():
-    """The stabilising estimate I cancels at convergence of the sub-iterations: two estimates
-    (0.5 and 1 x) give the same motion and power to 10 % (the explicit scheme, one pass,
-    differs by a factor of 35 in power at 64 cells, docs/fluid.md)."""
+def test_two_estimates_agree_to_10_percent_in_peak_speed_and_power_by_0_9_s():
+    """The stabilising estimate I should cancel at convergence of the sub-iterations. Checked
+    only in part: on one grid (32 cells), over one run to 0.9 s, two estimates (0.5 and 1 x)
+    give the same largest lateral link speed and mean power to the water after 0.5 s to 10 %
+    (the explicit scheme, one pass, differs by a factor of 35 in power at 64 cells,
+    docs/fluid.md). Not a proof of independence: other times, grids and metrics are not
+    checked, and the last pass's residual is not zero."""
     runs = {}
     for m in (0.5, 1.0):
         cfg = load_config("control", {**COARSE, "drive.kind": "prescribed",

@@ -73,7 +73,8 @@ def test_a_restarted_run_equals_the_uninterrupted_one(tmp_path):
     second = simulate_navier_stokes(cfg, t_end=t2, initial=first, handle_signals=False).dataset
     tail = full.sel(time=slice(float(second.time[0]) - 1e-12, None))
     assert second.time.size == tail.time.size >= 5
-    for var in ("x", "y", "phi", "vx", "hydro_force_y", "power_to_water"):
+    for var in ("x", "y", "phi", "vx", "hydro_force_y", "power_to_water", "work_to_water",
+                "viscous_dissipation", "water_kinetic_energy"):  # fmt: skip
         np.testing.assert_array_equal(second[var].values, tail[var].values, err_msg=var)
     np.testing.assert_array_equal(second.flow_populations.values, full.flow_populations.values)
     n = second.flow_time.size
@@ -116,3 +117,113 @@ def test_an_interrupt_keeps_the_samples_and_the_restart_state(tmp_path, monkeypa
     more = simulate_navier_stokes(cfg, t_end=6.5 * flow_grid(cfg).dt, initial=open_result(
         tmp_path / "i.nc"), handle_signals=False).dataset  # fmt: skip
     assert more.attrs["flow_outer_steps"] == 6
+
+
+def test_viscous_dissipation_is_the_shear_waves_loss_of_kinetic_energy():
+    """A decaying shear wave u = U sin(2 pi y / L) at the runs' tau = 0.515: once the start from
+    equilibrium populations has relaxed, the kinetic energy each step loses equals the
+    dissipation 2 rho nu S:S from the non-equilibrium stress to 0.1 % (measured 2e-4)."""
+    pytest.importorskip("lbmpy", reason="the cfd extra (lbmpy) is not installed")
+    from anguilliform.driver.coupled_budget import pulled, viscous_dissipation
+    from anguilliform.model.flow import C, Lattice
+
+    def ke(f):
+        return 0.5 * float(np.sum(((f @ C) ** 2).sum(-1) / f.sum(-1)))
+
+    n, tau = 64, 0.515
+    lat = Lattice(n, n, tau)
+    u = np.zeros((n + 2, n + 2, 2))
+    u[..., 0] = 0.01 * np.sin(2 * np.pi * (np.arange(n + 2) - 0.5) / n)[None, :]
+    lat.set_equilibrium(np.ones((n + 2, n + 2)), u)
+    for _ in range(250):
+        lat.step()
+    f0 = lat.f.copy()
+    lat.step()
+    loss = ke(f0[1:-1, 1:-1]) - ke(lat.f[1:-1, 1:-1])
+    assert loss > 0
+    assert viscous_dissipation(pulled(f0), tau) == pytest.approx(loss, rel=1e-3)
+
+
+def test_the_collision_changes_the_kinetic_energy_by_the_object_forces_work():
+    """Per cell the engine's collision removes the momentum F and conserves mass, so the water's
+    kinetic energy changes in it by -F . u_bar, u_bar = (m_post + F / 2) / rho, exactly: the
+    basis of the budgets' work, boundary and sponge terms (a disc moving through still water)."""
+    pytest.importorskip("lbmpy", reason="the cfd extra (lbmpy) is not installed")
+    from anguilliform.driver.coupled_budget import pulled
+    from anguilliform.model.flow import C, Lattice, psm_weight
+
+    lat = Lattice(48, 32, 0.515)
+    x, y = np.meshgrid(np.arange(50) - 0.5, np.arange(34) - 0.5, indexing="ij")
+    eps = np.clip(0.5 - (np.hypot(x - 20, y - 16) - 5), 0, 1)
+    lat.B[...] = psm_weight(eps, lat.tau)
+    lat.ub[..., 1] = np.where(eps > 0, 0.02, 0.0)
+    for _ in range(5):
+        f0 = lat.f.copy()
+        lat.step()
+    fp, f, F = pulled(f0), lat.f[1:-1, 1:-1], lat.F[1:-1, 1:-1]
+    np.testing.assert_allclose(fp @ C - f @ C, F, rtol=0, atol=1e-15)  # momentum removed: F
+    ubar = (f @ C + 0.5 * F) / f.sum(-1)[..., None]
+    kin = lambda g: 0.5 * np.sum(((g @ C) ** 2).sum(-1) / g.sum(-1))
+    work = -float(np.sum(F * ubar))
+    assert abs(work) > 1e-4
+    assert kin(f) - kin(fp) == pytest.approx(work, rel=1e-10)
+
+
+def test_the_coupled_runs_budgets_close():
+    """Prescribed swimmer, 32 cells, 0.43 s from rest (100 flow steps), 6 passes. Energy: the
+    work of the body's cells on the water = the water's kinetic energy change + viscous +
+    boundary dissipation + the sponge's removal + R, R the lattice's non-hydrodynamic loss, in
+    [0, 0.18] of the work (measured 0.131 here, 0.15 at 48 cells; dropping the viscous term,
+    the smallest, gives 0.205). The link loads' work on the water (chain side) equals the cells'
+    to 1e-3 (measured 4e-4, the last pass's lag). Momentum: body + water + sponge impulse to
+    15 % of the momentum exchanged (measured 7 %, the sub-iterations' residual)."""
+    from anguilliform.analysis.navier_stokes import budgets
+    from anguilliform.driver.coupled_run import simulate_navier_stokes
+
+    cfg = _coupled()
+    ds = simulate_navier_stokes(cfg, t_end=100.2 * flow_grid(cfg).dt, handle_signals=False).dataset
+    b = budgets(ds)
+    w = b["work_to_water"]
+    assert w > 0 and b["water_kinetic_energy_change"] > 0
+    assert b["viscous_dissipation"] > 0.03 * w and b["boundary_dissipation"] > 0
+    assert b["sponge_energy"] >= 0
+    assert 0.0 <= b["energy_residual_fraction"] <= 0.18
+    assert b["work_to_water_chain"] == pytest.approx(w, rel=1e-3)
+    assert b["internal_work"] > w  # the body also gained kinetic energy
+    assert b["momentum_residual_fraction"] < 0.15
+    assert abs(b["sponge_impulse_x"]) > 0.15 * abs(b["water_momentum_change_x"])
+
+
+def test_plot_vorticity_and_animate_draw_the_wake(tmp_path):
+    """``plot --vorticity`` writes the wake's figure (vorticity panels with the body outline);
+    ``animate`` of the run draws the vorticity under the body (its frames differ from those of
+    the same run without the flow snapshots); both refuse nothing of a navier_stokes run, and
+    ``plot --vorticity`` of another run is one line naming what is missing."""
+    from typer.testing import CliRunner
+
+    from anguilliform import Result, open_result, simulate
+    from anguilliform.cli import app
+    from anguilliform.driver.coupled_run import simulate_navier_stokes
+    from anguilliform.viz.animation import _rendered
+
+    cfg = _coupled(**{"fluid.flow_output_interval": 0.005})
+    res = simulate_navier_stokes(cfg, t_end=0.05, output=tmp_path / "w.nc", handle_signals=False)
+    ds = res.dataset
+    assert ds.flow_velocity_x.attrs["units"] == "m s-1" and ds.flow_velocity_y.shape == (
+        ds.sizes["flow_time"], ds.sizes["flow_x"], ds.sizes["flow_y"])  # fmt: skip
+    assert float(np.abs(ds.flow_velocity_y).max()) > 0
+    runner = CliRunner()
+    out = runner.invoke(app, ["plot", str(tmp_path / "w.nc"), "--vorticity", "-o",
+                              str(tmp_path / "w.png")])  # fmt: skip
+    assert out.exit_code == 0, out.output
+    assert (tmp_path / "w.png").stat().st_size > 10_000
+    out = runner.invoke(app, ["animate", str(tmp_path / "w.nc"), "-o", str(tmp_path / "w.gif"),
+                              "--every", "4"])  # fmt: skip
+    assert out.exit_code == 0 and (tmp_path / "w.gif").exists(), out.output
+    with_wake = next(_rendered(open_result(tmp_path / "w.nc"), 4, 3.0, None)).copy()
+    full = open_result(tmp_path / "w.nc")
+    bare = Result(full.dataset.drop_vars("vorticity"), full.config)
+    assert not np.array_equal(with_wake, next(_rendered(bare, 4, 3.0, None)))
+    simulate(load_config("prescribed", {"simulation.t_end": 1.0}), output=tmp_path / "r.nc")
+    out = runner.invoke(app, ["plot", str(tmp_path / "r.nc"), "--vorticity"])
+    assert out.exit_code != 0 and "has no vorticity" in out.output

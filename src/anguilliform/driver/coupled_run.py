@@ -1,7 +1,9 @@
 """The front door of a run in Navier-Stokes water: :func:`simulate_navier_stokes` steps a
 :class:`~.coupled.CoupledRun` to ``simulation.t_end`` and makes the run's
 :class:`~.result.Result`: the body's samples as every run's, plus the per-link hydrodynamic forces
-and torques, the power delivered to the water and decimated vorticity snapshots (CF attributes).
+and torques, the power delivered to the water, decimated vorticity and velocity snapshots (CF
+attributes), the water's budgets (:mod:`.coupled_budget`) and the restart state
+(:mod:`.coupled_restart`).
 Interruptible (SIGINT/SIGTERM between flow steps) like every run.
 """
 
@@ -111,6 +113,7 @@ class Recorder:
         self.power = [run.power_to_water()]
         self.snap_t: list[float] = []
         self.snaps: list[np.ndarray] = []
+        self.snaps_u: list[np.ndarray] = []  # (2, n_x, n_y) velocity (m/s) per snapshot
         self.snap_x0: list[float] = []
 
     def sample(self) -> None:
@@ -127,6 +130,8 @@ class Recorder:
             k = run.config.fluid.flow_output_stride
             w = run.lat.vorticity() / run.grid.dt
             self.snaps.append(w[k // 2 :: k, k // 2 :: k].astype(np.float32))
+            u = run.lat.velocity()[k // 2 :: k, k // 2 :: k] * (run.grid.dx / run.grid.dt)
+            self.snaps_u.append(np.moveaxis(u, -1, 0).astype(np.float32))
             self.snap_t.append(run.t)
             self.snap_x0.append(run.x0)
 
@@ -195,6 +200,14 @@ class Recorder:
                         "standard_name": "atmosphere_relative_vorticity",
                     },
                 ),
+                **{
+                    f"flow_velocity_{ax}": (
+                        ("flow_time", "flow_x", "flow_y"),
+                        np.array(self.snaps_u)[:, i],
+                        {"units": "m s-1", "long_name": f"velocity of the flow, {ax}"},
+                    )
+                    for i, ax in enumerate("xy")
+                },
                 "flow_window_x0": (
                     "flow_time",
                     np.array(self.snap_x0),
