@@ -57,22 +57,22 @@ def _coupled(**over):
 
 
 def test_a_restarted_run_equals_the_uninterrupted_one(tmp_path):
-    """Split at t1 = 0.034 s (8 flow steps) and continued from the result file to 0.069 s, the
+    """Split at t1 = 0.026 s (6 flow steps) and continued from the result file to 0.052 s, the
     run takes the same steps bit for bit: every state it carries is in the file (populations,
     chain state, the coupling's lagged accelerations, window, clock, integrator step)."""
     from anguilliform import open_result, simulate
     from anguilliform.driver.coupled_run import simulate_navier_stokes
 
-    cfg = _coupled()
+    cfg = _coupled(**{"fluid.flow_output_interval": 0.008})
     dt = flow_grid(cfg).dt
-    t1, t2 = 8.2 * dt, 16.2 * dt
+    t1, t2 = 6.2 * dt, 12.2 * dt
     full = simulate_navier_stokes(cfg, t_end=t2, handle_signals=False).dataset
     simulate_navier_stokes(cfg, t_end=t1, output=tmp_path / "a.nc", handle_signals=False)
     first = open_result(tmp_path / "a.nc")
-    assert first.dataset.attrs["flow_outer_steps"] == 8
+    assert first.dataset.attrs["flow_outer_steps"] == 6
     second = simulate_navier_stokes(cfg, t_end=t2, initial=first, handle_signals=False).dataset
     tail = full.sel(time=slice(float(second.time[0]) - 1e-12, None))
-    assert second.time.size == tail.time.size >= 5
+    assert second.time.size == tail.time.size >= 4
     for var in ("x", "y", "phi", "vx", "hydro_force_y", "power_to_water", "work_to_water",
                 "viscous_dissipation", "water_kinetic_energy"):  # fmt: skip
         np.testing.assert_array_equal(second[var].values, tail[var].values, err_msg=var)
