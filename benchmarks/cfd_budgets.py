@@ -1,0 +1,47 @@
+"""The energy and momentum budgets of the prescribed-curvature control swimmer in Navier-Stokes
+water on several grids (docs/fluid.md, "Budgets"): every term of
+anguilliform.analysis.navier_stokes.budgets, the closure's residual and the CPU time (the machine
+shared).
+
+    python benchmarks/cfd_budgets.py --cells 32 48 64 --t-end 0.43
+"""
+
+import argparse
+import json
+import time
+
+from anguilliform.analysis.navier_stokes import budgets
+from anguilliform.config import load_config
+from anguilliform.driver.coupled_run import simulate_navier_stokes
+
+BASE = {
+    "fluid.model": "navier_stokes",
+    "drive.kind": "prescribed",
+    "fluid.viscosity": 0.05,
+    "fluid.box_length": 3.0,
+    "fluid.box_width": 1.5,
+    "fluid.lattice_viscosity": 0.005,
+    "fluid.flow_output_interval": 0.05,
+    "simulation.output_interval": 0.01,
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cells", type=int, nargs="+", default=[32, 48, 64])
+    ap.add_argument("--t-end", type=float, default=0.43, help="s")
+    ap.add_argument("--iterations", type=int, default=6, help="fluid.coupling_iterations")
+    args = ap.parse_args()
+    rows = []
+    for cells in args.cells:
+        cfg = load_config("control", {**BASE, "fluid.cells_per_length": cells,
+                                      "fluid.coupling_iterations": args.iterations})  # fmt: skip
+        cpu = time.process_time()
+        ds = simulate_navier_stokes(cfg, t_end=args.t_end, handle_signals=False).dataset
+        row = {"cells": cells, "cpu_s": time.process_time() - cpu, **budgets(ds)}
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+
+
+if __name__ == "__main__":
+    main()
