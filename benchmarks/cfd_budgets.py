@@ -38,7 +38,7 @@ def main() -> None:
                                       "fluid.coupling_iterations": args.iterations})  # fmt: skip
         cpu = time.process_time()
         ds = simulate_navier_stokes(cfg, t_end=args.t_end, handle_signals=False).dataset
-        row = {"cells": cells, "cpu_s": time.process_time() - cpu, **budgets(ds)}
+        row = {"cells": cells, "cpu_s": time.process_time() - cpu, **budgets(ds, cfg)}
         rows.append(row)
         print(json.dumps(row), flush=True)
 

@@ -170,26 +170,34 @@ def test_the_collision_changes_the_kinetic_energy_by_the_object_forces_work():
 
 
 def test_the_coupled_runs_budgets_close():
-    """Prescribed swimmer, 32 cells, 0.43 s from rest (100 flow steps), 6 passes. Energy: the
-    work of the body's cells on the water = the water's kinetic energy change + viscous +
+    """Prescribed swimmer, 32 cells, 0.43 s from rest (100 flow steps), 6 passes.
+    The water: the work of the body's cells on the water = its kinetic energy change + viscous +
     boundary dissipation + the sponge's removal + R, R the lattice's non-hydrodynamic loss, in
-    [0, 0.18] of the work (measured 0.131 here, 0.15 at 48 cells; dropping the viscous term,
-    the smallest, gives 0.205). The link loads' work on the water (chain side) equals the cells'
-    to 1e-3 (measured 4e-4, the last pass's lag). Momentum: body + water + sponge impulse to
-    15 % of the momentum exchanged (measured 7 %, the sub-iterations' residual)."""
+    [0, 0.18] of the work (measured 0.131; 0.154 and 0.138 at 48 and 64 cells; dropping the
+    smallest term, the viscous one, gives 0.205). The link loads' work on the water (chain side)
+    equals the cells' to 1e-3 (measured 4e-4). The body: the joints' moments' work on the links =
+    the body's kinetic energy change + the work on the water to 5 % (measured 1.5 %, the
+    coupling's residual; dropping the kinetic energy gives 11 %). The whole chain: the drive's
+    work less the elastic storage, the body's damping, both kinetic energies and the water's
+    dissipations is in [0, 0.12] of it (measured 0.076, R plus R_body; dropping the smallest
+    term, the viscous dissipation, gives 0.126). Momentum: body + water + sponge impulse to
+    15 % of the momentum exchanged (measured 7 %), the sponge's share over 15 % of the water's
+    change (dropping it fails)."""
     from anguilliform.analysis.navier_stokes import budgets
     from anguilliform.driver.coupled_run import simulate_navier_stokes
 
     cfg = _coupled()
     ds = simulate_navier_stokes(cfg, t_end=100.2 * flow_grid(cfg).dt, handle_signals=False).dataset
-    b = budgets(ds)
-    w = b["work_to_water"]
+    b = budgets(ds, cfg)
+    w, wa = b["work_to_water"], b["active_work"]
     assert w > 0 and b["water_kinetic_energy_change"] > 0
     assert b["viscous_dissipation"] > 0.03 * w and b["boundary_dissipation"] > 0
-    assert b["sponge_energy"] >= 0
+    assert b["sponge_energy"] >= 0 and b["body_damping"] > 0
     assert 0.0 <= b["energy_residual_fraction"] <= 0.18
     assert b["work_to_water_chain"] == pytest.approx(w, rel=1e-3)
-    assert b["internal_work"] > w  # the body also gained kinetic energy
+    assert abs(b["body_energy_residual_fraction"]) <= 0.05
+    assert b["body_kinetic_energy_change"] > 0.1 * b["internal_work"]
+    assert 0.0 <= b["total_energy_residual"] <= 0.12 * wa
     assert b["momentum_residual_fraction"] < 0.15
     assert abs(b["sponge_impulse_x"]) > 0.15 * abs(b["water_momentum_change_x"])
 

@@ -3,13 +3,19 @@ the variables its dataset carries (:mod:`anguilliform.driver.coupled_budget`).
 
 Energy, between two output times (J):
 
-    W_int  = dKE_body + W_chain                      (the body: muscles, drive, elasticity, damping)
-    W      = dKE_water + D_visc + D_boundary + E_sponge + R        (the water)
+    W_active = dE_el + D_body + W_int                 (the joints: (S 12-14), (S 37))
+    W_int    = dKE_body + W_chain + R_body            (the chain's motion)
+    W        = dKE_water + D_visc + D_boundary + E_sponge + R     (the water)
 
-W_int, the work of the body's internal forces, is inferred from the chain's motion and the work
-W_chain its links do on the water; W is the work the body's cells do on the lattice (the same
-power at the flow step's body velocities: W_chain - W measures the coupling's lag). R is the
-lattice's non-hydrodynamic loss, the closure's residual. Momentum (kg m/s): the body's change plus
+The muscles (and the prescribed drive) act through the preferred curvature kappa of the joints'
+moment M_j = EI_j (psi_j / h - kappa_j): their work is W_active = -h sum_j int M_j dkappa_j/dt dt;
+the elastic energy sum_j EI_j (psi_j - h kappa_j)^2 / (2 h) stores and the Kelvin-Voigt damping
+dissipates D_body = int sum_j delta_j dpsi_j^2 / h dt; W_int = int sum_i tau_i omega_i dt is the
+internal moments' work on the links (the elasticity term's own torques), integrated over the
+output samples by the trapezoidal rule. W_chain is the work the links' loads do on the water,
+W the work the body's cells do on the lattice (the same power at the flow step's body
+velocities: W_chain - W measures the coupling's lag). R_body (the coupling's and the quadrature's
+error) and R (the lattice's non-hydrodynamic loss) are the residuals. Momentum (kg m/s): the body's change plus
 the water's plus the impulse the sponge removed is zero but for the coupling's error.
 """
 
@@ -18,12 +24,46 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-__all__ = ["budgets"]
+from ..config import Config
+from ..model.elasticity import internal_torques
+from ..model.swimmer import Swimmer
+from .reactive import dataset_samples
+
+__all__ = ["body_budget", "budgets"]
 
 
-def budgets(ds: xr.Dataset, t0: float | None = None, t1: float | None = None) -> dict[str, float]:
+def body_budget(ds: xr.Dataset, config: Config, i0: int, i1: int) -> dict[str, float]:
+    """The joints' terms between output samples i0 and i1 (J): ``active_work``,
+    ``elastic_energy_change``, ``body_damping`` and ``internal_work`` (module docstring)."""
+    sw = Swimmer.from_config(config)
+    smp = dataset_samples(ds, sw)
+    t, w = smp.T[i0 : i1 + 1], slice(i0, i1 + 1)
+    p_int = (internal_torques(sw, smp) * smp.omega).sum(1)[w]
+    psi, dpsi = np.diff(smp.phi, axis=1)[w], np.diff(smp.omega, axis=1)[w]
+    kappa = np.asarray(smp.kappa)[w]
+    moment = sw.EI * (psi / sw.h - kappa)
+    p_active = -sw.h * (moment * np.gradient(kappa, t, axis=0)).sum(1)
+    if config.body.damping_target == "joint":
+        damping = (sw.delta * dpsi**2 / sw.h).sum(1)
+    else:
+        damping = (sw.delta_link * smp.omega[w] ** 2 / sw.h).sum(1)
+    e_el = ds["elastic_energy"].values
+    return {
+        "active_work": float(np.trapezoid(p_active, t)),
+        "elastic_energy_change": float(e_el[i1] - e_el[i0]),
+        "body_damping": float(np.trapezoid(damping, t)),
+        "internal_work": float(np.trapezoid(p_int, t)),
+    }
+
+
+def budgets(
+    ds: xr.Dataset, config: Config, t0: float | None = None, t1: float | None = None
+) -> dict[str, float]:
     """The budgets' terms between the output times nearest t0 and t1 (s; default the first and
-    last sample) of a navier_stokes run's dataset ``ds``. Energies in J, momenta in kg m/s;
+    last sample) of a navier_stokes run's dataset ``ds`` with its ``config``. Energies in J,
+    momenta in kg m/s; the body's terms of :func:`body_budget`; ``body_energy_residual`` is
+    R_body, ``body_energy_residual_fraction`` R_body / W_int, ``total_energy_residual`` W_active
+    less every sink and store of body and water (R + R_body but for the quadrature),
     ``energy_residual`` is R, ``energy_residual_fraction`` R / W, ``momentum_residual_x/_y``
     the sum of the changes and the sponge's impulse, ``momentum_residual_fraction`` its size
     against the largest momentum the body or the water held in the window (relative to t0)."""
@@ -48,7 +88,17 @@ def budgets(ds: xr.Dataset, t0: float | None = None, t1: float | None = None) ->
         "boundary_dissipation": d("boundary_dissipation"),
         "sponge_energy": d("sponge_energy"),
     }
-    out["internal_work"] = out["body_kinetic_energy_change"] + out["work_to_water_chain"]
+    out.update(body_budget(ds, config, i0, i1))
+    out["body_energy_residual"] = (
+        out["internal_work"] - out["body_kinetic_energy_change"] - out["work_to_water_chain"]
+    )
+    out["body_energy_residual_fraction"] = out["body_energy_residual"] / out["internal_work"]
+    out["total_energy_residual"] = out["active_work"] - sum(
+        out[k]
+        for k in ("elastic_energy_change", "body_damping", "body_kinetic_energy_change",
+                  "water_kinetic_energy_change", "viscous_dissipation", "boundary_dissipation",
+                  "sponge_energy")
+    )  # fmt: skip
     out["energy_residual"] = out["work_to_water"] - sum(
         out[k]
         for k in ("water_kinetic_energy_change", "viscous_dissipation", "boundary_dissipation",
