@@ -174,10 +174,11 @@ def test_the_coupled_runs_budgets_close():
     The water: the work of the body's cells on the water = its kinetic energy change + viscous +
     boundary dissipation + the sponge's removal + R, R the lattice's non-hydrodynamic loss, in
     [0, 0.18] of the work (measured 0.131; 0.154 and 0.138 at 48 and 64 cells; dropping the
-    smallest term, the viscous one, gives 0.205). The link loads' work on the water (chain side)
-    equals the cells' to 1e-3 (measured 4e-4). The body: the joints' moments' work on the links =
-    the body's kinetic energy change + the work on the water to 5 % (measured 1.5 %, the
-    coupling's residual; dropping the kinetic energy gives 11 %). The whole chain: the drive's
+    smallest term, the viscous one, gives 0.205). The link loads' work on the water (chain side,
+    over the links' displacements) equals the cells' (at the end-of-step body velocities) to 3 %
+    (measured 1.6 %: the split's time discretisation). The body: the joints' moments' work on the
+    links = the body's kinetic energy change + the work on the water to 1 % (measured 6e-4;
+    dropping the kinetic energy gives 12 %). The whole chain: the drive's
     work less the elastic storage, the body's damping, both kinetic energies and the water's
     dissipations is in [0, 0.12] of it (measured 0.076, R plus R_body; dropping the smallest
     term, the viscous dissipation, gives 0.126). Momentum: body + water + sponge impulse to
@@ -194,8 +195,8 @@ def test_the_coupled_runs_budgets_close():
     assert b["viscous_dissipation"] > 0.03 * w and b["boundary_dissipation"] > 0
     assert b["sponge_energy"] >= 0 and b["body_damping"] > 0
     assert 0.0 <= b["energy_residual_fraction"] <= 0.18
-    assert b["work_to_water_chain"] == pytest.approx(w, rel=1e-3)
-    assert abs(b["body_energy_residual_fraction"]) <= 0.05
+    assert b["work_to_water_chain"] == pytest.approx(w, rel=0.03)
+    assert abs(b["body_energy_residual_fraction"]) <= 0.01
     assert b["body_kinetic_energy_change"] > 0.1 * b["internal_work"]
     assert 0.0 <= b["total_energy_residual"] <= 0.12 * wa
     assert b["momentum_residual_fraction"] < 0.15

@@ -12,9 +12,10 @@ moment M_j = EI_j (psi_j / h - kappa_j): their work is W_active = -h sum_j int M
 the elastic energy sum_j EI_j (psi_j - h kappa_j)^2 / (2 h) stores and the Kelvin-Voigt damping
 dissipates D_body = int sum_j delta_j dpsi_j^2 / h dt; W_int = int sum_i tau_i omega_i dt is the
 internal moments' work on the links (the elasticity term's own torques), integrated over the
-output samples by the trapezoidal rule. W_chain is the work the links' loads do on the water,
-W the work the body's cells do on the lattice (the same power at the flow step's body
-velocities: W_chain - W measures the coupling's lag). R_body (the coupling's and the quadrature's
+output samples by the trapezoidal rule. W_chain is the work the links' loads do on the water
+over the links' displacements in each flow step, W the work the body's cells do on the lattice
+at the body velocities of the step's flow solve (the end-of-step iterate): W - W_chain is the
+energy the operator split creates at the interface. R_body (the coupling's and the quadrature's
 error) and R (the lattice's non-hydrodynamic loss) are the residuals. Momentum (kg m/s): the body's change plus
 the water's plus the impulse the sponge removed is zero but for the coupling's error.
 """

@@ -42,7 +42,7 @@ BUDGET_VARIABLES = {
     "water_momentum_x": ("kg m s-1", "momentum of the water, x"),
     "water_momentum_y": ("kg m s-1", "momentum of the water, y"),
     "work_to_water": ("J", "work done on the water by the body's cells since t = 0"),
-    "work_to_water_chain": ("J", "work of the link loads on the water (chain side) since t = 0"),
+    "work_to_water_chain": ("J", "work of the link loads on the water since t = 0 (chain side)"),
     "viscous_dissipation": ("J", "viscous dissipation 2 mu S:S in the water since t = 0"),
     "boundary_dissipation": ("J", "dissipation of the immersed boundary's penalty since t = 0"),
     "sponge_energy": ("J", "kinetic energy removed by the sponge since t = 0"),
@@ -85,6 +85,7 @@ class Budget:
         self.f_start = run.lat.f.copy()  # the next step's starting populations
         self.sponge = run.sponge[1:-1, 1:-1] > 0
         self.x0 = run.x0  # the window's offset at the last step's flow step
+        self.pose = self._pose()  # links' midpoints and angles at the last step's end
         names = ("work_to_water", "work_to_water_chain", "viscous_dissipation",
                  "boundary_dissipation", "sponge_energy", "sponge_impulse_x", "sponge_impulse_y")  # fmt: skip
         self.sums = {k: 0.0 for k in names} if sums is None else dict(sums)
@@ -106,9 +107,15 @@ class Budget:
         s["sponge_impulse_x"] += impulse * float(F[..., 0][self.sponge & ~body].sum())
         s["sponge_impulse_y"] += impulse * float(F[..., 1][self.sponge & ~body].sum())
         s["viscous_dissipation"] += energy * viscous_dissipation(pulled(self.f_start), g.tau)
-        s["work_to_water_chain"] += run.power_to_water() * g.dt
+        pose = self._pose()
+        s["work_to_water_chain"] -= float(np.sum(run.loads * (pose - self.pose)))
         self.f_start[...] = lat.f
-        self.x0 = run.x0
+        self.x0, self.pose = run.x0, pose
+
+    def _pose(self) -> np.ndarray:
+        """(3, N) the links' midpoints x, y (m) and angles (rad) now."""
+        xm, ym, _, _ = self.run.midpoints(self.run.y)
+        return np.array([xm, ym, self.run.sw.unpack(self.run.y)["phi"]])
 
     def values(self) -> dict[str, float]:
         """The water's kinetic energy (J) and momentum (kg m/s) now, and the running sums."""
