@@ -65,7 +65,7 @@ def test_a_restarted_run_equals_the_uninterrupted_one(tmp_path):
 
     cfg = _coupled(**{"fluid.flow_output_interval": 0.008})
     dt = flow_grid(cfg).dt
-    t1, t2 = 6.2 * dt, 12.2 * dt
+    t1, t2 = 6 * dt, 12 * dt
     full = simulate_navier_stokes(cfg, t_end=t2, handle_signals=False).dataset
     simulate_navier_stokes(cfg, t_end=t1, output=tmp_path / "a.nc", handle_signals=False)
     first = open_result(tmp_path / "a.nc")
@@ -114,7 +114,7 @@ def test_an_interrupt_keeps_the_samples_and_the_restart_state(tmp_path, monkeypa
     assert ds.time.size == 5 and ds.attrs["flow_outer_steps"] == 4
     np.testing.assert_array_equal(ds.coupling_state.values, err.value.partial.dataset.state_final)
     monkeypatch.setattr(CoupledRun, "step", step)
-    more = simulate_navier_stokes(cfg, t_end=6.5 * flow_grid(cfg).dt, initial=open_result(
+    more = simulate_navier_stokes(cfg, t_end=6 * flow_grid(cfg).dt, initial=open_result(
         tmp_path / "i.nc"), handle_signals=False).dataset  # fmt: skip
     assert more.attrs["flow_outer_steps"] == 6
 
@@ -188,7 +188,7 @@ def test_the_coupled_runs_budgets_close():
     from anguilliform.driver.coupled_run import simulate_navier_stokes
 
     cfg = _coupled()
-    ds = simulate_navier_stokes(cfg, t_end=100.2 * flow_grid(cfg).dt, handle_signals=False).dataset
+    ds = simulate_navier_stokes(cfg, t_end=100 * flow_grid(cfg).dt, handle_signals=False).dataset
     b = budgets(ds, cfg)
     w, wa = b["work_to_water"], b["active_work"]
     assert w > 0 and b["water_kinetic_energy_change"] > 0

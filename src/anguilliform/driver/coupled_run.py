@@ -68,14 +68,15 @@ def simulate_navier_stokes(
             steps = restore_state(run, initial.dataset)
             a = initial.dataset.attrs
             sums = {k[7:]: float(a[k]) for k in a if k.startswith("budget_")} or None
-        if run.t >= t_stop - 0.5 * run.grid.dt:
+        stop = t_stop - 1e-6 * run.grid.dt  # the run ends at the first flow step at or after t_stop
+        if run.t >= stop:
             raise ValueError(
                 f"simulation.t_end = {t_stop} s: must exceed the restart's last time {run.t:g} s"
             )
-        rec = Recorder(run, steps, sums)
+        rec, t_first = Recorder(run, steps, sums), run.t
         cpu0, error = clock(), None
         try:
-            while run.t < t_stop - 0.5 * run.grid.dt:
+            while run.t < stop:
                 if signals.signum:
                     name = signal.Signals(signals.signum).name
                     error = SimulationError(
@@ -86,7 +87,8 @@ def simulate_navier_stokes(
                 rec.sample()
         except SimulationError as err:
             error = err
-        complete = error is None and run.t >= 1.0 / config.frequency - 1e-9  # cycle metrics
+        # the cycle metrics need one cycle of samples
+        complete = error is None and run.t - t_first >= 1.0 / config.frequency - 1e-9
         result = rec.result(complete, clock() - cpu0)
         if output is not None:
             result.to_netcdf(output)
