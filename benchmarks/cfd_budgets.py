@@ -4,6 +4,7 @@ anguilliform.analysis.navier_stokes.budgets, the closure's residual and the CPU 
 shared).
 
     python benchmarks/cfd_budgets.py --cells 32 48 64 --t-end 0.43
+    python benchmarks/cfd_budgets.py --cells 32 --t-end 1 --drive muscle
 """
 
 import argparse
@@ -31,11 +32,13 @@ def main() -> None:
     ap.add_argument("--cells", type=int, nargs="+", default=[32, 48, 64])
     ap.add_argument("--t-end", type=float, default=0.43, help="s")
     ap.add_argument("--iterations", type=int, default=6, help="fluid.coupling_iterations")
+    ap.add_argument("--drive", default="prescribed", choices=["prescribed", "muscle"])
     args = ap.parse_args()
     rows = []
     for cells in args.cells:
         cfg = load_config("control", {**BASE, "fluid.cells_per_length": cells,
-                                      "fluid.coupling_iterations": args.iterations})  # fmt: skip
+                                      "fluid.coupling_iterations": args.iterations,
+                                      "drive.kind": args.drive})  # fmt: skip
         cpu = time.process_time()
         ds = simulate_navier_stokes(cfg, t_end=args.t_end, handle_signals=False).dataset
         row = {"cells": cells, "cpu_s": time.process_time() - cpu, **budgets(ds, cfg)}
