@@ -3,9 +3,10 @@ flow's memory against the machine's available memory and the body's resolution o
 refused with one line naming the parameter, its value and the allowed range before any work.
 
 Memory (bytes per cell, float64): the populations twice (the engine's source and destination
-buffers, 2 x 9) and the sub-iterations' saved copy (9, when ``fluid.coupling_iterations`` > 1),
-the engine's fields B, ub, F (5), the outline's fields and the sponge (7) and the step's
-temporaries (velocity, vorticity, the budgets' equilibrium and stress, about 20); plus the flow
+buffers, 2 x 9), the budgets' copy of the step's start (9) and the sub-iterations' saved copy (9,
+when ``fluid.coupling_iterations`` > 1), the engine's fields B, ub, F (5), the outline's fields
+and the sponge (7) and the step's temporaries (the budgets' pulled, equilibrium and
+non-equilibrium populations and their products, velocity, vorticity: about 45); plus the flow
 snapshots of the whole run (float32, vorticity and the two velocity components).
 """
 
@@ -20,7 +21,7 @@ __all__ = ["MEMORY_FRACTION", "MIN_TAIL_CELLS", "available_memory", "check_grid"
 
 MEMORY_FRACTION = 0.5  # largest share of the available memory one run may ask for
 MIN_TAIL_CELLS = 0.25  # smallest tail half-width in cells: the tail link's axis cell 3/4 solid
-_DOUBLES_PER_CELL = 18 + 5 + 7 + 20
+_DOUBLES_PER_CELL = 18 + 9 + 5 + 7 + 45
 _SNAPSHOT_FIELDS = 3
 
 
