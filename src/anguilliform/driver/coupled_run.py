@@ -118,16 +118,21 @@ class Recorder:
         self.snaps_u: list[np.ndarray] = []  # (2, n_x, n_y) velocity (m/s) per snapshot
         self.snap_x0: list[float] = []
 
+    def keep(self) -> None:
+        """Store the run's state, loads, power and budgets now as an output sample."""
+        run = self.run
+        self.budgets.append(self.budget.values())
+        self.T.append(run.t)
+        self.Y.append(run.y.copy())
+        self.loads.append(run.loads.copy())
+        self.power.append(run.power_to_water())
+
     def sample(self) -> None:
         run = self.run
         self.n += 1
         self.budget.step()
         if self.n % self.every == 0:
-            self.budgets.append(self.budget.values())
-            self.T.append(run.t)
-            self.Y.append(run.y.copy())
-            self.loads.append(run.loads.copy())
-            self.power.append(run.power_to_water())
+            self.keep()
         if self.n % self.flow_every == 0:
             k = run.config.fluid.flow_output_stride
             w = run.lat.vorticity() / run.grid.dt
@@ -139,6 +144,8 @@ class Recorder:
 
     def result(self, complete: bool, cpu: float) -> Result:
         run = self.run
+        if run.t > self.T[-1]:  # the last flow step off the output grid is the last sample
+            self.keep()
         g = run.grid
         attrs = {
             "fluid_engine": "lbmpy D2Q9 TRT, partially saturated cells",
