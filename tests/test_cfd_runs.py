@@ -107,8 +107,13 @@ def test_an_interrupt_keeps_the_samples_and_the_restart_state(tmp_path, monkeypa
         step(self)
 
     monkeypatch.setattr(CoupledRun, "step", step_and_signal)
-    with pytest.raises(SimulationInterrupted, match="interrupted by SIGINT") as err:
-        simulate_navier_stokes(cfg, t_end=0.2, output=tmp_path / "i.nc")
+    # a job started in the background may inherit SIGINT ignored: the run then leaves it ignored
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(SimulationInterrupted, match="interrupted by SIGINT") as err:
+            simulate_navier_stokes(cfg, t_end=0.2, output=tmp_path / "i.nc")
+    finally:
+        signal.signal(signal.SIGINT, old)
     assert len(calls) == 4
     ds = open_result(tmp_path / "i.nc").dataset
     assert ds.time.size == 5 and ds.attrs["flow_outer_steps"] == 4
