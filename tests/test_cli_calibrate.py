@@ -101,3 +101,13 @@ def test_n_links_out_of_range_refused(fake_runs):
     r = _invoke(["calibrate", "--n-links", "1"])
     assert r.exit_code == 2
     assert fake_runs == []
+
+
+def test_calibrate_runs_each_curvature_gain_once(fake_runs):
+    """Brent's method re-evaluates the bracket's ends and may return a point it tried: every
+    c_zeta is simulated once, and the reported evaluations are exactly the runs made."""
+    result = cal.calibrate(target=0.78, bracket=(5.0, 60.0))
+    gains = [cfg.muscle.curvature_gain for cfg in fake_runs]
+    assert len(gains) == len(set(gains))
+    assert [g for g, _ in result.evaluations] == gains
+    assert result.curvature_gain == pytest.approx(0.78 * 20.0, abs=1e-4)

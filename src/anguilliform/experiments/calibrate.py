@@ -46,15 +46,24 @@ def calibrate(
     evaluation sets ``muscle.curvature_gain`` on top of it.
     """
     evals: list[tuple[float, float]] = []
+    # brentq re-evaluates the bracket's ends and may return a point it tried: one run per c_ζ.
+    runs: dict[float, dict[str, Any]] = {}
+
+    def metrics(g: float) -> dict[str, Any]:
+        if g not in runs:
+            cfg = load_config(preset, {**(overrides or {}), "muscle.curvature_gain": g})
+            runs[g] = simulate(cfg).metrics()
+        return runs[g]
 
     def ratio(g: float) -> float:
-        cfg = load_config(preset, {**(overrides or {}), "muscle.curvature_gain": g})
-        m = simulate(cfg).metrics()
+        fresh = g not in runs
+        m = metrics(g)
         if m["wave_speed_ratio"] is None:
             why = m["notes"].get("wave_speed_ratio", "undefined")
             raise ValueError(f"c_zeta = {g:.4g}: no wave-speed ratio ({why})")
         r = float(m["wave_speed_ratio"])
-        evals.append((g, r))
+        if fresh:
+            evals.append((g, r))
         return r - target
 
     lo, hi = bracket
@@ -65,5 +74,4 @@ def calibrate(
             f"the target {target} is not bracketed"
         )
     g = brentq(ratio, lo, hi, xtol=xtol)
-    cfg = load_config(preset, {**(overrides or {}), "muscle.curvature_gain": g})
-    return CalibrationResult(g, simulate(cfg).metrics(), evals)
+    return CalibrationResult(g, metrics(g), evals)
