@@ -5,7 +5,7 @@ output that cannot be written), 3 some runs of sweep, reproduce, readings-search
 (everything else written), 130 (SIGINT) or 143 (SIGTERM): interrupted (partial results written).
 
 The commands live in ``run`` (run, presets), ``config`` (the ``config`` group: show), ``figures`` (plot, animate), ``experiments``
-(calibrate, reproduce, sweep, sweep-report, readings-search, what-would-it-take) and ``muscle`` (the ``muscle``
+(calibrate, reproduce, sweep, sweep-report, readings-search, what-would-it-take), ``fluid_study`` (fluid-study) and ``muscle`` (the ``muscle``
 group), ``kinematics`` (the ``kinematics`` group: export, analyse, compare), ``explore``, ``warmup``; ``_common`` holds what they share. They are registered here, in the order --help lists
 them.
 """
@@ -43,6 +43,7 @@ from .experiments import (
 )
 from .explore import explore_cmd
 from .figures import animate_cmd, plot_cmd
+from .fluid_study import fluid_study_cmd
 from .kinematics import kinematics_app
 from .muscle import muscle_app, muscle_fit, muscle_isometric, muscle_sine, muscle_workloop
 from .run import LARGE_OUTPUT_BYTES, presets, run
@@ -63,6 +64,7 @@ __all__ = [
     "err",
     "explore_cmd",
     "fail",
+    "fluid_study_cmd",
     "kinematics_app",
     "muscle_app",
     "muscle_fit",
@@ -128,5 +130,6 @@ app.command("sweep", cls=Command)(sweep_cmd)
 app.command("sweep-report", cls=Command)(sweep_report_cmd)
 app.command("readings-search", cls=Command)(readings_search_cmd)
 app.command("what-would-it-take", cls=Command)(what_would_it_take_cmd)
+app.command("fluid-study", cls=Command)(fluid_study_cmd)
 app.command("explore", cls=Command)(explore_cmd)
 app.command("warmup", cls=Command)(warmup)

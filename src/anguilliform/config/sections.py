@@ -196,6 +196,11 @@ class FluidConfig(_Section):
     flow_output_stride: int = Field(
         2, ge=1, le=64, description="navier_stokes: snapshot decimation, every k-th cell (-)"
     )
+    target: Literal["cpu", "gpu"] = Field(
+        "cpu",
+        description="navier_stokes: where the engine's kernel runs: 'cpu' or 'gpu' (needs cupy and"
+        " a CUDA/HIP device; docs/fluid_study.md)",
+    )
 
 
 class DriveConfig(_Section):

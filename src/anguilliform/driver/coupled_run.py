@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from ..config import Config
+from ..model.flow import Lattice, require_engine
 from ..numerics.kernel_cache import drop_stale_kernels
 from .coupled import CoupledRun, clock
 from .errors import SimulationError, SimulationInterrupted
@@ -48,9 +49,13 @@ def simulate_navier_stokes(
     t_stop = config.simulation.t_end if t_end is None else float(t_end)
     if not (np.isfinite(t_stop) and t_stop > 0.0):
         raise ValueError(f"t_end = {t_end}: must be a finite time > 0 s")
+    target = config.fluid.target
+    require_engine(target)  # one line before any work: the extra, and for 'gpu' cupy and a device
     drop_stale_kernels()
     with Signals(handle_signals) as signals:
         run = CoupledRun(config, initial_state)
+        if target != "cpu":  # the same lattice, its kernel on the device
+            run.lat = Lattice(run.grid.nx, run.grid.ny, run.grid.tau, target=target)
         rec = _Recorder(run)
         cpu0, error = clock(), None
         try:

@@ -21,11 +21,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CFD_MISSING", "Lattice", "psm_weight", "require_engine"]
+__all__ = ["CFD_MISSING", "GPU_MISSING", "Lattice", "psm_weight", "require_engine"]
 
 CFD_MISSING = (
     "fluid.model = 'navier_stokes' needs the optional CFD engine (lbmpy>=2.0,<2.1 with pystencils):"
     " pip install -e '.[cfd]'"
+)
+GPU_MISSING = (
+    "fluid.target = 'gpu' needs a CUDA or HIP GPU and cupy (pystencils' GPU kernels), {why};"
+    " use fluid.target = 'cpu'"
 )
 
 # D2Q9 velocities in lbmpy's order, and their weights
@@ -34,13 +38,25 @@ W = np.array([4 / 9] + [1 / 9] * 4 + [1 / 36] * 4)
 TRT_MAGIC = 3.0 / 16.0  # Lambda of the two-relaxation-time collision: walls halfway between nodes
 
 
-def require_engine() -> tuple[Any, Any]:
-    """(lbmpy, pystencils), or an ImportError of one line naming the extra to install."""
+def require_engine(target: str = "cpu") -> tuple[Any, Any]:
+    """(lbmpy, pystencils), or an ImportError of one line naming the extra to install; for
+    ``target = "gpu"`` also cupy with a visible device, or an ImportError of one line."""
     try:
         import lbmpy
         import pystencils
     except ImportError as err:
         raise ImportError(CFD_MISSING) from err
+    if target == "gpu":
+        try:
+            import cupy
+
+            n = int(cupy.cuda.runtime.getDeviceCount())
+        except Exception as err:  # ImportError, or cupy's CUDA runtime error without a driver
+            raise ImportError(GPU_MISSING.format(why=f"not usable here ({err})")) from err
+        if n < 1:
+            raise ImportError(GPU_MISSING.format(why="but no device is visible"))
+    elif target != "cpu":
+        raise ValueError(f"fluid.target = {target!r}: must be 'cpu' or 'gpu'")
     return lbmpy, pystencils
 
 
@@ -49,14 +65,14 @@ def psm_weight(eps: np.ndarray, tau: float) -> np.ndarray:
     return eps * (tau - 0.5) / ((1.0 - eps) + (tau - 0.5))
 
 
-_KERNELS: dict[float, Any] = {}
+_KERNELS: dict[tuple[float, str], Any] = {}
 
 
-def _kernel(tau: float) -> Any:
-    """The compiled lbmpy sweep for the relaxation time tau (cached per process)."""
-    if tau in _KERNELS:
-        return _KERNELS[tau]
-    _, ps = require_engine()
+def _kernel(tau: float, target: str = "cpu") -> Any:
+    """The compiled lbmpy sweep for the relaxation time tau on ``target`` (cached per process)."""
+    if (tau, target) in _KERNELS:
+        return _KERNELS[tau, target]
+    _, ps = require_engine(target)
     from lbmpy import LBMConfig, LBMOptimisation, LBStencil, Method, Stencil, create_lb_function
     from lbmpy.partially_saturated_cells import PSMConfig
     from lbmpy.relaxationrates import relaxation_rate_from_magic_number
@@ -81,12 +97,13 @@ def _kernel(tau: float) -> Any:
     from pystencils.jit import CpuJit
     from pystencils.jit.cpu.compiler_info import CompilerInfo
 
-    jit = CpuJit(compiler_info=CompilerInfo.get_default(optlevel="3"))
-    kern = create_lb_function(
-        lbm_config=cfg, lbm_optimisation=opt, config=ps.CreateKernelConfig(jit=jit)
-    )
+    if target == "gpu":  # the same kernel for the device, compiled by pystencils' cupy jit
+        kcfg = ps.CreateKernelConfig(target=ps.Target.CurrentGPU)
+    else:
+        kcfg = ps.CreateKernelConfig(jit=CpuJit(compiler_info=CompilerInfo.get_default(optlevel="3")))
+    kern = create_lb_function(lbm_config=cfg, lbm_optimisation=opt, config=kcfg)
     assert np.array_equal(np.array(cfg.stencil.stencil_entries), C)
-    _KERNELS[tau] = kern
+    _KERNELS[tau, target] = kern
     return kern
 
 
@@ -95,14 +112,22 @@ class Lattice:
 
     ``B`` (nx + 2, ny + 2) PSM weights and ``ub`` (nx + 2, ny + 2, 2) object velocities are set by
     the caller before :meth:`step`; after it ``F`` (nx + 2, ny + 2, 2) holds the per-cell object
-    force of that step. The populations ``f`` are stored whole (not zero-centred).
+    force of that step. The populations ``f`` are stored whole (not zero-centred). ``target``
+    "gpu" runs the step on the device (the arrays stay on the host, copied in and out per step).
     """
 
-    def __init__(self, nx: int, ny: int, tau: float, u0: tuple[float, float] = (0.0, 0.0)):
+    def __init__(
+        self,
+        nx: int,
+        ny: int,
+        tau: float,
+        u0: tuple[float, float] = (0.0, 0.0),
+        target: str = "cpu",
+    ):
         if not 0.5 < tau < 2.5:
             raise ValueError(f"lattice relaxation time tau = {tau:.4g} outside (0.5, 2.5)")
-        self.nx, self.ny, self.tau = int(nx), int(ny), float(tau)
-        self._kern = _kernel(self.tau)
+        self.nx, self.ny, self.tau, self.target = int(nx), int(ny), float(tau), target
+        self._kern = _kernel(self.tau, target)
         shape = (self.nx + 2, self.ny + 2)
         self.f = np.empty((*shape, 9))
         self._g = np.zeros((*shape, 9))
@@ -127,7 +152,15 @@ class Lattice:
     def step(self) -> None:
         """One collide-and-stream step (the engine's), with the current B and ub."""
         self._ghosts()
-        self._kern(src=self.f, dst=self._g, B=self.B, ub=self.ub, F=self.F)
+        if self.target == "gpu":
+            import cupy as cp
+
+            dev = {k: cp.asarray(v) for k, v in (("src", self.f), ("B", self.B), ("ub", self.ub))}
+            g, F = cp.zeros_like(dev["src"]), cp.zeros_like(dev["ub"])
+            self._kern(dst=g, F=F, **dev)
+            self._g[...], self.F[...] = g.get(), F.get()
+        else:
+            self._kern(src=self.f, dst=self._g, B=self.B, ub=self.ub, F=self.F)
         self.f, self._g = self._g, self.f
         self.steps += 1
 

@@ -1,0 +1,91 @@
+"""``anguilliform fluid-study``: control and the source's experiments in resistive, combined and
+Navier-Stokes water, with the stiffness and frequency sweeps of Tytell et al. (2010)
+(a thin call of :mod:`anguilliform.experiments.ns_study`; docs/fluid_study.md)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._common import err, fail, fail_write, flag, out, plain, ranged, some_failed
+
+__all__ = ["fluid_study_cmd"]
+
+
+def fluid_study_cmd(
+    output: Annotated[Path, typer.Option("-o", "--output", help="output directory")] = Path(
+        "fluid_study"
+    ),
+    cells: Annotated[
+        int, ranged("--cells", lo=8, hi=4096, kind=int, help="Navier-Stokes cells per body length")
+    ] = 32,
+    t_end: Annotated[
+        float, ranged("--t-end", lo=0.01, hi=1e4, help="every run from rest to this time (s)")
+    ] = 3.0,
+    viscosity: Annotated[
+        float, ranged("--viscosity", lo=1e-6, hi=10.0, help="viscosity of every fluid (Pa s)")
+    ] = 0.05,
+    jobs: Annotated[
+        int, ranged("--jobs", "-j", lo=1, hi=1024, kind=int, help="parallel processes")
+    ] = 1,
+    only: Annotated[
+        str | None, typer.Option("--only", help="comma-separated experiments (default: all 13)")
+    ] = None,
+    fluids: Annotated[
+        str,
+        typer.Option("--fluids", help="comma-separated: resistive, combined, navier_stokes"),
+    ] = "resistive,combined,navier_stokes",
+    no_sweeps: Annotated[
+        bool, flag("--no-sweeps", help="skip the stiffness and frequency sweeps on control")
+    ] = False,
+    from_json: Annotated[
+        Path | None,
+        typer.Option("--from-json", help="redraw the report from a study's JSON (no runs)"),
+    ] = None,
+) -> None:
+    """Run control and the source's experiments in resistive, combined and Navier-Stokes water
+    (same activation, same water, from rest to --t-end) and the Tytell et al. (2010) sweeps;
+    write fluid_study.json, fluid_study.md and figures/fluid_study_*.png under -o."""
+    from ..experiments._workers import Interrupted, interrupts
+    from ..experiments.ns_report import write_study
+    from ..experiments.ns_study import Settings, run_study
+
+    if from_json is not None:
+        try:
+            study = json.loads(from_json.read_text())
+        except (OSError, ValueError) as exc:
+            fail(plain(f"--from-json {from_json}: cannot read a study ({exc})"))
+    else:
+        try:
+            settings = Settings(cells=cells, t_end=t_end, viscosity=viscosity,
+                                fluids=tuple(fluids.split(",")), sweeps=not no_sweeps)  # fmt: skip
+        except ValueError as exc:
+            fail(plain(str(exc)))
+
+        def progress(k: int, n: int, row: dict) -> None:
+            if sys.stderr.isatty():
+                note = f" failed: {row['error']}" if "error" in row else ""
+                err.print(plain(f"[{k}/{n}] {row['preset']} {row['fluid']} {row['extra'] or ''}"
+                                f" {row.get('cpu_s', 0):.0f} s CPU{note}"), highlight=False)  # fmt: skip
+
+        with interrupts():
+            try:
+                study = run_study(settings, tuple(only.split(",")) if only else None, jobs, progress)
+            except ValueError as exc:
+                fail(plain(str(exc)))
+            except Interrupted as exc:
+                fail(f"interrupted ({exc.signal_name}): no study written", exc.exit_code)
+    try:
+        paths = write_study(study, output)
+    except OSError as exc:
+        fail_write(exc, output)
+    for p in paths:
+        out.print(plain(f"wrote {p}"), highlight=False)
+    rows = [r for by in study["experiments"].values() for r in by.values()]
+    rows += [r for g in ("stiffness", "frequency") for rs in study.get(g, {}).values() for r in rs]
+    failed = sum("error" in r for r in rows)
+    some_failed(failed, len(rows), "runs", str(output / "fluid_study.md"))
