@@ -1,4 +1,4 @@
-"""The three-fluid study (docs/fluid_study.md): Tytell et al.'s claims judged right on synthetic
+"""The three-fluid study (docs/three_fluids.md): Tytell et al.'s claims judged right on synthetic
 sweeps, the propulsion metrics against exact values (a uniform start; Taylor's power against the
 resistive budget), the GPU key's refusal, and the command on one preset at a tiny grid writing a
 well-formed table."""
@@ -104,7 +104,7 @@ def test_fluid_study_command_on_one_preset_writes_a_table(tmp_path):
             "--no-sweeps", "-o", str(out)]  # fmt: skip
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 0, result.output
-    study = json.loads((out / "fluid_study.json").read_text())
+    study = json.loads((out / "three_fluids.json").read_text())
     rows = study["experiments"]["control"]
     assert set(rows) == {"resistive", "combined", "navier_stokes"}
     for fluid, r in rows.items():
@@ -112,7 +112,7 @@ def test_fluid_study_command_on_one_preset_writes_a_table(tmp_path):
         assert r["swim_speed"] > 0 and r["work_positive"] > 0 > r["work_negative"], fluid
         assert r["cpu_s"] > 0 and r["simulated_s"] == pytest.approx(1.0, abs=0.02)
     assert rows["navier_stokes"]["flow_grid"] == "60 x 30"
-    md = (out / "fluid_study.md").read_text()
+    md = (out / "three_fluids.md").read_text()
     assert md.count("| control |") == 6  # a row per fluid in the kinematics and work tables
     assert "not grid-converged" in md and "20 cells per body length" in md
-    assert (out / "figures" / "fluid_study_overview.png").stat().st_size > 0
+    assert (out / "figures" / "three_fluids_overview.png").stat().st_size > 0

@@ -1,4 +1,4 @@
-"""Propulsion of a run, for every fluid model (docs/fluid_study.md, "Definitions"): the water's
+"""Propulsion of a run, for every fluid model (docs/three_fluids.md, "Definitions"): the water's
 force on each link, the thrust, the power delivered to the water, Froude efficiency, cost of
 transport, the acceleration from rest and where along the body the muscles do positive and
 negative work.
@@ -36,7 +36,13 @@ from ..model.fluid import build_taylor, reactive_forces, taylor_forces
 from ..model.swimmer import Swimmer
 from .swimming import _window, last_cycle
 
-__all__ = ["REGIONS", "acceleration_from_rest", "fluid_loads", "propulsion_metrics", "work_by_region"]
+__all__ = [
+    "REGIONS",
+    "acceleration_from_rest",
+    "fluid_loads",
+    "propulsion_metrics",
+    "work_by_region",
+]
 
 #: Body regions (fractions of the length) for the work along the body.
 REGIONS = {"front": (0.0, 1 / 3), "middle": (1 / 3, 2 / 3), "rear": (2 / 3, 1.0)}

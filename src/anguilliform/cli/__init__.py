@@ -1,7 +1,7 @@
 """Command-line interface: a thin layer over the library (style.md §11).
 
 Exit status: 0 success, 1 simulation failure (partial results are written), 2 invalid input (or an
-output that cannot be written), 3 some runs of sweep, reproduce, readings-search or what-would-it-take failed
+output that cannot be written), 3 some runs of sweep, reproduce, readings-search, what-would-it-take or fluid-study failed
 (everything else written), 130 (SIGINT) or 143 (SIGTERM): interrupted (partial results written).
 
 The commands live in ``run`` (run, presets), ``config`` (the ``config`` group: show), ``figures`` (plot, animate), ``experiments``

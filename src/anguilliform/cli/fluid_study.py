@@ -1,6 +1,6 @@
 """``anguilliform fluid-study``: control and the source's experiments in resistive, combined and
 Navier-Stokes water, with the stiffness and frequency sweeps of Tytell et al. (2010)
-(a thin call of :mod:`anguilliform.experiments.ns_study`; docs/fluid_study.md)."""
+(a thin call of :mod:`anguilliform.experiments.ns_study`; docs/three_fluids.md)."""
 
 from __future__ import annotations
 
@@ -29,6 +29,10 @@ def fluid_study_cmd(
     viscosity: Annotated[
         float, ranged("--viscosity", lo=1e-6, hi=10.0, help="viscosity of every fluid (Pa s)")
     ] = 0.05,
+    lattice_viscosity: Annotated[
+        float,
+        ranged("--lattice-viscosity", lo=1e-4, hi=0.5, help="Navier-Stokes nu dt/dx^2 (sets dt)"),
+    ] = 0.005,
     jobs: Annotated[
         int, ranged("--jobs", "-j", lo=1, hi=1024, kind=int, help="parallel processes")
     ] = 1,
@@ -49,7 +53,7 @@ def fluid_study_cmd(
 ) -> None:
     """Run control and the source's experiments in resistive, combined and Navier-Stokes water
     (same activation, same water, from rest to --t-end) and the Tytell et al. (2010) sweeps;
-    write fluid_study.json, fluid_study.md and figures/fluid_study_*.png under -o."""
+    write three_fluids.json, three_fluids.md and figures/three_fluids_*.png under -o."""
     from ..experiments._workers import Interrupted, interrupts
     from ..experiments.ns_report import write_study
     from ..experiments.ns_study import Settings, run_study
@@ -61,8 +65,14 @@ def fluid_study_cmd(
             fail(plain(f"--from-json {from_json}: cannot read a study ({exc})"))
     else:
         try:
-            settings = Settings(cells=cells, t_end=t_end, viscosity=viscosity,
-                                fluids=tuple(fluids.split(",")), sweeps=not no_sweeps)  # fmt: skip
+            settings = Settings(
+                cells=cells,
+                t_end=t_end,
+                viscosity=viscosity,
+                lattice_viscosity=lattice_viscosity,
+                fluids=tuple(fluids.split(",")),
+                sweeps=not no_sweeps,
+            )
         except ValueError as exc:
             fail(plain(str(exc)))
 
@@ -74,7 +84,9 @@ def fluid_study_cmd(
 
         with interrupts():
             try:
-                study = run_study(settings, tuple(only.split(",")) if only else None, jobs, progress)
+                study = run_study(
+                    settings, tuple(only.split(",")) if only else None, jobs, progress
+                )
             except ValueError as exc:
                 fail(plain(str(exc)))
             except Interrupted as exc:
@@ -88,4 +100,4 @@ def fluid_study_cmd(
     rows = [r for by in study["experiments"].values() for r in by.values()]
     rows += [r for g in ("stiffness", "frequency") for rs in study.get(g, {}).values() for r in rs]
     failed = sum("error" in r for r in rows)
-    some_failed(failed, len(rows), "runs", str(output / "fluid_study.md"))
+    some_failed(failed, len(rows), "runs", str(output / "three_fluids.md"))

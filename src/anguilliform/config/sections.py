@@ -199,7 +199,7 @@ class FluidConfig(_Section):
     target: Literal["cpu", "gpu"] = Field(
         "cpu",
         description="navier_stokes: where the engine's kernel runs: 'cpu' or 'gpu' (needs cupy and"
-        " a CUDA/HIP device; docs/fluid_study.md)",
+        " a CUDA/HIP device; docs/three_fluids.md)",
     )
 
 

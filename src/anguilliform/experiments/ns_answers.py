@@ -1,7 +1,7 @@
 """Plain answers to the source's questions ("A more realistic model of vortex generation will also
 be needed to determine if negative work and tail stiffening are important in thrust generation,
 and to enable more definitive studies of swimming efficiency"), each a paragraph computed from the
-three-fluid study's rows (:mod:`.ns_study`); docs/fluid_study.md."""
+three-fluid study's rows (:mod:`.ns_study`); docs/three_fluids.md."""
 
 from __future__ import annotations
 
@@ -19,7 +19,9 @@ NS_LIMIT = (
 
 
 def _ok(*vs: Any) -> bool:
-    return all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in vs)
+    return all(
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in vs
+    )
 
 
 def _spearman(x: list[float], y: list[float]) -> float | None:
@@ -73,7 +75,10 @@ def answer_stiffening(study: dict[str, Any]) -> str:
         rows = [r for r in study.get("stiffness", {}).get(fluid, []) if _ok(r.get("swim_speed"))]
         text = f"{NAME[fluid]}:"
         if len(rows) >= 2:
-            lo, hi = min(rows, key=lambda r: r["swim_speed"]), max(rows, key=lambda r: r["swim_speed"])
+            lo, hi = (
+                min(rows, key=lambda r: r["swim_speed"]),
+                max(rows, key=lambda r: r["swim_speed"]),
+            )
             text += (f" over E = {rows[0]['young_modulus']:g}–{rows[-1]['young_modulus']:g} Pa the "
                      f"speed spans {lo['swim_speed']:.3f} (E = {lo['young_modulus']:g}) to "
                      f"{hi['swim_speed']:.3f} BL/s (E = {hi['young_modulus']:g})")  # fmt: skip
@@ -127,6 +132,8 @@ def answer_cheap_vs_ns(study: dict[str, Any]) -> str:
     if not parts:
         return "No Navier–Stokes runs in this study."
     return (
-        "; ".join(parts) + ". Experiment by experiment in the table above. " + NS_LIMIT
+        "; ".join(parts)
+        + ". Experiment by experiment in the table above. "
+        + NS_LIMIT
         + " So the distance measured is to this coarse 2-D slice, not to the real water."
     )

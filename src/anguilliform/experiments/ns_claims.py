@@ -1,5 +1,5 @@
 """The findings of Tytell, Hsu, Williams, Cohen & Fauci (2010, PNAS 107:19832) as claims with
-verdicts, judged on the study's stiffness and frequency sweeps (docs/fluid_study.md), and the
+verdicts, judged on the study's stiffness and frequency sweeps (docs/three_fluids.md), and the
 plain answers to the source's questions from the study's numbers.
 
 Each claim function takes the sweep's rows (dicts with the sweep variable and the metrics of
@@ -40,7 +40,11 @@ def kinematics_depend_on_stiffness(rows: list[dict[str, Any]]) -> dict[str, Any]
         if len(vals) >= 2 and min(vals) > 0:
             changes[key] = max(vals) / min(vals) - 1.0
     if not changes:
-        return {"claim": claim, "verdict": "not testable", "detail": "fewer than two runs with finite kinematics"}
+        return {
+            "claim": claim,
+            "verdict": "not testable",
+            "detail": "fewer than two runs with finite kinematics",
+        }
     big = max(changes.values())
     detail = ", ".join(f"{k} varies by {100 * v:.0f} %" for k, v in changes.items())
     verdict = "holds" if big > THRESHOLDS["kinematics_change"] else "fails"
@@ -59,7 +63,11 @@ def best_stiffness_differs(rows: list[dict[str, Any]]) -> dict[str, Any]:
     claim = "the stiffness best for acceleration differs from the one best for steady speed"
     i_u, i_a = _argmax(rows, "swim_speed"), _argmax(rows, "acceleration_from_rest")
     if i_u is None or i_a is None or len(rows) < 3:
-        return {"claim": claim, "verdict": "not testable", "detail": "fewer than three runs with speed and acceleration"}
+        return {
+            "claim": claim,
+            "verdict": "not testable",
+            "detail": "fewer than three runs with speed and acceleration",
+        }
     e_u, e_a = rows[i_u]["young_modulus"], rows[i_a]["young_modulus"]
     detail = f"fastest at E = {e_u:g} Pa, best acceleration at E = {e_a:g} Pa"
     if not all(r.get("steady") for r in rows):
@@ -81,9 +89,13 @@ def negative_work_with_frequency(rows: list[dict[str, Any]]) -> dict[str, Any]:
            if _finite(r.get("work_negative")) and _finite(r.get("work_positive"))
            and r["work_positive"] > 0]  # fmt: skip
     if len(pts) < 2:
-        return {"claim": claim, "verdict": "not testable", "detail": "fewer than two runs with muscle work"}
+        return {
+            "claim": claim,
+            "verdict": "not testable",
+            "detail": "fewer than two runs with muscle work",
+        }
     pts.sort()
-    (f_lo, q_lo), (f_hi, q_hi) = pts[0], pts[-1]
+    q_lo, q_hi = pts[0][1], pts[-1][1]
     detail = "|W-|/W+ " + ", ".join(f"{q:.2f} at {f:g} Hz" for f, q in pts)
     ok = q_hi >= THRESHOLDS["emerge_fraction"] and q_hi >= THRESHOLDS["emerge_factor"] * q_lo
     return {"claim": claim, "verdict": "holds" if ok else "fails", "detail": detail}

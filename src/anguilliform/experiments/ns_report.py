@@ -1,6 +1,6 @@
-"""The three-fluid study's report (docs/fluid_study.md): its tables (Markdown), the verdicts of
+"""The three-fluid study's report (docs/three_fluids.md): its tables (Markdown), the verdicts of
 Tytell et al.'s claims, the plain answers to the source's questions and the files
-(``fluid_study.json``, ``fluid_study.md``, ``figures/fluid_study_*.png``), all from the study's
+(``three_fluids.json``, ``three_fluids.md``, ``figures/three_fluids_*.png``), all from the study's
 rows (:mod:`.ns_study`)."""
 
 from __future__ import annotations
@@ -125,14 +125,19 @@ def caveat(study: dict[str, Any]) -> str:
         f"Navier–Stokes: lbmpy D2Q9, {s['cells']} cells per body length, box "
         f"{s['box_length']:g} × {s['box_width']:g} l, lattice viscosity {s['lattice_viscosity']:g}. "
         "**The Navier–Stokes column is not grid-converged, its swimmer is known to be slow and its "
-        "thrust is not validated** (docs/fluid.md, \"Navier-Stokes water\"): its numbers are "
+        'thrust is not validated** (docs/fluid.md, "Navier-Stokes water"): its numbers are '
         "what this coarse 2-D slice gives, not the real water's."
     )
 
 
 def answers(study: dict[str, Any]) -> list[tuple[str, str]]:
     """The source's questions with the study's plain answers, from its numbers."""
-    from .ns_answers import answer_cheap_vs_ns, answer_efficiency, answer_negative_work, answer_stiffening
+    from .ns_answers import (
+        answer_cheap_vs_ns,
+        answer_efficiency,
+        answer_negative_work,
+        answer_stiffening,
+    )
 
     return [
         ("Is negative work at the tail important for thrust?", answer_negative_work(study)),
@@ -144,7 +149,8 @@ def answers(study: dict[str, Any]) -> list[tuple[str, str]]:
 
 def markdown(study: dict[str, Any]) -> str:
     parts = [
-        "## The study: control and the experiments in three fluids", caveat(study),
+        "## The study: control and the experiments in three fluids",
+        caveat(study),
         "### Kinematics (ratio = curvature / activation wave speed; amplitudes in BL; lags in cycles)",
         kinematics_table(study),
         "### Muscle work (last cycle, both sides; rear = last third), thrust, power, efficiency",
@@ -158,15 +164,17 @@ def markdown(study: dict[str, Any]) -> str:
     parts.append("### Plain answers")
     parts += [f"**{q}** {a}" for q, a in answers(study)]
     cpu = study.get("cpu_s", 0.0)
-    parts.append(f"CPU time of all runs: {cpu:.0f} s (the machine shared; `cpu_s` per row in the JSON).")
+    parts.append(
+        f"CPU time of all runs: {cpu:.0f} s (the machine shared; `cpu_s` per row in the JSON)."
+    )
     return "\n\n".join(parts) + "\n"
 
 
 def write_study(study: dict[str, Any], out: Path, figures: bool = True) -> list[Path]:
-    """Write ``fluid_study.json``, ``fluid_study.md`` and (``figures``) the three PNGs under
+    """Write ``three_fluids.json``, ``three_fluids.md`` and (``figures``) the three PNGs under
     ``out``; returns the paths written."""
     out.mkdir(parents=True, exist_ok=True)
-    paths = [out / "fluid_study.json", out / "fluid_study.md"]
+    paths = [out / "three_fluids.json", out / "three_fluids.md"]
     write_text_atomic(paths[0], json.dumps(study, indent=1) + "\n")
     write_text_atomic(paths[1], markdown(study))
     if figures:
@@ -175,9 +183,11 @@ def write_study(study: dict[str, Any], out: Path, figures: bool = True) -> list[
 
         fig_dir = out / "figures"
         fig_dir.mkdir(exist_ok=True)
-        paths.append(save_png(plot_overview(study), fig_dir / "fluid_study_overview.png", dpi=100))
+        paths.append(save_png(plot_overview(study), fig_dir / "three_fluids_overview.png", dpi=100))
         if "control" in study["experiments"]:
-            paths.append(save_png(plot_control(study), fig_dir / "fluid_study_control.png", dpi=100))
+            paths.append(
+                save_png(plot_control(study), fig_dir / "three_fluids_control.png", dpi=100)
+            )
         if study.get("stiffness") or study.get("frequency"):
-            paths.append(save_png(plot_sweeps(study), fig_dir / "fluid_study_sweeps.png", dpi=100))
+            paths.append(save_png(plot_sweeps(study), fig_dir / "three_fluids_sweeps.png", dpi=100))
     return paths

@@ -1,7 +1,7 @@
 """The three-fluid study: control and the source's experiments under Taylor's resistive, the
 combined (resistive + Lighthill) and the Navier-Stokes water at the same activation, from rest to
 the same time, plus the stiffness and frequency sweeps of Tytell et al. (2010)'s claims
-(docs/fluid_study.md). ``anguilliform fluid-study`` runs it (:func:`run_study`, then
+(docs/three_fluids.md). ``anguilliform fluid-study`` runs it (:func:`run_study`, then
 :func:`write_study`).
 
 Every run is the preset as shipped with ``fluid.model`` and the study's water (density, viscosity:
@@ -95,14 +95,20 @@ class Settings:
         return o
 
 
-def plan(settings: Settings, only: tuple[str, ...] | None = None) -> list[tuple[str, str, str, dict]]:
+def plan(
+    settings: Settings, only: tuple[str, ...] | None = None
+) -> list[tuple[str, str, str, dict]]:
     """The runs: (group, preset, fluid, extra overrides); group 'experiments', 'stiffness' or
     'frequency' (the sweeps on control, each point once: the control point is the control run)."""
     names = only or EXPERIMENTS
     unknown = [n for n in names if n not in EXPERIMENTS]
     if unknown:
-        raise ValueError(f"only = {unknown}: not among the source's experiments {list(EXPERIMENTS)}")
-    runs = [("experiments", n, f, {}) for n in names for f in settings.fluids]
+        raise ValueError(
+            f"only = {unknown}: not among the source's experiments {list(EXPERIMENTS)}"
+        )
+    runs: list[tuple[str, str, str, dict]] = [
+        ("experiments", n, f, {}) for n in names for f in settings.fluids
+    ]
     if settings.sweeps:
         for f in settings.fluids:
             runs += [("stiffness", "control", f, {"body.young_modulus": e}) for e in STIFFNESSES
@@ -140,20 +146,25 @@ def run_point(preset: str, fluid: str, extra: dict, settings: Settings) -> dict[
         row["s_joint"] = (ds["s_joint"].values / config.body.length).tolist()
         row["work_positive_per_joint"] = ds["work_positive_per_joint"].values.sum(0).tolist()
         row["work_negative_per_joint"] = ds["work_negative_per_joint"].values.sum(0).tolist()
-        row["phase_lag"] = [None if not np.isfinite(v) else float(v) for v in ds["phase_lag"].values]
+        row["phase_lag"] = [
+            None if not np.isfinite(v) else float(v) for v in ds["phase_lag"].values
+        ]
     return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in row.items()}
 
 
 def _collect(runs: list, rows: list[dict[str, Any]], settings: Settings) -> dict[str, Any]:
     study: dict[str, Any] = {"settings": dataclasses.asdict(settings), "experiments": {},
                              "stiffness": {}, "frequency": {}}  # fmt: skip
-    for (group, preset, fluid, extra), row in zip(runs, rows, strict=True):
+    for (group, preset, fluid, _), row in zip(runs, rows, strict=True):
         if group == "experiments":
             study["experiments"].setdefault(preset, {})[fluid] = row
         else:
             study[group].setdefault(fluid, []).append(row)
     control = study["experiments"].get("control", {})
-    for group, key, base in (("stiffness", "young_modulus", 1000.0), ("frequency", "frequency", 1.0)):
+    for group, key, base in (
+        ("stiffness", "young_modulus", 1000.0),
+        ("frequency", "frequency", 1.0),
+    ):
         for fluid, pts in study[group].items():
             for p in pts:
                 p[key] = next(iter(p["extra"].values()))

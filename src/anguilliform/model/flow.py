@@ -100,7 +100,9 @@ def _kernel(tau: float, target: str = "cpu") -> Any:
     if target == "gpu":  # the same kernel for the device, compiled by pystencils' cupy jit
         kcfg = ps.CreateKernelConfig(target=ps.Target.CurrentGPU)
     else:
-        kcfg = ps.CreateKernelConfig(jit=CpuJit(compiler_info=CompilerInfo.get_default(optlevel="3")))
+        kcfg = ps.CreateKernelConfig(
+            jit=CpuJit(compiler_info=CompilerInfo.get_default(optlevel="3"))
+        )
     kern = create_lb_function(lbm_config=cfg, lbm_optimisation=opt, config=kcfg)
     assert np.array_equal(np.array(cfg.stencil.stencil_entries), C)
     _KERNELS[tau, target] = kern

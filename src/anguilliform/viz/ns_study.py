@@ -1,4 +1,4 @@
-"""The three-fluid study's figures (docs/fluid_study.md), drawn from the study's JSON rows
+"""The three-fluid study's figures (docs/three_fluids.md), drawn from the study's JSON rows
 (:mod:`anguilliform.experiments.ns_study`): no run is repeated."""
 
 from __future__ import annotations
@@ -102,7 +102,9 @@ def plot_sweeps(study: dict[str, Any]) -> Figure:
         ax.set_xlabel("Young's modulus E (Pa)")
     a1.set(ylabel="speed, last cycle (BL/s)", title="speed vs stiffness")
     a2.set(ylabel="acceleration from rest (BL/s²)", title="acceleration vs stiffness")
-    a3.set(xlabel="activation frequency (Hz)", ylabel="|W−| / W+", title="negative work vs frequency")
+    a3.set(
+        xlabel="activation frequency (Hz)", ylabel="|W−| / W+", title="negative work vs frequency"
+    )
     for ax in (a1, a2, a3):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
