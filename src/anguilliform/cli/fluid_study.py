@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -54,9 +54,8 @@ def fluid_study_cmd(
     """Run control and the source's experiments in resistive, combined and Navier-Stokes water
     (same activation, same water, from rest to --t-end) and the Tytell et al. (2010) sweeps;
     write three_fluids.json, three_fluids.md and figures/three_fluids_*.png under -o."""
-    from ..experiments._workers import Interrupted, interrupts
     from ..experiments.ns_report import write_study
-    from ..experiments.ns_study import Settings, run_study
+    from ..experiments.ns_study import Settings
 
     if from_json is not None:
         try:
@@ -76,21 +75,7 @@ def fluid_study_cmd(
         except ValueError as exc:
             fail(plain(str(exc)))
 
-        def progress(k: int, n: int, row: dict) -> None:
-            if sys.stderr.isatty():
-                note = f" failed: {row['error']}" if "error" in row else ""
-                err.print(plain(f"[{k}/{n}] {row['preset']} {row['fluid']} {row['extra'] or ''}"
-                                f" {row.get('cpu_s', 0):.0f} s CPU{note}"), highlight=False)  # fmt: skip
-
-        with interrupts():
-            try:
-                study = run_study(
-                    settings, tuple(only.split(",")) if only else None, jobs, progress
-                )
-            except ValueError as exc:
-                fail(plain(str(exc)))
-            except Interrupted as exc:
-                fail(f"interrupted ({exc.signal_name}): no study written", exc.exit_code)
+        study = _run(settings, only, jobs)
     try:
         paths = write_study(study, output)
     except OSError as exc:
@@ -101,3 +86,23 @@ def fluid_study_cmd(
     rows += [r for g in ("stiffness", "frequency") for rs in study.get(g, {}).values() for r in rs]
     failed = sum("error" in r for r in rows)
     some_failed(failed, len(rows), "runs", str(output / "three_fluids.md"))
+
+
+def _run(settings: Any, only: str | None, jobs: int) -> dict[str, Any]:
+    """The study's runs, progress on a terminal; one-line errors and the interrupt exit codes."""
+    from ..experiments._workers import Interrupted, interrupts
+    from ..experiments.ns_study import run_study
+
+    def progress(k: int, n: int, row: dict) -> None:
+        if sys.stderr.isatty():
+            note = f" failed: {row['error']}" if "error" in row else ""
+            err.print(plain(f"[{k}/{n}] {row['preset']} {row['fluid']} {row['extra'] or ''}"
+                            f" {row.get('cpu_s', 0):.0f} s CPU{note}"), highlight=False)  # fmt: skip
+
+    with interrupts():
+        try:
+            return run_study(settings, tuple(only.split(",")) if only else None, jobs, progress)
+        except ValueError as exc:
+            fail(plain(str(exc)))
+        except Interrupted as exc:
+            fail(f"interrupted ({exc.signal_name}): no study written", exc.exit_code)
