@@ -113,6 +113,9 @@ def test_fluid_study_command_on_one_preset_writes_a_table(tmp_path):
         assert r["cpu_s"] > 0 and r["simulated_s"] == pytest.approx(1.0, abs=0.02)
     assert rows["navier_stokes"]["flow_grid"] == "60 x 30"
     md = (out / "three_fluids.md").read_text()
-    assert md.count("| control |") == 6  # a row per fluid in the kinematics and work tables
+    for label in ("resistive", "combined", "**Navier–Stokes**"):  # kinematics and work tables
+        assert md.count(f"| control | {label} |") == 2, label
+    speed_ratio = rows["resistive"]["swim_speed"] / rows["navier_stokes"]["swim_speed"]
+    assert f"| control | {speed_ratio:.2f} |" in md  # the distance table, cheap / NS
     assert "not grid-converged" in md and "20 cells per body length" in md
     assert (out / "figures" / "three_fluids_overview.png").stat().st_size > 0
