@@ -30,7 +30,7 @@ __all__ = [
 
 FLUIDS = ("resistive", "combined", "navier_stokes")
 #: Young's modulus of the stiffness sweep (Pa; control 1000 Pa), on the control preset.
-STIFFNESSES = (250.0, 500.0, 1000.0, 2000.0, 4000.0)
+STIFFNESSES = (250.0, 500.0, 1000.0, 2000.0, 4000.0, 16000.0, 64000.0)
 #: Activation frequencies of the frequency sweep (Hz; control 1 Hz), on the control preset.
 FREQUENCIES = (1.0, 1.5, 2.0, 3.0)
 #: Metrics of every row (docs/metrics.md), then the propulsion metrics (analysis.propulsion).
