@@ -37,6 +37,10 @@ def _fluids(study: dict[str, Any]) -> list[str]:
     return list(study["settings"]["fluids"])
 
 
+def _limit(study: dict[str, Any]) -> str:
+    return NS_LIMIT if "navier_stokes" in _fluids(study) else ""
+
+
 def answer_negative_work(study: dict[str, Any]) -> str:
     """The rear third's share of the negative work in control, and across the muscle-driven
     experiments the rank correlation of the rear's negative work with the thrust."""
@@ -61,7 +65,7 @@ def answer_negative_work(study: dict[str, Any]) -> str:
     return (
         " ".join(parts) + " These are correlations over experiments that change several things at "
         "once, not a test of cause (that needs the negative work removed at the same kinematics, "
-        "which this study does not do), so the answer is: not established here. " + NS_LIMIT
+        "which this study does not do), so the answer is: not established here. " + _limit(study)
     )
 
 
@@ -96,7 +100,7 @@ def answer_stiffening(study: dict[str, Any]) -> str:
     return (
         " ".join(parts) + verdict + " The package's stiffness is the whole body's E (there is no "
         "tail-only stiffening, and the muscles' own stiffening is not separated), so whether "
-        "stiffening the *tail* matters is not answered. " + NS_LIMIT
+        "stiffening the *tail* matters is not answered. " + _limit(study)
     )
 
 
@@ -113,7 +117,7 @@ def answer_efficiency(study: dict[str, Any]) -> str:
     return (
         "Control, last cycle: " + "; ".join(parts) + f". At μ = {mu:g} Pa s and from rest to "
         f"{study['settings']['t_end']:g} s, not the animal's steady swimming at Re ≈ 10⁴: the "
-        "efficiency of the lamprey itself cannot be answered at this resolution. " + NS_LIMIT
+        "efficiency of the lamprey itself cannot be answered at this resolution. " + _limit(study)
     )
 
 

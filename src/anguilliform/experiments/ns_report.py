@@ -119,10 +119,14 @@ def claims_table(study: dict[str, Any]) -> str:
 
 def caveat(study: dict[str, Any]) -> str:
     s = study["settings"]
-    return (
+    text = (
         f"Every run from rest to t = {s['t_end']:g} s; every fluid at density {s['density']:g} "
-        f"kg/m³ and viscosity {s['viscosity']:g} Pa s ({s['viscosity'] / 1e-3:g} × water's). "
-        f"Navier–Stokes: lbmpy D2Q9, {s['cells']} cells per body length, box "
+        f"kg/m³ and viscosity {s['viscosity']:g} Pa s ({s['viscosity'] / 1e-3:g} × water's)."
+    )
+    if "navier_stokes" not in s["fluids"]:
+        return text
+    return text + (
+        f" Navier–Stokes: lbmpy D2Q9, {s['cells']} cells per body length, box "
         f"{s['box_length']:g} × {s['box_width']:g} l, lattice viscosity {s['lattice_viscosity']:g}. "
         "**The Navier–Stokes column is not grid-converged, its swimmer is known to be slow and its "
         'thrust is not validated** (docs/fluid.md, "Navier-Stokes water"): its numbers are '

@@ -50,8 +50,9 @@ def plot_overview(study: dict[str, Any]) -> Figure:
 
 def _grid_title(study: dict[str, Any]) -> str:
     s = study["settings"]
-    return (f"from rest to {s['t_end']:g} s; every fluid at μ = {s['viscosity']:g} Pa s; "
-            f"Navier–Stokes {s['cells']} cells per length (not grid-converged)")  # fmt: skip
+    ns = (f"; Navier–Stokes {s['cells']} cells per length (not grid-converged)"
+          if "navier_stokes" in s["fluids"] else "")  # fmt: skip
+    return f"from rest to {s['t_end']:g} s; every fluid at μ = {s['viscosity']:g} Pa s{ns}"
 
 
 def plot_control(study: dict[str, Any]) -> Figure:
