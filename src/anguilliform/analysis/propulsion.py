@@ -34,7 +34,7 @@ import xarray as xr
 from ..config import Config
 from ..model.fluid import build_taylor, reactive_forces, taylor_forces
 from ..model.swimmer import Swimmer
-from .swimming import _window, last_cycle
+from .swimming import STILL, _window, last_cycle
 
 __all__ = [
     "REGIONS",
@@ -111,7 +111,7 @@ def work_by_region(ds: xr.Dataset, config: Config) -> dict[str, float]:
 def propulsion_metrics(ds: xr.Dataset, config: Config, metrics: dict[str, Any]) -> dict[str, Any]:
     """Thrust (N), power to the water (W), Froude efficiency, cost of transport (J/(kg m)),
     acceleration from rest (BL/s^2) and the work by region (module doc); None where undefined
-    (no fluid, no full cycle, no swimming)."""
+    (no fluid, no full cycle, no swimming: a displacement below swimming.STILL body lengths)."""
     out: dict[str, Any] = {"acceleration_from_rest": acceleration_from_rest(ds, config)}
     out |= work_by_region(ds, config)
     keys = ("thrust", "power_to_water", "froude_efficiency", "cost_of_transport")
@@ -128,10 +128,12 @@ def propulsion_metrics(ds: xr.Dataset, config: Config, metrics: dict[str, Any]) 
                   for k in ("com_x", "com_y")])  # fmt: skip
     dist = float(np.hypot(*d))
     w_pos = metrics.get("work_positive")
-    if w_pos is not None and dist > 0:
+    if dist <= STILL * length:  # no swimming (no fluid): no cost of transport, no thrust
+        return out
+    if w_pos is not None:
         mass = float(Swimmer.from_config(config).mass.sum())
         out["cost_of_transport"] = float(w_pos / (mass * dist))
-    if not config.fluid.enabled or dist <= 0 or u is None:
+    if not config.fluid.enabled or u is None:
         return out
     loads = fluid_loads(ds, config)
     e = d / dist

@@ -54,7 +54,7 @@ def kinematics_table(study: dict[str, Any]) -> str:
         cells = [_f(r.get(k)) for k in keys]
         if "error" in r:
             cells = ["failed: " + r["error"][:60]] + [""] * (len(keys) - 1)
-        lines.append([n, LABEL[f], *cells, "yes" if r.get("steady") else "no"])
+        lines.append([n, LABEL[f], *cells, _steady(r)])
     lines.append(["lamprey", "", "0.72 ± 0.07", "", "", "", "", "0.10", "0.23", ""])
     return _table(head, lines)
 
@@ -95,10 +95,16 @@ def distance_table(study: dict[str, Any]) -> str:
     return _table(head, lines) if lines else "(no Navier–Stokes runs)"
 
 
+def _steady(r: dict[str, Any]) -> str:
+    if "error" in r:
+        return "failed: " + r["error"].split(":")[0]
+    return "yes" if r.get("steady") else "no"
+
+
 def sweep_tables(study: dict[str, Any]) -> str:
     st = [[LABEL[f], _f(r["young_modulus"], fmt="g"), _f(r.get("swim_speed")),
            _f(r.get("acceleration_from_rest"), fmt=".4f"), _f(r.get("tail_amplitude")),
-           _f(r.get("curvature_wave_speed")), "yes" if r.get("steady") else "no"]
+           _f(r.get("curvature_wave_speed")), _steady(r)]
           for f, rows in study.get("stiffness", {}).items() for r in rows]  # fmt: skip
     fq = [[LABEL[f], _f(r["frequency"], fmt="g"), _f(r.get("work_positive"), 1e3),
            _f(r.get("work_negative"), 1e3), _f(_ratio(-(r.get("work_negative") or 0.0),
