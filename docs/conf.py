@@ -40,7 +40,7 @@ extensions = [
     "anguilliform_docs",
 ]
 root_doc = "index"
-exclude_patterns = ["_build", "fluid_study.md", "three_fluids/*.md", "readings/journal.jsonl.gz"]
+exclude_patterns = ["_build", "fluid_study.md", "three_fluids/**", "readings/journal.jsonl.gz"]
 
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
