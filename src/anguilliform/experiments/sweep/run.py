@@ -21,7 +21,7 @@ from .. import _workers
 from .journal import Journal
 from .spec import RANGED, SweepDirectoryError, SweepSpec
 
-__all__ = ["CONNECT_TIMEOUT_S", "GRACE_S", "run_point", "run_sweep"]
+__all__ = ["CONNECT_TIMEOUT_S", "GRACE_S", "load_kernels", "run_point", "run_sweep"]
 
 #: Seconds to wait for a Dask scheduler before giving up (a wrong address fails fast).
 CONNECT_TIMEOUT_S = 5.0
@@ -51,6 +51,28 @@ def run_point(base: str, overrides: dict[str, Any], keep: str | None = None) -> 
             "metrics": {},
             "wall_time_s": time.perf_counter() - t0,
         }
+
+
+def load_kernels(base: str, overrides: dict[str, Any]) -> bool:
+    """Load (or compile) the compiled kernels of a point in this process: a one-cycle run of
+    its configuration, nothing written, nothing kept. Returns whether the run finished.
+
+    Called before the workers fork, so that every worker inherits the loaded kernels and numba's
+    initialised typing and target contexts instead of building them at its first point (≈ 1 s of
+    CPU per worker, docs/performance.md "Batch throughput"). Every configuration of a drive and
+    method compiles to the same specialisation (docs/architecture.md), so one run covers every
+    point that runs with the same method; a point with another method loads its own in its worker.
+    It only saves time: a configuration or a run that fails here is left to the points to report.
+    """
+    from ...driver import simulate
+
+    try:
+        cfg = load_config(base, overrides)
+        one_cycle = {"simulation.t_end": 1.0 / cfg.frequency, "simulation.stop": "t_end"}
+        simulate(cfg.replace(one_cycle), handle_signals=False)
+    except Exception:  # the points run (and report) the same configuration themselves
+        return False
+    return True
 
 
 def _spec_diff(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
@@ -235,6 +257,8 @@ def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> 
 
     interrupted: KeyboardInterrupt | None = None
     try:
+        if client is None and todo and runner is run_point and _workers.start_method() == "fork":
+            load_kernels(*args_of(*todo[0])[:2])  # inherited by the forked workers
         if client is not None:
             _run_dask(client, todo, args_of, record, runner)
         else:
