@@ -117,6 +117,8 @@ def main() -> None:
     ap.add_argument("--sweep-only", action="store_true", help="only the sweep throughput")
     ap.add_argument("--sweep-base", action="append", help="commit(s) to compare the sweep with")
     ap.add_argument("--sweep-points", type=int, default=12, help="points of the timed sweep")
+    ap.add_argument("--sweep-first", action="store_true",
+                    help="time the first sweep of a fresh process (no warm-up sweep in it)")  # fmt: skip
     ap.add_argument(
         "--elastica-only", action="store_true",
         help="only the PyElastica comparison (writes results/elastica.json)",
@@ -140,7 +142,8 @@ def main() -> None:
         elastica_rod.report(elastica_rod.compare(args.methods, args.repeats))
         return
     if args.sweep_only:
-        sw = sweep_throughput(2, args.sweep_points, args.sweep_base, args.sweep_rounds)
+        sw = sweep_throughput(2, args.sweep_points, args.sweep_base, args.sweep_rounds,
+                              args.sweep_first)  # fmt: skip
         print(json.dumps(sw, indent=1))
         return
     results: dict = {"machine": os.uname().nodename, "cores": os.cpu_count()}
@@ -261,27 +264,34 @@ def _report(results: dict, scaling: list[dict]) -> None:
 
 
 _SWEEP = """
-import json, sys, tempfile, time
+import json, resource, sys, tempfile, time
 from pathlib import Path
 from anguilliform.experiments.sweep import SweepSpec, run_sweep
 spec = SweepSpec(name="bench", base="control", design="grid",
                  parameters={"body.damping": {"values": list(range(30, 30 + {points}))}},
                  fixed={"simulation.t_end": 5.0, "simulation.stop": "t_end"})
+
+def cpu():
+    s, c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return s.ru_utime + s.ru_stime + c.ru_utime + c.ru_stime
+
 with tempfile.TemporaryDirectory() as d:
-    run_sweep(SweepSpec(name="w", base="control", design="grid",
-                        parameters={"body.damping": {"values": [50.0, 51.0]}},
-                        fixed={"simulation.t_end": 1.0, "simulation.stop": "t_end"}),
-              Path(d) / "warm", jobs={jobs}, progress=False)
-    t0 = time.perf_counter()
+    if {warm}:
+        run_sweep(SweepSpec(name="w", base="control", design="grid",
+                            parameters={"body.damping": {"values": [50.0, 51.0]}},
+                            fixed={"simulation.t_end": 1.0, "simulation.stop": "t_end"}),
+                  Path(d) / "warm", jobs={jobs}, progress=False)
+    c0, t0 = cpu(), time.perf_counter()
     out = run_sweep(spec, Path(d) / "s", jobs={jobs}, progress=False)
-    wall = time.perf_counter() - t0
+    wall, cpu_s = time.perf_counter() - t0, cpu() - c0
     rows = [json.loads(line) for line in (Path(d) / "s" / "journal.jsonl").read_text().splitlines()]
-    print(json.dumps({"wall": wall, "point_walls": [r["wall_time_s"] for r in rows], **out}))
+    print(json.dumps({"wall": wall, "cpu": cpu_s, "point_walls": [r["wall_time_s"] for r in rows],
+                      **out}))
 """
 
 
 def sweep_throughput(jobs: int, points: int, bases: list[str] | None = None,
-                     rounds: int = 1) -> dict:  # fmt: skip
+                     rounds: int = 1, first: bool = False) -> dict:  # fmt: skip
     """Runs per minute of the sweep engine (5-s control runs, ``jobs`` processes), this tree and
     earlier commits (default: the branch point on main), alternating ``rounds`` times (the same
     spec; worker start-up included; each earlier tree compiles into its own JIT cache during the
@@ -289,14 +299,20 @@ def sweep_throughput(jobs: int, points: int, bases: list[str] | None = None,
     median over the rounds. ``point_s``: the median wall time of one point inside its worker
     (``run_point``: configuration, ``simulate``, metrics); ``outside_points``: the share of the
     sweep's process time (``jobs`` × wall) spent outside the points (worker start-up: interpreter,
-    imports, JIT cache; the pool; the journal; the results table)."""
-    code = _SWEEP.replace("{points}", str(points)).replace("{jobs}", str(jobs))
+    imports, JIT cache; the pool; the journal; the results table). ``cpu_s_per_run``: the process
+    CPU time (user + system) of the sweep process and its workers during the timed sweep, per run
+    (less inflated than wall time by a shared machine). ``first``: the timed sweep is the first of
+    its process (no warm-up sweep in it; the JIT disk cache is filled by an earlier untimed
+    process), as one ``anguilliform sweep`` command runs it."""
+    code = (_SWEEP.replace("{points}", str(points)).replace("{jobs}", str(jobs))
+            .replace("{warm}", str(not first)))  # fmt: skip
     root = HERE.parent
     if not bases:
         bases = [subprocess.run(["git", "merge-base", "HEAD", "main"], cwd=root,
                                 capture_output=True, text=True, check=True).stdout.strip()]  # fmt: skip
-    out: dict = {"jobs": jobs, "points": points, "base_commit": bases[0], "commits": {},
-                 "point_s": {}, "outside_points": {}, "load": []}  # fmt: skip
+    out: dict = {"jobs": jobs, "points": points, "base_commit": bases[0], "first": first,
+                 "commits": {}, "cpu_s_per_run": {}, "point_s": {}, "outside_points": {},
+                 "load": []}  # fmt: skip
     with tempfile.TemporaryDirectory() as d:
         trees = []
         for k, base in enumerate(bases):
@@ -305,6 +321,11 @@ def sweep_throughput(jobs: int, points: int, bases: list[str] | None = None,
             (Path(d) / str(k)).mkdir()
             subprocess.run(["tar", "-x", "-C", str(Path(d) / str(k))], input=arch, check=True)
             trees.append((base, Path(d) / str(k) / "src"))
+        if first:  # fill each tree's JIT disk cache in an untimed process
+            for _, path in [*trees, ("new", root / "src")]:
+                env = {**os.environ, "PYTHONPATH": str(path)}
+                subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                               check=True)  # fmt: skip
         for _ in range(rounds):
             for label, path in [*trees, ("new", root / "src")]:
                 env = {**os.environ, "PYTHONPATH": str(path)}
@@ -313,15 +334,19 @@ def sweep_throughput(jobs: int, points: int, bases: list[str] | None = None,
                 rec = json.loads(r.stdout.strip().splitlines()[-1])
                 rate = 60.0 * rec["ok"] / rec["wall"]
                 out["commits"].setdefault(label, []).append(rate)
+                out["cpu_s_per_run"].setdefault(label, []).append(rec["cpu"] / rec["ok"])
                 out["point_s"].setdefault(label, []).append(statistics.median(rec["point_walls"]))
                 inside = sum(rec["point_walls"]) / (jobs * rec["wall"])
                 out["outside_points"].setdefault(label, []).append(1.0 - inside)
                 out["load"].append(os.getloadavg()[0])
-                print(f"sweep throughput {label}: {rate:.1f} runs/min, point "
+                print(f"sweep throughput {label}: {rate:.1f} runs/min, "
+                      f"{1e3 * rec['cpu'] / rec['ok']:.0f} ms CPU per run, point "
                       f"{out['point_s'][label][-1]:.3f} s, {100 * (1 - inside):.0f} % outside "
                       f"the points (load {os.getloadavg()[0]:.2f})", flush=True)  # fmt: skip
     out["base_runs_per_min"] = statistics.median(out["commits"][bases[0]])
     out["new_runs_per_min"] = statistics.median(out["commits"]["new"])
+    out["base_cpu_s_per_run"] = statistics.median(out["cpu_s_per_run"][bases[0]])
+    out["new_cpu_s_per_run"] = statistics.median(out["cpu_s_per_run"]["new"])
     return out
 
 

@@ -22,7 +22,7 @@ from .errors import (
 from .netcdf import output_size
 from .progress import ProgressBar
 from .result import Result, open_result
-from .simulation import simulate
+from .simulation import simulate, simulate_metrics
 
 __all__ = [
     "FAILED",
@@ -38,4 +38,5 @@ __all__ = [
     "open_result",
     "output_size",
     "simulate",
+    "simulate_metrics",
 ]

@@ -119,14 +119,14 @@ def eval_layout(
     on_grid = np.zeros(breaks.size, dtype=bool)
     inside_k = k < t_out.size
     on_grid[inside_k] = np.abs(t_out[k[inside_k]] - breaks[inside_k]) < 1e-9
-    ts, keep = [], []
-    for i in range(breaks.size):
-        ts.append(t_out[lo[i] : hi[i]])
-        ts.append(breaks[i : i + 1])
-        keep.append(np.ones(hi[i] - lo[i] + 1, dtype=bool))
-        keep[-1][-1] = on_grid[i]
-    off = np.concatenate([[0], np.cumsum(hi - lo + 1)])
+    count = hi - lo + 1  # segment i: its grid times lo[i] .. hi[i]-1, then breaks[i]
+    off = np.concatenate([[0], np.cumsum(count)])
+    seg = np.repeat(np.arange(breaks.size), count)
+    j = np.arange(int(off[-1])) - off[seg]  # the position inside the segment
+    inside = j < (hi - lo)[seg]
+    t = np.where(inside, t_out[np.minimum(lo[seg] + j, t_out.size - 1)], breaks[seg])
+    keep = inside | on_grid[seg]
     cycle = np.flatnonzero(np.abs(breaks / period - np.round(breaks / period)) < 1e-9)
     nxt = np.searchsorted(cycle, np.arange(breaks.size))
     stop = np.where(nxt < cycle.size, cycle[np.minimum(nxt, cycle.size - 1)] + 1, breaks.size)
-    return EvalLayout(np.concatenate(ts), off, np.concatenate(keep), stop)
+    return EvalLayout(t, off, keep, stop)

@@ -103,18 +103,20 @@ def open_result(path: str | Path) -> Result:
 
 
 def make_result(
-    sw: Swimmer, config: Config, T: np.ndarray, Y: np.ndarray, attrs: dict[str, Any], complete: bool
-) -> Result:
+    sw: Swimmer, config: Config, T: np.ndarray, Y: np.ndarray, attrs: dict[str, Any],
+    complete: bool, per_joint: bool = True,
+) -> Result:  # fmt: skip
     """The result of a run: samples T (n_t,) s and Y (n_state, n_t), solver statistics ``attrs``.
 
     A ``complete`` run (not failed, not interrupted) also gets the per-joint analysis (muscle
-    drive) and its metrics as attributes; both share one
+    drive; unless ``per_joint`` is false: for a caller that keeps only the metrics, which do
+    not read it) and its metrics as attributes; both share one
     :class:`~anguilliform.analysis.metrics.RunAnalysis`, so the waves are analysed and the muscle
     work integrated once.
     """
     ds = build_dataset(sw, T, Y, attrs)
     analysis = RunAnalysis(ds, config)
-    if complete and sw.muscle_driven:
+    if complete and sw.muscle_driven and per_joint:
         ds = per_joint_arrays(ds, config, analysis=analysis)
     result = Result(ds, config)
     if complete:

@@ -14,6 +14,7 @@ import dataclasses
 import signal
 import time as _time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -85,6 +86,29 @@ def simulate(
         refuse_restart_options(reference, initial is not None, t_start)
         return simulate_navier_stokes(config, output=output, initial_state=initial_state,
                                       handle_signals=handle_signals)  # fmt: skip
+    return _simulate(config, progress, output, initial_state, reference, t_start, handle_signals,
+                     initial, per_joint=True)  # fmt: skip
+
+
+def simulate_metrics(config: Config, *, handle_signals: bool = True) -> dict[str, Any]:
+    """``simulate(config).metrics()``: the same run and the same metrics (equal values), for a
+    caller that keeps only the metrics (a sweep point). Nothing is written, and the per-joint
+    arrays of the dataset (``phase_lag``, ``work_per_joint``, ...), which no metric reads, are
+    not made. Raises as :func:`simulate` does."""
+    if config.fluid.enabled and config.fluid.model == "navier_stokes":
+        return simulate(config, handle_signals=handle_signals).metrics()
+    result = _simulate(config, False, None, None, False, 0.0, handle_signals, None,
+                       per_joint=False)  # fmt: skip
+    return result.metrics()
+
+
+def _simulate(
+    config: Config, progress: bool, output: str | Path | None, initial_state: np.ndarray | None,
+    reference: bool, t_start: float, handle_signals: bool, initial: Result | None, *,
+    per_joint: bool,
+) -> Result:  # fmt: skip
+    """:func:`simulate` of the compiled and reference drives; ``per_joint``: the dataset gets the
+    per-joint analysis (:func:`~.result.make_result`)."""
     drop_stale_kernels()  # before anything compiles: an edited term must not run through a stale rhs
     with Signals(handle_signals) as signals:  # from the start: a signal during setup counts too
         sw = Swimmer.from_config(config)
@@ -106,10 +130,12 @@ def simulate(
         finally:
             if bar:
                 bar.close()
-        return _finish(run, sw.config, _time.perf_counter() - wall0, output)
+        return _finish(run, sw.config, _time.perf_counter() - wall0, output, per_joint)
 
 
-def _finish(run: RunState, config: Config, wall: float, output: str | Path | None) -> Result:
+def _finish(
+    run: RunState, config: Config, wall: float, output: str | Path | None, per_joint: bool
+) -> Result:
     """The result of the run (written to ``output`` if given); raises its error or interrupt."""
     T, Y = run.samples()
     signum = run.signals.signum
@@ -119,7 +145,8 @@ def _finish(run: RunState, config: Config, wall: float, output: str | Path | Non
             float(T[-1]), "signal", None,
         )  # fmt: skip
     error = run.error
-    result = make_result(run.sw, config, T, Y, run.attributes(wall), complete=error is None)
+    result = make_result(run.sw, config, T, Y, run.attributes(wall), complete=error is None,
+                         per_joint=per_joint)  # fmt: skip
     if output is not None:
         result.to_netcdf(output)
     if run.status == INTERRUPTED:

@@ -30,14 +30,18 @@ _OUTPUTS = ("journal.jsonl", "results.nc", "spec.json", "report.md", "sobol_indi
 
 
 def run_point(base: str, overrides: dict[str, Any], keep: str | None = None) -> dict[str, Any]:
-    """Run one point; never raises for a model failure (the error is the row's message)."""
-    from ...driver import simulate
+    """Run one point; never raises for a model failure (the error is the row's message). Its
+    metrics are those of ``simulate``; a run not kept (``keep`` None) skips the per-joint arrays
+    of its dataset (:func:`~anguilliform.driver.simulate_metrics`)."""
+    from ...driver import simulate, simulate_metrics
 
     t0 = time.perf_counter()
     try:
         cfg = load_config(base, overrides)
-        res = simulate(cfg, output=keep)
-        metrics = res.metrics()
+        if keep is None:
+            metrics = simulate_metrics(cfg)
+        else:
+            metrics = simulate(cfg, output=keep).metrics()
         return {
             "status": "ok",
             "error": "",
