@@ -9,7 +9,9 @@ their parents: the compiled call inside the integration, the dataset and the met
 result). With ``--first``: the CPU and wall time of the first point in a worker forked after the
 sweep engine's imports (as ``run_sweep``'s pool forks it), with and without the parent having
 loaded the kernels first (``load_kernels``). With ``--profile``: cProfile of the points instead.
-With ``--parent``: the sweep's parent, the 24-point sweep of ``benchmarks/run.py`` after a warm-up
+With ``--result``: the result side of one fixed integration output as ``simulate`` makes it and
+as ``simulate_metrics`` does (no per-joint arrays), alternating 21 times in this process (CPU
+medians; the metrics compared with ``==``). With ``--parent``: the sweep's parent, the 24-point sweep of ``benchmarks/run.py`` after a warm-up
 sweep, under cProfile (process time: the parent's own CPU, the workers not included), and the CPU
 time of rewriting its ``results.nc`` alone (median of 7).
 Works on any tree (``PYTHONPATH=TREE/src``); phases a tree lacks are not shown.
@@ -126,6 +128,37 @@ def first_point() -> None:
     print(f"load average {os.getloadavg()[0]:.2f}")
 
 
+def result_side() -> None:
+    from anguilliform import load_config
+    from anguilliform.driver import result as result_mod
+    from anguilliform.driver import simulation
+
+    cfg = load_config(BASE, FIXED)
+    seen: dict = {}
+    make = result_mod.make_result
+
+    def keep(sw, config, T, Y, attrs, complete, per_joint=True):
+        seen.update(sw=sw, T=T, Y=Y, attrs=attrs)
+        return make(sw, config, T, Y, attrs, complete, per_joint)
+
+    simulation.make_result = keep
+    simulation.simulate(cfg)
+    simulation.make_result = make
+    sw, T, Y, attrs = seen["sw"], seen["T"], seen["Y"], seen["attrs"]
+    cpu: dict = {True: [], False: []}
+    out = {}
+    for _ in range(21):
+        for per_joint in (True, False):
+            t = time.process_time()
+            out[per_joint] = make(sw, cfg, T, Y, attrs, True, per_joint).metrics()
+            cpu[per_joint].append(time.process_time() - t)
+    assert out[True] == out[False], "the metrics differ"
+    full, lean = (1e3 * statistics.median(cpu[k]) for k in (True, False))
+    print(f"result side: with the per-joint arrays {full:.1f} ms CPU, without {lean:.1f} ms "
+          f"(medians of 21, alternating): {lean / full:.3f}; metrics equal")  # fmt: skip
+    print(f"load average {os.getloadavg()[0]:.2f}")
+
+
 def parent() -> None:
     import tempfile
     from pathlib import Path
@@ -162,8 +195,11 @@ def main() -> None:
     ap.add_argument("--first", action="store_true")
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--parent", action="store_true")
+    ap.add_argument("--result", action="store_true")
     a = ap.parse_args()
-    if a.parent:
+    if a.result:
+        result_side()
+    elif a.parent:
         parent()
     elif a.first:
         if not sys.platform.startswith("linux"):
