@@ -1,5 +1,5 @@
 """What a sweep point reuses or skips changes no result: the kernels loaded in the parent before
-the workers fork (``experiments.sweep.run.load_kernels``), the metrics of a point without the
+the workers fork (``experiments.sweep.point.load_kernels``), the metrics of a point without the
 dataset's per-joint arrays (``driver.simulate_metrics``), and the output layout of the compiled
 batches built without a per-segment loop (``driver.plan.eval_layout``)."""
 
@@ -15,7 +15,7 @@ import pytest
 from anguilliform import load_config, simulate
 from anguilliform.driver import simulate_metrics
 from anguilliform.driver.plan import eval_layout, make_plan
-from anguilliform.experiments.sweep.run import load_kernels
+from anguilliform.experiments.sweep.point import load_kernels
 from anguilliform.model.swimmer import Swimmer
 
 
