@@ -92,6 +92,8 @@ def run(sw: Swimmer, mode: str) -> tuple[collections.Counter, np.ndarray]:
                 if en < 1.0:
                     break
                 c["rejected, first step of a segment" if k_seg == 0 else "rejected, later"] += 1
+                if k_seg > 0 and t - plan.starts[i] < 0.1 * (t1 - plan.starts[i]):
+                    c["  of these later: in the first tenth of the segment"] += 1
                 if k_seg > 0 and muscles:
                     flip = np.any(
                         np.sign(_muscle_rates(sw, y)) != np.sign(_muscle_rates(sw, y_new))
