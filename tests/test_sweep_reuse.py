@@ -115,7 +115,7 @@ def in_worker():
 out = {"method": _workers.start_method(), "before": in_worker()}
 spec = SweepSpec(name="t", base="control", design="grid",
                  parameters={"body.damping": {"values": [40.0, 60.0]}},
-                 fixed={"simulation.t_end": 2.0, "simulation.stop": "t_end"})
+                 fixed={"simulation.t_end": 1.0, "simulation.stop": "t_end"})
 rows = {}
 with tempfile.TemporaryDirectory() as d:
     for label in ("without", "with"):
