@@ -6,7 +6,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -15,42 +14,19 @@ from typing import Any
 
 from ..._io import DirectoryLocked, directory_lock, write_text_atomic
 from ..._version import provenance
-from ...config import ConfigError, load_config
+from ...config import ConfigError
 from ...driver import ProgressBar
 from .. import _workers
 from .journal import Journal
+from .point import load_kernels, run_point
 from .spec import RANGED, SweepDirectoryError, SweepSpec
 
-__all__ = ["CONNECT_TIMEOUT_S", "GRACE_S", "run_point", "run_sweep"]
+__all__ = ["CONNECT_TIMEOUT_S", "GRACE_S", "load_kernels", "run_point", "run_sweep"]
 
 #: Seconds to wait for a Dask scheduler before giving up (a wrong address fails fast).
 CONNECT_TIMEOUT_S = 5.0
 #: Files a sweep writes into its directory (``--overwrite`` removes exactly these).
 _OUTPUTS = ("journal.jsonl", "results.nc", "spec.json", "report.md", "sobol_indices.png")
-
-
-def run_point(base: str, overrides: dict[str, Any], keep: str | None = None) -> dict[str, Any]:
-    """Run one point; never raises for a model failure (the error is the row's message)."""
-    from ...driver import simulate
-
-    t0 = time.perf_counter()
-    try:
-        cfg = load_config(base, overrides)
-        res = simulate(cfg, output=keep)
-        metrics = res.metrics()
-        return {
-            "status": "ok",
-            "error": "",
-            "metrics": metrics,
-            "wall_time_s": time.perf_counter() - t0,
-        }
-    except Exception as exc:
-        return {
-            "status": "failed",
-            "error": f"{type(exc).__name__}: {exc}",
-            "metrics": {},
-            "wall_time_s": time.perf_counter() - t0,
-        }
 
 
 def _spec_diff(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
@@ -235,6 +211,8 @@ def _run(spec, out, points, keys, jobs, client, keep_runs, progress, runner) -> 
 
     interrupted: KeyboardInterrupt | None = None
     try:
+        if client is None and todo and runner is run_point and _workers.start_method() == "fork":
+            load_kernels(*args_of(*todo[0])[:2])  # inherited by the forked workers
         if client is not None:
             _run_dask(client, todo, args_of, record, runner)
         else:
