@@ -16,6 +16,7 @@ import numpy as np
 import xarray as xr
 
 from ..config import Config
+from ..model.flow import Lattice, require_engine
 from ..numerics.kernel_cache import drop_stale_kernels
 from .coupled import CoupledRun, clock, flow_grid
 from .coupled_budget import BUDGET_VARIABLES, Budget
@@ -59,10 +60,14 @@ def simulate_navier_stokes(
         raise ValueError("give initial_state or initial (a result to restart from), not both")
     if initial is not None:
         require_flow_state(initial.dataset)
+    target = config.fluid.target
+    require_engine(target)  # one line before any work: the extra, and for 'gpu' cupy and a device
     flow_grid(config)  # the grid's checks, before any work
     drop_stale_kernels()
     with Signals(handle_signals) as signals:
         run = CoupledRun(config, initial_state)
+        if target != "cpu":  # the same lattice, its kernel on the device
+            run.lat = Lattice(run.grid.nx, run.grid.ny, run.grid.tau, target=target)
         steps, sums = 0, None
         if initial is not None:
             steps = restore_state(run, initial.dataset)
