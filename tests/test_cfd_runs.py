@@ -23,12 +23,12 @@ COARSE = {
 
 
 def test_an_under_resolved_tail_is_refused_naming_the_allowed_range():
-    """The tail's half-width (2.19 mm at the last link's midpoint) must span 1/4 cell: 16 cells
-    per 0.21 m give 0.17 cells; the bound is ceil(0.25 * 0.21 / 0.00219) = 24."""
-    g = flow_grid(load_config("control", {**COARSE, "fluid.cells_per_length": 24}))
-    assert g.nx == 72
+    """The tail's half-width (2.19 mm at the last link's midpoint) must span 1/5 cell: 16 cells
+    per 0.21 m give 0.17 cells; the bound is ceil(0.2 * 0.21 / 0.00219) = 20."""
+    g = flow_grid(load_config("control", {**COARSE, "fluid.cells_per_length": 20}))
+    assert g.nx == 60
     with pytest.raises(
-        ValueError, match=r"^fluid\.cells_per_length = 16: .* 0\.17 cells, .*>= 24$"
+        ValueError, match=r"^fluid\.cells_per_length = 16: .* 0\.17 cells, .*>= 20$"
     ):
         flow_grid(load_config("control", {**COARSE, "fluid.cells_per_length": 16}))
 

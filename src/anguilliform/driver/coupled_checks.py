@@ -20,7 +20,7 @@ from ..config import Config
 __all__ = ["MEMORY_FRACTION", "MIN_TAIL_CELLS", "available_memory", "check_grid", "flow_bytes"]
 
 MEMORY_FRACTION = 0.5  # largest share of the available memory one run may ask for
-MIN_TAIL_CELLS = 0.25  # smallest tail half-width in cells: the tail link's axis cell 3/4 solid
+MIN_TAIL_CELLS = 0.2  # smallest tail half-width in cells: the tail link's axis cell 70 % solid
 _DOUBLES_PER_CELL = 18 + 9 + 5 + 7 + 45
 _SNAPSHOT_FIELDS = 3
 
