@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..model.flow import C, W
+from ..model.flow import C
 
 if TYPE_CHECKING:
     from .coupled import CoupledRun
@@ -66,13 +66,13 @@ def pulled(f: np.ndarray) -> np.ndarray:
 
 def viscous_dissipation(fp: np.ndarray, tau: float) -> float:
     """sum 2 rho nu S:S (lattice units, energy per step) of the pre-collision populations fp
-    (..., 9): S = -3 Pi_neq / (2 rho tau), Pi_neq = sum_q c c (f - f_eq), nu = (tau - 1/2) / 3."""
+    (..., 9): S = -3 Pi_neq / (2 rho tau), nu = (tau - 1/2) / 3, Pi_neq = sum_q c c f less the
+    equilibrium's second moment rho / 3 I + rho u u (exact for the D2Q9 equilibrium)."""
     rho = fp.sum(-1)
-    u = (fp @ C) / rho[..., None]
-    cu = u @ C.T
-    feq = W * rho[..., None] * (1.0 + 3.0 * cu + 4.5 * cu**2 - 1.5 * (u**2).sum(-1)[..., None])
-    fn = fp - feq
-    pxx, pyy, pxy = fn @ (C[:, 0] ** 2), fn @ (C[:, 1] ** 2), fn @ (C[:, 0] * C[:, 1])
+    mx, my = fp @ C[:, 0], fp @ C[:, 1]
+    pxx = fp @ (C[:, 0] ** 2) - rho / 3.0 - mx * mx / rho
+    pyy = fp @ (C[:, 1] ** 2) - rho / 3.0 - my * my / rho
+    pxy = fp @ (C[:, 0] * C[:, 1]) - mx * my / rho
     s2 = (9.0 / (4.0 * tau**2)) * (pxx**2 + pyy**2 + 2.0 * pxy**2) / rho**2
     return float(np.sum(2.0 * rho * (tau - 0.5) / 3.0 * s2))
 
