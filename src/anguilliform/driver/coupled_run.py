@@ -1,7 +1,9 @@
 """The front door of a run in Navier-Stokes water: :func:`simulate_navier_stokes` steps a
 :class:`~.coupled.CoupledRun` to ``simulation.t_end`` and makes the run's
 :class:`~.result.Result`: the body's samples as every run's, plus the per-link hydrodynamic forces
-and torques, the power delivered to the water and decimated vorticity snapshots (CF attributes).
+and torques, the power delivered to the water, decimated vorticity and velocity snapshots (CF
+attributes), the water's budgets (:mod:`.coupled_budget`) and the restart state
+(:mod:`.coupled_restart`).
 Interruptible (SIGINT/SIGTERM between flow steps) like every run.
 """
 
@@ -16,7 +18,9 @@ import xarray as xr
 from ..config import Config
 from ..model.flow import Lattice, require_engine
 from ..numerics.kernel_cache import drop_stale_kernels
-from .coupled import CoupledRun, clock
+from .coupled import CoupledRun, clock, flow_grid
+from .coupled_budget import BUDGET_VARIABLES, Budget
+from .coupled_restart import require_flow_state, restart_dataset, restore_state
 from .errors import SimulationError, SimulationInterrupted
 from .result import Result, make_result
 from .signals import Signals
@@ -25,13 +29,13 @@ __all__ = ["refuse_restart_options", "simulate_navier_stokes"]
 
 
 def refuse_restart_options(reference: bool, has_initial: bool, t_start: float) -> None:
-    """Refuse what a run in Navier-Stokes water cannot do: the numpy reference, a restart from a
-    result (the flow state is not stored), a start time other than 0 s."""
-    if reference or has_initial or t_start != 0.0:
+    """Refuse what a run in Navier-Stokes water cannot do: the numpy reference and a start time
+    other than 0 s (a restart continues from a result, its flow state included: ``initial``)."""
+    if reference or t_start != 0.0:
         raise ValueError(
             f"fluid.model = 'navier_stokes' with reference = {reference}, initial = "
             f"{'a result' if has_initial else None}, t_start = {t_start} s: it runs "
-            "from rest or initial_state only (reference False, no initial, t_start 0)"
+            "from rest, initial_state or a result (initial) only (reference False, t_start 0)"
         )
 
 
@@ -42,24 +46,42 @@ def simulate_navier_stokes(
     initial_state: np.ndarray | None = None,
     handle_signals: bool = True,
     t_end: float | None = None,
+    initial: Result | None = None,
 ) -> Result:
     """Integrate the swimmer of ``config`` (fluid.model = 'navier_stokes') from rest (or
-    ``initial_state``) to ``t_end`` (s; default ``simulation.t_end``); raises as
-    :func:`~.simulation.simulate`."""
+    ``initial_state``, or ``initial``: a restart from a result of this model, its flow and
+    coupling state included, module :mod:`.coupled_restart`) to ``t_end`` (s; default
+    ``simulation.t_end``); raises as :func:`~.simulation.simulate`, an interrupt keeping (and
+    writing) the samples so far and the restart state."""
     t_stop = config.simulation.t_end if t_end is None else float(t_end)
     if not (np.isfinite(t_stop) and t_stop > 0.0):
         raise ValueError(f"t_end = {t_end}: must be a finite time > 0 s")
+    if initial is not None and initial_state is not None:
+        raise ValueError("give initial_state or initial (a result to restart from), not both")
+    if initial is not None:
+        require_flow_state(initial.dataset)
     target = config.fluid.target
     require_engine(target)  # one line before any work: the extra, and for 'gpu' cupy and a device
+    flow_grid(config)  # the grid's checks, before any work
     drop_stale_kernels()
     with Signals(handle_signals) as signals:
         run = CoupledRun(config, initial_state)
         if target != "cpu":  # the same lattice, its kernel on the device
             run.lat = Lattice(run.grid.nx, run.grid.ny, run.grid.tau, target=target)
-        rec = _Recorder(run)
+        steps, sums = 0, None
+        if initial is not None:
+            steps = restore_state(run, initial.dataset)
+            a = initial.dataset.attrs
+            sums = {k[7:]: float(a[k]) for k in a if k.startswith("budget_")} or None
+        stop = t_stop - 1e-6 * run.grid.dt  # the run ends at the first flow step at or after t_stop
+        if run.t >= stop:
+            raise ValueError(
+                f"simulation.t_end = {t_stop} s: must exceed the restart's last time {run.t:g} s"
+            )
+        rec, t_first = Recorder(run, steps, sums), run.t
         cpu0, error = clock(), None
         try:
-            while run.t < t_stop - 0.5 * run.grid.dt:
+            while run.t < stop:
                 if signals.signum:
                     name = signal.Signals(signals.signum).name
                     error = SimulationError(
@@ -70,7 +92,8 @@ def simulate_navier_stokes(
                 rec.sample()
         except SimulationError as err:
             error = err
-        complete = error is None and run.t >= 1.0 / config.frequency - 1e-9  # cycle metrics
+        # the cycle metrics need one cycle of samples
+        complete = error is None and run.t - t_first >= 1.0 / config.frequency - 1e-9
         result = rec.result(complete, clock() - cpu0)
         if output is not None:
             result.to_netcdf(output)
@@ -82,37 +105,52 @@ def simulate_navier_stokes(
         return result
 
 
-class _Recorder:
+class Recorder:
     """The samples of a coupled run: states and loads on the output grid, flow snapshots."""
 
-    def __init__(self, run: CoupledRun):
+    def __init__(self, run: CoupledRun, steps: int = 0, sums: dict[str, float] | None = None):
         self.run = run
+        self.budget = Budget(run, sums)
+        self.budgets = [self.budget.values()]
         c, g = run.config, run.grid
         self.every = max(1, int(round(c.simulation.output_interval / g.dt)))
         self.flow_every = max(1, int(round(c.fluid.flow_output_interval / g.dt)))
-        self.n = 0
-        self.T, self.Y, self.loads, self.power = [0.0], [run.y.copy()], [run.loads.copy()], [0.0]
+        self.n = steps  # flow steps since t = 0 (a restart's samples stay on the run's grid)
+        self.T, self.Y, self.loads = [run.t], [run.y.copy()], [run.loads.copy()]
+        self.power = [run.power_to_water()]
         self.snap_t: list[float] = []
         self.snaps: list[np.ndarray] = []
+        self.snaps_u: list[np.ndarray] = []  # (2, n_x, n_y) velocity (m/s) per snapshot
         self.snap_x0: list[float] = []
+
+    def keep(self) -> None:
+        """Store the run's state, loads, power and budgets now as an output sample."""
+        run = self.run
+        self.budgets.append(self.budget.values())
+        self.T.append(run.t)
+        self.Y.append(run.y.copy())
+        self.loads.append(run.loads.copy())
+        self.power.append(run.power_to_water())
 
     def sample(self) -> None:
         run = self.run
         self.n += 1
+        self.budget.step()
         if self.n % self.every == 0:
-            self.T.append(run.t)
-            self.Y.append(run.y.copy())
-            self.loads.append(run.loads.copy())
-            self.power.append(run.power_to_water())
+            self.keep()
         if self.n % self.flow_every == 0:
             k = run.config.fluid.flow_output_stride
             w = run.lat.vorticity() / run.grid.dt
             self.snaps.append(w[k // 2 :: k, k // 2 :: k].astype(np.float32))
+            u = run.lat.velocity()[k // 2 :: k, k // 2 :: k] * (run.grid.dx / run.grid.dt)
+            self.snaps_u.append(np.moveaxis(u, -1, 0).astype(np.float32))
             self.snap_t.append(run.t)
             self.snap_x0.append(run.x0)
 
     def result(self, complete: bool, cpu: float) -> Result:
         run = self.run
+        if run.t > self.T[-1]:  # the last flow step off the output grid is the last sample
+            self.keep()
         g = run.grid
         attrs = {
             "fluid_engine": "lbmpy D2Q9 TRT, partially saturated cells",
@@ -150,6 +188,13 @@ class _Recorder:
         )
         if self.snaps:
             ds = ds.merge(self._flow_dataset())
+        for name, (units, long_name) in BUDGET_VARIABLES.items():
+            values = np.array([b[name] for b in self.budgets])
+            ds[name] = ("time", values, {"units": units, "long_name": long_name})
+        state = restart_dataset(run, self.n)
+        state.attrs.update({f"budget_{k}": v for k, v in self.budget.sums.items()})
+        ds = ds.merge(state)
+        ds.attrs.update(state.attrs)
         return Result(ds, run.config) if not complete else _with_metrics(result, ds)
 
     def _flow_dataset(self) -> xr.Dataset:
@@ -169,6 +214,14 @@ class _Recorder:
                         "standard_name": "atmosphere_relative_vorticity",
                     },
                 ),
+                **{
+                    f"flow_velocity_{ax}": (
+                        ("flow_time", "flow_x", "flow_y"),
+                        np.array(self.snaps_u)[:, i],
+                        {"units": "m s-1", "long_name": f"velocity of the flow, {ax}"},
+                    )
+                    for i, ax in enumerate("xy")
+                },
                 "flow_window_x0": (
                     "flow_time",
                     np.array(self.snap_x0),

@@ -85,7 +85,7 @@ def simulate(
     if config.fluid.enabled and config.fluid.model == "navier_stokes":
         refuse_restart_options(reference, initial is not None, t_start)
         return simulate_navier_stokes(config, output=output, initial_state=initial_state,
-                                      handle_signals=handle_signals)  # fmt: skip
+                                      handle_signals=handle_signals, initial=initial)  # fmt: skip
     return _simulate(config, progress, output, initial_state, reference, t_start, handle_signals,
                      initial, per_joint=True)  # fmt: skip
 

@@ -1,0 +1,243 @@
+"""Runs in Navier-Stokes water (fluid.model = "navier_stokes") as every run: the grid's up-front
+checks, restarts carrying the flow state, interrupts, the wake's plots and the momentum and
+energy budgets (docs/fluid.md, "Navier-Stokes water")."""
+
+import numpy as np
+import pytest
+
+from anguilliform.config import load_config
+from anguilliform.driver import coupled_checks
+from anguilliform.driver.coupled import flow_grid
+
+COARSE = {
+    "fluid.model": "navier_stokes",
+    "drive.kind": "prescribed",
+    "fluid.viscosity": 0.05,
+    "fluid.cells_per_length": 32,
+    "fluid.box_length": 3.0,
+    "fluid.box_width": 1.5,
+    "fluid.lattice_viscosity": 0.005,
+    "fluid.flow_output_interval": 0.02,
+    "simulation.output_interval": 0.01,
+}
+
+
+def test_an_under_resolved_tail_is_refused_naming_the_allowed_range():
+    """The tail's half-width (2.19 mm at the last link's midpoint) must span 1/5 cell: 16 cells
+    per 0.21 m give 0.17 cells; the bound is ceil(0.2 * 0.21 / 0.00219) = 20."""
+    g = flow_grid(load_config("control", {**COARSE, "fluid.cells_per_length": 20}))
+    assert g.nx == 60
+    with pytest.raises(
+        ValueError, match=r"^fluid\.cells_per_length = 16: .* 0\.17 cells, .*>= 20$"
+    ):
+        flow_grid(load_config("control", {**COARSE, "fluid.cells_per_length": 16}))
+
+
+def test_a_grid_too_large_for_the_memory_is_refused_before_any_work(monkeypatch):
+    cfg = load_config("control", COARSE)
+    g = flow_grid(cfg)
+    need = coupled_checks.flow_bytes(cfg, g.nx, g.ny, g.dt)
+    # populations (2 buffers + the sub-iterations' copy) alone are 27 doubles per cell
+    assert need > 27 * 8 * g.nx * g.ny
+    monkeypatch.setattr(coupled_checks, "available_memory", lambda: int(2.1 * need))
+    flow_grid(cfg)
+    monkeypatch.setattr(coupled_checks, "available_memory", lambda: int(1.9 * need))
+    with pytest.raises(ValueError, match=r"^fluid\.cells_per_length = 32: .*<= 3[01] \(") as err:
+        flow_grid(cfg)
+    assert "\n" not in str(err.value)
+    from anguilliform import simulate
+
+    with pytest.raises(ValueError, match="GB available"):
+        simulate(cfg)
+
+
+def _coupled(**over):
+    pytest.importorskip("lbmpy", reason="the cfd extra (lbmpy) is not installed")
+    return load_config("control", {**COARSE, **over})
+
+
+def test_a_restarted_run_equals_the_uninterrupted_one(tmp_path):
+    """Split at t1 = 0.026 s (6 flow steps) and continued from the result file to 0.052 s, the
+    run takes the same steps bit for bit: every state it carries is in the file (populations,
+    chain state, the coupling's lagged accelerations, window, clock, integrator step)."""
+    from anguilliform import open_result, simulate
+    from anguilliform.driver.coupled_run import simulate_navier_stokes
+
+    cfg = _coupled(**{"fluid.flow_output_interval": 0.008})
+    dt = flow_grid(cfg).dt
+    t1, t2 = 6 * dt, 12 * dt
+    full = simulate_navier_stokes(cfg, t_end=t2, handle_signals=False).dataset
+    simulate_navier_stokes(cfg, t_end=t1, output=tmp_path / "a.nc", handle_signals=False)
+    first = open_result(tmp_path / "a.nc")
+    assert first.dataset.attrs["flow_outer_steps"] == 6
+    second = simulate_navier_stokes(cfg, t_end=t2, initial=first, handle_signals=False).dataset
+    tail = full.sel(time=slice(float(second.time[0]) - 1e-12, None))
+    assert second.time.size == tail.time.size >= 4
+    for var in ("x", "y", "phi", "vx", "hydro_force_y", "power_to_water", "work_to_water",
+                "viscous_dissipation", "water_kinetic_energy"):  # fmt: skip
+        np.testing.assert_array_equal(second[var].values, tail[var].values, err_msg=var)
+    np.testing.assert_array_equal(second.flow_populations.values, full.flow_populations.values)
+    n = second.flow_time.size
+    assert n >= 2
+    np.testing.assert_array_equal(second.flow_time.values, full.flow_time.values[-n:])
+    np.testing.assert_array_equal(second.vorticity.values, full.vorticity.values[-n:])
+    simulate(load_config("prescribed", {"simulation.t_end": 1.0}), output=tmp_path / "r.nc")
+    with pytest.raises(ValueError, match=r"^initial: the result has no flow state"):
+        simulate(cfg, initial=open_result(tmp_path / "r.nc"))
+
+
+def test_an_interrupt_keeps_the_samples_and_the_restart_state(tmp_path, monkeypatch):
+    """SIGINT during the 4th flow step: the run stops after it, writes what it has (samples and
+    flow state) and raises SimulationInterrupted; the file restarts."""
+    import os
+    import signal
+
+    from anguilliform import open_result
+    from anguilliform.driver.coupled import CoupledRun
+    from anguilliform.driver.coupled_run import simulate_navier_stokes
+    from anguilliform.driver.errors import SimulationInterrupted
+
+    cfg = _coupled(**{"simulation.output_interval": 0.001})
+    step, calls = CoupledRun.step, []
+
+    def step_and_signal(self):
+        calls.append(1)
+        if len(calls) == 4:
+            os.kill(os.getpid(), signal.SIGINT)
+        step(self)
+
+    monkeypatch.setattr(CoupledRun, "step", step_and_signal)
+    # a job started in the background may inherit SIGINT ignored: the run then leaves it ignored
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(SimulationInterrupted, match="interrupted by SIGINT") as err:
+            simulate_navier_stokes(cfg, t_end=0.2, output=tmp_path / "i.nc")
+    finally:
+        signal.signal(signal.SIGINT, old)
+    assert len(calls) == 4
+    ds = open_result(tmp_path / "i.nc").dataset
+    assert ds.time.size == 5 and ds.attrs["flow_outer_steps"] == 4
+    np.testing.assert_array_equal(ds.coupling_state.values, err.value.partial.dataset.state_final)
+    monkeypatch.setattr(CoupledRun, "step", step)
+    more = simulate_navier_stokes(cfg, t_end=6 * flow_grid(cfg).dt, initial=open_result(
+        tmp_path / "i.nc"), handle_signals=False).dataset  # fmt: skip
+    assert more.attrs["flow_outer_steps"] == 6
+
+
+def test_viscous_dissipation_is_the_shear_waves_loss_of_kinetic_energy():
+    """A decaying shear wave u = U sin(2 pi y / L) at the runs' tau = 0.515: once the start from
+    equilibrium populations has relaxed, the kinetic energy each step loses equals the
+    dissipation 2 rho nu S:S from the non-equilibrium stress to 0.1 % (measured 2e-4)."""
+    pytest.importorskip("lbmpy", reason="the cfd extra (lbmpy) is not installed")
+    from anguilliform.driver.coupled_budget import pulled, viscous_dissipation
+    from anguilliform.model.flow import C, Lattice
+
+    def ke(f):
+        return 0.5 * float(np.sum(((f @ C) ** 2).sum(-1) / f.sum(-1)))
+
+    n, tau = 64, 0.515
+    lat = Lattice(n, n, tau)
+    u = np.zeros((n + 2, n + 2, 2))
+    u[..., 0] = 0.01 * np.sin(2 * np.pi * (np.arange(n + 2) - 0.5) / n)[None, :]
+    lat.set_equilibrium(np.ones((n + 2, n + 2)), u)
+    for _ in range(250):
+        lat.step()
+    f0 = lat.f.copy()
+    lat.step()
+    loss = ke(f0[1:-1, 1:-1]) - ke(lat.f[1:-1, 1:-1])
+    assert loss > 0
+    assert viscous_dissipation(pulled(f0), tau) == pytest.approx(loss, rel=1e-3)
+
+
+def test_the_collision_changes_the_kinetic_energy_by_the_object_forces_work():
+    """Per cell the engine's collision removes the momentum F and conserves mass, so the water's
+    kinetic energy changes in it by -F . u_bar, u_bar = (m_post + F / 2) / rho, exactly: the
+    basis of the budgets' work, boundary and sponge terms (a disc moving through still water)."""
+    pytest.importorskip("lbmpy", reason="the cfd extra (lbmpy) is not installed")
+    from anguilliform.driver.coupled_budget import pulled
+    from anguilliform.model.flow import C, Lattice, psm_weight
+
+    lat = Lattice(48, 32, 0.515)
+    x, y = np.meshgrid(np.arange(50) - 0.5, np.arange(34) - 0.5, indexing="ij")
+    eps = np.clip(0.5 - (np.hypot(x - 20, y - 16) - 5), 0, 1)
+    lat.B[...] = psm_weight(eps, lat.tau)
+    lat.ub[..., 1] = np.where(eps > 0, 0.02, 0.0)
+    for _ in range(5):
+        f0 = lat.f.copy()
+        lat.step()
+    fp, f, F = pulled(f0), lat.f[1:-1, 1:-1], lat.F[1:-1, 1:-1]
+    np.testing.assert_allclose(fp @ C - f @ C, F, rtol=0, atol=1e-15)  # momentum removed: F
+    ubar = (f @ C + 0.5 * F) / f.sum(-1)[..., None]
+    kin = lambda g: 0.5 * np.sum(((g @ C) ** 2).sum(-1) / g.sum(-1))
+    work = -float(np.sum(F * ubar))
+    assert abs(work) > 1e-4
+    assert kin(f) - kin(fp) == pytest.approx(work, rel=1e-10)
+
+
+def test_the_coupled_runs_budgets_close():
+    """Prescribed swimmer, 32 cells, 0.43 s from rest (100 flow steps), 6 passes.
+    The water: the work of the body's cells on the water = its kinetic energy change + viscous +
+    boundary dissipation + the sponge's removal + R, R the lattice's non-hydrodynamic loss, in
+    [0, 0.18] of the work (measured 0.131; 0.154 and 0.138 at 48 and 64 cells; dropping the
+    smallest term, the viscous one, gives 0.205). The link loads' work on the water (chain side,
+    over the links' displacements) equals the cells' (at the end-of-step body velocities) to 3 %
+    (measured 1.6 %: the split's time discretisation). The body: the joints' moments' work on the
+    links = the body's kinetic energy change + the work on the water to 1 % (measured 6e-4;
+    dropping the kinetic energy gives 12 %). The whole chain: the drive's
+    work less the elastic storage, the body's damping, both kinetic energies and the water's
+    dissipations is in [0, 0.12] of it (measured 0.076, R plus R_body; dropping the smallest
+    term, the viscous dissipation, gives 0.126). Momentum: body + water + sponge impulse to
+    15 % of the momentum exchanged (measured 7 %), the sponge's share over 15 % of the water's
+    change (dropping it fails)."""
+    from anguilliform.analysis.navier_stokes import budgets
+    from anguilliform.driver.coupled_run import simulate_navier_stokes
+
+    cfg = _coupled()
+    ds = simulate_navier_stokes(cfg, t_end=100 * flow_grid(cfg).dt, handle_signals=False).dataset
+    b = budgets(ds, cfg)
+    w, wa = b["work_to_water"], b["active_work"]
+    assert w > 0 and b["water_kinetic_energy_change"] > 0
+    assert b["viscous_dissipation"] > 0.03 * w and b["boundary_dissipation"] > 0
+    assert b["sponge_energy"] >= 0 and b["body_damping"] > 0
+    assert 0.0 <= b["energy_residual_fraction"] <= 0.18
+    assert b["work_to_water_chain"] == pytest.approx(w, rel=0.03)
+    assert abs(b["body_energy_residual_fraction"]) <= 0.01
+    assert b["body_kinetic_energy_change"] > 0.1 * b["internal_work"]
+    assert 0.0 <= b["total_energy_residual"] <= 0.12 * wa
+    assert b["momentum_residual_fraction"] < 0.15
+    assert abs(b["sponge_impulse_x"]) > 0.15 * abs(b["water_momentum_change_x"])
+
+
+def test_plot_vorticity_and_animate_draw_the_wake(tmp_path):
+    """``plot --vorticity`` writes the wake's figure (vorticity panels with the body outline);
+    ``animate`` of the run draws the vorticity under the body (its frames differ from those of
+    the same run without the flow snapshots); both refuse nothing of a navier_stokes run, and
+    ``plot --vorticity`` of another run is one line naming what is missing."""
+    from typer.testing import CliRunner
+
+    from anguilliform import Result, open_result, simulate
+    from anguilliform.cli import app
+    from anguilliform.driver.coupled_run import simulate_navier_stokes
+    from anguilliform.viz.animation import _rendered
+
+    cfg = _coupled(**{"fluid.flow_output_interval": 0.005})
+    res = simulate_navier_stokes(cfg, t_end=0.05, output=tmp_path / "w.nc", handle_signals=False)
+    ds = res.dataset
+    assert ds.flow_velocity_x.attrs["units"] == "m s-1" and ds.flow_velocity_y.shape == (
+        ds.sizes["flow_time"], ds.sizes["flow_x"], ds.sizes["flow_y"])  # fmt: skip
+    assert float(np.abs(ds.flow_velocity_y).max()) > 0
+    runner = CliRunner()
+    out = runner.invoke(app, ["plot", str(tmp_path / "w.nc"), "--vorticity", "-o",
+                              str(tmp_path / "w.png")])  # fmt: skip
+    assert out.exit_code == 0, out.output
+    assert (tmp_path / "w.png").stat().st_size > 10_000
+    out = runner.invoke(app, ["animate", str(tmp_path / "w.nc"), "-o", str(tmp_path / "w.gif"),
+                              "--every", "4"])  # fmt: skip
+    assert out.exit_code == 0 and (tmp_path / "w.gif").exists(), out.output
+    with_wake = next(_rendered(open_result(tmp_path / "w.nc"), 4, 3.0, None)).copy()
+    full = open_result(tmp_path / "w.nc")
+    bare = Result(full.dataset.drop_vars("vorticity"), full.config)
+    assert not np.array_equal(with_wake, next(_rendered(bare, 4, 3.0, None)))
+    simulate(load_config("prescribed", {"simulation.t_end": 1.0}), output=tmp_path / "r.nc")
+    out = runner.invoke(app, ["plot", str(tmp_path / "r.nc"), "--vorticity"])
+    assert out.exit_code != 0 and "has no vorticity" in out.output
