@@ -92,3 +92,25 @@ def test_cli_restart_equals_uninterrupted_run(tmp_path):
         ["run", "prescribed", "--restart", str(tmp_path / "a.nc"), "-o", str(tmp_path / "a.nc")],
     )
     assert same.exit_code == 2 and "overwrite the restart file" in same.output
+
+
+def test_cli_restart_shorter_than_a_cycle_writes_its_result(tmp_path):
+    """Continuing for half a cycle has no cycle metrics: the result is written, the samples
+    continue the first file's, and the CLI warns in one line instead of failing."""
+    from typer.testing import CliRunner
+
+    from anguilliform.cli import app
+
+    runner = CliRunner()
+    a = runner.invoke(app, ["run", "control", "--t-end", "1", "-o", str(tmp_path / "a.nc")])
+    assert a.exit_code == 0, a.output
+    b = runner.invoke(
+        app,
+        ["run", "control", "--restart", str(tmp_path / "a.nc"), "--t-end", "1.5",
+         "-o", str(tmp_path / "b.nc"), "--plot"],
+    )  # fmt: skip
+    assert b.exit_code == 0, b.output
+    assert "no metrics and no snapshot PNG" in b.output and "Traceback" not in b.output
+    assert not (tmp_path / "b.png").exists()
+    t = open_result(tmp_path / "b.nc").dataset["time"].values
+    assert t[0] == pytest.approx(1.0) and t[-1] == pytest.approx(1.5)

@@ -330,7 +330,10 @@ def per_joint_arrays(
             "long_name": "phase lag, fraction of a cycle: onset -> max convex curvature",
         },
     )
-    work = analysis.work()
+    try:
+        work = analysis.work()
+    except ValueError:  # less than one cycle recorded: no last cycle to integrate over
+        return ds.assign(new)
     for k, name in (
         ("net", "work_per_joint"),
         ("positive", "work_positive_per_joint"),

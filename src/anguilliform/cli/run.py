@@ -172,8 +172,14 @@ def _warn_if_unsteady(metrics: dict[str, Any], config: Config) -> None:
 def _report(
     result: Any, config: Config, path: Path, plot: bool, as_json: bool, info: Callable[..., None]
 ) -> None:
-    """The snapshot PNG (--plot), the not-steady warning, and the metrics (table or JSON)."""
-    metrics = result.metrics()
+    """The snapshot PNG (--plot), the not-steady warning, and the metrics (table or JSON); a run
+    too short for them (a restart of less than one cycle) gets a one-line warning instead."""
+    try:
+        metrics = result.metrics()
+    except ValueError as exc:
+        extra = " and no snapshot PNG (it shows the last cycle)" if plot else ""
+        err.print(f"[yellow]warning:[/] no metrics{extra}: {exc}", highlight=False, soft_wrap=True)
+        return
     if plot:
         from ..viz.plotting import plot_snapshots
 

@@ -128,5 +128,6 @@ def eval_layout(
     keep = inside | on_grid[seg]
     cycle = np.flatnonzero(np.abs(breaks / period - np.round(breaks / period)) < 1e-9)
     nxt = np.searchsorted(cycle, np.arange(breaks.size))
-    stop = np.where(nxt < cycle.size, cycle[np.minimum(nxt, cycle.size - 1)] + 1, breaks.size)
+    ends = np.append(cycle + 1, breaks.size)  # no cycle boundary after i: the last segment
+    stop = ends[nxt]
     return EvalLayout(t, off, keep, stop)
