@@ -180,9 +180,14 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
             else:
                 _hermite((t_eval[i_eval] - t) / h, h, y, F[0], y_new, f_new, Y[:, i_eval])
             i_eval += 1
-        # the next call (segment) starts from the step the controller wanted, not from the
-        # remainder this one was cut to at t1
-        h_last = max(h, h_want) if not rejected else h
+        if since == 0:
+            # the next call starts at the next stimulus switch (or cycle boundary): from the
+            # step the controller proposes after this call's first step, which followed a switch
+            # too (a step carried over from the end of a segment was rejected at most switches);
+            # if that step was cut short to end on t1, from the step the controller wanted
+            h_last = grow(h, en, rejected, ARK4)
+            if t_new >= t1 and not rejected:
+                h_last = max(h_last, h_want)
         t = t_new
         copy_into(y, y_new)
         copy_into(F[0], f_new)

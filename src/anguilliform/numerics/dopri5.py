@@ -56,6 +56,7 @@ def dopri5_steps(t0, t1, y0, t_eval, opts, p):
     err = np.empty(n)
     first = 0  # stage 0 (f at the start) is evaluated once, then carried over (FSAL)
     n_steps = 0
+    n_acc = 0
     while t < t1:
         if n_steps >= max_steps:
             return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, Status.BUDGET)
@@ -117,11 +118,17 @@ def dopri5_steps(t0, t1, y0, t_eval, opts, p):
                     out += h * cj * K[j]
             copy_into(Y[:, i_eval], out)
             i_eval += 1
-        h_last = h
+        h_next = grow(h, en, rejected, DOPRI5)
+        if n_acc == 0:
+            # the next call starts at the next stimulus switch: from the step the controller
+            # proposes after this call's first step, which followed a switch too (the last
+            # step of a call is often cut short to end on t1)
+            h_last = h_next
+        n_acc += 1
         t = t_new
         copy_into(y, y_new)
         copy_into(K[0], K[6])
-        h = grow(h, en, rejected, DOPRI5)
+        h = h_next
     return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, Status.OK)
 
 
