@@ -16,7 +16,8 @@ from ..model.rhs import rhs_kernel
 from ..model.state import mechanics_offsets
 from .arrays import copy_into
 from .contract import Outcome
-from .control import ARK4, accepted, grow, rms_norm, shrink, step_end, to_end, too_small
+from .control import (ARK4, accepted, grow, restarts_at_switches, rms_norm, shrink, step_end,
+                      to_end, too_small)
 from .status import Status
 from .tableaux import ARK436L2SA
 from .wsolve import chain_solve, w_factor, w_workspace
@@ -89,6 +90,7 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
     kap0 = np.empty(n - 1)  # the prescribed curvature at t_n and at the stage (1/m)
     kap = np.empty(n - 1)
     pr = p.terms.prescribed
+    switched = restarts_at_switches(p)
     forced = pr.on
     hl = p.chain.h
     t = t0
@@ -180,11 +182,15 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
             else:
                 _hermite((t_eval[i_eval] - t) / h, h, y, F[0], y_new, f_new, Y[:, i_eval])
             i_eval += 1
-        if since == 0:
-            # the next call starts at the next stimulus switch (or cycle boundary): from the
-            # step the controller proposes after this call's first step, which followed a switch
-            # too (a step carried over from the end of a segment was rejected at most switches);
-            # if that step was cut short to end on t1, from the step the controller wanted
+        if not switched:
+            # the next call (segment) starts from the step the controller wanted, not from the
+            # remainder this one was cut to at t1
+            h_last = max(h, h_want) if not rejected else h
+        elif since == 0:
+            # the next call starts at a stimulus switch: from the step the controller proposes
+            # after this call's first step, which followed a switch too (the step carried over
+            # from a segment's end was rejected at most switches); if that step was cut short to
+            # end on t1, from the step the controller wanted
             h_last = grow(h, en, rejected, ARK4)
             if t_new >= t1 and not rejected:
                 h_last = max(h_last, h_want)

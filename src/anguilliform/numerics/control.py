@@ -89,6 +89,16 @@ def rkc_grow(h, err, c):
 
 
 @njit(inline="always", error_model="numpy")
+def restarts_at_switches(p):
+    """Whether the calls of a run end at stimulus switches (the square-wave muscle drive, spec
+    §6: ``driver.plan.segment_breaks``): then dopri5 and ark4 start the next call from the step
+    their controller proposed after this call's first step, which followed a switch too, instead
+    of from its last step. The first step after a switch is set by the onset there (spec §5: the
+    calcium's rate jumps), the last by the segment's end (often cut short to end on t1)."""
+    return p.terms.muscles.on and not p.terms.cpg.on
+
+
+@njit(inline="always", error_model="numpy")
 def to_end(t, h, t1):
     """The step (s) from t towards t1: h, or t1 - t if t + h reaches t1 or stops short of it by
     less than 1e-12 (relative, at least to 1 s), so that no sliver of a step is left."""

@@ -11,7 +11,8 @@ from numba import njit
 from ..model.rhs import rhs_kernel
 from .arrays import copy_into
 from .contract import Outcome
-from .control import DOPRI5, accepted, grow, rms_norm, shrink, step_end, to_end, too_small
+from .control import (DOPRI5, accepted, grow, restarts_at_switches, rms_norm, shrink, step_end,
+                      to_end, too_small)
 from .status import Status
 from .tableaux import DORMAND_PRINCE
 
@@ -57,6 +58,7 @@ def dopri5_steps(t0, t1, y0, t_eval, opts, p):
     first = 0  # stage 0 (f at the start) is evaluated once, then carried over (FSAL)
     n_steps = 0
     n_acc = 0
+    switched = restarts_at_switches(p)
     while t < t1:
         if n_steps >= max_steps:
             return Outcome(Y, i_eval, y, t, h_last, h, nfev, n_steps, Status.BUDGET)
@@ -119,10 +121,12 @@ def dopri5_steps(t0, t1, y0, t_eval, opts, p):
             copy_into(Y[:, i_eval], out)
             i_eval += 1
         h_next = grow(h, en, rejected, DOPRI5)
-        if n_acc == 0:
-            # the next call starts at the next stimulus switch: from the step the controller
-            # proposes after this call's first step, which followed a switch too (the last
-            # step of a call is often cut short to end on t1)
+        if not switched:
+            h_last = h
+        elif n_acc == 0:
+            # the next call starts at a stimulus switch: from the step the controller proposes
+            # after this call's first step, which followed a switch too (the last step of a
+            # call is often cut short to end on t1)
             h_last = h_next
         n_acc += 1
         t = t_new
