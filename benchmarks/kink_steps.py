@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import itertools
 import tempfile
 import tomllib
 from pathlib import Path
@@ -27,7 +28,6 @@ import numpy as np
 import anguilliform
 from anguilliform import load_config, simulate
 from anguilliform.driver import loop as SIM
-from anguilliform.model import Swimmer
 
 _ANCHOR = "            en = rms_norm(err, y, y_new, rtol, atol)\n"
 _PROBE = """            if n_log[0] < log.shape[0] and mp_on:
@@ -104,7 +104,11 @@ def probe(method: str):
     src = (Path(anguilliform.__file__).parent / "numerics" / fname).read_text()
     sig = f"def {method}_steps(t0, t1, y0, t_eval, opts, p):\n"
     head = f'@njit(inline="always", error_model="numpy")\n{sig}'
-    body_start = '    """:func:`' + method + "` without its unused ``work`` argument (the same returns).\"\"\"\n"
+    body_start = (
+        '    """:func:`'
+        + method
+        + '` without its unused ``work`` argument (the same returns)."""\n'
+    )
     for anchor in (_ANCHOR, head, body_start):
         if anchor not in src:
             raise SystemExit(f"numerics/{fname} changed: update benchmarks/kink_steps.py")
@@ -151,11 +155,10 @@ def run(preset: str, n: int, method: str, t_end: float, sets: list[str]):
     return log[: n_log[0]], res, cfg
 
 
-def summarise(log: np.ndarray, res, label: str, t_skip: float) -> dict:
+def summarise(log: np.ndarray, label: str, t_skip: float) -> dict:
     """Counts of attempts and rejections by what they coincide with, and the accepted steps."""
     log = log[log[:, 0] >= t_skip]
-    t, h, en, acc, t0, nf, nc, amp = log.T[:8]
-    span = res.dataset.attrs.get("t_end", None)
+    t, h, _, acc, t0, nf, nc, amp, _, bb = log.T
     seg = np.unique(t0)
     # attempts of each call, in order; the first accepted step of a call and what precedes it
     first_call = np.r_[True, t0[1:] != t0[:-1]]
@@ -186,7 +189,10 @@ def summarise(log: np.ndarray, res, label: str, t_skip: float) -> dict:
         ("first step(s) after a switch", at_switch),
         ("2nd-4th accepted step after a switch", early & ~at_switch),
         ("later, straddling a kink (lambda Caf > 0.05)", ~at_switch & ~early & strong),
-        ("later, straddling a weak kink (lambda Caf <= 0.05)", ~at_switch & ~early & kink & ~strong),
+        (
+            "later, straddling a weak kink (lambda Caf <= 0.05)",
+            ~at_switch & ~early & kink & ~strong,
+        ),
         ("later, no kink", ~at_switch & ~early & ~kink),
     ]
     print(f"  {'attempts that are':52s} {'attempts':>9s} {'rejected':>9s} {'share of rej.':>13s}")
@@ -201,18 +207,23 @@ def summarise(log: np.ndarray, res, label: str, t_skip: float) -> dict:
     print(f"  accepted steps: median h {np.median(ha):.3g} s; straddling a kink: {ka.sum()} "
           f"({100 * ka.mean():.1f} %), median h {np.median(ha[ka]) if ka.any() else np.nan:.3g} s; "
           f"kink crossings with a clamp: {int((nc[a] > 0).sum())}")  # fmt: skip
+    # does a strong kink inside a step make it fail? (the share among rejected and accepted)
+    vc0 = strong & np.isin(bb, (4 * 1 + 2, 4 * 2 + 1))  # the kink at v_c = 0 (branches 1, 2)
+    for name, m in (("rejected", rej), ("accepted", a)):
+        print(f"  {name} attempts straddling a kink with lambda Caf > 0.05: "
+              f"{100 * (m & strong).sum() / max(1, m.sum()):.1f} % (at v_c = 0: "
+              f"{100 * (m & vc0).sum() / max(1, m.sum()):.1f} %; lambda Caf > 0.5: "
+              f"{100 * (m & (amp > 0.5)).sum() / max(1, m.sum()):.1f} %)")  # fmt: skip
     # step size against time since the switch
     since = t - t0
     bins = [0, 0.5e-3, 1e-3, 2e-3, 4e-3, 8e-3, 1.0]
     print("  time since the switch (ms): median accepted h (ms), attempts, rejected")
-    for lo, hi in zip(bins[:-1], bins[1:], strict=True):
+    for lo, hi in itertools.pairwise(bins):
         m = a & (since >= lo) & (since < hi)
         mm = (since >= lo) & (since < hi)
         if mm.any():
             print(f"    [{lo * 1e3:4.1f}, {hi * 1e3:6.1f}): h {np.median(h[m]) * 1e3 if m.any() else np.nan:.3f}, "
                   f"{mm.sum()} attempts, {(mm & rej).sum()} rejected")  # fmt: skip
-    # rejected steps: error ratio of the retry (h^p behaviour) for kink / non-kink
-    out["span"] = span
     # switch spacing
     if len(seg) > 1:
         print(f"  median segment length {np.median(np.diff(seg)) * 1e3:.2f} ms, "
@@ -229,14 +240,17 @@ def main() -> None:
     ap.add_argument("--t-skip", type=float, default=1.0, help="ignore attempts before (s)")
     ap.add_argument("--set", action="append", default=[], help="key=value (TOML value)")
     ap.add_argument("--save", help="write the log (.npy)")
+    ap.add_argument("--load", help="summarise a log written by --save instead of running")
     a = ap.parse_args()
-    log, res, cfg = run(a.preset, a.n, a.method, a.t_end, a.set)
+    if a.load:
+        summarise(np.load(a.load), a.load, a.t_skip)
+        return
+    log, res, _ = run(a.preset, a.n, a.method, a.t_end, a.set)
     if a.save:
         np.save(a.save, log)
-    sim = cfg.simulation
     label = (f"{a.preset}, N = {a.n}, {a.method}, rtol {res.dataset.attrs['rtol']:g}, "
              f"{a.t_end:g} s, nfev {res.dataset.attrs['nfev']}")  # fmt: skip
-    summarise(log, res, label, a.t_skip)
+    summarise(log, label, a.t_skip)
 
 
 if __name__ == "__main__":
