@@ -16,8 +16,17 @@ from ..model.rhs import rhs_kernel
 from ..model.state import mechanics_offsets
 from .arrays import copy_into
 from .contract import Outcome
-from .control import (ARK4, accepted, grow, restarts_at_switches, rms_norm, shrink, step_end,
-                      to_end, too_small)
+from .control import (
+    ARK4,
+    accepted,
+    grow,
+    restarts_at_switches,
+    rms_norm,
+    shrink,
+    step_end,
+    to_end,
+    too_small,
+)
 from .status import Status
 from .tableaux import ARK436L2SA
 from .wsolve import chain_solve, w_factor, w_workspace

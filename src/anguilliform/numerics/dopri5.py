@@ -11,8 +11,17 @@ from numba import njit
 from ..model.rhs import rhs_kernel
 from .arrays import copy_into
 from .contract import Outcome
-from .control import (DOPRI5, accepted, grow, restarts_at_switches, rms_norm, shrink, step_end,
-                      to_end, too_small)
+from .control import (
+    DOPRI5,
+    accepted,
+    grow,
+    restarts_at_switches,
+    rms_norm,
+    shrink,
+    step_end,
+    to_end,
+    too_small,
+)
 from .status import Status
 from .tableaux import DORMAND_PRINCE
 
