@@ -66,8 +66,9 @@ def ark4(t0, t1, y0, t_eval, opts, work, p):
     f(y_{n+1})), is reused as the first stage of the next step.
     The arguments and the :class:`.contract.Outcome` of every method (``work`` unused), h_last
     the step to start the next call with (the last accepted one, or, if that was cut short to end
-    on t1, the step the controller had chosen; rosw returns the step taken); status
-    TOO_MANY_STEPS after ``opts.max_steps`` attempted steps (not resumable), NON_FINITE or
+    on t1, the step the controller had chosen; rosw returns the step taken; where calls end at
+    stimulus switches, the step proposed after the first one: :func:`.control.restarts_at_switches`);
+    status TOO_MANY_STEPS after ``opts.max_steps`` attempted steps (not resumable), NON_FINITE or
     STEP_TOO_SMALL.
     """
     return ark4_steps(t0, t1, y0, t_eval, opts, p)

@@ -34,7 +34,9 @@ class Outcome(NamedTuple):
 
     ``Y[:, :n_eval]`` holds y at ``t_eval[:n_eval]``; (t, y) is where the call stopped (t1 on
     OK). ``h_last`` is the step the next call (segment) starts with: the last accepted step
-    (ark4: the step its controller chose, if the last one was cut short to end on t1);
+    (ark4: the step its controller chose, if the last one was cut short to end on t1); where
+    the calls end at stimulus switches (:func:`.control.restarts_at_switches`; dopri5, ark4) the
+    step the controller proposed after the call's first accepted step;
     ``h_next`` the step proposed after it, to resume a call stopped by BUDGET. ``nfev``
     right-hand-side evaluations, ``n_steps`` step attempts.
     """
