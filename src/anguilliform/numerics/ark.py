@@ -16,7 +16,17 @@ from ..model.rhs import rhs_kernel
 from ..model.state import mechanics_offsets
 from .arrays import copy_into
 from .contract import Outcome
-from .control import ARK4, accepted, grow, rms_norm, shrink, step_end, to_end, too_small
+from .control import (
+    ARK4,
+    accepted,
+    grow,
+    restarts_at_switches,
+    rms_norm,
+    shrink,
+    step_end,
+    to_end,
+    too_small,
+)
 from .status import Status
 from .tableaux import ARK436L2SA
 from .wsolve import chain_solve, w_factor, w_workspace
@@ -56,8 +66,9 @@ def ark4(t0, t1, y0, t_eval, opts, work, p):
     f(y_{n+1})), is reused as the first stage of the next step.
     The arguments and the :class:`.contract.Outcome` of every method (``work`` unused), h_last
     the step to start the next call with (the last accepted one, or, if that was cut short to end
-    on t1, the step the controller had chosen; rosw returns the step taken); status
-    TOO_MANY_STEPS after ``opts.max_steps`` attempted steps (not resumable), NON_FINITE or
+    on t1, the step the controller had chosen; rosw returns the step taken; where calls end at
+    stimulus switches, the step proposed after the first one: :func:`.control.restarts_at_switches`);
+    status TOO_MANY_STEPS after ``opts.max_steps`` attempted steps (not resumable), NON_FINITE or
     STEP_TOO_SMALL.
     """
     return ark4_steps(t0, t1, y0, t_eval, opts, p)
@@ -89,6 +100,7 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
     kap0 = np.empty(n - 1)  # the prescribed curvature at t_n and at the stage (1/m)
     kap = np.empty(n - 1)
     pr = p.terms.prescribed
+    switched = restarts_at_switches(p)
     forced = pr.on
     hl = p.chain.h
     t = t0
@@ -180,9 +192,18 @@ def ark4_steps(t0, t1, y0, t_eval, opts, p):
             else:
                 _hermite((t_eval[i_eval] - t) / h, h, y, F[0], y_new, f_new, Y[:, i_eval])
             i_eval += 1
-        # the next call (segment) starts from the step the controller wanted, not from the
-        # remainder this one was cut to at t1
-        h_last = max(h, h_want) if not rejected else h
+        if not switched:
+            # the next call (segment) starts from the step the controller wanted, not from the
+            # remainder this one was cut to at t1
+            h_last = max(h, h_want) if not rejected else h
+        elif since == 0:
+            # the next call starts at a stimulus switch: from the step the controller proposes
+            # after this call's first step, which followed a switch too (the step carried over
+            # from a segment's end was rejected at most switches); if that step was cut short to
+            # end on t1, from the step the controller wanted
+            h_last = grow(h, en, rejected, ARK4)
+            if t_new >= t1 and not rejected:
+                h_last = max(h_last, h_want)
         t = t_new
         copy_into(y, y_new)
         copy_into(F[0], f_new)
