@@ -1,4 +1,5 @@
 import os
+import signal
 
 import pytest
 from hypothesis import settings
@@ -17,6 +18,10 @@ def pytest_configure(config):
     """Before any test compiles a kernel: an edited term must not run through a stale cached rhs
     (runs do this themselves; tests that call the kernels directly need it here)."""
     drop_stale_kernels()
+    # A shell starts background jobs with SIGINT ignored, and runs keep an ignored SIGINT ignored
+    # (driver/signals.py): the interrupt tests need the interpreter's own handler.
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture
