@@ -136,6 +136,20 @@ class Lattice:
         inner = self.f[1:-1, 1:-1]
         inner[...] = np.roll(inner, -k, axis=0)
 
+    def incoming(self, i0: int, i1: int, j0: int, j1: int) -> tuple[np.ndarray, np.ndarray]:
+        """Density (i1 - i0, j1 - j0) and momentum (i1 - i0, j1 - j0, 2) of the populations the
+        next :meth:`step` collides in the cells [i0, i1) x [j0, j1) (ghost-layer indices, inside
+        1 .. n): the stored ones streamed in (the kernel pulls f_q from x - c_q), lattice units."""
+        self._ghosts()
+        rho = np.zeros((i1 - i0, j1 - j0))
+        j = np.zeros((i1 - i0, j1 - j0, 2))
+        for q, (cx, cy) in enumerate(C):
+            fq = self.f[i0 - cx : i1 - cx, j0 - cy : j1 - cy, q]
+            rho += fq
+            j[..., 0] += cx * fq
+            j[..., 1] += cy * fq
+        return rho, j
+
     def density(self) -> np.ndarray:
         """(nx, ny) density (lattice units)."""
         return self.f[1:-1, 1:-1].sum(axis=-1)

@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["Outline", "link_loads", "outline"]
+__all__ = ["Outline", "link_loads", "outline", "tube_outline"]
 
 
 class Outline(NamedTuple):
@@ -77,3 +77,44 @@ def link_loads(o: Outline, force: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
     fy = force[..., 1].ravel()[inside]
     tq = o.rx.ravel()[inside] * fy - o.ry.ravel()[inside] * fx
     return (np.bincount(k, fx, n), np.bincount(k, fy, n), np.bincount(k, tq, n))
+
+
+def tube_outline(
+    shape: tuple[int, int], x0: float, dx: float, px: np.ndarray, py: np.ndarray,
+    ux: np.ndarray, uy: np.ndarray, om: np.ndarray, b: np.ndarray,
+) -> Outline:  # fmt: skip
+    """The outline of a body given by a dense midline: points (px, py) (M,) m, ordered head to
+    tail and spaced well below dx, each with velocity (ux, uy) (M,) m/s, cross-section angular
+    velocity om (M,) rad/s and half-width b (M,) m. A cell is owned by its nearest midline point
+    p (KD-tree), d = |r - p| - b(p) its signed distance, eps and the cell velocity
+    u(p) + om(p) x (r - p) as in :func:`outline`. Same grid convention as :func:`outline`."""
+    from scipy.spatial import cKDTree
+
+    eps = np.zeros(shape)
+    owner = np.full(shape, -1, dtype=np.int64)
+    u = np.zeros((*shape, 2))
+    rx = np.zeros(shape)
+    ry = np.zeros(shape)
+    pad = float(b.max()) + 2 * dx
+    i0 = max(int(np.floor((px.min() - pad - x0) / dx + 0.5)), 0)
+    i1 = min(int(np.ceil((px.max() + pad - x0) / dx + 0.5)) + 1, shape[0])
+    j0 = max(int(np.floor((py.min() - pad) / dx + 0.5)), 0)
+    j1 = min(int(np.ceil((py.max() + pad) / dx + 0.5)) + 1, shape[1])
+    if i1 <= i0 or j1 <= j0:
+        return Outline(eps, owner, u, rx, ry)
+    X, Y = np.meshgrid(
+        x0 + (np.arange(i0, i1) - 0.5) * dx, (np.arange(j0, j1) - 0.5) * dx, indexing="ij"
+    )
+    dist, k = cKDTree(np.column_stack([px, py])).query(np.column_stack([X.ravel(), Y.ravel()]))
+    k = k.reshape(X.shape)
+    e = np.clip(0.5 - (dist.reshape(X.shape) - b[k]) / dx, 0.0, 1.0)
+    inside = e > 0
+    box = (slice(i0, i1), slice(j0, j1))
+    dxp, dyp = X - px[k], Y - py[k]
+    eps[box] = e
+    owner[box] = np.where(inside, k, -1)
+    u[(*box, 0)] = np.where(inside, ux[k] - om[k] * dyp, 0.0)
+    u[(*box, 1)] = np.where(inside, uy[k] + om[k] * dxp, 0.0)
+    rx[box] = np.where(inside, dxp, 0.0)
+    ry[box] = np.where(inside, dyp, 0.0)
+    return Outline(eps, owner, u, rx, ry)

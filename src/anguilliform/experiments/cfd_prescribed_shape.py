@@ -1,0 +1,245 @@
+"""A self-propelled 2-D anguilliform swimmer of prescribed body shape on the lbmpy flow
+(docs/fluid_validation.md): the validation of the engine and immersed-outline approach of
+``fluid.model = "navier_stokes"`` against published self-propelled speeds.
+
+The midline shape in the body frame is imposed (:mod:`~anguilliform.model.midline`: Carling et
+al. 1998 kinematics and body); only the rigid motion (x, y, theta) of the body frame is free.
+Body density = water density. Each lattice step:
+
+1. the body's outline at t^n (:func:`~anguilliform.model.immersed.tube_outline`): solid
+   fraction eps and body velocity u_b = U + Omega x r + u_def (rigid + deformation) on the
+   cells, the PSM boundary velocity (:mod:`~anguilliform.model.flow`);
+2. one engine step;
+3. the fluid-momentum projection of constraint-based immersed boundary methods (Sharma &
+   Patankar 2005; Bhalla et al. 2013, their eqs. for U_r and W_r): the rigid velocity (U, V,
+   Omega) is the one whose linear and angular momentum over the body region (cells weighted by
+   eps rho) equal those of the fluid there less the deformation velocity's, i.e. the weighted
+   least-squares rigid fit to u - u_def (a 3 x 3 solve);
+4. the body frame moves by (U, V, Omega) dt.
+
+The body is not integrated by Newton's law with the fluid's force: its velocity is a weighted
+average of the fluid velocity, so the water's added mass (larger than the body's in 2-D at
+density ratio 1, where explicit m a = F_fluid diverges) enters nowhere as a lagged force.
+
+Lattice units inside (cell dx = 1, step dt = 1); the results are in body lengths L and periods T.
+Reynolds number Re = L^2 / (T nu) (Carling et al.; Kern & Koumoutsakos), lattice viscosity
+nu_lat = N c / Re for N cells per L and wave speed c = L/T in lattice units.
+
+    python -m anguilliform.experiments.cfd_prescribed_shape --cells 32 48 64 --cycles 6
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from typing import NamedTuple
+
+import numpy as np
+
+from ..model.flow import Lattice, psm_weight
+from ..model.immersed import Outline, tube_outline
+from ..model.midline import midline
+
+__all__ = ["PrescribedSwimmer", "SwimResult", "observed_order", "swim"]
+
+MAX_LATTICE_SPEED = 0.2  # largest boundary speed allowed (dx/dt; Mach 0.35)
+
+
+class SwimResult(NamedTuple):
+    cells: int  # N, cells per body length
+    reynolds: float  # L^2 / (T nu) (-)
+    cycles: int
+    cycle_speed: list[float]  # forward distance per cycle, each cycle (L per T)
+    speed: float  # mean of the last two cycles (L/T); = slip U/V since the wavelength is L
+    lateral_speed: float  # |mean lateral velocity| over the last two cycles (L/T)
+    heading: float  # final heading of the body frame (rad; 0 = initial, swimming to -x)
+    momentum_drift: float  # max |total lattice momentum| / (body mass * L/T) (-)
+    cpu: float  # CPU time (s; the machine shared)
+    steps: int
+
+
+class PrescribedSwimmer:
+    """The swimmer and its flow: ``cells`` N per body length, ``reynolds`` L^2/(T nu),
+    ``wave_speed`` c = L/T in lattice units (the tail moves at up to about 1.3 c), a periodic
+    box ``box`` (length, width) in L with a sponge ``sponge`` L wide at its x ends (0: none),
+    ``direction`` +1 the wave head to tail (forward), -1 reversed."""
+
+    def __init__(
+        self, cells: int, reynolds: float, wave_speed: float = 0.08,
+        box: tuple[float, float] = (4.0, 2.0), sponge: float = 0.4, direction: float = 1.0,
+        weighting: str = "fraction",
+    ):  # fmt: skip
+        if not 8 <= cells <= 1024:
+            raise ValueError(f"cells = {cells} per body length outside [8, 1024]")
+        if not 0 < wave_speed <= 0.12:
+            raise ValueError(f"wave_speed = {wave_speed} dx/dt outside (0, 0.12]")
+        if not reynolds > 0:
+            raise ValueError(f"reynolds = {reynolds} must be > 0")
+        if not (box[0] >= 1.5 and box[1] >= 0.5):
+            raise ValueError(f"box = {box} L: needs length >= 1.5 and width >= 0.5")
+        if not 0 <= sponge < 0.25 * box[0]:
+            raise ValueError(f"sponge = {sponge} L outside [0, box length / 4)")
+        if weighting not in ("fraction", "noble"):
+            raise ValueError(f"weighting = {weighting!r}: 'fraction' or 'noble'")
+        self.weighting = weighting
+        if direction not in (1.0, -1.0):
+            raise ValueError(f"direction = {direction}: +1 or -1")
+        self.n, self.c, self.re, self.direction = int(cells), float(wave_speed), reynolds, direction
+        self.period = self.n / self.c  # steps per cycle
+        nu = self.n * self.c / reynolds
+        self.lat = Lattice(int(round(box[0] * cells)), int(round(box[1] * cells)), 3 * nu + 0.5)
+        nx, ny = self.lat.nx, self.lat.ny
+        self.s = np.linspace(0.0, 1.0, 4 * self.n + 1)  # midline samples, dx/4 apart
+        self.target = 0.35 * nx  # the centroid's place in the window (cells)
+        self.x0 = 0.0  # window offset (cells)
+        self.pos = np.array([self.target, 0.5 * ny, 0.0])  # centroid x, y (cells), heading
+        self.vel = np.zeros(3)  # U, V (dx/dt), Omega (rad/step)
+        self.t = 0  # steps
+        x = np.arange(nx + 2) - 0.5
+        xs = np.minimum(x, nx - x) / max(sponge * cells, 1e-9)
+        sp = np.where(xs < 1, 0.5 * (1 - xs) ** 2, 0.0) if sponge > 0 else 0.0 * x
+        self.sponge = sp[:, None] * np.ones(ny + 2)
+        xc, yc = np.meshgrid(x, np.arange(ny + 2) - 0.5, indexing="ij")
+        self.cell_x, self.cell_y = xc, yc
+        self.mass = float(np.sum(self.outline().eps))  # body mass (lattice density 1)
+
+    def outline(self) -> Outline:
+        """The body's cells at the current step with u_b = rigid + deformation (dx/dt)."""
+        sh = midline(self.s, self.t / self.period, self.direction)
+        n, (cx, cy, th), (uu, vv, om) = self.n, self.pos, self.vel
+        c, s = np.cos(th), np.sin(th)
+        qx, qy = n * (c * sh.x - s * sh.y), n * (s * sh.x + c * sh.y)  # rotated, cells
+        ux = uu - om * qy + self.c * (c * sh.u - s * sh.v)
+        uy = vv + om * qx + self.c * (s * sh.u + c * sh.v)
+        shape = (self.lat.nx + 2, self.lat.ny + 2)
+        return tube_outline(shape, self.x0, 1.0, cx + qx, cy + qy, ux, uy,
+                            om + sh.theta_dot / self.period, n * sh.b)  # fmt: skip
+
+    def step(self) -> None:
+        """Steps 1-4 of the module docstring."""
+        lat, o = self.lat, self.outline()
+        b = o.eps if self.weighting == "fraction" else psm_weight(o.eps, lat.tau)
+        old, self.vel = self.vel, self.project(o, b)
+        if not np.all(np.isfinite(self.vel)):
+            raise FloatingPointError(f"non-finite rigid velocity at step {self.t}")
+        ub = o.u + self.rigid(self.vel - old)  # the deformation kept, the rigid part replaced
+        umax = float(np.abs(np.where((o.eps > 0)[..., None], ub, 0.0)).max())
+        if umax > MAX_LATTICE_SPEED:
+            raise FloatingPointError(
+                f"body speed {umax:.3g} dx/dt at step {self.t} exceeds {MAX_LATTICE_SPEED}"
+            )
+        lat.B[...] = np.maximum(b, self.sponge)
+        lat.ub[...] = np.where((o.eps > 0)[..., None], ub, 0.0)
+        lat.step()
+        self.pos = self.pos + self.vel
+        self.t += 1
+        k = int(np.floor(self.pos[0] - self.x0 - self.target + 0.5))
+        if k:
+            lat.roll(k)
+            self.x0 += k
+
+    def arms(self) -> tuple[np.ndarray, np.ndarray]:
+        """(nx + 2, ny + 2) lever arms x, y of the cells from the centroid (cells)."""
+        return self.x0 + self.cell_x - self.pos[0], self.cell_y - self.pos[1]
+
+    def rigid(self, v: np.ndarray) -> np.ndarray:
+        """(nx + 2, ny + 2, 2) the rigid velocity field (U - Omega ry, V + Omega rx)."""
+        rx, ry = self.arms()
+        return np.stack([v[0] - v[2] * ry, v[1] + v[2] * rx], axis=-1)
+
+    def project(self, o: Outline, b: np.ndarray) -> np.ndarray:
+        """(U, V, Omega): the rigid motion whose linear and angular momentum over the body
+        region, cells weighted by the PSM weight B rho, equal the fluid's there (the velocity
+        entering this step's collision) less the deformation velocity's. The PSM solid
+        collision changes a cell's momentum by B rho (u_b - u), so these weights make the net
+        force and torque of the step on the fluid zero: fluid + body momentum is conserved."""
+        ii, jj = np.nonzero(b > 0)
+        i0, i1 = max(ii.min(), 1), min(ii.max() + 1, self.lat.nx + 1)
+        j0, j1 = max(jj.min(), 1), min(jj.max() + 1, self.lat.ny + 1)
+        sl = (slice(i0, i1), slice(j0, j1))
+        rho, mom = self.lat.incoming(i0, i1, j0, j1)
+        m = b[sl] > 0
+        w = (b[sl] * rho)[m]
+        u = mom[m] / rho[m][:, None]
+        rx, ry = (r[sl][m] for r in self.arms())
+        ud = (o.u - self.rigid(self.vel))[sl][m]  # the deformation velocity on the cells
+        fx, fy = u[:, 0] - ud[:, 0], u[:, 1] - ud[:, 1]
+        a = np.array([
+            [w.sum(), 0.0, -(w * ry).sum()],
+            [0.0, w.sum(), (w * rx).sum()],
+            [-(w * ry).sum(), (w * rx).sum(), (w * (rx * rx + ry * ry)).sum()],
+        ])  # fmt: skip
+        rhs = np.array([(w * fx).sum(), (w * fy).sum(), (w * (rx * fy - ry * fx)).sum()])
+        return np.linalg.solve(a, rhs)
+
+    def momentum(self) -> np.ndarray:
+        """Total momentum of the lattice (fluid and body region), (2,) lattice units."""
+        return self.lat.momentum().sum(axis=(0, 1))
+
+
+def swim(
+    cells: int, reynolds: float, cycles: int = 6, wave_speed: float = 0.08,
+    box: tuple[float, float] = (4.0, 2.0), sponge: float = 0.4, direction: float = 1.0,
+) -> SwimResult:  # fmt: skip
+    """Run the swimmer from rest for ``cycles`` periods (parameters of
+    :class:`PrescribedSwimmer`); the centroid is sampled at every period's end."""
+    if cycles < 1:
+        raise ValueError(f"cycles = {cycles} must be >= 1")
+    t0 = time.process_time()
+    sw = PrescribedSwimmer(cells, reynolds, wave_speed, box, sponge, direction)
+    marks = [sw.pos.copy()]
+    drift, last = 0.0, []
+    scale = sw.mass * sw.c
+    for k in range(1, cycles + 1):
+        while sw.t < round(k * sw.period):
+            sw.step()
+            if k > cycles - 2:
+                last.append(sw.vel[:2].copy())
+            if sw.t % 50 == 0:
+                drift = max(drift, float(np.abs(sw.momentum()).max()) / scale)
+        marks.append(sw.pos.copy())
+    p = np.array(marks)
+    d, th = np.diff(p[:, :2], axis=0), 0.5 * (p[1:, 2] + p[:-1, 2])
+    fwd = -(d[:, 0] * np.cos(th) + d[:, 1] * np.sin(th)) / sw.n  # L per cycle, towards the head
+    v = np.array(last).mean(axis=0) / sw.c
+    lateral = abs(float(-v[0] * np.sin(p[-1, 2]) + v[1] * np.cos(p[-1, 2])))
+    return SwimResult(
+        sw.n, float(reynolds), cycles, [float(f) for f in fwd], float(fwd[-2:].mean()),
+        lateral, float(p[-1, 2]), drift, time.process_time() - t0, sw.t,
+    )  # fmt: skip
+
+
+def observed_order(coarse: float, medium: float, fine: float, ratio: float) -> float:
+    """Observed order p of three grids refined by a constant ``ratio``:
+    ln(|f1 - f2| / |f2 - f3|) / ln(ratio); nan when the differences are not monotone."""
+    d1, d2 = medium - coarse, fine - medium
+    if d1 == 0 or d2 == 0 or d1 * d2 < 0:
+        return float("nan")
+    return float(np.log(abs(d1) / abs(d2)) / np.log(ratio))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--cells", type=int, nargs="+", default=[32, 48, 64])
+    ap.add_argument("--reynolds", type=float, default=7142.0)
+    ap.add_argument("--cycles", type=int, default=6)
+    ap.add_argument("--wave-speed", type=float, default=0.08)
+    ap.add_argument("--box", type=float, nargs=2, default=[4.0, 2.0])
+    ap.add_argument("--sponge", type=float, default=0.4)
+    ap.add_argument("--reverse", action="store_true", help="wave tail to head")
+    a = ap.parse_args()
+    rows = []
+    for n in a.cells:
+        r = swim(n, a.reynolds, a.cycles, a.wave_speed, tuple(a.box), a.sponge,
+                 -1.0 if a.reverse else 1.0)  # fmt: skip
+        rows.append(r)
+        print(json.dumps(r._asdict()), flush=True)
+    if len(rows) == 3:
+        ratio = rows[1].cells / rows[0].cells
+        p = observed_order(*(r.speed for r in rows), ratio)
+        print(json.dumps({"observed_order_speed": p, "ratio": ratio}))
+
+
+if __name__ == "__main__":
+    main()
