@@ -100,37 +100,46 @@ class PrescribedSwimmer:
         xs = np.minimum(x, nx - x) / max(sponge * cells, 1e-9)
         sp = np.where(xs < 1, 0.5 * (1 - xs) ** 2, 0.0) if sponge > 0 else 0.0 * x
         self.sponge = sp[:, None] * np.ones(ny + 2)
-        xc, yc = np.meshgrid(x, np.arange(ny + 2) - 0.5, indexing="ij")
-        self.cell_x, self.cell_y = xc, yc
+        self.lat.B[...] = self.sponge
+        self.box = (slice(1, 1), slice(1, 1))  # the body's sub-grid (ghost-layer indices)
         self.mass = float(np.sum(self.outline().eps))  # body mass (lattice density 1)
 
     def outline(self) -> Outline:
-        """The body's cells at the current step with u_b = rigid + deformation (dx/dt)."""
+        """The body's cells at the current step with u_b = rigid + deformation (dx/dt), on the
+        sub-grid ``self.box`` around the body (set here)."""
         sh = midline(self.s, self.t / self.period, self.direction)
         n, (cx, cy, th), (uu, vv, om) = self.n, self.pos, self.vel
         c, s = np.cos(th), np.sin(th)
         qx, qy = n * (c * sh.x - s * sh.y), n * (s * sh.x + c * sh.y)  # rotated, cells
         ux = uu - om * qy + self.c * (c * sh.u - s * sh.v)
         uy = vv + om * qx + self.c * (s * sh.u + c * sh.v)
-        shape = (self.lat.nx + 2, self.lat.ny + 2)
-        return tube_outline(shape, self.x0, 1.0, cx + qx, cy + qy, ux, uy,
+        px, py, pad = cx + qx, cy + qy, n * float(sh.b.max()) + 3
+        i0 = max(int(np.floor(px.min() - pad - self.x0)), 1)
+        i1 = min(int(np.ceil(px.max() + pad - self.x0)) + 1, self.lat.nx + 1)
+        j0 = max(int(np.floor(py.min() - pad)), 1)
+        j1 = min(int(np.ceil(py.max() + pad)) + 1, self.lat.ny + 1)
+        self.box = (slice(i0, i1), slice(j0, j1))
+        return tube_outline((i1 - i0, j1 - j0), self.x0 + i0, 1.0, px, py - j0, ux, uy,
                             om + sh.theta_dot / self.period, n * sh.b)  # fmt: skip
 
     def step(self) -> None:
         """Steps 1-4 of the module docstring."""
-        lat, o = self.lat, self.outline()
+        lat, prev = self.lat, self.box
+        o = self.outline()
         b = o.eps if self.weighting == "fraction" else psm_weight(o.eps, lat.tau)
         old, self.vel = self.vel, self.project(o, b)
         if not np.all(np.isfinite(self.vel)):
             raise FloatingPointError(f"non-finite rigid velocity at step {self.t}")
-        ub = o.u + self.rigid(self.vel - old)  # the deformation kept, the rigid part replaced
-        umax = float(np.abs(np.where((o.eps > 0)[..., None], ub, 0.0)).max())
+        inside = (o.eps > 0)[..., None]
+        ub = np.where(inside, o.u + self.rigid(self.vel - old), 0.0)  # rigid part replaced
+        umax = float(np.abs(ub).max())
         if umax > MAX_LATTICE_SPEED:
             raise FloatingPointError(
                 f"body speed {umax:.3g} dx/dt at step {self.t} exceeds {MAX_LATTICE_SPEED}"
             )
-        lat.B[...] = np.maximum(b, self.sponge)
-        lat.ub[...] = np.where((o.eps > 0)[..., None], ub, 0.0)
+        lat.B[prev], lat.ub[prev] = self.sponge[prev], 0.0
+        lat.B[self.box] = np.maximum(b, self.sponge[self.box])
+        lat.ub[self.box] = ub
         lat.step()
         self.pos = self.pos + self.vel
         self.t += 1
@@ -140,11 +149,14 @@ class PrescribedSwimmer:
             self.x0 += k
 
     def arms(self) -> tuple[np.ndarray, np.ndarray]:
-        """(nx + 2, ny + 2) lever arms x, y of the cells from the centroid (cells)."""
-        return self.x0 + self.cell_x - self.pos[0], self.cell_y - self.pos[1]
+        """Lever arms x, y (cells) from the centroid of the cells of ``self.box``."""
+        bx, by = self.box
+        x = self.x0 + np.arange(bx.start, bx.stop) - 0.5 - self.pos[0]
+        y = np.arange(by.start, by.stop) - 0.5 - self.pos[1]
+        return np.broadcast_to(x[:, None], (x.size, y.size)), np.broadcast_to(y, (x.size, y.size))
 
     def rigid(self, v: np.ndarray) -> np.ndarray:
-        """(nx + 2, ny + 2, 2) the rigid velocity field (U - Omega ry, V + Omega rx)."""
+        """The rigid velocity field (U - Omega ry, V + Omega rx) on ``self.box``, (.., .., 2)."""
         rx, ry = self.arms()
         return np.stack([v[0] - v[2] * ry, v[1] + v[2] * rx], axis=-1)
 
@@ -154,16 +166,13 @@ class PrescribedSwimmer:
         entering this step's collision) less the deformation velocity's. The PSM solid
         collision changes a cell's momentum by B rho (u_b - u), so these weights make the net
         force and torque of the step on the fluid zero: fluid + body momentum is conserved."""
-        ii, jj = np.nonzero(b > 0)
-        i0, i1 = max(ii.min(), 1), min(ii.max() + 1, self.lat.nx + 1)
-        j0, j1 = max(jj.min(), 1), min(jj.max() + 1, self.lat.ny + 1)
-        sl = (slice(i0, i1), slice(j0, j1))
-        rho, mom = self.lat.incoming(i0, i1, j0, j1)
-        m = b[sl] > 0
-        w = (b[sl] * rho)[m]
+        bx, by = self.box
+        rho, mom = self.lat.incoming(bx.start, bx.stop, by.start, by.stop)
+        m = b > 0
+        w = (b * rho)[m]
         u = mom[m] / rho[m][:, None]
-        rx, ry = (r[sl][m] for r in self.arms())
-        ud = (o.u - self.rigid(self.vel))[sl][m]  # the deformation velocity on the cells
+        rx, ry = (r[m] for r in self.arms())
+        ud = (o.u - self.rigid(self.vel))[m]  # the deformation velocity on the cells
         fx, fy = u[:, 0] - ud[:, 0], u[:, 1] - ud[:, 1]
         a = np.array([
             [w.sum(), 0.0, -(w * ry).sum()],
@@ -181,13 +190,14 @@ class PrescribedSwimmer:
 def swim(
     cells: int, reynolds: float, cycles: int = 6, wave_speed: float = 0.08,
     box: tuple[float, float] = (4.0, 2.0), sponge: float = 0.4, direction: float = 1.0,
+    weighting: str = "fraction",
 ) -> SwimResult:  # fmt: skip
     """Run the swimmer from rest for ``cycles`` periods (parameters of
     :class:`PrescribedSwimmer`); the centroid is sampled at every period's end."""
     if cycles < 1:
         raise ValueError(f"cycles = {cycles} must be >= 1")
     t0 = time.process_time()
-    sw = PrescribedSwimmer(cells, reynolds, wave_speed, box, sponge, direction)
+    sw = PrescribedSwimmer(cells, reynolds, wave_speed, box, sponge, direction, weighting)
     marks = [sw.pos.copy()]
     drift, last = 0.0, []
     scale = sw.mass * sw.c
@@ -228,11 +238,12 @@ def main() -> None:
     ap.add_argument("--box", type=float, nargs=2, default=[4.0, 2.0])
     ap.add_argument("--sponge", type=float, default=0.4)
     ap.add_argument("--reverse", action="store_true", help="wave tail to head")
+    ap.add_argument("--weighting", choices=["fraction", "noble"], default="fraction")
     a = ap.parse_args()
     rows = []
     for n in a.cells:
         r = swim(n, a.reynolds, a.cycles, a.wave_speed, tuple(a.box), a.sponge,
-                 -1.0 if a.reverse else 1.0)  # fmt: skip
+                 -1.0 if a.reverse else 1.0, a.weighting)  # fmt: skip
         rows.append(r)
         print(json.dumps(r._asdict()), flush=True)
     if len(rows) == 3:

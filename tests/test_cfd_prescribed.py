@@ -1,0 +1,81 @@
+"""The self-propelled swimmer of prescribed body shape on the lbmpy flow (docs/fluid_validation.md):
+the imposed kinematics, the momentum projection's exact conservation, forward and reversed
+swimming from rest, bad input; the grid-converged speed against the published one (slow)."""
+
+import numpy as np
+import pytest
+
+from anguilliform.model.midline import half_width, midline
+
+S = np.linspace(0.0, 1.0, 801)
+
+
+@pytest.mark.parametrize("t", [0.0, 0.37, 0.81])
+def test_midline_keeps_its_length_and_carries_no_net_momentum(t):
+    sh = midline(S, t)
+    assert np.hypot(np.diff(sh.x), np.diff(sh.y)).sum() == pytest.approx(1.0, abs=1e-5)
+    w = sh.b / sh.b.sum()  # the area weights
+    assert abs(w @ sh.x) < 1e-12 and abs(w @ sh.y) < 1e-12
+    assert abs(w @ sh.u) < 1e-12 and abs(w @ sh.v) < 1e-12
+    # the deformation velocity is the time derivative of the shape (centred differences)
+    p, m = midline(S, t + 1e-5), midline(S, t - 1e-5)
+    assert np.allclose((p.y - m.y) / 2e-5, sh.v, atol=1e-6)
+    assert np.allclose((p.theta - m.theta) / 2e-5, sh.theta_dot, atol=1e-5)
+
+
+def test_half_width_and_amplitude_are_carlings():
+    assert half_width(np.array([0.0, 0.04, 0.52, 1.0])) == pytest.approx([0.0, 0.04, 0.02, 0.0])
+    # the lateral excursion of the tail about the centroid: 0.125 L plus the recoil (< 15 %)
+    tail = [midline(S, t).y[-1] for t in np.linspace(0, 1, 41)]
+    assert 0.125 < 0.5 * (max(tail) - min(tail)) < 0.125 * 1.15
+    # one period later the same shape; the reversed wave is the time-mirrored one
+    assert np.allclose(midline(S, 1.3).y, midline(S, 0.3).y)
+    assert np.allclose(midline(S, 0.3, -1.0).y, midline(S, -0.3).y)
+
+
+lbm = pytest.importorskip("lbmpy", reason="the cfd extra (lbmpy) is not installed")
+
+from anguilliform.experiments.cfd_prescribed_shape import (  # noqa: E402
+    PrescribedSwimmer,
+    observed_order,
+    swim,
+)
+
+
+def test_projection_conserves_fluid_plus_body_momentum():
+    """No sponge, periodic box: the projection makes the step's net force on the fluid zero, so
+    the lattice's total momentum (water and body) stays at its initial zero to round-off while
+    the body's own momentum is of order its mass times the wave speed."""
+    sw = PrescribedSwimmer(24, 1000.0, box=(2.0, 1.0), sponge=0.0)
+    body = []
+    for _ in range(150):
+        sw.step()
+        body.append(np.hypot(*sw.vel[:2]) * sw.mass)
+    scale = sw.mass * sw.c
+    assert np.abs(sw.momentum()).max() < 1e-9 * scale
+    assert max(body) > 1e-2 * scale
+
+
+@pytest.mark.parametrize(("direction", "sign"), [(1.0, 1.0), (-1.0, -1.0)])
+def test_swims_forward_from_rest_and_backward_with_the_reversed_wave(direction, sign):
+    r = swim(24, 1000.0, cycles=2, box=(2.5, 1.0), sponge=0.3, direction=direction)
+    assert sign * r.cycle_speed[-1] > 0.02
+    assert sign * sum(r.cycle_speed) > 0.04
+
+
+@pytest.mark.parametrize(
+    ("kw", "name"),
+    [({"cells": 4}, "cells"), ({"wave_speed": 0.3}, "wave_speed"), ({"reynolds": -1.0}, "reynolds"),
+     ({"direction": 0.5}, "direction"), ({"sponge": 2.0}, "sponge"),
+     ({"weighting": "x"}, "weighting")],
+)  # fmt: skip
+def test_bad_input_names_the_parameter(kw, name):
+    args = {"cells": 24, "reynolds": 1000.0, **kw}
+    with pytest.raises(ValueError, match=name):
+        PrescribedSwimmer(**args)
+
+
+def test_observed_order():
+    # f(h) = 1 + h^2 on h = 1, 1/2, 1/4
+    assert observed_order(2.0, 1.25, 1.0625, 2.0) == pytest.approx(2.0)
+    assert np.isnan(observed_order(1.0, 2.0, 1.0, 2.0))
