@@ -79,3 +79,17 @@ def test_observed_order():
     # f(h) = 1 + h^2 on h = 1, 1/2, 1/4
     assert observed_order(2.0, 1.25, 1.0625, 2.0) == pytest.approx(2.0)
     assert np.isnan(observed_order(1.0, 2.0, 1.0, 2.0))
+
+
+@pytest.mark.slow
+def test_speed_converges_with_the_grid():
+    """Re = 1000, 32 / 48 / 72 cells per length, 10 cycles (about 2 min CPU): the forward speed
+    rises monotonically with the grid and its observed order is that of the first-order outline
+    (one-cell ramp of the signed distance), between 0.5 and 2.5; by the last cycle the speed
+    changes by less than 1 % per cycle (steady)."""
+    runs = [swim(n, 1000.0, cycles=10) for n in (32, 48, 72)]
+    speeds = [r.speed for r in runs]
+    assert speeds[0] < speeds[1] < speeds[2]
+    assert 0.5 < observed_order(*speeds, 1.5) < 2.5
+    for r in runs:
+        assert abs(r.cycle_speed[-1] - r.cycle_speed[-2]) < 0.01 * r.cycle_speed[-1]

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from typing import NamedTuple
 
@@ -190,7 +191,7 @@ class PrescribedSwimmer:
 def swim(
     cells: int, reynolds: float, cycles: int = 6, wave_speed: float = 0.08,
     box: tuple[float, float] = (4.0, 2.0), sponge: float = 0.4, direction: float = 1.0,
-    weighting: str = "fraction",
+    weighting: str = "fraction", progress: bool = False,
 ) -> SwimResult:  # fmt: skip
     """Run the swimmer from rest for ``cycles`` periods (parameters of
     :class:`PrescribedSwimmer`); the centroid is sampled at every period's end."""
@@ -209,6 +210,11 @@ def swim(
             if sw.t % 50 == 0:
                 drift = max(drift, float(np.abs(sw.momentum()).max()) / scale)
         marks.append(sw.pos.copy())
+        if progress:
+            d = marks[-1] - marks[-2]
+            print(f"N={cells} Re={reynolds:g} cycle {k}: {np.hypot(d[0], d[1]) / sw.n:.4f} L "
+                  f"heading {sw.pos[2]:.3f} cpu {time.process_time() - t0:.0f} s",
+                  file=sys.stderr, flush=True)  # fmt: skip
     p = np.array(marks)
     d, th = np.diff(p[:, :2], axis=0), 0.5 * (p[1:, 2] + p[:-1, 2])
     fwd = -(d[:, 0] * np.cos(th) + d[:, 1] * np.sin(th)) / sw.n  # L per cycle, towards the head
@@ -243,7 +249,7 @@ def main() -> None:
     rows = []
     for n in a.cells:
         r = swim(n, a.reynolds, a.cycles, a.wave_speed, tuple(a.box), a.sponge,
-                 -1.0 if a.reverse else 1.0, a.weighting)  # fmt: skip
+                 -1.0 if a.reverse else 1.0, a.weighting, progress=True)  # fmt: skip
         rows.append(r)
         print(json.dumps(r._asdict()), flush=True)
     if len(rows) == 3:
