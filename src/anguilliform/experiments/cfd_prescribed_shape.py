@@ -254,7 +254,9 @@ def main() -> None:
         print(json.dumps(r._asdict()), flush=True)
     if len(rows) == 3:
         ratio = rows[1].cells / rows[0].cells
-        p = observed_order(*(r.speed for r in rows), ratio)
+        same = abs(rows[2].cells / rows[1].cells - ratio) < 1e-9  # a constant refinement ratio
+        f = [r.speed for r in rows]
+        p = observed_order(f[0], f[1], f[2], ratio) if same else float("nan")
         print(json.dumps({"observed_order_speed": p, "ratio": ratio}))
 
 
