@@ -248,11 +248,15 @@ def main() -> None:
     a = ap.parse_args()
     rows = []
     for n in a.cells:
-        r = swim(n, a.reynolds, a.cycles, a.wave_speed, tuple(a.box), a.sponge,
-                 -1.0 if a.reverse else 1.0, a.weighting, progress=True)  # fmt: skip
+        try:
+            r = swim(n, a.reynolds, a.cycles, a.wave_speed, tuple(a.box), a.sponge,
+                     -1.0 if a.reverse else 1.0, a.weighting, progress=True)  # fmt: skip
+        except FloatingPointError as err:  # the engine's instability: report it, go on
+            print(json.dumps({"cells": n, "reynolds": a.reynolds, "unstable": str(err)}))
+            continue
         rows.append(r)
         print(json.dumps(r._asdict()), flush=True)
-    if len(rows) == 3:
+    if len(rows) == 3 == len(a.cells):
         ratio = rows[1].cells / rows[0].cells
         same = abs(rows[2].cells / rows[1].cells - ratio) < 1e-9  # a constant refinement ratio
         f = [r.speed for r in rows]
