@@ -93,3 +93,21 @@ def test_speed_converges_with_the_grid():
     assert 0.5 < observed_order(*speeds, 1.5) < 2.5
     for r in runs:
         assert abs(r.cycle_speed[-1] - r.cycle_speed[-2]) < 0.01 * r.cycle_speed[-1]
+
+
+CARLING_SLIP = 0.77  # Carling, Williams & Bowtell (1998): final mean speed / wave speed
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="the published speed is not reproduced at the grids affordable here "
+    "(docs/fluid_validation.md: 144 cells per length, first-order convergence)",
+)
+def test_speed_at_re_7142_against_carling():
+    """Re = 7142, 144 cells per length (the coarsest grid the TRT engine keeps stable at this
+    Re: Re/N <= 50), 10 cycles (about 10 min CPU). The tolerance is the grid study's: at
+    Re = 1000 the finest grid (72 cells) is 29 % below its Richardson extrapolation (observed
+    order 1.09); halving the cell shrinks that by 2^1.09, to 14 % at 144 cells."""
+    r = swim(144, 7142.0, cycles=10)
+    assert r.speed == pytest.approx(CARLING_SLIP, rel=0.14)
