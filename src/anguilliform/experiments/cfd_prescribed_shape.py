@@ -55,7 +55,8 @@ class SwimResult(NamedTuple):
     speed: float  # mean of the last two cycles (L/T); = slip U/V since the wavelength is L
     lateral_speed: float  # |mean lateral velocity| over the last two cycles (L/T)
     heading: float  # final heading of the body frame (rad; 0 = initial, swimming to -x)
-    momentum_drift: float  # max |total lattice momentum| / (body mass * L/T) (-)
+    momentum_drift: float  # max |total lattice momentum| / (body mass L/T) (-); round-off
+    #                        without a sponge, else the momentum the sponge took out
     cpu: float  # CPU time (s; the machine shared)
     steps: int
 
