@@ -101,13 +101,16 @@ CARLING_SLIP = 0.77  # Carling, Williams & Bowtell (1998): final mean speed / wa
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="the published speed is not reproduced at the grids affordable here "
-    "(docs/fluid_validation.md: 144 cells per length, first-order convergence)",
+    reason="the published speed is not reproduced (docs/fluid_validation.md): at Re = 2000 the "
+    "grid-converged speed is 0.47 +- 0.07; Carling's Re (7142 for the eel2d case) is unstable "
+    "for the TRT engine at every grid affordable here (Re/N >= 50)",
 )
-def test_speed_at_re_7142_against_carling():
-    """Re = 7142, 144 cells per length (the coarsest grid the TRT engine keeps stable at this
-    Re: Re/N <= 50), 10 cycles (about 10 min CPU). The tolerance is the grid study's: at
-    Re = 1000 the finest grid (72 cells) is 29 % below its Richardson extrapolation (observed
-    order 1.09); halving the cell shrinks that by 2^1.09, to 14 % at 144 cells."""
-    r = swim(144, 7142.0, cycles=10)
-    assert r.speed == pytest.approx(CARLING_SLIP, rel=0.14)
+def test_grid_converged_speed_against_carling():
+    """Re = 2000, 48 / 72 / 108 cells per length, 10 cycles (about 4 min CPU): the Richardson
+    extrapolation of the three grids' speeds, with the grid-convergence index of the finest
+    grid (1.25 |f_inf - f_108|, Roache) as the tolerance, against Carling et al.'s 0.77."""
+    f = [swim(n, 2000.0, cycles=10).speed for n in (48, 72, 108)]
+    p = observed_order(*f, 1.5)
+    assert np.isfinite(p)
+    f_inf = f[2] + (f[2] - f[1]) / (1.5**p - 1.0)
+    assert abs(f_inf - CARLING_SLIP) <= 1.25 * abs(f_inf - f[2])
