@@ -8,6 +8,7 @@ import json
 import os
 import subprocess
 import sys
+from typing import Any
 
 import numpy as np
 import pytest
@@ -32,11 +33,13 @@ import importlib, json, sys
 import numpy as np
 from anguilliform import Swimmer, load_config
 from anguilliform.model.rhs import rhs_kernel
+from anguilliform.numerics.kernel_cache import rhs_cached
 sw = Swimmer.from_config(load_config(sys.argv[1]))
 p = sw.kernel_args(np.zeros(2 * sw.n_act))
+before = rhs_cached(p)
 dy = rhs_kernel(0.0, sw.initial_state(), p)
 helpers = json.loads(sys.argv[2])
-out = {}
+out = {"cached before": before, "cached after": rhs_cached(p)}
 for term, where in helpers.items():
     module, name = where.split(":")
     out[term] = len(getattr(importlib.import_module(module), name).signatures)
@@ -44,9 +47,9 @@ print(json.dumps(out))
 """
 
 
-def _compiled_helpers(preset: str, tmp_path) -> dict[str, int]:
+def _compiled_helpers(preset: str, tmp_path) -> dict[str, Any]:
     """{term: number of compiled signatures of its helper} after one rhs call of ``preset``'s
-    swimmer in a fresh process on an empty cache."""
+    swimmer in a fresh process on an empty cache, and ``rhs_cached`` before and after it."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / f"cache-{preset}")}
     run = subprocess.run(
         [sys.executable, "-c", _PROBE, preset, json.dumps(HELPERS)],
@@ -77,4 +80,6 @@ def test_a_switched_off_term_gets_its_off_type_with_the_same_fields() -> None:
 )
 def test_the_rhs_compiles_only_the_terms_a_run_uses(preset, used, tmp_path) -> None:
     compiled = _compiled_helpers(preset, tmp_path)
+    # the cache lacks the rhs before its first call and holds it after (the run's notice)
+    assert compiled.pop("cached before") is False and compiled.pop("cached after") is True
     assert {term for term, n in compiled.items() if n > 0} == used, compiled
