@@ -69,7 +69,7 @@ __all__ = ["Context", "Implicit", "Samples", "Term", "apply_terms", "f64"]
 
 def f64(a: Any) -> np.ndarray:
     """A C-contiguous float64 copy: one array type per parameter field, so that the right-hand
-    side compiles once for every configuration."""
+    side compiles once for every configuration with the same terms switched on."""
     return np.array(a, dtype=np.float64, order="C")
 
 
