@@ -5,8 +5,8 @@ A term is a compiled function ``kernel(params, t, y, dy, ctx)`` with its own par
 typed argument), and a ``build(swimmer)`` that fills that container from a :class:`Swimmer`.
 :func:`anguilliform.model.rhs.rhs_kernel` calls :func:`apply_terms` on the tuple of the registered
 terms' parameters: at compile time it becomes a straight sequence of calls of the kernels of the
-terms that are switched on, one per term, each resolved from the parameter's type and inlined into
-the sequence, which is compiled once as a function of its own. A term switched off (its parameters'
+terms that are switched on, one per term, each resolved from the parameter's type and inlined.
+A term switched off (its parameters'
 ``on`` field False) gets its parameters as the type :meth:`Term.off_type` (the same fields, another
 class): its kernel is left out of the sequence, so a run compiles only the terms it uses (one
 specialisation of the right-hand side per combination of terms switched on; docs/performance.md,
@@ -189,12 +189,12 @@ def apply_terms(terms: Any, t: float, y: np.ndarray, dy: np.ndarray, ctx: Contex
     raise NotImplementedError("apply_terms is resolved by numba inside rhs_kernel")
 
 
-@overload(apply_terms)
+@overload(apply_terms, inline="always")
 def _apply_terms(terms, t, y, dy, ctx):
     # a straight sequence of calls, one per term switched on, generated for the tuple's types at
-    # compile time: each term's kernel (inline="always") is inlined where it is called, and the
-    # sequence is compiled once as its own function (inlining it into rhs_kernel too made numba
-    # compile it in full to type it, then type and lower it again inside rhs_kernel)
+    # compile time: each term's kernel (inline="always") is inlined where it is called. numba
+    # compiles the sequence in full to type it and then again inlined into rhs_kernel; a
+    # separately compiled sequence (one call) compiled faster but measured slower per rhs call
     scope = {}
     lines = ["def impl(terms, t, y, dy, ctx):"]
     for i, ty in enumerate(terms):
