@@ -57,7 +57,7 @@ def test_calibrate_finds_the_root_and_prints_how_to_use_it(fake_runs):
     shipped = load_config("control").muscle.curvature_gain
     assert f"(shipped default: {shipped:.6g})" in text
     assert "ratio 0.5000" in text
-    assert f"{len(fake_runs) - 1} runs" in text  # the root finding's, not the rerun at the root
+    assert f"{len(fake_runs)} runs" in text  # every run made, each c_zeta once
     assert fake_runs[-1] == pytest.approx(float(gain), rel=1e-5)
     assert f"--set muscle.curvature_gain={float(gain):.6g}" in text
 
