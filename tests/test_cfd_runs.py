@@ -73,14 +73,25 @@ def test_a_restarted_run_equals_the_uninterrupted_one(tmp_path):
     second = simulate_navier_stokes(cfg, t_end=t2, initial=first, handle_signals=False).dataset
     tail = full.sel(time=slice(float(second.time[0]) - 1e-12, None))
     assert second.time.size == tail.time.size >= 4
-    for var in ("x", "y", "phi", "vx", "hydro_force_y", "power_to_water", "work_to_water",
-                "viscous_dissipation", "water_kinetic_energy"):  # fmt: skip
+    sampled = [v for v in full.data_vars if full[v].dims[:1] == ("time",)]
+    assert {"hydro_force_x", "hydro_torque", "power_to_water", "viscous_dissipation"} <= set(
+        sampled
+    )
+    for var in sampled:
         np.testing.assert_array_equal(second[var].values, tail[var].values, err_msg=var)
     np.testing.assert_array_equal(second.flow_populations.values, full.flow_populations.values)
     n = second.flow_time.size
     assert n >= 2
     np.testing.assert_array_equal(second.flow_time.values, full.flow_time.values[-n:])
-    np.testing.assert_array_equal(second.vorticity.values, full.vorticity.values[-n:])
+    for var in [v for v in full.data_vars if full[v].dims[:1] == ("flow_time",)]:
+        np.testing.assert_array_equal(second[var].values, full[var].values[-n:], err_msg=var)
+    for other in (
+        {"fluid.cells_per_length": 24},
+        {"fluid.density": 2000.0, "fluid.viscosity": 0.1},
+    ):
+        with pytest.raises(ValueError, match=r"^initial: the result's flow grid"):
+            simulate_navier_stokes(_coupled(**{"fluid.flow_output_interval": 0.008, **other}),
+                                   t_end=t2, initial=first, handle_signals=False)  # fmt: skip
     simulate(load_config("prescribed", {"simulation.t_end": 1.0}), output=tmp_path / "r.nc")
     with pytest.raises(ValueError, match=r"^initial: the result has no flow state"):
         simulate(cfg, initial=open_result(tmp_path / "r.nc"))

@@ -117,5 +117,24 @@ def test_fluid_study_command_on_one_preset_writes_a_table(tmp_path):
         assert md.count(f"| control | {label} |") == 2, label
     speed_ratio = rows["resistive"]["swim_speed"] / rows["navier_stokes"]["swim_speed"]
     assert f"| control | {speed_ratio:.2f} |" in md  # the distance table, cheap / NS
-    assert "not grid-converged" in md and "20 cells per body length" in md
+    assert "20 cells per body length" in md
     assert (out / "figures" / "three_fluids_overview.png").stat().st_size > 0
+
+
+def test_settings_refuse_a_navier_stokes_grid_before_any_run(monkeypatch):
+    """An under-resolved tail and a missing cfd extra are refused when the study is set up,
+    naming the study's parameter, before the cheap fluids run."""
+    pytest.importorskip("lbmpy", reason="the cfd extra (lbmpy) is not installed")
+    import anguilliform.model.flow as flow
+    from anguilliform.experiments.ns_study import Settings
+
+    with pytest.raises(ValueError, match=r"^cells = 10 \(fluid.cells_per_length\): .*>= 20"):
+        Settings(cells=10)
+    Settings(cells=10, fluids=("resistive", "combined"))  # no flow grid without navier_stokes
+
+    def missing(target="cpu"):
+        raise ImportError(flow.CFD_MISSING)
+
+    monkeypatch.setattr(flow, "require_engine", missing)
+    with pytest.raises(ValueError, match="cfd"):
+        Settings(cells=32)

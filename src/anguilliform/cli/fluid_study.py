@@ -82,10 +82,14 @@ def fluid_study_cmd(
         fail_write(exc, output)
     for p in paths:
         out.print(plain(f"wrote {p}"), highlight=False)
-    rows = [r for by in study["experiments"].values() for r in by.values()]
-    rows += [r for g in ("stiffness", "frequency") for rs in study.get(g, {}).values() for r in rs]
-    failed = sum("error" in r for r in rows)
-    some_failed(failed, len(rows), "runs", str(output / "three_fluids.md"))
+    if "runs" in study:
+        n, failed = study["runs"], study["failed_runs"]
+    else:  # a study written before the counts were stored: the sweeps' control copies left out
+        rows = [r for by in study["experiments"].values() for r in by.values()]
+        rows += [r for g in ("stiffness", "frequency") for rs in study.get(g, {}).values()
+                 for r in rs if r.get("extra")]  # fmt: skip
+        n, failed = len(rows), sum("error" in r for r in rows)
+    some_failed(failed, n, "runs", str(output / "three_fluids.md"))
 
 
 def _run(settings: Any, only: str | None, jobs: int) -> dict[str, Any]:

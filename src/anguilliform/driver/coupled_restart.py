@@ -78,13 +78,14 @@ def restore_state(run: CoupledRun, ds: xr.Dataset) -> int:
     require_flow_state(ds)
     f = ds["flow_populations"].values
     g = run.grid
-    same = {"flow_dx": g.dx, "flow_dt": g.dt, "flow_tau": g.tau}
+    same = {"flow_dx": g.dx, "flow_dt": g.dt, "flow_tau": g.tau,
+            "flow_density": run.config.fluid.density}  # fmt: skip
     bad = [k for k, v in same.items() if not np.isclose(float(ds.attrs.get(k, np.nan)), v)]
     if f.shape != run.lat.f.shape or bad:
         raise ValueError(
-            f"initial: the result's flow grid {ds.attrs.get('flow_grid')} (dx, dt, tau "
+            f"initial: the result's flow grid {ds.attrs.get('flow_grid')} (dx, dt, tau, density "
             f"{[ds.attrs.get(k) for k in same]}) differs from this configuration's {g.nx} x "
-            f"{g.ny} ({[g.dx, g.dt, g.tau]}); keep fluid.cells_per_length, box_length, "
+            f"{g.ny} ({list(same.values())}); keep fluid.cells_per_length, box_length, "
             "box_width, lattice_viscosity, density and viscosity"
         )
     run.lat.f[...] = f

@@ -158,6 +158,7 @@ class Recorder:
             "flow_dx": g.dx,
             "flow_dt": g.dt,
             "flow_tau": g.tau,
+            "flow_density": run.config.fluid.density,  # lattice populations -> SI (kg/m^3)
             "flow_steps": run.lat.steps,
             "cpu_time": cpu,
         }

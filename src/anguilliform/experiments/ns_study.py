@@ -74,6 +74,24 @@ class Settings:
         bad = [f for f in self.fluids if f not in FLUIDS]
         if bad or not self.fluids:
             raise ValueError(f"fluids = {list(self.fluids)}: each must be one of {list(FLUIDS)}")
+        if "navier_stokes" in self.fluids:
+            self._check_navier_stokes()
+
+    def _check_navier_stokes(self) -> None:
+        """Before any run: the cfd extra installed and the grid accepted (resolution, memory)."""
+        from ..config import load_config
+        from ..driver.coupled import flow_grid
+        from ..model.flow import require_engine
+
+        try:
+            require_engine()
+        except ImportError as exc:
+            raise ValueError(str(exc)) from None
+        try:
+            flow_grid(load_config("control", self.overrides("navier_stokes")))
+        except ValueError as exc:
+            why = str(exc).removeprefix(f"fluid.cells_per_length = {self.cells}: ")
+            raise ValueError(f"cells = {self.cells} (fluid.cells_per_length): {why}") from None
 
     def overrides(self, fluid: str) -> dict[str, Any]:
         """The configuration overrides of a run in ``fluid``."""
@@ -172,6 +190,8 @@ def _collect(runs: list, rows: list[dict[str, Any]], settings: Settings) -> dict
                 pts.append({**control[fluid], key: base})
             pts.sort(key=lambda p, key=key: p[key])
     study["cpu_s"] = sum(r.get("cpu_s", 0.0) for r in rows)
+    # the sweeps' control points above are copies: count each run once
+    study["runs"], study["failed_runs"] = len(rows), sum("error" in r for r in rows)
     return study
 
 
