@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..model.flow import Lattice, psm_weight
+from ..model.flow import COLLISIONS, Lattice, psm_weight
 
 
 class CylinderResult(NamedTuple):
@@ -38,13 +38,15 @@ def cylinder(
     width: float = 8.0,
     sponge: float = 2.0,
     steps: int = 6000,
+    collision: str = "trt",
 ) -> CylinderResult:
     """Run the cylinder case: ``diameter`` D in cells, ``speed`` U in lattice units (Mach
-    U sqrt 3), box ``length`` x ``width`` and ``sponge`` in diameters, ``steps`` LBM steps."""
+    U sqrt 3), box ``length`` x ``width`` and ``sponge`` in diameters, ``steps`` LBM steps,
+    ``collision`` the lattice's collision operator (model/flow.py COLLISIONS)."""
     d = int(diameter)
     nx, ny = int(round(length * d)), int(round(width * d))
     tau = 3.0 * speed * d / reynolds + 0.5
-    lat = Lattice(nx, ny, tau, (speed, 0.0))
+    lat = Lattice(nx, ny, tau, (speed, 0.0), collision=collision)
     x, y = np.meshgrid(np.arange(nx + 2) - 0.5, np.arange(ny + 2) - 0.5, indexing="ij")
     # the centre off the grid's symmetry by 0.3 cells, so that shedding starts by itself
     dist = np.hypot(x - 0.25 * nx, y - 0.5 * ny - 0.3) - 0.5 * d
@@ -77,8 +79,9 @@ def main() -> None:
     ap.add_argument("--length", type=float, default=20.0)
     ap.add_argument("--width", type=float, default=8.0)
     ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--collision", choices=list(COLLISIONS), default="trt")
     a = ap.parse_args()
-    r = cylinder(a.diameter, a.speed, 100.0, a.length, a.width, 2.0, a.steps)
+    r = cylinder(a.diameter, a.speed, 100.0, a.length, a.width, 2.0, a.steps, a.collision)
     print(
         f"D={a.diameter} box {r.cells} cells: St={r.strouhal:.4f} C_d={r.drag:.4f} "
         f"C_l'={r.lift_amplitude:.3f} periods={r.periods} cpu/step={1e3 * r.cpu_per_step:.2f} ms"

@@ -38,7 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..model.flow import Lattice, psm_weight
+from ..model.flow import COLLISIONS, Lattice, psm_weight
 from ..model.immersed import Outline, tube_outline
 from ..model.midline import midline
 
@@ -65,12 +65,13 @@ class PrescribedSwimmer:
     """The swimmer and its flow: ``cells`` N per body length, ``reynolds`` L^2/(T nu),
     ``wave_speed`` c = L/T in lattice units (the tail moves at up to about 1.3 c), a periodic
     box ``box`` (length, width) in L with a sponge ``sponge`` L wide at its x ends (0: none),
-    ``direction`` +1 the wave head to tail (forward), -1 reversed."""
+    ``direction`` +1 the wave head to tail (forward), -1 reversed, ``collision`` the lattice's
+    collision operator (model/flow.py COLLISIONS: "trt" or "cumulant")."""
 
     def __init__(
         self, cells: int, reynolds: float, wave_speed: float = 0.08,
         box: tuple[float, float] = (4.0, 2.0), sponge: float = 0.4, direction: float = 1.0,
-        weighting: str = "fraction",
+        weighting: str = "fraction", collision: str = "trt",
     ):  # fmt: skip
         if not 8 <= cells <= 1024:
             raise ValueError(f"cells = {cells} per body length outside [8, 1024]")
@@ -90,7 +91,10 @@ class PrescribedSwimmer:
         self.n, self.c, self.re, self.direction = int(cells), float(wave_speed), reynolds, direction
         self.period = self.n / self.c  # steps per cycle
         nu = self.n * self.c / reynolds
-        self.lat = Lattice(int(round(box[0] * cells)), int(round(box[1] * cells)), 3 * nu + 0.5)
+        self.lat = Lattice(
+            int(round(box[0] * cells)), int(round(box[1] * cells)), 3 * nu + 0.5,
+            collision=collision,
+        )  # fmt: skip
         nx, ny = self.lat.nx, self.lat.ny
         self.s = np.linspace(0.0, 1.0, 4 * self.n + 1)  # midline samples, dx/4 apart
         self.target = 0.35 * nx  # the centroid's place in the window (cells)
@@ -192,14 +196,16 @@ class PrescribedSwimmer:
 def swim(
     cells: int, reynolds: float, cycles: int = 6, wave_speed: float = 0.08,
     box: tuple[float, float] = (4.0, 2.0), sponge: float = 0.4, direction: float = 1.0,
-    weighting: str = "fraction", progress: bool = False,
+    weighting: str = "fraction", progress: bool = False, collision: str = "trt",
 ) -> SwimResult:  # fmt: skip
     """Run the swimmer from rest for ``cycles`` periods (parameters of
     :class:`PrescribedSwimmer`); the centroid is sampled at every period's end."""
     if cycles < 1:
         raise ValueError(f"cycles = {cycles} must be >= 1")
     t0 = time.process_time()
-    sw = PrescribedSwimmer(cells, reynolds, wave_speed, box, sponge, direction, weighting)
+    sw = PrescribedSwimmer(
+        cells, reynolds, wave_speed, box, sponge, direction, weighting, collision
+    )
     marks = [sw.pos.copy()]
     drift, last = 0.0, []
     scale = sw.mass * sw.c
@@ -246,12 +252,14 @@ def main() -> None:
     ap.add_argument("--sponge", type=float, default=0.4)
     ap.add_argument("--reverse", action="store_true", help="wave tail to head")
     ap.add_argument("--weighting", choices=["fraction", "noble"], default="fraction")
+    ap.add_argument("--collision", choices=list(COLLISIONS), default="trt")
     a = ap.parse_args()
     rows = []
     for n in a.cells:
         try:
             r = swim(n, a.reynolds, a.cycles, a.wave_speed, tuple(a.box), a.sponge,
-                     -1.0 if a.reverse else 1.0, a.weighting, progress=True)  # fmt: skip
+                     -1.0 if a.reverse else 1.0, a.weighting, progress=True,
+                     collision=a.collision)  # fmt: skip
         except FloatingPointError as err:  # the engine's instability: report it, go on
             print(json.dumps({"cells": n, "reynolds": a.reynolds, "unstable": str(err)}))
             continue

@@ -2,8 +2,9 @@
 lbmpy (with pystencils) in a doubly periodic box, bodies and sponges by its partially saturated
 cells (PSM, Noble & Torczynski 1998), docs/fluid.md "Navier-Stokes water".
 
-This module only drives the engine: lbmpy generates and compiles the D2Q9 TRT collide-and-stream
-kernel with the PSM solid collision (its ``PSMConfig``: solid-fraction field B, object velocity
+This module only drives the engine: lbmpy generates and compiles the D2Q9 collide-and-stream
+kernel (two-relaxation-time TRT by default, or lbmpy's cumulant collision with the higher cumulants
+relaxed to equilibrium, rate 1) with the PSM solid collision (its ``PSMConfig``: solid-fraction field B, object velocity
 field, per-cell object force), this module fills B and the object velocity, applies the periodic
 ghost layers and converts units. Shapes: the grid is (nx, ny) cells plus one ghost layer on each
 side; arrays are (nx + 2, ny + 2[, q]), x first. Lattice units: cell dx = 1, step dt = 1, rho_0 = 1.
@@ -36,6 +37,7 @@ GPU_MISSING = (
 C = np.array([[0, 0], [0, 1], [0, -1], [-1, 0], [1, 0], [-1, 1], [1, 1], [-1, -1], [1, -1]])
 W = np.array([4 / 9] + [1 / 9] * 4 + [1 / 36] * 4)
 TRT_MAGIC = 3.0 / 16.0  # Lambda of the two-relaxation-time collision: walls halfway between nodes
+COLLISIONS = ("trt", "cumulant")  # the collision operators a Lattice can run
 
 
 def require_engine(target: str = "cpu") -> tuple[Any, Any]:
@@ -65,13 +67,15 @@ def psm_weight(eps: np.ndarray, tau: float) -> np.ndarray:
     return eps * (tau - 0.5) / ((1.0 - eps) + (tau - 0.5))
 
 
-_KERNELS: dict[tuple[float, str], Any] = {}
+_KERNELS: dict[tuple[float, str, str], Any] = {}
 
 
-def _kernel(tau: float, target: str = "cpu") -> Any:
-    """The compiled lbmpy sweep for the relaxation time tau on ``target`` (cached per process)."""
-    if (tau, target) in _KERNELS:
-        return _KERNELS[tau, target]
+def _kernel(tau: float, target: str = "cpu", collision: str = "trt") -> Any:
+    """The compiled lbmpy sweep for the relaxation time tau on ``target`` with the collision
+    operator ``collision`` (one of COLLISIONS; cached per process)."""
+    key = (tau, target, collision)
+    if key in _KERNELS:
+        return _KERNELS[key]
     _, ps = require_engine(target)
     from lbmpy import LBMConfig, LBMOptimisation, LBStencil, Method, Stencil, create_lb_function
     from lbmpy.partially_saturated_cells import PSMConfig
@@ -80,10 +84,14 @@ def _kernel(tau: float, target: str = "cpu") -> Any:
     src, dst = ps.fields("src(9), dst(9): double[2D]")
     frac, ub, force = ps.fields("B, ub(2), F(2): double[2D]")
     omega = 1.0 / tau
+    if collision == "cumulant":  # shear rate omega, all higher cumulants (and the bulk) at rate 1
+        method, rates = Method.CUMULANT, [omega]
+    else:
+        method, rates = Method.TRT, [omega, relaxation_rate_from_magic_number(omega, TRT_MAGIC)]
     cfg = LBMConfig(
         stencil=LBStencil(Stencil.D2Q9),
-        method=Method.TRT,
-        relaxation_rates=[omega, relaxation_rate_from_magic_number(omega, TRT_MAGIC)],
+        method=method,
+        relaxation_rates=rates,
         compressible=True,
         zero_centered=False,
         psm_config=PSMConfig(
@@ -105,7 +113,7 @@ def _kernel(tau: float, target: str = "cpu") -> Any:
         )
     kern = create_lb_function(lbm_config=cfg, lbm_optimisation=opt, config=kcfg)
     assert np.array_equal(np.array(cfg.stencil.stencil_entries), C)
-    _KERNELS[tau, target] = kern
+    _KERNELS[key] = kern
     return kern
 
 
@@ -116,6 +124,7 @@ class Lattice:
     the caller before :meth:`step`; after it ``F`` (nx + 2, ny + 2, 2) holds the per-cell object
     force of that step. The populations ``f`` are stored whole (not zero-centred). ``target``
     "gpu" runs the step on the device (the arrays stay on the host, copied in and out per step).
+    ``collision`` is the collision operator, one of COLLISIONS ("trt" the default).
     """
 
     def __init__(
@@ -125,11 +134,15 @@ class Lattice:
         tau: float,
         u0: tuple[float, float] = (0.0, 0.0),
         target: str = "cpu",
+        collision: str = "trt",
     ):
         if not 0.5 < tau < 2.5:
             raise ValueError(f"lattice relaxation time tau = {tau:.4g} outside (0.5, 2.5)")
+        if collision not in COLLISIONS:
+            raise ValueError(f"lattice collision = {collision!r}: must be one of {COLLISIONS}")
         self.nx, self.ny, self.tau, self.target = int(nx), int(ny), float(tau), target
-        self._kern = _kernel(self.tau, target)
+        self.collision = collision
+        self._kern = _kernel(self.tau, target, collision)
         shape = (self.nx + 2, self.ny + 2)
         self.f = np.empty((*shape, 9))
         self._g = np.zeros((*shape, 9))
