@@ -13,7 +13,9 @@ TAU = 0.524  # the coarse cylinder's relaxation time: one compiled cumulant kern
 
 
 def test_unknown_collision_is_refused_in_one_line():
-    with pytest.raises(ValueError, match=r"collision = 'bgk': must be one of \('trt', 'cumulant'\)"):
+    with pytest.raises(
+        ValueError, match=r"collision = 'bgk': must be one of \('trt', 'cumulant'\)"
+    ):
         Lattice(4, 4, TAU, collision="bgk")
 
 
