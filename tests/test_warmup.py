@@ -38,16 +38,3 @@ def test_an_unknown_method_is_refused_naming_the_allowed_ones() -> None:
     result = CliRunner().invoke(app, ["warmup", "--method", "RK45"])
     assert result.exit_code == 2
     assert "--method 'RK45'" in result.output and "dopri5, ark4, rkc, rosw" in result.output
-
-
-def test_an_unknown_preset_is_refused_before_any_compilation() -> None:
-    result = CliRunner().invoke(app, ["warmup", "--preset", "no_such_preset"])
-    assert result.exit_code == 2
-    assert "--preset 'no_such_preset'" in result.output
-
-
-def test_warm_kernels_runs_the_given_preset(monkeypatch) -> None:
-    seen = []
-    monkeypatch.setattr(warmup, "simulate", lambda config, **kw: seen.append(config.drive.kind))
-    out = warmup.warm_kernels(["dopri5", "ark4"], preset="prescribed")
-    assert seen == ["prescribed", "prescribed"] and all(v is not None for v in out.values())

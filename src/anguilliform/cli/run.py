@@ -121,30 +121,12 @@ def _warn_if_large(config: Config, path: Path) -> None:
     )
 
 
-def _compile_notice(config: Config) -> None:
-    """Say so on stderr when numba's cache lacks this run's right-hand side (a first run after
-    installing, or a new combination of force terms): the run compiles first."""
-    import numpy as np
-
-    from ..model.swimmer import Swimmer
-    from ..numerics.kernel_cache import drop_stale_kernels, rhs_cached
-
-    if config.fluid.model == "navier_stokes":
-        return
-    drop_stale_kernels()
-    sw = Swimmer.from_config(config)
-    if rhs_cached(sw.kernel_args(np.zeros(2 * sw.n_act))) is False:
-        err.print("compiling the kernels for this combination of force terms (once; 15-30 s of "
-                  "CPU; `anguilliform warmup` does it ahead)", highlight=False, soft_wrap=True)  # fmt: skip
-
-
 def _integrate(
     config: Config, path: Path, previous: Any, restart: Path | None, progress: bool
 ) -> Any:
     """simulate(), its failures as exit codes: 1 failed (partial written), 2 refused, 128+signal."""
     from ..driver import SimulationError, SimulationInterrupted, simulate
 
-    _compile_notice(config)
     try:
         return simulate(config, progress=progress, output=path, initial=previous)
     except SimulationInterrupted as exc:

@@ -3,11 +3,9 @@
 
 numba compiles the right-hand side and each integrator the first time a process calls it and
 keeps the machine code in its on-disk cache; every later process loads it from there. A short run
-per method fills the cache with exactly what a run of that method loads later for every
-configuration with the same force terms switched on (the right-hand side compiles only those:
-model/term.py). The default, the `control` preset, covers the muscle drive in resistive water;
-other combinations (the prescribed or CPG drive, reactive water, no water) compile on their first
-run, or ahead with their preset (``anguilliform warmup --preset prescribed``).
+per method fills the cache with exactly what a run of that method loads later: every
+configuration compiles to the same specialisation (docs/architecture.md), so one preset covers
+them all.
 """
 
 from __future__ import annotations
@@ -28,12 +26,11 @@ WARMUP_METHODS: tuple[str, ...] = ("dopri5", "ark4", "rkc", "rosw")
 def warm_kernels(
     methods: Sequence[str] = WARMUP_METHODS,
     report: Callable[[str, float, BaseException | None], None] | None = None,
-    preset: str = "control",
 ) -> dict[str, float | None]:
-    """Compile (or load) the kernels of every method in ``methods`` by a 1-s run of ``preset``
-    (a preset name or TOML file) with it; nothing is written. Returns {method: process CPU time
-    (s) of its run, or None if it failed}; a failure does not stop the others.
-    ``report(method, cpu_s, error)`` is called after each method."""
+    """Compile (or load) the kernels of every method in ``methods`` by a 1-s run of the `control`
+    preset with it; nothing is written. Returns {method: process CPU time (s) of its run, or None
+    if it failed}; a failure does not stop the others. ``report(method, cpu_s, error)`` is called
+    after each method."""
     out: dict[str, float | None] = {}
     for method in methods:
         overrides = {
@@ -44,7 +41,7 @@ def warm_kernels(
         t0 = time.process_time()
         error: BaseException | None = None
         try:
-            simulate(load_config(preset, overrides), handle_signals=False)
+            simulate(load_config("control", overrides), handle_signals=False)
         except Exception as exc:  # reported, never raised: the cache is only an optimisation
             error = exc
         cpu = time.process_time() - t0

@@ -81,7 +81,7 @@ def build_params(sw: Swimmer, stim: np.ndarray) -> SwimmerParams:
     stim = np.array(stim, dtype=np.float64, order="C")
     if stim.shape != (2 * sw.n_act,):  # the CPG term writes 2 n_act entries into its copy
         raise ValueError(f"stim has shape {stim.shape}: expected ({2 * sw.n_act},) (2 n_act)")
-    terms = Terms(*(term.parameters(sw) for term in REGISTRY))
+    terms = Terms(*(term.build(sw) for term in REGISTRY))
     return SwimmerParams(chain.build(sw), stim, terms)
 
 

@@ -4,16 +4,11 @@ A term is a compiled function ``kernel(params, t, y, dy, ctx)`` with its own par
 ``params`` (a ``typing.NamedTuple`` of scalars and arrays: numba passes it by value, each field a
 typed argument), and a ``build(swimmer)`` that fills that container from a :class:`Swimmer`.
 :func:`anguilliform.model.rhs.rhs_kernel` calls :func:`apply_terms` on the tuple of the registered
-terms' parameters: at compile time it becomes a straight sequence of calls of the kernels of the
-terms that are switched on, one per term, each resolved from the parameter's type and inlined.
-A term switched off (its parameters'
-``on`` field False) gets its parameters as the type :meth:`Term.off_type` (the same fields, another
-class): its kernel is left out of the sequence, so a run compiles only the terms it uses (one
-specialisation of the right-hand side per combination of terms switched on; docs/performance.md,
-"First run"). Measured per call against the hand-fused kernel it replaced
-(``benchmarks/rhs_call.py``, interleaved on one core): inlined +10-15 %, plain compiled calls
-+20-25 % (for 28 % less compile time), ``numba.literal_unroll`` over the same tuple about twice
-the time.
+terms' parameters: at compile time it becomes a straight sequence of calls of the terms' kernels,
+one per term, each resolved from the parameter's type and inlined. Measured
+per call against the hand-fused kernel it replaced (``benchmarks/rhs_call.py``, interleaved on one
+core): inlined +10-15 %, plain compiled calls +20-25 % (for 28 % less compile time),
+``numba.literal_unroll`` over the same tuple about twice the time.
 
 What a kernel may do, through :class:`Context` (shapes: N links, N-1 joints, n_act muscles; rows
 named by this module's constants):
@@ -52,7 +47,6 @@ mechanical block is known and ``Y``'s other entries are zero).
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, NamedTuple
@@ -69,7 +63,7 @@ __all__ = ["Context", "Implicit", "Samples", "Term", "apply_terms", "f64"]
 
 def f64(a: Any) -> np.ndarray:
     """A C-contiguous float64 copy: one array type per parameter field, so that the right-hand
-    side compiles once for every configuration with the same terms switched on."""
+    side compiles once for every configuration."""
     return np.array(a, dtype=np.float64, order="C")
 
 
@@ -128,8 +122,7 @@ class Implicit(NamedTuple):
     solve: Any  # numba dispatcher
 
 
-_KERNELS: dict[type, Any] = {}  # a switched-on parameter type -> its term's kernel
-_OFF: dict[type, type] = {}  # a parameter type -> its switched-off type
+_KERNELS: dict[type, Any] = {}
 
 Curvature = Callable[["Swimmer", Samples], "np.ndarray | None"]
 Variables = Callable[["Swimmer", Samples], dict[str, tuple]]
@@ -155,33 +148,6 @@ class Term:
 
     def __post_init__(self) -> None:
         _KERNELS[self.params] = self.kernel
-        if self.params not in _OFF:
-            _OFF[self.params] = _switched_off(self.params)
-
-    @property
-    def off_type(self) -> type:
-        """The parameter type of this term switched off: a subclass of ``params`` with the same
-        fields (numerics/ may read them), whose kernel :func:`apply_terms` leaves out."""
-        return _OFF[self.params]
-
-    def parameters(self, sw: Swimmer) -> Any:
-        """``build(sw)``, as :attr:`off_type` when its ``on`` field is False (a term without one
-        is always on)."""
-        prm = self.build(sw)
-        return prm if getattr(prm, "on", True) else self.off_type(*prm)
-
-
-def _switched_off(params: type) -> type:
-    """The switched-off subclass of a parameter NamedTuple, importable from the parameters' module
-    under the name ``<params>Off`` (numba's on-disk cache pickles the types of a signature)."""
-    name = f"{params.__name__}Off"
-    doc = f"{params.__name__} of a term switched off: its kernel is not compiled into the rhs."
-    ns = {"__slots__": (), "__module__": params.__module__, "__qualname__": name, "__doc__": doc}
-    off = type(name, (params,), ns)
-    module = sys.modules.get(params.__module__)
-    if module is not None:
-        setattr(module, name, off)
-    return off
 
 
 def apply_terms(terms: Any, t: float, y: np.ndarray, dy: np.ndarray, ctx: Context) -> None:
@@ -191,19 +157,14 @@ def apply_terms(terms: Any, t: float, y: np.ndarray, dy: np.ndarray, ctx: Contex
 
 @overload(apply_terms, inline="always")
 def _apply_terms(terms, t, y, dy, ctx):
-    # a straight sequence of calls, one per term switched on, generated for the tuple's types at
-    # compile time: each term's kernel (inline="always") is inlined where it is called. numba
-    # compiles the sequence in full to type it and then again inlined into rhs_kernel; a
-    # separately compiled sequence (one call) compiled faster but measured slower per rhs call
+    # a straight sequence of calls, one per term, generated for the tuple's types at compile time:
+    # each term's kernel (inline="always") is inlined where it is called, so its code is compiled
+    # once, here (an overload per call would compile every kernel again to type it)
     scope = {}
     lines = ["def impl(terms, t, y, dy, ctx):"]
     for i, ty in enumerate(terms):
-        cls = ty.instance_class
-        if cls in _KERNELS:  # a registered term's parameters, switched on
-            scope[f"kernel_{i}"] = _KERNELS[cls]
-            lines.append(f"    kernel_{i}(terms[{i}], t, y, dy, ctx)")
-        elif cls not in _OFF.values():
-            raise TypeError(f"apply_terms: {cls.__name__} is not a registered term's parameters")
+        scope[f"kernel_{i}"] = _KERNELS[ty.instance_class]  # a registered term's parameters
+        lines.append(f"    kernel_{i}(terms[{i}], t, y, dy, ctx)")
     if len(lines) == 1:
         lines.append("    pass")
     exec("\n".join(lines), scope)

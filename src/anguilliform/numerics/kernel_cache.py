@@ -1,7 +1,6 @@
 """Numba's on-disk cache of the compiled layers (``model/``, ``numerics/``) kept consistent with
 their sources: called by the driver before a run compiles anything (and by the command line and
-the test session), never on import; and whether it holds a run's right-hand side (the command
-line's notice that a first run compiles)."""
+the test session), never on import."""
 
 from __future__ import annotations
 
@@ -9,7 +8,6 @@ import functools
 import hashlib
 import os
 from pathlib import Path
-from typing import Any
 
 from .._io import write_text_atomic
 
@@ -57,23 +55,3 @@ def drop_stale_kernel_cache(*packages: Path) -> bool:
     except OSError:
         return False
     return True
-
-
-def rhs_cached(p: Any) -> bool | None:
-    """Whether numba's on-disk cache holds the right-hand side compiled for parameters of the type
-    of ``p`` (a ``SwimmerParams``: one specialisation per combination of force terms switched on),
-    so that a run loads it instead of compiling; None when it cannot tell (this reads numba's cache
-    index through its internals, which a numba release may change)."""
-    try:
-        import numpy as np
-        from numba import typeof
-
-        from ..model.rhs import rhs_kernel
-
-        sig = (typeof(0.0), typeof(np.zeros(1)), typeof(p))
-        kernel: Any = rhs_kernel  # numba's Dispatcher: its cache and target are not typed
-        cache = kernel._cache
-        key = cache._index_key(sig, kernel.targetctx.codegen())
-        return key in cache._cache_file._load_index()
-    except Exception:  # an informational check: never an error of the run
-        return None
