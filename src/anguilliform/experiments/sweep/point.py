@@ -45,9 +45,9 @@ def load_kernels(base: str, overrides: dict[str, Any]) -> bool:
 
     Called before the workers fork, so that every worker inherits the loaded kernels and numba's
     initialised typing and target contexts instead of building them at its first point (≈ 1 s of
-    CPU per worker, docs/performance.md "Batch throughput"). The kernels compile once per method
-    and combination of terms switched on (docs/architecture.md), so one run covers every point
-    with the first point's method and terms; any other point loads its own in its worker.
+    CPU per worker, docs/performance.md "Batch throughput"). Every configuration of a drive and
+    method compiles to the same specialisation (docs/architecture.md), so one run covers every
+    point that runs with the same method; a point with another method loads its own in its worker.
     It only saves time: a configuration or a run that fails here is left to the points to report.
     """
     from ...driver import simulate
