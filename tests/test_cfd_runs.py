@@ -252,3 +252,20 @@ def test_plot_vorticity_and_animate_draw_the_wake(tmp_path):
     simulate(load_config("prescribed", {"simulation.t_end": 1.0}), output=tmp_path / "r.nc")
     out = runner.invoke(app, ["plot", str(tmp_path / "r.nc"), "--vorticity"])
     assert out.exit_code != 0 and "has no vorticity" in out.output
+
+
+def test_cli_refuses_an_under_resolved_flow_grid_in_one_line(tmp_path):
+    """The grid check runs before any work: exit 2, one line naming the parameter and its range,
+    nothing written."""
+    pytest.importorskip("lbmpy", reason="the cfd extra (lbmpy) is not installed")
+    from typer.testing import CliRunner
+
+    from anguilliform.cli import app
+
+    out = tmp_path / "x.nc"
+    r = CliRunner().invoke(app, ["run", "control", "--set", "fluid.model=navier_stokes",
+                                 "--set", "fluid.cells_per_length=10", "-o", str(out)])  # fmt: skip
+    assert r.exit_code == 2, r.output
+    text = " ".join(r.output.split())
+    assert "fluid.cells_per_length = 10" in text and "cells_per_length >= 20" in text
+    assert "Traceback" not in r.output and not out.exists()

@@ -136,10 +136,10 @@ def _integrate(
             soft_wrap=True,
         )
         raise typer.Exit(128 + exc.signum) from None
-    except ValueError as exc:  # the restart file does not fit this configuration
-        if restart is None:
-            raise
-        fail(f"--restart {restart}: {exc}")
+    except (
+        ValueError
+    ) as exc:  # refused before any work: a flow grid, or a restart that does not fit
+        fail(str(exc) if restart is None else f"--restart {restart}: {exc}")
     except SimulationError as exc:
         if exc.partial is None:  # refused before integrating: nothing was written
             fail(str(exc))
