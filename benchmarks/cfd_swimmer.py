@@ -14,8 +14,12 @@ anguilliform.analysis.grid_convergence) from the three finest grids.
     python benchmarks/cfd_swimmer.py --drive muscle --cells 64 96 144 --t-end 2 \
         --json benchmarks/results/ns_grid_muscle.json --save-dir /tmp/nsgrid
 
---restart continues each grid's run saved in --save-dir (DRIVE_CELLS.nc) to --t-end, the
-metrics then over the continuation's last cycle, the CPU time the continuation's. --from-json
+--restart continues each grid's run saved in --save-dir (DRIVE_CELLS.nc, or DRIVE_CELLS_tT.nc
+with --from-t T) by the whole number of cycles nearest --t-end minus its last time: a saved run
+ends at the first flow step at or after its end time, so a continuation to --t-end itself could
+fall a fraction of a step short of a cycle and get no cycle metrics. The metrics are then over the
+continuation's last cycle, the CPU time the continuation's; every cycle's mean speed is in the
+row's "cycle_speeds". --from-json
 merges the rows of several invocations (e.g. the grids run in parallel) and prints their study.
 """
 
@@ -78,6 +82,8 @@ def run(cells: int, t_end: float, drive: str, out: str | None, initial: str | No
     cfg = load_config("control", overrides(drive, cells, t_end))
     start = None if initial is None else open_result(initial)
     t_from = 0.0 if start is None else float(start.dataset.time.values[-1])
+    if start is not None:  # whole cycles from the restart's own time
+        t_end = t_from + max(1, round((t_end - t_from) * cfg.frequency)) / cfg.frequency
     t0 = time.process_time()
     try:
         res = simulate_navier_stokes(cfg, output=out, handle_signals=False, initial=start)
@@ -119,6 +125,7 @@ def run(cells: int, t_end: float, drive: str, out: str | None, initial: str | No
         "head_amplitude": num("head_amplitude"),
         "wave_speed_ratio": num("wave_speed_ratio"),
         "curvature_wave_speed": num("curvature_wave_speed"),
+        "cycle_speeds": cycle_speeds(ds, cfg.frequency, cfg.body.length),
         "power": float(ds.power_to_water.values[last].mean()),
         "work_positive": num("work_positive") if drive == "muscle" else math.nan,
         "work_negative": num("work_negative") if drive == "muscle" else math.nan,
@@ -131,6 +138,21 @@ def run(cells: int, t_end: float, drive: str, out: str | None, initial: str | No
         "cpu": cpu,
         "cpu_per_simulated_s": cpu / (float(t[-1]) - t_from),
     }
+
+
+def cycle_speeds(ds, frequency: float, length: float) -> list[list[float]]:
+    """[cycle end (s), mean speed over the cycle (BL/s)] of every whole cycle recorded, counted
+    back from the last sample: the centre of mass's displacement over the cycle, its start
+    interpolated as in analysis.swimming.swimming_metrics; ``length`` the body's (m)."""
+    t, period = ds.time.values, 1.0 / frequency
+    com = ds["com_x"].values, ds["com_y"].values
+    out, t1 = [], float(t[-1])
+    while t1 - period >= t[0] - 1e-9:
+        t0 = max(t1 - period, float(t[0]))
+        d = [np.interp(t1, t, c) - np.interp(t0, t, c) for c in com]
+        out.append([t1, float(math.hypot(*d) / period / length)])
+        t1 -= period
+    return out[::-1]
 
 
 def study(rows: list[dict]) -> dict:
@@ -167,6 +189,8 @@ def main() -> None:
     ap.add_argument("--json", default=None, help="JSON of the rows and the three-grid study")
     ap.add_argument("--save-dir", default=None, help="every run's NetCDF: DIR/DRIVE_CELLS.nc")
     ap.add_argument("--restart", action="store_true", help="continue the --save-dir runs")
+    ap.add_argument("--from-t", type=float, default=None,
+                    help="with --restart: continue DRIVE_CELLS_tT.nc (T this) instead")  # fmt: skip
     ap.add_argument("--collision", choices=["trt", "cumulant"], default="trt",
                     help="fluid.collision of the runs")  # fmt: skip
     ap.add_argument("--solid-collision", type=int, choices=[1, 2, 3], default=2,
@@ -196,7 +220,7 @@ def main() -> None:
     rows = []
     for k, c in enumerate(a.cells):
         out = a.out if k == len(a.cells) - 1 else None
-        initial = saved(a.save_dir, a.drive, c) if a.restart else None
+        initial = saved(a.save_dir, a.drive, c, a.from_t) if a.restart else None
         if a.save_dir:
             out = saved(a.save_dir, a.drive, c, a.t_end if a.restart else None)
         rows.append(run(c, a.t_end, a.drive, out, initial))
