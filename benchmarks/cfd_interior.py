@@ -9,7 +9,7 @@ the coupled swimmer").
 The first runs (from rest, its own loop of CoupledRun steps) give, over the run: the water's
 budget terms (D_v the budget's, weighted by the fluid share 1 - B), the stress-based dissipation
 of the water's cells (solid fraction 0), of the partly and of the fully covered cells, the
-budget's residual with each choice, and the largest |rho - 1| per kind of cell. --saved reads
+budget's residual with each choice (the budget's: D_v and the interior's D_int), and the largest |rho - 1| per kind of cell. --saved reads
 the last state of saved runs (cfd_swimmer.py --save-dir) and gives, per kind of cell, the
 largest |rho - 1| and |Pi_xy| (the non-equilibrium shear stress, lattice units) there.
 """
@@ -69,13 +69,14 @@ def diagnose(cells: int, t_end: float, collision: str, solid: int) -> dict:
     v = budget.values()
     w = v["work_to_water"]
     dke = v["water_kinetic_energy"] - e0
-    r = w - dke - v["viscous_dissipation"] - v["boundary_dissipation"] - v["sponge_energy"]
+    d_int = v["interior_dissipation"]
+    r = w - dke - v["viscous_dissipation"] - d_int - v["boundary_dissipation"] - v["sponge_energy"]
     r_fluid = w - dke - dv["fluid"] - v["boundary_dissipation"] - v["sponge_energy"]
     r_all = w - dke - dv["all_cells"] - v["boundary_dissipation"] - v["sponge_energy"]
     return {
         "cells": cells, "t_end": run.t, "collision": collision, "solid_collision": solid,
         "steps": n_steps, "cpu": time.process_time() - cpu0,
-        "W": w, "dKE": dke, "D_v": v["viscous_dissipation"], "D_b": v["boundary_dissipation"],
+        "W": w, "dKE": dke, "D_v": v["viscous_dissipation"], "D_int": d_int, "D_b": v["boundary_dissipation"],
         "E_s": v["sponge_energy"], "R_over_W": r / w,
         "D_v_by_cells": dv, "R_over_W_fluid_cells_only": r_fluid / w,
         "R_over_W_all_cells": r_all / w,

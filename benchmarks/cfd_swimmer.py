@@ -55,6 +55,7 @@ METRICS = (
     "work_negative",
     "boundary_share",
     "viscous_share",
+    "interior_share",
     "water_residual_last_cycle",
 )
 
@@ -132,6 +133,9 @@ def run(cells: int, t_end: float, drive: str, out: str | None, initial: str | No
         "work_to_water": w,
         "boundary_share": d("boundary_dissipation") / w if w else math.nan,
         "viscous_share": d("viscous_dissipation") / w if w else math.nan,
+        "interior_share": d("interior_dissipation") / w
+        if w and "interior_dissipation" in ds
+        else math.nan,
         "water_residual_last_cycle": budgets(ds, cfg, t[i0], t[i1])["energy_residual_fraction"],
         "water_residual_from_start": budgets(ds, cfg)["energy_residual_fraction"],
         "body_residual_from_start": budgets(ds, cfg)["body_energy_residual_fraction"],

@@ -61,14 +61,20 @@ def _stress(lat):
 
 
 @pytest.mark.parametrize(("solid", "kept"), [(1, True), (2, False)])
-def test_covered_cells_keep_or_relax_their_stress_and_the_budget_counts_none(solid, kept):
+def test_covered_cells_keep_or_relax_their_stress_and_the_budget_counts_each_right(solid, kept):
     """A lattice covered everywhere (B = 1, body at rest) holding a uniform shear stress p:
     lbmpy's solid collision 1 reflects the populations, f_q -> f_-q, and keeps the stress
-    exactly, step after step (nothing is dissipated); solid collision 2 relaxes it as the fluid
-    would, by (1 - 1/tau) per step. The budget's viscous dissipation (its fluid share 1 - B)
-    counts none of it in either; the unweighted stress sum would count 2 rho nu S:S per step in
-    every covered cell: at 108 cells per length that was 2/3 of the sum (docs/fluid.md)."""
-    from anguilliform.driver.coupled_budget import fluid_dissipation, pulled, viscous_dissipation
+    exactly, step after step (nothing is dissipated: the budget counts none of it); solid
+    collision 2 relaxes it as the fluid would, by (1 - 1/tau) per step, and the budget counts
+    its 2 rho nu S:S as the interior's dissipation, none as the water's. Summed as the water's
+    in every covered cell, solid collision 1's kept stress was 2/3 of the water's dissipation at
+    108 cells per length (docs/fluid.md)."""
+    from anguilliform.driver.coupled_budget import (
+        fluid_dissipation,
+        interior_dissipation,
+        pulled,
+        viscous_dissipation,
+    )
     from anguilliform.model.flow import Lattice
 
     lat = Lattice(6, 5, TAU, solid_collision=solid)
@@ -76,12 +82,40 @@ def test_covered_cells_keep_or_relax_their_stress_and_the_budget_counts_none(sol
     p = 1e-3
     _uniform_stress(lat, p)
     for n in range(1, 21):
-        assert fluid_dissipation(lat.f, lat.B, TAU) == 0.0
-        assert viscous_dissipation(pulled(lat.f), TAU) > 0.0
+        whole = viscous_dissipation(pulled(lat.f), TAU)
+        assert whole > 0.0 and fluid_dissipation(lat.f, lat.B, TAU) == 0.0
+        assert interior_dissipation(lat.f, lat.B, TAU, solid) == (0.0 if kept else whole)
         lat.step()
         want = p if kept else p * (1.0 - 1.0 / TAU) ** n
         np.testing.assert_allclose(_stress(lat), want, rtol=1e-9, atol=1e-18)
         np.testing.assert_allclose(lat.density(), 1.0, rtol=0, atol=1e-14)
+
+
+def test_a_sheared_interior_dissipates_the_work_that_holds_it_with_solid_collision_2():
+    """Covered everywhere (B = 1) with the body's velocity a steady shear u_b = U sin(2 pi y /
+    n): once the start's oscillation has decayed (500 steps), the water stays on u_b (its kinetic
+    energy constant), and the work the body's cells do on it each step, -sum F . u_b, is all
+    dissipated by the solid collision's relaxation: it equals the interior dissipation
+    sum B 2 rho nu S:S to 1e-3 (measured 1.0e-4 at n = 32, 3e-5 at 64: second order). With the water's share 1 - B alone (zero here) the budget would miss it
+    all: the part of the coupled runs' residual that grew with the grid (docs/fluid.md)."""
+    from anguilliform.driver.coupled_budget import interior_dissipation
+    from anguilliform.model.flow import C, Lattice
+
+    n = 32
+    lat = Lattice(4, n, TAU, solid_collision=2)
+    y = np.arange(n + 2) - 0.5
+    u = np.zeros((6, n + 2, 2))
+    u[..., 0] = 1e-3 * np.sin(2 * np.pi * y / n)[None, :]
+    lat.set_equilibrium(np.ones((6, n + 2)), u)
+    lat.B[...], lat.ub[...] = 1.0, u
+    for _ in range(500):
+        lat.step()
+    for _ in range(5):
+        dissipated = interior_dissipation(lat.f, lat.B, TAU, 2)
+        lat.step()
+        work = -float(np.sum(lat.F[1:-1, 1:-1] * lat.ub[1:-1, 1:-1]))
+        assert dissipated > 0.0 and work == pytest.approx(dissipated, rel=1e-3)
+        np.testing.assert_allclose(lat.f[1:-1, 1:-1] @ C, u[1:-1, 1:-1], rtol=0, atol=1e-9)
 
 
 def test_in_the_water_the_budget_counts_the_whole_dissipation():

@@ -218,17 +218,17 @@ def test_the_collision_changes_the_kinetic_energy_by_the_object_forces_work():
 def test_the_coupled_runs_budgets_close():
     """Prescribed swimmer, 32 cells, 0.43 s from rest (100 flow steps), 6 passes, the default
     kernel (solid collision 2).
-    The water: the work of the body's cells on the water = its kinetic energy change + viscous +
-    boundary dissipation + the sponge's removal + R, R the lattice's non-hydrodynamic loss, in
-    [0, 0.13] of the work (measured 0.088; 0.117 and 0.097 at 48 and 64 cells; dropping the
-    smallest term, the viscous one, gives 0.170). The link loads' work on the water (chain side,
+    The water: the work of the body's cells on the water = its kinetic energy change + viscous
+    (the water's and the body's cells') + boundary dissipation + the sponge's removal + R, R the
+    lattice's non-hydrodynamic loss, in [0, 0.13] of the work (measured 0.080; dropping the
+    water's viscous dissipation gives 0.162, the interior's 0.088). The link loads' work on the water (chain side,
     over the links' displacements) equals the cells' (at the end-of-step body velocities) to 3 %
     (measured 1.6 %: the split's time discretisation). The body: the joints' moments' work on the
     links = the body's kinetic energy change + the work on the water to 1 % (measured 9.6e-4;
     dropping the kinetic energy gives 13 %). The whole chain: the drive's
     work less the elastic storage, the body's damping, both kinetic energies and the water's
-    dissipations is in [0, 0.08] of it (measured 0.047, R plus R_body; dropping the smallest
-    term, the viscous dissipation, gives 0.101). Momentum: body + water + sponge impulse to
+    dissipations is in [0, 0.08] of it (measured 0.042, R plus R_body; dropping the water's
+    viscous dissipation gives 0.096). Momentum: body + water + sponge impulse to
     15 % of the momentum exchanged (measured 6.6 %), the sponge's share over 15 % of the water's
     change (dropping it fails)."""
     from anguilliform.analysis.navier_stokes import budgets
@@ -240,6 +240,7 @@ def test_the_coupled_runs_budgets_close():
     w, wa = b["work_to_water"], b["active_work"]
     assert w > 0 and b["water_kinetic_energy_change"] > 0
     assert b["viscous_dissipation"] > 0.03 * w and b["boundary_dissipation"] > 0
+    assert b["interior_dissipation"] > 0  # solid collision 2 relaxes the outline's stress
     assert b["sponge_energy"] >= 0 and b["body_damping"] > 0
     assert 0.0 <= b["energy_residual_fraction"] <= 0.13
     assert b["work_to_water_chain"] == pytest.approx(w, rel=0.03)

@@ -77,6 +77,8 @@ def budgets(
         raise ValueError(f"t0 = {t0}, t1 = {t1}: need two output times in order")
 
     def d(name: str) -> float:
+        if name not in ds:  # a term a file written before it existed lacks
+            return 0.0
         v = ds[name].values
         return float(v[i1] - v[i0])
 
@@ -86,6 +88,7 @@ def budgets(
         "water_kinetic_energy_change": d("water_kinetic_energy"),
         "body_kinetic_energy_change": d("kinetic_energy"),
         "viscous_dissipation": d("viscous_dissipation"),
+        "interior_dissipation": d("interior_dissipation"),
         "boundary_dissipation": d("boundary_dissipation"),
         "sponge_energy": d("sponge_energy"),
     }
@@ -97,13 +100,13 @@ def budgets(
     out["total_energy_residual"] = out["active_work"] - sum(
         out[k]
         for k in ("elastic_energy_change", "body_damping", "body_kinetic_energy_change",
-                  "water_kinetic_energy_change", "viscous_dissipation", "boundary_dissipation",
-                  "sponge_energy")
+                  "water_kinetic_energy_change", "viscous_dissipation", "interior_dissipation",
+                  "boundary_dissipation", "sponge_energy")
     )  # fmt: skip
     out["energy_residual"] = out["work_to_water"] - sum(
         out[k]
-        for k in ("water_kinetic_energy_change", "viscous_dissipation", "boundary_dissipation",
-                  "sponge_energy")
+        for k in ("water_kinetic_energy_change", "viscous_dissipation", "interior_dissipation",
+                  "boundary_dissipation", "sponge_energy")
     )  # fmt: skip
     out["energy_residual_fraction"] = out["energy_residual"] / out["work_to_water"]
     scale = 0.0

@@ -118,6 +118,7 @@ class CoupledRun:
         self.loads = np.zeros((3, sw.n))  # flow's true link force x, y (N) and torque (N m)
         self.passes = 0  # sub-iterations the last step took
         self.rel_change = np.inf  # relative_change of its last pass (-)
+        self.relaxation: list[float] = []  # Aitken's factor of each pass of the last step
 
     def midpoints(self, y: np.ndarray) -> tuple[np.ndarray, ...]:
         st = self.sw.unpack(y)
@@ -239,7 +240,7 @@ class CoupledRun:
         self.a_lag = self.accel[0]
         r_old, omega = None, 0.5
         tol = self.config.fluid.coupling_tolerance
-        self.relaxation: list[float] = []  # the relaxation factor of each pass (diagnostics)
+        self.relaxation = []
         for k in range(self.config.fluid.coupling_iterations):
             if k:
                 lat.f[...] = f0

@@ -18,9 +18,15 @@ non-hydrodynamic exchanges. Per step, in SI (J):
   collision's share 1 - B (B the PSM weight: 0 in the water, 1 in the covered cells, whose
   non-equilibrium stress the solid collision keeps rather than relaxes), with the strain rate
   from the non-equilibrium populations of the pre-collision state, S = -3 Pi_neq / (2 rho tau)
-  (lattice units; exact for the shear wave, tests/test_cfd_runs.py).
+  (lattice units; exact for the shear wave, tests/test_cfd_runs.py);
+- interior dissipation, sum B 2 rho nu S:S over the cells with solid collision 2: its share B
+  of a cell relaxes the non-equilibrium populations at the fluid's rate 1/tau (lbmpy's
+  f^eq(u_b) + (1 - 1/tau)(f - f^eq(u))), so the water the body's outline holds, strained where
+  the links' velocities meet, dissipates as water does, paid by the body's work. Solid
+  collisions 1 and 3 reflect the non-equilibrium part instead and keep its stress: nothing to
+  count (zero).
 
-The residual W - dKE - D_visc - D_b - E_sponge is the lattice's non-hydrodynamic loss (energy
+The residual W - dKE - D_visc - D_int - D_b - E_sponge is the lattice's non-hydrodynamic loss (energy
 into and out of the ghost moments, mostly where cells change from solid to fluid as the body
 moves); momentum: the water's momentum sum m_post and the sponge's impulse sum F.
 """
@@ -36,7 +42,15 @@ from ..model.flow import C
 if TYPE_CHECKING:
     from .coupled import CoupledRun
 
-__all__ = ["BUDGET_VARIABLES", "Budget", "fluid_dissipation", "pulled", "viscous_dissipation"]
+__all__ = [
+    "BUDGET_VARIABLES",
+    "Budget",
+    "dissipation_density",
+    "fluid_dissipation",
+    "interior_dissipation",
+    "pulled",
+    "viscous_dissipation",
+]
 
 #: dataset variable -> (units, long name); the energies cumulative from the run's start (J)
 BUDGET_VARIABLES = {
@@ -46,6 +60,7 @@ BUDGET_VARIABLES = {
     "work_to_water": ("J", "work done on the water by the body's cells since t = 0"),
     "work_to_water_chain": ("J", "work of the link loads on the water since t = 0 (chain side)"),
     "viscous_dissipation": ("J", "viscous dissipation 2 mu S:S in the water since t = 0"),
+    "interior_dissipation": ("J", "viscous dissipation in the body's cells since t = 0"),
     "boundary_dissipation": ("J", "dissipation of the immersed boundary's penalty since t = 0"),
     "sponge_energy": ("J", "kinetic energy removed by the sponge since t = 0"),
     "sponge_impulse_x": ("N s", "momentum removed by the sponge since t = 0, x"),
@@ -66,18 +81,24 @@ def pulled(f: np.ndarray) -> np.ndarray:
     return out
 
 
-def viscous_dissipation(fp: np.ndarray, tau: float, weight: np.ndarray | float = 1.0) -> float:
-    """sum weight 2 rho nu S:S (lattice units, energy per step) of the pre-collision populations
-    fp (..., 9), ``weight`` (...) each cell's share (-): S = -3 Pi_neq / (2 rho tau),
-    nu = (tau - 1/2) / 3, Pi_neq = sum_q c c f less the equilibrium's second moment
-    rho / 3 I + rho u u (exact for the D2Q9 equilibrium)."""
+def dissipation_density(fp: np.ndarray, tau: float) -> np.ndarray:
+    """2 rho nu S:S (...) of each cell (lattice units, energy per step) of the pre-collision
+    populations fp (..., 9): S = -3 Pi_neq / (2 rho tau), nu = (tau - 1/2) / 3, Pi_neq = sum_q
+    c c f less the equilibrium's second moment rho / 3 I + rho u u (exact for the D2Q9
+    equilibrium)."""
     rho = fp.sum(-1)
     mx, my = fp @ C[:, 0], fp @ C[:, 1]
     pxx = fp @ (C[:, 0] ** 2) - rho / 3.0 - mx * mx / rho
     pyy = fp @ (C[:, 1] ** 2) - rho / 3.0 - my * my / rho
     pxy = fp @ (C[:, 0] * C[:, 1]) - mx * my / rho
     s2 = (9.0 / (4.0 * tau**2)) * (pxx**2 + pyy**2 + 2.0 * pxy**2) / rho**2
-    return float(np.sum(weight * 2.0 * rho * (tau - 0.5) / 3.0 * s2))
+    return 2.0 * rho * (tau - 0.5) / 3.0 * s2
+
+
+def viscous_dissipation(fp: np.ndarray, tau: float, weight: np.ndarray | float = 1.0) -> float:
+    """sum weight 2 rho nu S:S (lattice units, energy per step) of the pre-collision populations
+    fp (..., 9), ``weight`` (...) each cell's share (-): :func:`dissipation_density`."""
+    return float(np.sum(weight * dissipation_density(fp, tau)))
 
 
 def fluid_dissipation(f: np.ndarray, B: np.ndarray, tau: float) -> float:
@@ -86,6 +107,16 @@ def fluid_dissipation(f: np.ndarray, B: np.ndarray, tau: float) -> float:
     2 rho nu S:S times the fluid collision's share 1 - B (the covered cells, B = 1, are solid:
     lbmpy's solid collision 1 keeps their non-equilibrium stress instead of relaxing it)."""
     return viscous_dissipation(pulled(f), tau, 1.0 - B[1:-1, 1:-1])
+
+
+def interior_dissipation(f: np.ndarray, B: np.ndarray, tau: float, solid_collision: int) -> float:
+    """The viscous dissipation of the body's share B of the cells (lattice units, energy per
+    step) of the step that starts from ``f`` (nx + 2, ny + 2, 9) with the PSM weights ``B``
+    (nx + 2, ny + 2): each cell's 2 rho nu S:S times B with ``solid_collision`` 2, whose solid
+    collision relaxes the stress as the fluid's does; zero with 1 and 3, which keep it."""
+    if solid_collision != 2:
+        return 0.0
+    return viscous_dissipation(pulled(f), tau, B[1:-1, 1:-1])
 
 
 class Budget:
@@ -98,8 +129,10 @@ class Budget:
         self.x0 = run.x0  # the window's offset at the last step's flow step
         self.pose = self._pose()  # links' midpoints and angles at the last step's end
         names = ("work_to_water", "work_to_water_chain", "viscous_dissipation",
-                 "boundary_dissipation", "sponge_energy", "sponge_impulse_x", "sponge_impulse_y")  # fmt: skip
-        self.sums = {k: 0.0 for k in names} if sums is None else dict(sums)
+                 "interior_dissipation", "boundary_dissipation", "sponge_energy",
+                 "sponge_impulse_x", "sponge_impulse_y")  # fmt: skip
+        # a restart's sums; a file written before a term existed continues it from zero
+        self.sums = {k: 0.0 for k in names} | ({} if sums is None else dict(sums))
 
     def step(self) -> None:
         """Add the last flow step's terms (SI)."""
@@ -117,7 +150,11 @@ class Budget:
         s["sponge_energy"] += energy * float(np.sum((F * ubar).sum(-1)[self.sponge & ~body]))
         s["sponge_impulse_x"] += impulse * float(F[..., 0][self.sponge & ~body].sum())
         s["sponge_impulse_y"] += impulse * float(F[..., 1][self.sponge & ~body].sum())
-        s["viscous_dissipation"] += energy * fluid_dissipation(self.f_start, lat.B, g.tau)
+        # fluid_dissipation and interior_dissipation from one stress evaluation
+        dens, b = dissipation_density(pulled(self.f_start), g.tau), lat.B[1:-1, 1:-1]
+        s["viscous_dissipation"] += energy * float(np.sum((1.0 - b) * dens))
+        if lat.solid_collision == 2:
+            s["interior_dissipation"] += energy * float(np.sum(b * dens))
         pose = self._pose()
         s["work_to_water_chain"] -= float(np.sum(run.loads * (pose - self.pose)))
         self.f_start[...] = lat.f
