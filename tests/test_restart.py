@@ -114,3 +114,33 @@ def test_cli_restart_shorter_than_a_cycle_writes_its_result(tmp_path):
     assert not (tmp_path / "b.png").exists()
     t = open_result(tmp_path / "b.nc").dataset["time"].values
     assert t[0] == pytest.approx(1.0) and t[-1] == pytest.approx(1.5)
+
+
+def test_cli_restart_warns_in_one_line_of_each_key_that_differs_from_the_files(tmp_path):
+    """A continuation with another configuration than the file's runs (a change mid-run is an
+    experiment), but says which keys differ and their two values; the end time is not one of
+    them, and the same configuration gets no warning."""
+    from typer.testing import CliRunner
+
+    from anguilliform.cli import app
+
+    runner = CliRunner()
+    a = tmp_path / "a.nc"
+    first = ["run", "prescribed", "--t-end", "1", "--set", "body.damping=40"]
+    assert runner.invoke(app, [*first, "-o", str(a)]).exit_code == 0
+    same = runner.invoke(
+        app,
+        ["run", "prescribed", "--set", "body.damping=40", "--restart", str(a), "--t-end", "1.5",
+         "-o", str(tmp_path / "b.nc")],
+    )  # fmt: skip
+    assert same.exit_code == 0, same.output
+    assert "differs" not in same.output
+    other = runner.invoke(
+        app,
+        ["run", "prescribed", "--restart", str(a), "--t-end", "1.5", "-o", str(tmp_path / "c.nc")],
+    )
+    assert other.exit_code == 0, other.output
+    lines = [x for x in other.output.splitlines() if "differs from the restart file" in x]
+    default = load_config("prescribed").body.damping
+    assert len(lines) == 1 and f"body.damping (file 40.0, now {default!r})" in lines[0]
+    assert "simulation.t_end" not in lines[0]

@@ -61,6 +61,36 @@ def _restart_from(restart: Path, t_end: float | None, overrides: dict[str, Any])
     return previous
 
 
+def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """A nested configuration dict as {dotted key: value}."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _warn_if_changed(config: Config, previous: Any) -> None:
+    """One warning line naming each key (but the end time) whose value differs from the
+    restart file's configuration: the continuation runs with the new values, which may be
+    intended (a change mid-run) or a forgotten --set of the first run."""
+    old, new = _flat(previous.config.to_dict()), _flat(config.to_dict())
+    keys = sorted(k for k in old.keys() | new.keys()
+                  if k != "simulation.t_end" and old.get(k) != new.get(k))  # fmt: skip
+    if not keys:
+        return
+    shown = ", ".join(f"{k} (file {old.get(k)!r}, now {new.get(k)!r})" for k in keys[:6])
+    more = f" and {len(keys) - 6} more" if len(keys) > 6 else ""
+    err.print(
+        f"[yellow]warning:[/] the configuration differs from the restart file's in {shown}{more}:"
+        " the continuation runs with the new values",
+        highlight=False,
+        soft_wrap=True,
+    )
+
+
 def _configure(
     name: str,
     overrides: dict[str, Any],
@@ -80,6 +110,8 @@ def _configure(
         config = load_config(name, overrides)
     except ConfigError as exc:
         fail(str(exc))
+    if previous is not None:
+        _warn_if_changed(config, previous)
     return config, previous
 
 
