@@ -28,6 +28,7 @@ def _no_lattice(*args, **kwargs):
         (cfd_stokes, ["circle", "--box", "-16"], ["--box = -16", ">= 8"]),
         (cfd_stokes, ["link", "--box", "48", "4"], ["--box = 4", ">= 8"]),
         (cfd_towed, ["--steps", "0"], ["steps = 0", ">= 1"]),
+        (cfd_cylinder, ["--cells", "8"], ["unrecognized arguments: --cells 8"]),
         (
             cfd_towed,
             ["--cells", "-3"],
@@ -43,8 +44,10 @@ def test_a_bad_input_is_one_line_and_exit_2_before_any_work(
     with pytest.raises(SystemExit) as exc:
         module.main()
     assert exc.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()[-1]
-    assert err.startswith(f"{module.__name__.rsplit('.', 1)[-1]}: error: ") or "error:" in err
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines  # no usage block before the error
+    err = lines[0]
+    assert ": error: " in err and err.endswith("(--help lists the options)")
     for w in words:
         assert w in err, err
 
@@ -61,7 +64,8 @@ def test_the_wake_figure_module_refuses_a_missing_file(tmp_path, capsys) -> None
     with pytest.raises(SystemExit) as exc:
         flow.main([str(tmp_path / "missing.nc"), str(tmp_path / "out.png")])
     assert exc.value.code == 2
-    assert "missing.nc' does not exist" in capsys.readouterr().err
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missing.nc' does not exist" in err[0]
     assert not (tmp_path / "out.png").exists()
 
 

@@ -1,14 +1,18 @@
-"""File I/O shared by every layer: the one atomic file writer and the one directory lock.
+"""I/O shared by every layer: the one atomic file writer, the one directory lock, and the module
+command lines' argument parser.
 
 Kept at the bottom of the layer map (docs/architecture.md): it imports nothing of the package.
 """
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import os
+import sys
 from collections.abc import Iterator
 from pathlib import Path
+from typing import NoReturn
 
 
 @contextlib.contextmanager
@@ -72,3 +76,12 @@ def directory_lock(directory: str | Path, name: str = ".lock") -> Iterator[Path]
         yield path
     finally:
         os.close(fd)  # releases the lock
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse's parser whose refusals are one line, ``PROG: error: MESSAGE (--help lists the
+    options)``, exit 2, without argparse's usage block before it."""
+
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"{self.prog}: error: {message} (--help lists the options)\n")
+        raise SystemExit(2)

@@ -18,6 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._io import ArgumentParser
 from ..model.flow import COLLISIONS, Lattice, psm_weight
 
 
@@ -99,7 +100,7 @@ def cylinder(
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         description=__doc__.split("\n")[0],
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )

@@ -31,7 +31,6 @@ nu_lat = N c / Re for N cells per L and wave speed c = L/T in lattice units.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -39,6 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._io import ArgumentParser
 from ..analysis.grid_convergence import SAFETY_FACTOR, observed_order
 from ..model.flow import COLLISIONS, SOLID_COLLISIONS, Lattice, psm_weight
 from ..model.immersed import Outline, tube_outline
@@ -276,7 +276,7 @@ def richardson(
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         description=__doc__.split("\n")[0],
         epilog="The defaults are the Re = 7142 three-grid study of docs/fluid_validation.md "
         "(cumulant collision, solid collision 2: stable there on 64-144 cells per length; "

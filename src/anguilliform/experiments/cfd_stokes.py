@@ -33,6 +33,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._io import ArgumentParser
 from ..analysis.grid_convergence import three_grid
 from ..config import Config
 from ..model.flow import Lattice, psm_weight
@@ -278,7 +279,7 @@ def _orders(rows: list[dict], boxes: list[int]) -> None:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         description=" ".join(__doc__.split("\n\n")[0].split()),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )

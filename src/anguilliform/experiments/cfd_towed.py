@@ -18,6 +18,7 @@ import json
 
 import numpy as np
 
+from .._io import ArgumentParser
 from ..model.flow import Lattice, psm_weight
 from ..model.immersed import link_loads, outline
 
@@ -91,7 +92,7 @@ def swimmer_scale(cells: int, steps: int) -> list[dict]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         description=" ".join(__doc__.split("\n\n")[0].split()),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )

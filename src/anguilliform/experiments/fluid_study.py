@@ -8,12 +8,11 @@ markdown table ``fluid_study.md`` and the figure ``figures/fluid_phase_lag.png``
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 from typing import Any
 
-from .._io import write_text_atomic
+from .._io import ArgumentParser, write_text_atomic
 from ..config import load_config
 from ..driver import Result, simulate
 
@@ -140,7 +139,7 @@ def report_section(table: dict[str, dict[str, dict[str, Any]]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(prog="python -m anguilliform.experiments.fluid_study")
+    ap = ArgumentParser(prog="python -m anguilliform.experiments.fluid_study")
     ap.add_argument("--out", default="docs", help="directory for the table, json and figure")
     ap.add_argument("--presets", nargs="*", default=list(EXPERIMENTS))
     args = ap.parse_args(argv)

@@ -106,12 +106,12 @@ def body_length(ds: xr.Dataset) -> float:
 def main(argv: list[str] | None = None) -> None:
     """``python -m anguilliform.viz.flow RESULT.nc OUT.png``; a missing file or a run without
     flow snapshots is refused in one line (exit 2)."""
-    import argparse
     from pathlib import Path
 
+    from .._io import ArgumentParser
     from ..driver.result import open_result
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
+    ap = ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
     ap.add_argument("result", type=Path, help="a navier_stokes run's result file (.nc)")
     ap.add_argument("png", type=Path, help="the figure to write (.png)")
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
