@@ -35,6 +35,24 @@ def test_solid_collision_2_moves_a_covered_cell_to_the_body_velocity():
     np.testing.assert_allclose(f @ C / f.sum(), [-0.02, 0.04], atol=1e-12)
 
 
+def test_cumulant_solid_collision_2_keeps_a_covered_stress_and_the_budget_counts_none():
+    """lbmpy's solid collision 2 relaxes at the method's first relaxation rate: 1/tau for TRT,
+    but 0 (the conserved density's) for the cumulant method, so a lattice covered everywhere
+    (B = 1, at rest) keeps a uniform shear stress p exactly, f -> f + f^eq(u_b) - f^eq(u), and
+    the interior dissipation is zero (TRT's is the whole 2 rho nu S:S, test_cfd_kernel_keys)."""
+    from anguilliform.driver.coupled_budget import interior_dissipation, interior_relaxes
+    from anguilliform.model.flow import W
+
+    lat = Lattice(6, 5, TAU, collision="cumulant", solid_collision=2)
+    lat.B[...], p = 1.0, 1e-3
+    lat.f[...] = W * (1.0 + 9.0 * C[:, 0] * C[:, 1] * p)  # Pi_xy = p, no mass or momentum
+    assert not interior_relaxes("cumulant", 2) and interior_relaxes("trt", 2)
+    for _ in range(5):
+        assert interior_dissipation(lat.f, lat.B, TAU, 2, "cumulant") == 0.0
+        lat.step()
+        np.testing.assert_allclose(lat.f[1:-1, 1:-1] @ (C[:, 0] * C[:, 1]), p, rtol=1e-9)
+
+
 def test_cumulant_shear_wave_decays_at_the_configured_viscosity():
     """u = A sin(k y) decays as exp(-nu k^2 t) with nu = (tau - 1/2) / 3."""
     nu = (TAU - 0.5) / 3.0

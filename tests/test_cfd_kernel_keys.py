@@ -96,8 +96,9 @@ def test_a_sheared_interior_dissipates_the_work_that_holds_it_with_solid_collisi
     n): once the start's oscillation has decayed (500 steps), the water stays on u_b (its kinetic
     energy constant), and the work the body's cells do on it each step, -sum F . u_b, is all
     dissipated by the solid collision's relaxation: it equals the interior dissipation
-    sum B 2 rho nu S:S to 1e-3 (measured 1.0e-4 at n = 32, 3e-5 at 64: second order). With the water's share 1 - B alone (zero here) the budget would miss it
-    all: the part of the coupled runs' residual that grew with the grid (docs/fluid.md)."""
+    sum B 2 rho nu S:S to 1e-3 (measured 1.0e-4 at n = 32, 2.6e-5 at 64: second order). With
+    the water's share 1 - B alone (zero here) the budget would miss it all: in the coupled runs
+    a share of W that grows with the grid (docs/fluid.md)."""
     from anguilliform.driver.coupled_budget import interior_dissipation
     from anguilliform.model.flow import C, Lattice
 

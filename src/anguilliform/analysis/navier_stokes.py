@@ -77,7 +77,7 @@ def budgets(
         raise ValueError(f"t0 = {t0}, t1 = {t1}: need two output times in order")
 
     def d(name: str) -> float:
-        if name not in ds:  # a term a file written before it existed lacks
+        if name == "interior_dissipation" and name not in ds:  # files written before the term
             return 0.0
         v = ds[name].values
         return float(v[i1] - v[i0])

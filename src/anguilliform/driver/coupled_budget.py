@@ -19,12 +19,14 @@ non-hydrodynamic exchanges. Per step, in SI (J):
   non-equilibrium stress the solid collision keeps rather than relaxes), with the strain rate
   from the non-equilibrium populations of the pre-collision state, S = -3 Pi_neq / (2 rho tau)
   (lattice units; exact for the shear wave, tests/test_cfd_runs.py);
-- interior dissipation, sum B 2 rho nu S:S over the cells with solid collision 2: its share B
-  of a cell relaxes the non-equilibrium populations at the fluid's rate 1/tau (lbmpy's
-  f^eq(u_b) + (1 - 1/tau)(f - f^eq(u))), so the water the body's outline holds, strained where
-  the links' velocities meet, dissipates as water does, paid by the body's work. Solid
-  collisions 1 and 3 reflect the non-equilibrium part instead and keep its stress: nothing to
-  count (zero).
+- interior dissipation, sum B 2 rho nu S:S over the cells with solid collision 2 under the TRT
+  collision: its share B of a cell relaxes the non-equilibrium populations at the rate
+  lbmpy's solid collision 2 takes, the method's first relaxation rate (f^eq(u_b) + (1 -
+  omega_0)(f - f^eq(u))), which for TRT is the density moment's even rate, the shear rate
+  1/tau: the water the body's outline holds, strained where the links' velocities meet,
+  dissipates as water does, paid by the body's work. Under the cumulant collision omega_0 is
+  the conserved density's rate 0, so solid collision 2 keeps the non-equilibrium part; solid
+  collisions 1 and 3 reflect it and keep its stress: nothing to count (zero) in all of these.
 
 The residual W - dKE - D_visc - D_int - D_b - E_sponge is the lattice's non-hydrodynamic loss (energy
 into and out of the ghost moments, mostly where cells change from solid to fluid as the body
@@ -48,6 +50,7 @@ __all__ = [
     "dissipation_density",
     "fluid_dissipation",
     "interior_dissipation",
+    "interior_relaxes",
     "pulled",
     "viscous_dissipation",
 ]
@@ -109,12 +112,21 @@ def fluid_dissipation(f: np.ndarray, B: np.ndarray, tau: float) -> float:
     return viscous_dissipation(pulled(f), tau, 1.0 - B[1:-1, 1:-1])
 
 
-def interior_dissipation(f: np.ndarray, B: np.ndarray, tau: float, solid_collision: int) -> float:
+def interior_relaxes(collision: str, solid_collision: int) -> bool:
+    """Whether lbmpy's solid collision relaxes the covered share's stress at the shear rate
+    1/tau: solid collision 2 with the TRT collision only (its rate is the method's first
+    relaxation rate, 1/tau for TRT, 0 for the cumulant method's conserved density)."""
+    return solid_collision == 2 and collision == "trt"
+
+
+def interior_dissipation(
+    f: np.ndarray, B: np.ndarray, tau: float, solid_collision: int, collision: str = "trt"
+) -> float:
     """The viscous dissipation of the body's share B of the cells (lattice units, energy per
     step) of the step that starts from ``f`` (nx + 2, ny + 2, 9) with the PSM weights ``B``
-    (nx + 2, ny + 2): each cell's 2 rho nu S:S times B with ``solid_collision`` 2, whose solid
-    collision relaxes the stress as the fluid's does; zero with 1 and 3, which keep it."""
-    if solid_collision != 2:
+    (nx + 2, ny + 2): each cell's 2 rho nu S:S times B where the solid collision relaxes the
+    stress as the fluid's does (:func:`interior_relaxes`); zero where it keeps it."""
+    if not interior_relaxes(collision, solid_collision):
         return 0.0
     return viscous_dissipation(pulled(f), tau, B[1:-1, 1:-1])
 
@@ -153,7 +165,7 @@ class Budget:
         # fluid_dissipation and interior_dissipation from one stress evaluation
         dens, b = dissipation_density(pulled(self.f_start), g.tau), lat.B[1:-1, 1:-1]
         s["viscous_dissipation"] += energy * float(np.sum((1.0 - b) * dens))
-        if lat.solid_collision == 2:
+        if interior_relaxes(lat.collision, lat.solid_collision):
             s["interior_dissipation"] += energy * float(np.sum(b * dens))
         pose = self._pose()
         s["work_to_water_chain"] -= float(np.sum(run.loads * (pose - self.pose)))
