@@ -181,8 +181,7 @@ class FluidConfig(_Section):
     solid_collision: Literal[1, 2, 3] = Field(
         2,
         description="navier_stokes: lbmpy's PSM solid collision in the body's cells (-): 2 relaxes"
-        " the covered cells' stress as the water's (with 'trt'; the cumulant collision keeps it), 1"
-        " keeps it, or 3 (docs/fluid.md)",
+        " their stress as the water's (under 'trt'), 1 and 3 keep it (docs/fluid.md)",
     )
     stabilising_mass: float = Field(
         0.5,
