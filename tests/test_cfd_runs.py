@@ -301,3 +301,30 @@ def test_cli_refuses_an_under_resolved_flow_grid_in_one_line(tmp_path):
     text = " ".join(r.output.split())
     assert "fluid.cells_per_length = 10" in text and "cells_per_length >= 20" in text
     assert "Traceback" not in r.output and not out.exists()
+
+
+def test_the_saved_loads_and_power_are_their_means_over_each_output_interval():
+    """The flow's per-link loads are noisy from flow step to flow step (cells turning solid or
+    fluid), so a sample is their mean over the output interval ending there: run with a sample
+    every flow step and every third one (the same steps: sampling does not touch the run), each
+    sample of the second is the mean of the first's three to 1e-12, for the loads and the power,
+    and so their time integrals are the impulse and the work of every step's loads."""
+    from anguilliform.driver.coupled_run import simulate_navier_stokes
+
+    cfg = _coupled(**{"drive.kind": "prescribed"})
+    dt = flow_grid(cfg).dt
+    every = simulate_navier_stokes(
+        cfg.replace("simulation.output_interval", dt), t_end=12 * dt, handle_signals=False
+    ).dataset
+    third = simulate_navier_stokes(
+        cfg.replace("simulation.output_interval", 3 * dt), t_end=12 * dt, handle_signals=False
+    ).dataset
+    assert every.time.size == 13 and third.time.size == 5
+    np.testing.assert_allclose(third.time.values, every.time.values[::3], rtol=0, atol=1e-12)
+    for name in ("hydro_force_x", "hydro_force_y", "hydro_torque", "power_to_water"):
+        fine, coarse = every[name].values, third[name].values
+        means = np.stack([fine[1 + 3 * k : 4 + 3 * k].mean(axis=0) for k in range(4)])
+        scale = np.abs(fine).max()
+        assert scale > 0
+        np.testing.assert_allclose(coarse[1:], means, rtol=0, atol=1e-12 * scale)
+        assert not np.allclose(coarse[1:], fine[3::3], rtol=0, atol=1e-3 * scale)  # not samples

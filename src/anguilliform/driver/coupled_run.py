@@ -26,6 +26,12 @@ from .errors import SimulationError, SimulationInterrupted
 from .result import Result, make_result
 from .signals import Signals
 
+#: the long names' prefix of the loads and the power: each sample is their mean over the output
+#: interval ending there (each flow step's loads held over the step), so their time integrals are
+#: the impulse and the work the chain received; the first sample of a run from rest is the state's
+#: own, of a restart the file's last
+MEAN = "interval-mean "
+
 __all__ = ["refuse_restart_options", "simulate_navier_stokes"]
 
 
@@ -82,6 +88,8 @@ def simulate_navier_stokes(
                 f"simulation.t_end = {t_stop} s: must exceed the restart's last time {run.t:g} s"
             )
         rec, t_first = Recorder(run, steps, sums), run.t
+        if initial is not None:
+            rec.continue_samples(initial.dataset)
         cpu0, wall0, error = clock(), time.perf_counter(), None
         try:
             while run.t < stop:
@@ -121,26 +129,41 @@ class Recorder:
         self.n = self.n0 = steps  # flow steps since t = 0 (a restart's stay on the run's grid)
         self.T, self.Y, self.loads = [run.t], [run.y.copy()], [run.loads.copy()]
         self.power = [run.power_to_water()]
+        # each flow step's loads (held over the step) and power, summed since the last sample:
+        # a sample's loads and power are their means over the output interval ending there
+        self.impulse, self.energy, self.t_mark = np.zeros_like(run.loads), 0.0, run.t
         self.passes = 0  # sub-iterations taken in all, this run's flow steps
         self.snap_t: list[float] = []
         self.snaps: list[np.ndarray] = []
         self.snaps_u: list[np.ndarray] = []  # (2, n_x, n_y) velocity (m/s) per snapshot
         self.snap_x0: list[float] = []
 
+    def continue_samples(self, ds: xr.Dataset) -> None:
+        """A restart's first sample: the loads and power of the file's last (their means over
+        its last output interval), so that the continued samples equal the uninterrupted run's."""
+        names = ("hydro_force_x", "hydro_force_y", "hydro_torque")
+        self.loads[0] = np.stack([ds[k].values[-1] for k in names])
+        self.power[0] = float(ds["power_to_water"].values[-1])
+
     def keep(self) -> None:
-        """Store the run's state, loads, power and budgets now as an output sample."""
+        """Store the run's state and budgets now, and the loads' and power's means over the
+        interval since the last sample, as an output sample."""
         run = self.run
+        span = run.t - self.t_mark
         self.budgets.append(self.budget.values())
         self.T.append(run.t)
         self.Y.append(run.y.copy())
-        self.loads.append(run.loads.copy())
-        self.power.append(run.power_to_water())
+        self.loads.append(self.impulse / span)
+        self.power.append(self.energy / span)
+        self.impulse, self.energy, self.t_mark = np.zeros_like(run.loads), 0.0, run.t
 
     def sample(self) -> None:
         run = self.run
         self.n += 1
         self.passes += run.passes
         self.budget.step()
+        self.impulse += run.loads * run.grid.dt
+        self.energy += run.power_to_water() * run.grid.dt
         if self.n % self.every == 0:
             self.keep()
         if self.n % self.flow_every == 0:
@@ -180,22 +203,34 @@ class Recorder:
         ds["hydro_force_x"] = (
             ("time", "link"),
             L[:, 0],
-            {"units": "N", **cf, "long_name": "flow force on the link, x (per depth times 2a)"},
+            {
+                "units": "N",
+                **cf,
+                "long_name": MEAN + "flow force on the link, x (per depth times 2a)",
+            },
         )
         ds["hydro_force_y"] = (
             ("time", "link"),
             L[:, 1],
-            {"units": "N", **cf, "long_name": "flow force on the link, y (per depth times 2a)"},
+            {
+                "units": "N",
+                **cf,
+                "long_name": MEAN + "flow force on the link, y (per depth times 2a)",
+            },
         )
         ds["hydro_torque"] = (
             ("time", "link"),
             L[:, 2],
-            {"units": "N m", **cf, "long_name": "flow torque on the link about its midpoint"},
+            {
+                "units": "N m",
+                **cf,
+                "long_name": MEAN + "flow torque on the link about its midpoint",
+            },
         )
         ds["power_to_water"] = (
             "time",
             np.array(self.power),
-            {"units": "W", "long_name": "power delivered to the water"},
+            {"units": "W", "long_name": MEAN + "power delivered to the water"},
         )
         if self.snaps:
             ds = ds.merge(self._flow_dataset())
