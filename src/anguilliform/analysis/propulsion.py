@@ -20,7 +20,7 @@ fluid's velocity terms (:func:`~anguilliform.model.fluid.reactive_forces`) plus 
 inertia -m_a h n (n . a) and -m_a h^3/12 alpha, with the link accelerations a, alpha by central
 differences of the saved velocities (second order in the output interval); Navier-Stokes: the
 flow's saved per-link loads and power (``hydro_force_x``, ``hydro_force_y``, ``hydro_torque``,
-``power_to_water``). Arrays are (n_t, N), links last.
+``power_to_water``; each sample their mean over the output interval ending there). Arrays are (n_t, N), links last.
 """
 
 from __future__ import annotations
