@@ -6,6 +6,7 @@ shared).
     python benchmarks/cfd_budgets.py --cells 32 48 64 --t-end 0.43                       # the default kernel
     python benchmarks/cfd_budgets.py --cells 32 --t-end 1 --drive muscle
     python benchmarks/cfd_budgets.py --cells 32 48 64 --t-end 0.43 --solid-collision 1   # the older tables
+    python benchmarks/cfd_budgets.py --cells 48 --lattice-viscosity 0.0025 0.005 0.01     # against tau
 """
 
 import argparse
@@ -32,18 +33,26 @@ def main() -> None:
     ap.add_argument("--drive", default="prescribed", choices=["prescribed", "muscle"])
     ap.add_argument("--solid-collision", type=int, default=2, choices=[1, 2, 3],
                     help="fluid.solid_collision")  # fmt: skip
+    ap.add_argument("--lattice-viscosity", type=float, nargs="+", default=[WATER["fluid.lattice_viscosity"]],
+                    help="fluid.lattice_viscosity (nu dt / dx^2): the relaxation time tau = 1/2 + 3 of it")  # fmt: skip
     args = ap.parse_args()
     rows = []
     for cells in args.cells:
-        cfg = load_config("control", {**BASE, "fluid.cells_per_length": cells,
-                                      "fluid.coupling_iterations": args.iterations,
-                                      "drive.kind": args.drive,
-                                      "fluid.solid_collision": args.solid_collision})  # fmt: skip
-        cpu = time.process_time()
-        ds = simulate_navier_stokes(cfg, t_end=args.t_end, handle_signals=False).dataset
-        row = {"cells": cells, "cpu_s": time.process_time() - cpu, **budgets(ds, cfg)}
-        rows.append(row)
-        print(json.dumps(row), flush=True)
+        for nu_lat in args.lattice_viscosity:
+            rows.append(row(cells, nu_lat, args))
+            print(json.dumps(rows[-1]), flush=True)
+
+
+def row(cells: int, nu_lat: float, args: argparse.Namespace) -> dict:
+    cfg = load_config("control", {**BASE, "fluid.cells_per_length": cells,
+                                  "fluid.lattice_viscosity": nu_lat,
+                                  "fluid.coupling_iterations": args.iterations,
+                                  "drive.kind": args.drive,
+                                  "fluid.solid_collision": args.solid_collision})  # fmt: skip
+    cpu = time.process_time()
+    ds = simulate_navier_stokes(cfg, t_end=args.t_end, handle_signals=False).dataset
+    return {"cells": cells, "lattice_viscosity": nu_lat, "cpu_s": time.process_time() - cpu,
+            **budgets(ds, cfg)}  # fmt: skip
 
 
 if __name__ == "__main__":
