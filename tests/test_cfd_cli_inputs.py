@@ -94,3 +94,18 @@ def test_run_refuses_a_missing_engine_in_one_line_with_exit_2(which, monkeypatch
     assert "Traceback" not in result.output
     assert message.split("(")[0] in " ".join(result.output.split())
     assert not out.exists()
+
+
+def test_a_refusal_prints_its_brackets_as_they_are(capsys) -> None:
+    """The CLI's one-line error prints the message verbatim: a list of values such as
+    ``[np.float64(0.5), 1.0]`` is not taken for rich markup (which silently dropped it)."""
+    import typer
+
+    from anguilliform.cli._common import fail
+
+    with pytest.raises(typer.Exit) as exc:
+        fail("initial: values [np.float64(0.5), 1.0] and [bold] differ")
+    assert exc.value.exit_code == 2
+    assert capsys.readouterr().err.strip() == (
+        "error: initial: values [np.float64(0.5), 1.0] and [bold] differ"
+    )

@@ -21,8 +21,9 @@ out = Console()
 
 
 def fail(message: str, code: int = 2) -> NoReturn:
-    """Print a clear message on stderr (no traceback) and exit."""
-    err.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    """Print a clear message on stderr (no traceback) and exit; the message is printed as is
+    (its brackets, e.g. a list of values, are not rich markup)."""
+    err.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
     raise typer.Exit(code)
 
 
@@ -30,7 +31,7 @@ def fail_write(exc: OSError, path: Path | str | None = None) -> NoReturn:
     """An output that could not be written: one line naming the path and the OS's reason, exit 2."""
     where = exc.filename if exc.filename is not None else path
     reason = exc.strerror or str(exc) or type(exc).__name__
-    fail(plain(f"cannot write {str(where)!r}: {reason}"))
+    fail(f"cannot write {str(where)!r}: {reason}")
 
 
 #: Exit status of a command that ran many simulations and finished, with some of them failed.

@@ -145,7 +145,7 @@ def reproduce_cmd(
                 **({"reading": reading} if reading else {}),
             )
         except ValueError as exc:
-            fail(plain(str(exc)))
+            fail(str(exc))
         except OSError as exc:
             fail_write(exc, output)
         except Interrupted as exc:
@@ -213,7 +213,7 @@ def sweep_cmd(
                 overwrite=overwrite,
             )
         except ConfigError as exc:
-            fail(plain(str(exc)))
+            fail(str(exc))
         except OSError as exc:
             fail_write(exc, output)
         except Interrupted as exc:
@@ -268,12 +268,12 @@ def sweep_report_cmd(
     from ..experiments.sweep import sweep_report, unsteady_count
 
     if not (directory / "results.nc").exists():
-        fail(plain(f"{directory}: no results.nc (run `anguilliform sweep` first)"))
+        fail(f"{directory}: no results.nc (run `anguilliform sweep` first)")
     names = None if metrics is None else [m.strip() for m in metrics.split(",") if m.strip()]
     try:
         path = sweep_report(directory, names, include_transients=include_transients)
     except ConfigError as exc:
-        fail(plain(str(exc)))
+        fail(str(exc))
     out.print(f"wrote {path}")
     n, of = unsteady_count(directory)
     if n:
@@ -342,7 +342,7 @@ def what_would_it_take_cmd(
                 output, jobs=jobs, scheduler=scheduler, limit=limit, progress=sys.stderr.isatty()
             )
         except (ConfigError, ValueError) as exc:
-            fail(plain(str(exc)))
+            fail(str(exc))
         except OSError as exc:
             fail_write(exc, output)
         except Interrupted as exc:

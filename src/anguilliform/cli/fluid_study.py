@@ -70,7 +70,7 @@ def fluid_study_cmd(
         try:
             study = json.loads(from_json.read_text())
         except (OSError, ValueError) as exc:
-            fail(plain(f"--from-json {from_json}: cannot read a study ({exc})"))
+            fail(f"--from-json {from_json}: cannot read a study ({exc})")
     else:
         try:
             settings = Settings(
@@ -82,7 +82,7 @@ def fluid_study_cmd(
                 sweeps=not no_sweeps,
             )
         except ValueError as exc:
-            fail(plain(str(exc)))
+            fail(str(exc))
 
         study = _run(settings, only, jobs)
     try:
@@ -110,6 +110,6 @@ def _run(settings: Settings, only: str | None, jobs: int) -> dict[str, Any]:
         try:
             return run_study(settings, tuple(only.split(",")) if only else None, jobs, progress)
         except ValueError as exc:
-            fail(plain(str(exc)))
+            fail(str(exc))
         except Interrupted as exc:
             fail(f"interrupted ({exc.signal_name}): no study written", exc.exit_code)

@@ -96,11 +96,16 @@ def restore_state(run: CoupledRun, ds: xr.Dataset) -> int:
             "flow_density": run.config.fluid.density}  # fmt: skip
     bad = [k for k, v in same.items() if not np.isclose(float(ds.attrs.get(k, np.nan)), v)]
     if f.shape != run.lat.f.shape or bad:
+
+        def values(vs: list) -> str:
+            return ", ".join(f"{float(v):.6g}" for v in vs)
+
         raise ValueError(
             f"initial: the result's flow grid {ds.attrs.get('flow_grid')} (dx, dt, tau, density "
-            f"{[ds.attrs.get(k) for k in same]}) differs from this configuration's {g.nx} x "
-            f"{g.ny} ({list(same.values())}); keep fluid.cells_per_length, box_length, "
-            "box_width, lattice_viscosity, density and viscosity"
+            f"{values([ds.attrs.get(k, np.nan) for k in same])}) differs from this "
+            f"configuration's {g.nx} x {g.ny} ({values(list(same.values()))}); keep "
+            "fluid.cells_per_length, box_length, box_width, lattice_viscosity, density and "
+            "viscosity"
         )
     # the kernel: a result without these attributes ran the defaults (TRT, solid collision 1)
     kernel = (
