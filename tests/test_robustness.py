@@ -6,7 +6,6 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -370,19 +369,29 @@ def test_compiled_integrators_return_on_a_nan_step():
 # ---- interrupts -----------------------------------------------------------------------------------
 
 
-def test_library_interrupt_is_a_keyboard_interrupt_with_partial(tmp_path):
+def test_library_interrupt_is_a_keyboard_interrupt_with_partial(tmp_path, monkeypatch):
+    """SIGINT arrives during the run: sent from the run's own loop once it has stored 5 s of
+    samples (a timer raced the integration, which can finish 500 s in under its 1.5 s). The
+    handler sets the flag, the loop stops at its next check, the partial result is written."""
+    from anguilliform.driver import batched
+
     before = signal.getsignal(signal.SIGINT)
+    keep, sent = batched._keep, []
+
+    def keep_then_signal(run, *args):
+        keep(run, *args)
+        if run.t0 >= 5.0 and not sent:
+            sent.append(run.t0)
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(batched, "_keep", keep_then_signal)
     cfg = load_config("prescribed", {"simulation.t_end": 500.0, "simulation.output_interval": 0.05})
-    timer = threading.Timer(1.5, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt) as info:
-            simulate(cfg, output=tmp_path / "i.nc")
-    finally:
-        timer.cancel()
+    with pytest.raises(KeyboardInterrupt) as info:
+        simulate(cfg, output=tmp_path / "i.nc")
     exc = info.value
+    assert sent, "the run never reached 5 s"
     assert isinstance(exc, SimulationInterrupted) and not isinstance(exc, SimulationError)
-    assert exc.signum == signal.SIGINT and 0 < exc.time < 500
+    assert exc.signum == signal.SIGINT and sent[0] <= exc.time < 500
     assert exc.partial.status == driver.INTERRUPTED
     assert open_result(tmp_path / "i.nc").dataset["time"].values[-1] == pytest.approx(exc.time)
     assert signal.getsignal(signal.SIGINT) is before
