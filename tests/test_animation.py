@@ -72,6 +72,21 @@ def test_blitted_frame_equals_a_full_redraw(run):
     assert np.count_nonzero(np.any(last != redrawn, axis=-1)) == 0
 
 
+def test_time_stamp_gives_the_distance_travelled(run):
+    """The stamp's distance is the centre of mass's displacement from the first sample, in BL."""
+    fr = A.frames_of(run, every=3)
+    k = len(fr.t) - 1
+    scene = A._Scene(run.config.name, muscles=True)
+    scene.frame(fr, k, A.camera_centres(fr.com, fr.t)[k], trail=3.0)
+    ds, length = run.dataset, run.config.body.length
+    i = int(fr.sample[k])
+    dx = float(ds["com_x"][i] - ds["com_x"][0])
+    dy = float(ds["com_y"][i] - ds["com_y"][0])
+    moved = np.hypot(dx, dy) / length
+    assert moved > 0.01  # the swimmer has gone somewhere
+    assert scene.clock.get_text().endswith(f"COM moved {moved:.3f} BL")
+
+
 def test_palette_holds_the_drawn_colours(run):
     fr = A.frames_of(run, every=10)
     centres = A.camera_centres(fr.com, fr.t)

@@ -155,7 +155,9 @@ class _Scene:
         if fr.muscles is not None and fr.active is not None:
             for side, lines in enumerate(self.sides):
                 lines.set_segments(list(fr.muscles[k, side][fr.active[k, side]]))
-        self.clock.set_text(f"t = {fr.t[k]:6.2f} s")
+        # the distance travelled, readable where the trail is hidden under a slow swimmer's body
+        moved = float(np.hypot(*(fr.com_all[i] - fr.com_all[0])))
+        self.clock.set_text(f"t = {fr.t[k]:6.2f} s   COM moved {moved:.3f} BL")
         if self.wake is not None and self.image is not None:
             j = nearest(self.wake.t, fr.t[k])  # the snapshot nearest the frame's time
             x, y = self.wake.x[j], self.wake.y
@@ -271,8 +273,9 @@ def animate(
 ) -> int:
     """Write an animation (GIF, or MP4 when an ffmpeg writer is installed) of the body in the lab
     frame, in body lengths, with the stimulated muscles coloured on each side, the centre-of-mass
-    path trailing ``trail`` seconds, and a time stamp; every ``every``-th output sample is a frame,
-    shown at ``fps`` frames per second. ``progress``: a progress bar over the frames. The file is
+    path trailing ``trail`` seconds, and a time stamp with the distance the centre of mass has
+    moved since the first sample; every ``every``-th output sample is a frame, shown at ``fps``
+    frames per second. ``progress``: a progress bar over the frames. The file is
     written atomically (streamed to a temporary file beside it). Returns the number of frames.
     ValueError, before any work, for ``fps`` outside 1..120, ``every`` < 1 or ``trail`` < 0 s."""
     from ..driver.progress import ProgressBar
