@@ -7,6 +7,7 @@ shared).
     python benchmarks/cfd_budgets.py --cells 32 --t-end 1 --drive muscle
     python benchmarks/cfd_budgets.py --cells 32 48 64 --t-end 0.43 --solid-collision 1   # the older tables
     python benchmarks/cfd_budgets.py --cells 48 --lattice-viscosity 0.0025 0.005 0.01     # against tau
+    python benchmarks/cfd_budgets.py --cells 32 48 --t-end 1 --iterations 6 12 24 48       # against the passes
 """
 
 import argparse
@@ -29,7 +30,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cells", type=int, nargs="+", default=[32, 48, 64])
     ap.add_argument("--t-end", type=float, default=0.43, help="s")
-    ap.add_argument("--iterations", type=int, default=6, help="fluid.coupling_iterations")
+    ap.add_argument("--iterations", type=int, nargs="+", default=[6],
+                    help="fluid.coupling_iterations (the coupling's passes per flow step)")  # fmt: skip
     ap.add_argument("--drive", default="prescribed", choices=["prescribed", "muscle"])
     ap.add_argument("--solid-collision", type=int, default=2, choices=[1, 2, 3],
                     help="fluid.solid_collision")  # fmt: skip
@@ -39,19 +41,23 @@ def main() -> None:
     rows = []
     for cells in args.cells:
         for nu_lat in args.lattice_viscosity:
-            rows.append(row(cells, nu_lat, args))
-            print(json.dumps(rows[-1]), flush=True)
+            for passes in args.iterations:
+                rows.append(row(cells, nu_lat, passes, args))
+                print(json.dumps(rows[-1]), flush=True)
 
 
-def row(cells: int, nu_lat: float, args: argparse.Namespace) -> dict:
+def row(cells: int, nu_lat: float, passes: int, args: argparse.Namespace) -> dict:
+    """The budgets' terms, the CPU time and the centre of mass's x displacement (m)."""
     cfg = load_config("control", {**BASE, "fluid.cells_per_length": cells,
                                   "fluid.lattice_viscosity": nu_lat,
-                                  "fluid.coupling_iterations": args.iterations,
+                                  "fluid.coupling_iterations": passes,
                                   "drive.kind": args.drive,
                                   "fluid.solid_collision": args.solid_collision})  # fmt: skip
     cpu = time.process_time()
     ds = simulate_navier_stokes(cfg, t_end=args.t_end, handle_signals=False).dataset
-    return {"cells": cells, "lattice_viscosity": nu_lat, "cpu_s": time.process_time() - cpu,
+    return {"cells": cells, "lattice_viscosity": nu_lat, "iterations": passes,
+            "cpu_s": time.process_time() - cpu,
+            "com_x_change": float(ds.com_x.values[-1] - ds.com_x.values[0]),
             **budgets(ds, cfg)}  # fmt: skip
 
 

@@ -60,8 +60,9 @@ METRICS = (
 )
 
 
-#: the lattice's kernel (fluid.collision, fluid.solid_collision) of the runs; main() sets it
-KERNEL = {"fluid.collision": "trt", "fluid.solid_collision": 2}
+#: the lattice's kernel (fluid.collision, fluid.solid_collision) and the coupling's passes per
+#: flow step (fluid.coupling_iterations) of the runs; main() sets them
+KERNEL = {"fluid.collision": "trt", "fluid.solid_collision": 2, "fluid.coupling_iterations": 6}
 
 
 def overrides(drive: str, cells: int, t_end: float) -> dict:
@@ -72,10 +73,12 @@ def overrides(drive: str, cells: int, t_end: float) -> dict:
 
 def saved(save_dir: str, drive: str, cells: int, t_end: float | None = None) -> str:
     """DIR/DRIVE_CELLS[_tT].nc; a kernel other than TRT with solid collision 1 (the runs that
-    predate the solid collision's key) adds _COLLISION_scN."""
+    predate the solid collision's key) adds _COLLISION_scN, a pass count other than 6 _pN."""
     tail = "" if t_end is None else f"_t{t_end:g}"
     col, sc = KERNEL["fluid.collision"], KERNEL["fluid.solid_collision"]
     kern = "" if (col, sc) == ("trt", 1) else f"_{col}_sc{sc}"
+    passes = KERNEL["fluid.coupling_iterations"]
+    kern += "" if passes == 6 else f"_p{passes}"
     return os.path.join(save_dir, f"{drive}{kern}_{cells}{tail}.nc")
 
 
@@ -114,6 +117,7 @@ def run(cells: int, t_end: float, drive: str, out: str | None, initial: str | No
         "drive": drive,
         "collision": cfg.fluid.collision,
         "solid_collision": cfg.fluid.solid_collision,
+        "iterations": cfg.fluid.coupling_iterations,
         "grid": ds.attrs["flow_grid"],
         "t_from": t_from,
         "t_end": float(t[-1]),
@@ -139,6 +143,7 @@ def run(cells: int, t_end: float, drive: str, out: str | None, initial: str | No
         "water_residual_last_cycle": budgets(ds, cfg, t[i0], t[i1])["energy_residual_fraction"],
         "water_residual_from_start": budgets(ds, cfg)["energy_residual_fraction"],
         "body_residual_from_start": budgets(ds, cfg)["body_energy_residual_fraction"],
+        "momentum_residual_from_start": budgets(ds, cfg)["momentum_residual_fraction"],
         "cpu": cpu,
         "cpu_per_simulated_s": cpu / (float(t[-1]) - t_from),
     }
@@ -199,10 +204,13 @@ def main() -> None:
                     help="fluid.collision of the runs")  # fmt: skip
     ap.add_argument("--solid-collision", type=int, choices=[1, 2, 3], default=2,
                     help="fluid.solid_collision (lbmpy's PSM solid collision) of the runs")  # fmt: skip
+    ap.add_argument("--iterations", type=int, default=6,
+                    help="fluid.coupling_iterations (the coupling's passes per flow step)")  # fmt: skip
     ap.add_argument("--from-json", nargs="+", default=None,
                     help="no runs: the rows of these JSON files (by cells) and their study")  # fmt: skip
     a = ap.parse_args()
-    KERNEL.update({"fluid.collision": a.collision, "fluid.solid_collision": a.solid_collision})
+    KERNEL.update({"fluid.collision": a.collision, "fluid.solid_collision": a.solid_collision,
+                   "fluid.coupling_iterations": a.iterations})  # fmt: skip
     if a.from_json:
         docs = [json.load(open(f)) for f in a.from_json]
         rows = sorted((r for d in docs for r in d["rows"]), key=lambda r: r["cells"])

@@ -117,21 +117,33 @@ def test_link_torques_carry_the_flows_moment_in_si():
     assert links == pytest.approx(cells, rel=1e-9, abs=1e-12 * float(np.abs(fy).sum()))
 
 
-def test_the_chains_momentum_changes_by_the_flows_impulse():
-    """Momentum: over the coupled steps the chain's momentum sum m_i v_i changes by the flow's
-    impulse sum F_i dt alone (the stabilisation's lagged and implicit inertia cancel), to 10 % of
-    the impulse's absolute sum; x, the swimming direction, where the net force is a small
-    residue of large lateral ones. Sub-iterated to a small residual (12 passes)."""
-    cfg = {**COARSE, "drive.kind": "prescribed", "fluid.coupling_iterations": 12}
+def _impulse_defect(passes: int) -> np.ndarray:
+    """(2,) |change of the chain's momentum sum m_i v_i - the flow's impulse sum F_i dt| over flow
+    steps 40-80 of the prescribed swimmer at 32 cells, in x and y, over the impulse's absolute
+    sum."""
+    cfg = {**COARSE, "drive.kind": "prescribed", "fluid.coupling_iterations": passes}
     run = CoupledRun(load_config("control", cfg))
     for _ in range(40):
         run.step()
     m, dt = run.sw.mass, run.grid.dt
-    p0 = float(np.sum(m * run.velocities()[0]))
-    impulse = scale = 0.0
+    p0 = np.sum(m * run.velocities()[:2], axis=1)
+    impulse, scale = np.zeros(2), np.zeros(2)
     for _ in range(40):
         run.step()
-        impulse += float(run.loads[0].sum()) * dt
-        scale += abs(float(run.loads[0].sum())) * dt
-    dp = float(np.sum(m * run.velocities()[0])) - p0
-    assert abs(dp - impulse) < 0.1 * scale
+        impulse += run.loads[:2].sum(axis=1) * dt
+        scale += np.abs(run.loads[:2].sum(axis=1)) * dt
+    dp = np.sum(m * run.velocities()[:2], axis=1) - p0
+    return np.abs(dp - impulse) / scale
+
+
+def test_the_chains_momentum_changes_by_the_flows_impulse():
+    """Momentum: the chain's momentum changes by the flow's impulse alone once the sub-iterations
+    converge: the stabilisation's lagged inertia (added to the frozen loads) and its implicit
+    counterpart (in the chain's mass matrix) cancel only at the fixed point, so the defect is the
+    last pass's residual times that inertia, and it falls as the passes are added. Measured
+    (x, y): 0.33, 0.0038 with 6 passes, 0.0020, 0.00034 with 24: held at 1 % with 24 passes, and
+    a tenfold fall from 6 (x, the swimming direction, where the net force is a small residue of
+    large lateral ones)."""
+    coarse, fine = _impulse_defect(6), _impulse_defect(24)
+    assert np.all(fine < 0.01)
+    assert fine[0] < 0.1 * coarse[0]
