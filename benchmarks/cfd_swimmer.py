@@ -90,7 +90,9 @@ def run(cells: int, t_end: float, drive: str, out: str | None, initial: str | No
         t_end = t_from + max(1, round((t_end - t_from) * cfg.frequency)) / cfg.frequency
     t0 = time.process_time()
     try:
-        res = simulate_navier_stokes(cfg, output=out, handle_signals=False, initial=start)
+        res = simulate_navier_stokes(
+            cfg, t_end=t_end, output=out, handle_signals=False, initial=start
+        )
     except SimulationError as err:
         return {"cells": cells, "drive": drive, "failed": str(err), "failed_at_s": err.time,
                 "quantity": err.quantity, "cpu": time.process_time() - t0}  # fmt: skip

@@ -98,7 +98,7 @@ def test_run_refuses_a_missing_engine_in_one_line_with_exit_2(which, monkeypatch
 
 def test_a_refusal_prints_its_brackets_as_they_are(capsys) -> None:
     """The CLI's one-line error prints the message verbatim: a list of values such as
-    ``[np.float64(0.5), 1.0]`` is not taken for rich markup (which silently dropped it)."""
+    ``[np.float64(0.5), 1.0]`` is not taken for rich markup (which would drop it)."""
     import typer
 
     from anguilliform.cli._common import fail

@@ -66,9 +66,8 @@ def test_covered_cells_keep_or_relax_their_stress_and_the_budget_counts_each_rig
     lbmpy's solid collision 1 reflects the populations, f_q -> f_-q, and keeps the stress
     exactly, step after step (nothing is dissipated: the budget counts none of it); solid
     collision 2 relaxes it as the fluid would, by (1 - 1/tau) per step, and the budget counts
-    its 2 rho nu S:S as the interior's dissipation, none as the water's. Summed as the water's
-    in every covered cell, solid collision 1's kept stress was 2/3 of the water's dissipation at
-    108 cells per length (docs/fluid.md)."""
+    its 2 rho nu S:S as the interior's dissipation, none as the water's (docs/fluid.md,
+    "Budgets")."""
     from anguilliform.driver.coupled_budget import (
         fluid_dissipation,
         interior_dissipation,

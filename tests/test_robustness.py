@@ -371,7 +371,7 @@ def test_compiled_integrators_return_on_a_nan_step():
 
 def test_library_interrupt_is_a_keyboard_interrupt_with_partial(tmp_path, monkeypatch):
     """SIGINT arrives during the run: sent from the run's own loop once it has stored 5 s of
-    samples (a timer raced the integration, which can finish 500 s in under its 1.5 s). The
+    samples (not a wall-clock timer: the integration can finish 500 s in under a second). The
     handler sets the flag, the loop stops at its next check, the partial result is written."""
     from anguilliform.driver import batched
 

@@ -63,7 +63,10 @@ BUDGET_VARIABLES = {
     "work_to_water": ("J", "work done on the water by the body's cells since t = 0"),
     "work_to_water_chain": ("J", "work of the link loads on the water since t = 0 (chain side)"),
     "viscous_dissipation": ("J", "viscous dissipation 2 mu S:S in the water since t = 0"),
-    "interior_dissipation": ("J", "viscous dissipation in the body's cells since t = 0"),
+    "interior_dissipation": (
+        "J",
+        "viscous dissipation of the solid share (body and sponge cells) since t = 0",
+    ),
     "boundary_dissipation": ("J", "dissipation of the immersed boundary's penalty since t = 0"),
     "sponge_energy": ("J", "kinetic energy removed by the sponge since t = 0"),
     "sponge_impulse_x": ("N s", "momentum removed by the sponge since t = 0, x"),

@@ -27,9 +27,11 @@ from .result import Result, make_result
 from .signals import Signals
 
 #: the long names' prefix of the loads and the power: each sample is their mean over the output
-#: interval ending there (each flow step's loads held over the step), so their time integrals are
-#: the impulse and the work the chain received; the first sample of a run from rest is the state's
-#: own, of a restart the file's last
+#: interval ending there (each flow step's loads held over the step), so that each sample times
+#: the interval before it, summed, is the impulse the chain received, and for the power the work
+#: of the loads at each step's end velocities (work_to_water_chain, over the step's motion, to
+#: O(dt)); the trapezoid rule over the samples is exact only to O(dt); the first sample of a run
+#: from rest is the state's own, of a restart the file's last
 MEAN = "interval-mean "
 
 __all__ = ["refuse_restart_options", "simulate_navier_stokes"]
@@ -140,7 +142,9 @@ class Recorder:
 
     def continue_samples(self, ds: xr.Dataset) -> None:
         """A restart's first sample: the loads and power of the file's last (their means over
-        its last output interval), so that the continued samples equal the uninterrupted run's."""
+        its last output interval). The continued samples equal the uninterrupted run's where the
+        file ends on the output grid; else the continuation's first interval is shorter (the
+        impulse it holds is the same)."""
         names = ("hydro_force_x", "hydro_force_y", "hydro_torque")
         self.loads[0] = np.stack([ds[k].values[-1] for k in names])
         self.power[0] = float(ds["power_to_water"].values[-1])
