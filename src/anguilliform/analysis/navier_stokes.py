@@ -67,7 +67,10 @@ def budgets(
     less every sink and store of body and water (R + R_body but for the quadrature),
     ``energy_residual`` is R, ``energy_residual_fraction`` R / W, ``momentum_residual_x/_y``
     the sum of the changes and the sponge's impulse, ``momentum_residual_fraction`` its size
-    against the largest momentum the body or the water held in the window (relative to t0)."""
+    against the largest momentum the body or the water held in the window (relative to t0). The
+    water's side is exact per step, so the momentum residual is the chain's: the coupling's
+    sub-iteration error, which falls as ``fluid.coupling_iterations`` grows (docs/fluid.md,
+    "Budgets", "Against the coupling's passes")."""
     if "work_to_water" not in ds:
         raise ValueError("the dataset has no budgets: not a fluid.model = 'navier_stokes' run")
     t = ds.time.values
