@@ -33,6 +33,13 @@ from .signals import Signals
 #: O(dt)); the trapezoid rule over the samples is exact only to O(dt); the first sample of a run
 #: from rest is the state's own, of a restart the file's last
 MEAN = "interval-mean "
+#: the per-link loads' dataset variables, in the order of CoupledRun.loads' rows: name, units and
+#: long name (after MEAN)
+LOADS = (
+    ("hydro_force_x", "N", "flow force on the link, x (per depth times 2a)"),
+    ("hydro_force_y", "N", "flow force on the link, y (per depth times 2a)"),
+    ("hydro_torque", "N m", "flow torque on the link about its midpoint"),
+)
 
 __all__ = ["refuse_restart_options", "simulate_navier_stokes"]
 
@@ -145,8 +152,7 @@ class Recorder:
         its last output interval). The continued samples equal the uninterrupted run's where the
         file ends on the output grid; else the continuation's first interval is shorter (the
         impulse it holds is the same)."""
-        names = ("hydro_force_x", "hydro_force_y", "hydro_torque")
-        self.loads[0] = np.stack([ds[k].values[-1] for k in names])
+        self.loads[0] = np.stack([ds[name].values[-1] for name, _, _ in LOADS])
         self.power[0] = float(ds["power_to_water"].values[-1])
 
     def keep(self) -> None:
@@ -204,33 +210,9 @@ class Recorder:
         ds = result.dataset
         L = np.array(self.loads)  # (n_t, 3, N)
         cf = {"coordinates": "time link"}
-        ds["hydro_force_x"] = (
-            ("time", "link"),
-            L[:, 0],
-            {
-                "units": "N",
-                **cf,
-                "long_name": MEAN + "flow force on the link, x (per depth times 2a)",
-            },
-        )
-        ds["hydro_force_y"] = (
-            ("time", "link"),
-            L[:, 1],
-            {
-                "units": "N",
-                **cf,
-                "long_name": MEAN + "flow force on the link, y (per depth times 2a)",
-            },
-        )
-        ds["hydro_torque"] = (
-            ("time", "link"),
-            L[:, 2],
-            {
-                "units": "N m",
-                **cf,
-                "long_name": MEAN + "flow torque on the link about its midpoint",
-            },
-        )
+        for k, (name, units, long_name) in enumerate(LOADS):
+            attrs_k = {"units": units, **cf, "long_name": MEAN + long_name}
+            ds[name] = (("time", "link"), L[:, k], attrs_k)
         ds["power_to_water"] = (
             "time",
             np.array(self.power),
